@@ -1,0 +1,9 @@
+defaults:
+  - stage
+  - robot: ffsr6
+  - sim: default
+  - override hydra/job_logging: stdout
+  - _self_
+what: sim                # which benchmark: sim
+seconds: 3.0             # simulated time per measurement [s]
+batches: [1, 10, 20, 40] # batch sizes to time [-]

@@ -1,0 +1,5 @@
+defaults:
+  - stage
+  - dataset: default
+  - override hydra/job_logging: stdout
+  - _self_

@@ -1,0 +1,7 @@
+defaults:
+  - stage
+  - robot: ffsr6
+  - sim: default
+  - record: default
+  - override hydra/job_logging: stdout
+  - _self_

@@ -1,0 +1,94 @@
+"""Trajectory schema, parquet io, trajectory-wise splits and normalisation statistics.
+
+Column names live here only. One row is the state at control step k of trajectory ``traj`` together
+with the torque u(k) held over [t_k, t_k + dt) and the disturbance at t_k. Frames: base pose and
+twist, and the EE position, in the world (inertial) frame.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ffsr.robot import N_JOINTS
+
+J = range(1, N_JOINTS + 1)
+BASE_POS = ["base_px", "base_py", "base_pz"]
+BASE_QUAT = ["base_qx", "base_qy", "base_qz", "base_qw"]
+BASE_VEL = ["base_vx", "base_vy", "base_vz"]
+BASE_OMEGA = ["base_wx", "base_wy", "base_wz"]
+THETA = [f"theta{i}" for i in J]
+DTHETA = [f"dtheta{i}" for i in J]
+TORQUE = [f"u{i}" for i in J]
+DIST = [f"dist{i}" for i in J]
+EE = ["ee_x", "ee_y", "ee_z"]
+TRAJECTORY_COLUMNS = (["traj", "step", "t"] + BASE_POS + BASE_QUAT + BASE_VEL + BASE_OMEGA
+                      + THETA + DTHETA + TORQUE + DIST + EE)
+SPLITS = ("train", "val", "test")
+
+
+def to_frame(arrays: dict[str, np.ndarray]) -> pd.DataFrame:
+    """DataFrame with exactly TRAJECTORY_COLUMNS from named column blocks (time-major)."""
+    df = pd.DataFrame({c: arrays[c] for c in TRAJECTORY_COLUMNS})
+    return df.astype({"traj": "int32", "step": "int32"})
+
+
+def read_trajectories(path: str | Path) -> pd.DataFrame:
+    df = pd.read_parquet(path)
+    missing = [c for c in TRAJECTORY_COLUMNS if c not in df.columns]
+    if missing:
+        raise ValueError(f"{path}: missing columns {missing}")
+    return df
+
+
+def write_parquet(df: pd.DataFrame, path: str | Path) -> None:
+    """Deterministic parquet (no pandas index, fixed compression) so equal data give equal bytes."""
+    df.to_parquet(path, index=False, compression="zstd", engine="pyarrow")
+
+
+def split_by_trajectory(traj_ids: np.ndarray, val_fraction: float, test_fraction: float,
+                        seed: int) -> dict[str, np.ndarray]:
+    """Assign whole trajectories to train/val/test (never a trajectory across splits).
+
+    The ids are shuffled with ``seed``; val and test each get round(fraction * n) trajectories but at
+    least one when the fraction is > 0 and at least one trajectory is left for training.
+    """
+    ids = np.unique(traj_ids)
+    n = len(ids)
+    perm = np.random.default_rng(seed).permutation(ids)
+    n_val = max(1, round(val_fraction * n)) if val_fraction > 0 else 0
+    n_test = max(1, round(test_fraction * n)) if test_fraction > 0 else 0
+    if n - n_val - n_test < 1:
+        raise ValueError(f"{n} trajectories cannot be split into train/val/test with "
+                         f"val_fraction={val_fraction}, test_fraction={test_fraction}")
+    return {"test": np.sort(perm[:n_test]), "val": np.sort(perm[n_test:n_test + n_val]),
+            "train": np.sort(perm[n_test + n_val:])}
+
+
+@dataclass(frozen=True)
+class Normalization:
+    """Per-column mean and standard deviation computed on the training split only."""
+
+    mean: dict[str, float]
+    std: dict[str, float]
+
+    @classmethod
+    def fit(cls, df: pd.DataFrame, columns: list[str]) -> "Normalization":
+        std = df[columns].std(ddof=0)
+        return cls(mean={c: float(df[c].mean()) for c in columns},
+                   std={c: float(max(std[c], 1e-12)) for c in columns})
+
+    def to_dict(self) -> dict:
+        return {"mean": self.mean, "std": self.std}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Normalization":
+        return cls(mean=dict(d["mean"]), std=dict(d["std"]))
+
+    def arrays(self, columns: list[str]) -> tuple[np.ndarray, np.ndarray]:
+        return (np.array([self.mean[c] for c in columns]), np.array([self.std[c] for c in columns]))
+
+
+NORMALIZED_COLUMNS = BASE_QUAT + THETA + DTHETA + TORQUE + EE

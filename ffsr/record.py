@@ -1,0 +1,106 @@
+"""Rerun recordings: one ``RecordingStream`` per run, saved to a ``.rrd`` that ``rerun <file>`` opens.
+
+Layout of a robot recording (timeline ``t``, seconds):
+  /ffsr6/...                 the robot from our URDF (base box, links), posed by /transforms
+  /transforms                base pose (world -> ``base``) and every joint (``base`` -> ``link1`` ...)
+  /world/ee_path             EE positions as a line strip growing over time [m], world frame
+  /world/ee_reference        optional EE reference [m]
+  /signals/<name>            time series (joint angles, rates, torques, momentum, losses, ...)
+"""
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import rerun as rr
+from rerun.urdf import UrdfTree
+
+WORLD_FRAME = "tf#/"
+
+
+class Recorder:
+    """Write one run to ``path``. Use as a context manager; the file is complete after exit."""
+
+    def __init__(self, path: str | Path, app_id: str):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.rec = rr.RecordingStream(app_id)
+        self.rec.save(str(self.path))
+
+    def __enter__(self) -> "Recorder":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self.rec.flush()
+        self.rec.disconnect()
+
+    # -- robot ----------------------------------------------------------------------------------
+    def log_robot(self, urdf_path: str | Path, t: np.ndarray, q: np.ndarray) -> None:
+        """The robot in 3-D: URDF geometry once, then base pose and joint angles at times t [s].
+
+        q : (T, 13) pinocchio configurations (base position [m], quaternion xyzw, angles [rad]).
+        """
+        self.rec.log_file_from_path(str(urdf_path), static=True)
+        tree = UrdfTree.from_file_path(str(urdf_path))
+        times = rr.TimeColumn("t", duration=np.asarray(t, float))
+        root = tree.root_link().name
+        n = len(t)
+        self.rec.send_columns("transforms", indexes=[times], columns=rr.Transform3D.columns(
+            translation=q[:, :3], quaternion=q[:, 3:7], parent_frame=[WORLD_FRAME] * n,
+            child_frame=[root] * n))
+        revolute = [j for j in tree.joints() if j.joint_type == "revolute"]
+        for i, joint in enumerate(revolute):
+            self.rec.send_columns("transforms", indexes=[times],
+                                  columns=joint.compute_transform_columns(q[:, 7 + i], clamp=False))
+
+    def log_path(self, name: str, t: np.ndarray, points: np.ndarray, color: Sequence[int]) -> None:
+        """A 3-D point path under /world/<name> that grows with time (points (T, 3) [m], world)."""
+        times = rr.TimeColumn("t", duration=np.asarray(t, float))
+        self.rec.send_columns(f"world/{name}", indexes=[times],
+                              columns=rr.Points3D.columns(positions=points).partition([1] * len(t)))
+        strip = rr.LineStrips3D([points], colors=[color], radii=0.003)
+        self.rec.log(f"world/{name}_full", strip, static=True)
+
+    # -- signals --------------------------------------------------------------------------------
+    def log_series(self, name: str, t: np.ndarray, values: np.ndarray,
+                   labels: Sequence[str] | None = None) -> None:
+        """Time series under /signals/<name>: values (T,) or (T, k), one line per column."""
+        values = np.asarray(values, float)
+        if values.ndim == 1:
+            values = values[:, None]
+        labels = list(labels) if labels is not None else [f"{name}[{i}]" for i in range(values.shape[1])]
+        self.rec.log(f"signals/{name}", rr.SeriesLines(names=labels), static=True)
+        self.rec.send_columns(f"signals/{name}", indexes=[rr.TimeColumn("t", duration=np.asarray(t, float))],
+                              columns=rr.Scalars.columns(scalars=values))
+
+
+def rerun_cli() -> str | None:
+    """Path of the ``rerun`` command-line tool, if installed."""
+    return shutil.which("rerun")
+
+
+def verify(path: str | Path) -> None:
+    """Raise RuntimeError unless ``rerun rrd verify`` accepts the file."""
+    cli = rerun_cli()
+    if cli is None:
+        raise RuntimeError("the rerun CLI is not installed")
+    res = subprocess.run([cli, "rrd", "verify", str(path)], capture_output=True, text=True)
+    if res.returncode != 0:
+        raise RuntimeError(f"rerun rrd verify {path} failed: {res.stderr.strip()}")
+
+
+def entity_paths(path: str | Path) -> set[str]:
+    """Entity paths present in a recording (parsed from ``rerun rrd print``)."""
+    res = subprocess.run([rerun_cli() or "rerun", "rrd", "print", str(path)], capture_output=True, text=True,
+                         check=True)
+    out = set()
+    for line in res.stdout.splitlines():
+        if line.startswith("Chunk(") and " - /" in line:
+            out.add(line.split(" - ")[1].strip())
+    return out

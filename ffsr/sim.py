@@ -1,0 +1,176 @@
+"""The plant: a batch of free-floating space robots integrated with RK4 on the Lie group.
+
+State per robot: q = [p (3, world, m), quat (4, xyzw, base-to-world), theta (6, rad)] and
+v = [v_base (3, base frame, m/s), w_base (3, base frame, rad/s), dtheta (6, rad/s)], pinocchio's
+free-flyer convention. The torque u is held over each control period ``dt`` (zero-order hold),
+saturated to +-``torque_limit``, and integrated with ``substeps`` steps of a Runge-Kutta-Munthe-Kaas
+method of order 4 on SO(3) x R^3 x R^6 (no re-normalisation needed; the quaternion stays unit).
+The joint disturbance Delta_m(t) is evaluated at every RK stage time.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ffsr.config import RobotParams, SimSettings
+from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate, quat_rotate_array
+from ffsr.robot import N_JOINTS, build_model, momentum, zero_momentum_base_twist
+
+NQ, NV = 7 + N_JOINTS, 6 + N_JOINTS
+
+
+def joint_disturbance(t: float, amplitude: float) -> float:
+    """Delta_m(t) = amplitude (sin 20t + cos 10t - exp(-0.1 t)) [N m], the same on every joint."""
+    return amplitude * (np.sin(20.0 * t) + np.cos(10.0 * t) - np.exp(-0.1 * t))
+
+
+@dataclass
+class State:
+    """Batch of robot states at time t [s]: q (B, 13) and v (B, 12) in pinocchio's convention."""
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+
+    @property
+    def theta(self) -> np.ndarray:
+        return self.q[:, 7:]
+
+    @property
+    def dtheta(self) -> np.ndarray:
+        return self.v[:, 6:]
+
+    @property
+    def base_quat(self) -> np.ndarray:
+        return self.q[:, 3:7]
+
+    def base_twist_world(self) -> tuple[np.ndarray, np.ndarray]:
+        """Base CM linear [m/s] and angular [rad/s] velocity in the world frame, (B, 3) each."""
+        Q = self.base_quat
+        return quat_rotate_array(Q, self.v[:, :3]), quat_rotate_array(Q, self.v[:, 3:6])
+
+    def copy(self) -> "State":
+        return State(self.t, self.q.copy(), self.v.copy())
+
+
+class Simulator:
+    """Ground-truth plant for a batch of ``batch`` robots sharing one set of (perturbed) parameters.
+
+    ``plant_params`` is the nominal robot; the plant uses it scaled by ``settings.mass_scale`` and
+    ``settings.inertia_scale``. ``reset(theta, dtheta)`` starts every robot at zero total momentum
+    with the base at the world origin; ``step(u)`` advances one control period.
+    """
+
+    def __init__(self, plant_params: RobotParams, settings: SimSettings, batch: int = 1):
+        self.settings = settings
+        self.batch = batch
+        self.model = build_model(plant_params.scaled(settings.mass_scale, settings.inertia_scale))
+        self.data = self.model.createData()
+        self._pool = pin.ModelPool(self.model, batch)
+        self._tau = np.zeros((batch, NV))
+        self.state: State | None = None
+
+    # -- set-up -------------------------------------------------------------------------------
+    def reset(self, theta: np.ndarray, dtheta: np.ndarray | None = None, t0: float = 0.0) -> State:
+        """Start at joint angles theta (B, 6) [rad] and rates dtheta (B, 6) [rad/s], zero momentum."""
+        theta = np.broadcast_to(np.asarray(theta, float), (self.batch, N_JOINTS))
+        dtheta = np.zeros_like(theta) if dtheta is None else np.broadcast_to(
+            np.asarray(dtheta, float), (self.batch, N_JOINTS))
+        q = np.zeros((self.batch, NQ))
+        v = np.zeros((self.batch, NV))
+        q[:, 6] = 1.0
+        q[:, 7:] = theta
+        v[:, 6:] = dtheta
+        for b in range(self.batch):
+            v[b, :6] = zero_momentum_base_twist(self.model, self.data, q[b], v[b, 6:])
+        self.state = State(t0, q, v)
+        return self.state.copy()
+
+    # -- dynamics -----------------------------------------------------------------------------
+    def _accel(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, t: float) -> np.ndarray:
+        tau = self._tau
+        tau[:, 6:] = u
+        if self.settings.disturbance:
+            tau[:, 6:] += joint_disturbance(t, self.settings.disturbance_amplitude)
+        if self.batch == 1:
+            return pin.aba(self.model, self.data, q[0], v[0], tau[0])[None, :].copy()
+        return pin.abaInParallel(1, self._pool, q.T, v.T, tau.T).T
+
+    def _cols(self, a: np.ndarray) -> tuple:
+        """Components of a (B, n) block: Python floats for one robot, (B,) columns for a batch."""
+        return tuple(a[0].tolist()) if self.batch == 1 else tuple(a.T)
+
+    def _stage(self, p0, quat0, q0, v0, c, k):
+        """State at q0 (+) c k, with k = (dp world, dtheta_rot, djoint, dv) tangent rates."""
+        dp, drot, dj, dv = k
+        p = axpy(c, dp, p0)
+        quat = quat_mul(quat0, quat_exp(tuple(c * x for x in drot)))
+        joints = q0[:, 7:] + c * dj
+        if self.batch == 1:
+            q = np.array([[*p, *quat, *joints[0].tolist()]])
+        else:
+            q = np.column_stack((*p, *quat, joints))
+        return q, v0 + c * dv
+
+    def _deriv(self, q, v, rot, u, t):
+        """Tangent rates (dp world, dtheta_rot, djoint, dv) at a stage whose rotation increment is rot."""
+        a = self._accel(q, v, u, t)
+        twist = self._cols(v[:, :6])
+        dp = quat_rotate(self._cols(q[:, 3:7]), twist[:3])
+        drot = dexp_inv_body(rot, twist[3:])
+        return dp, drot, v[:, 6:], a
+
+    def rk4_step(self, q0: np.ndarray, v0: np.ndarray, u: np.ndarray, t: float, h: float):
+        """One RKMK4 step of length h [s] from (q0, v0) with constant torque u (B, 6) [N m]."""
+        base0 = self._cols(q0[:, :7])
+        p0, quat0 = base0[:3], base0[3:]
+        k1 = self._deriv(q0, v0, (0.0, 0.0, 0.0), u, t)
+        k2 = self._deriv(*self._stage(p0, quat0, q0, v0, 0.5 * h, k1), tuple(0.5 * h * x for x in k1[1]),
+                         u, t + 0.5 * h)
+        k3 = self._deriv(*self._stage(p0, quat0, q0, v0, 0.5 * h, k2), tuple(0.5 * h * x for x in k2[1]),
+                         u, t + 0.5 * h)
+        k4 = self._deriv(*self._stage(p0, quat0, q0, v0, h, k3), tuple(h * x for x in k3[1]), u, t + h)
+        dp = tuple((a + 2.0 * b + 2.0 * c + d) / 6.0 for a, b, c, d in zip(k1[0], k2[0], k3[0], k4[0]))
+        drot = tuple((a + 2.0 * b + 2.0 * c + d) / 6.0 for a, b, c, d in zip(k1[1], k2[1], k3[1], k4[1]))
+        dj = (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]) / 6.0
+        dv = (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]) / 6.0
+        return self._stage(p0, quat0, q0, v0, h, (dp, drot, dj, dv))
+
+    def step(self, u: np.ndarray) -> State:
+        """Hold torque u (B, 6) [N m] (saturated) for one control period; return the new state."""
+        if self.state is None:
+            raise RuntimeError("Simulator.step called before reset")
+        s = self.settings
+        u = np.clip(np.broadcast_to(np.asarray(u, float), (self.batch, N_JOINTS)),
+                    -s.torque_limit, s.torque_limit)
+        h = s.dt / s.substeps
+        q, v, t = self.state.q, self.state.v, self.state.t
+        for i in range(s.substeps):
+            q, v = self.rk4_step(q, v, u, t + i * h, h)
+        self.state = State(t + s.dt, q, v)
+        return self.state.copy()
+
+    def saturate(self, u: np.ndarray) -> np.ndarray:
+        lim = self.settings.torque_limit
+        return np.clip(u, -lim, lim)
+
+    def disturbance(self, t: float) -> np.ndarray:
+        """The joint disturbance (6,) [N m] applied at time t (zeros when off)."""
+        if not self.settings.disturbance:
+            return np.zeros(N_JOINTS)
+        return np.full(N_JOINTS, joint_disturbance(t, self.settings.disturbance_amplitude))
+
+    # -- diagnostics --------------------------------------------------------------------------
+    def momentum(self, state: State | None = None) -> np.ndarray:
+        """Total momentum (B, 6): linear [N s], angular about the CM [N m s], world frame."""
+        state = state or self.state
+        return np.stack([momentum(self.model, self.data, state.q[b], state.v[b])
+                         for b in range(state.q.shape[0])])
+
+    def kinetic_energy(self, state: State | None = None) -> np.ndarray:
+        """Kinetic energy (B,) [J]."""
+        state = state or self.state
+        return np.array([pin.computeKineticEnergy(self.model, self.data, state.q[b], state.v[b])
+                         for b in range(state.q.shape[0])])

@@ -1,0 +1,98 @@
+"""`python -m pipelines.benchmark what=sim`: measured side by side in one run, printed as a table.
+
+sim: simulator cost per robot and RK4 substep, and the real-time factor per core at the configured
+substep (sim.dt / sim.substeps), beside the bare pinocchio calls one substep needs (4 aba + 1
+integrate, called from Python) and the batched aba alone. One process, one thread.
+"""
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import hydra
+import numpy as np
+import pinocchio as pin
+from omegaconf import DictConfig
+
+from ffsr.config import ConfigError, RobotParams, SimSettings
+from ffsr.robot import build_model, neutral
+from ffsr.sim import Simulator
+from pipelines._app import plain, positional_to_override, stage_main
+
+THETA0 = np.array([np.pi, 0.67, 0.53, -2.23, 0.0, 0.0])
+
+
+def _best_of(fn: Callable[[], None], repeats: int = 3) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def bench_sim(robot: RobotParams, sim_s: SimSettings, seconds: float, batches: list[int]) -> list[dict]:
+    h = sim_s.dt / sim_s.substeps
+    steps = max(1, int(round(seconds / sim_s.dt)))
+    model = build_model(robot)
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    q, v, tau = neutral(model, THETA0), rng.normal(size=12) * 0.1, rng.normal(size=12)
+    n_sub = steps * sim_s.substeps
+
+    def bare():
+        for _ in range(n_sub):
+            for _ in range(4):
+                pin.aba(model, data, q, v, tau)
+            pin.integrate(model, q, v * h)
+
+    t_bare = _best_of(bare) / n_sub
+    rows = []
+    for B in batches:
+        sim = Simulator(robot, sim_s, batch=B)
+        sim.reset(np.tile(THETA0, (B, 1)), rng.uniform(-1, 1, (B, 6)))
+        u = rng.uniform(-1, 1, (B, 6))
+
+        def ours():
+            for _ in range(steps):
+                sim.step(u)
+
+        t_ours = _best_of(ours) / (n_sub * B)
+        pool = pin.ModelPool(model, B)
+        Q, V, T = np.tile(q[:, None], (1, B)), np.tile(v[:, None], (1, B)), np.tile(tau[:, None], (1, B))
+        t_aba = _best_of(lambda: [pin.abaInParallel(1, pool, Q, V, T) for _ in range(4 * 200)]) / (200 * B)
+        rows.append({"batch": B, "us_per_robot_substep": t_ours * 1e6, "realtime_factor": h / t_ours,
+                     "bare_python_us": t_bare * 1e6, "bare_rtf": h / t_bare,
+                     "batched_aba_us": t_aba * 1e6, "ours_over_bare": t_ours / t_bare})
+    return rows
+
+
+def run(cfg: DictConfig) -> list[dict]:
+    what = str(cfg.what)
+    if what != "sim":
+        raise ConfigError(f"what: unknown benchmark {what!r} (choose: sim)")
+    robot = RobotParams.from_dict(plain(cfg, "robot"))
+    sim_s = SimSettings.from_dict(plain(cfg, "sim"))
+    batches = [int(b) for b in cfg.batches]
+    if not batches or min(batches) < 1:
+        raise ConfigError(f"batches: need a list of batch sizes >= 1, got {batches}")
+    rows = bench_sim(robot, sim_s, float(cfg.seconds), batches)
+    h_ms = sim_s.dt / sim_s.substeps * 1e3
+    print(f"simulator, RK4 substep {h_ms:g} ms, one core (real-time factor = simulated / wall time)")
+    print(f"{'batch':>5} {'ours us/robot/substep':>22} {'ours RTF':>9} {'bare 4 aba+integrate us':>24} "
+          f"{'bare RTF':>9} {'4 batched aba us':>17} {'ours/bare':>9}")
+    for r in rows:
+        print(f"{r['batch']:>5} {r['us_per_robot_substep']:>22.2f} {r['realtime_factor']:>9.1f} "
+              f"{r['bare_python_us']:>24.2f} {r['bare_rtf']:>9.1f} {r['batched_aba_us']:>17.2f} "
+              f"{r['ours_over_bare']:>9.2f}")
+    return rows
+
+
+@hydra.main(version_base=None, config_path="../conf", config_name="benchmark")
+def main(cfg: DictConfig) -> None:
+    stage_main(run, cfg)
+
+
+if __name__ == "__main__":
+    positional_to_override("what")
+    main()

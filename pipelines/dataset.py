@@ -1,0 +1,52 @@
+"""Stage `dataset`: split the simulated trajectories by whole trajectory and fit normalisation.
+
+Reads out_dir/sim/trajectories.parquet; writes out_dir/dataset/{train,val,test}.parquet and
+out_dir/dataset/stats.json (split trajectory ids, row counts, train-split mean/std per column).
+"""
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig
+
+from ffsr import data as D
+from ffsr.config import DatasetSettings
+from ffsr.io import atomic_dir, require_file, write_json
+from pipelines._app import InputDataError, plain, stage_main
+
+log = logging.getLogger(__name__)
+
+
+def run(cfg: DictConfig) -> dict:
+    s = DatasetSettings.from_dict(plain(cfg, "dataset"))
+    out = Path(cfg.out_dir)
+    src = require_file(out / "sim" / "trajectories.parquet", "simulate")
+    try:
+        df = D.read_trajectories(src)
+        splits = D.split_by_trajectory(df["traj"].to_numpy(), s.val_fraction, s.test_fraction, int(cfg.seed))
+    except Exception as e:  # corrupt parquet, wrong schema, too few trajectories
+        raise InputDataError(f"{src}: {e}") from None
+    train = df[df.traj.isin(splits["train"])]
+    norm = D.Normalization.fit(train, D.NORMALIZED_COLUMNS)
+    stats = {"splits": {k: v.tolist() for k, v in splits.items()},
+             "rows": {}, "normalization": norm.to_dict(), "seed": int(cfg.seed),
+             "val_fraction": s.val_fraction, "test_fraction": s.test_fraction}
+    with atomic_dir(out / "dataset") as d:
+        for name in D.SPLITS:
+            part = df[df.traj.isin(splits[name])].reset_index(drop=True)
+            D.write_parquet(part, d / f"{name}.parquet")
+            stats["rows"][name] = len(part)
+        write_json(d / "stats.json", stats)
+    log.info("split %s trajectories into %s rows", {k: len(v) for k, v in splits.items()}, stats["rows"])
+    return stats
+
+
+@hydra.main(version_base=None, config_path="../conf", config_name="dataset")
+def main(cfg: DictConfig) -> None:
+    stage_main(run, cfg)
+
+
+if __name__ == "__main__":
+    main()

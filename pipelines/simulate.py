@@ -1,0 +1,81 @@
+"""Stage `simulate`: the random-motion trajectories of paper section 4 from the ground-truth plant.
+
+Writes out_dir/sim/{trajectories.parquet, summary.json}, out_dir/robot/ffsr6.urdf and
+out_dir/recordings/simulate/traj###.rrd.
+"""
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import hydra
+import numpy as np
+from omegaconf import DictConfig
+
+from ffsr import data as D
+from ffsr.config import ConfigError, ExcitationSettings, RecordSettings, RobotParams, SimSettings
+from ffsr.datagen import generate
+from ffsr.io import atomic_dirs, atomic_write_text, config_hash, write_json
+from ffsr.record import Recorder
+from ffsr.robot import urdf_text
+from pipelines._app import plain, stage_main
+
+log = logging.getLogger(__name__)
+
+
+def settings(cfg: DictConfig):
+    robot = RobotParams.from_dict(plain(cfg, "robot"))
+    sim = SimSettings.from_dict(plain(cfg, "sim"))
+    ex = ExcitationSettings.from_dict(plain(cfg, "sim"), dt=sim.dt)
+    rec = RecordSettings.from_dict(plain(cfg, "record"))
+    bad = [t for t in rec.trajectories if t >= ex.num_trajectories]
+    if rec.enabled and bad:
+        raise ConfigError(f"record.trajectories: {bad} not below sim.num_trajectories={ex.num_trajectories}")
+    return robot, sim, ex, rec
+
+
+def record_trajectory(path: Path, urdf: Path, df, every: int) -> None:
+    """One trajectory: robot in 3-D every `every` steps, EE path, joint/torque/momentum-free series."""
+    t = df["t"].to_numpy()
+    q = df[D.BASE_POS + D.BASE_QUAT + D.THETA].to_numpy()
+    with Recorder(path, "ffsr_simulate") as r:
+        r.log_robot(urdf, t[::every], q[::every])
+        r.log_path("ee_path", t[::every], df[D.EE].to_numpy()[::every], (230, 120, 20))
+        r.log_series("theta", t, df[D.THETA].to_numpy(), D.THETA)
+        r.log_series("dtheta", t, df[D.DTHETA].to_numpy(), D.DTHETA)
+        r.log_series("torque", t, df[D.TORQUE].to_numpy(), D.TORQUE)
+        r.log_series("base_omega", t, df[D.BASE_OMEGA].to_numpy(), D.BASE_OMEGA)
+        r.log_series("base_position", t, df[D.BASE_POS].to_numpy(), D.BASE_POS)
+
+
+def run(cfg: DictConfig) -> dict:
+    robot, sim, ex, rec = settings(cfg)
+    seed = int(cfg.seed)
+    out = Path(cfg.out_dir)
+    log.info("simulating %d trajectories x %d steps (dt=%g s, %d RK4 substeps)", ex.num_trajectories,
+             ex.steps, sim.dt, sim.substeps)
+    result = generate(robot, sim, ex, seed)
+    summary = dict(result.summary, seed=seed,
+                   config_hash=config_hash({"robot": plain(cfg, "robot"), "sim": plain(cfg, "sim"), "seed": seed}))
+    with atomic_dirs(out / "sim", out / "robot", out / "recordings" / "simulate") as (sim_dir, robot_dir, rec_dir):
+        D.write_parquet(result.frame, sim_dir / "trajectories.parquet")
+        urdf = robot_dir / f"{robot.name}.urdf"
+        atomic_write_text(urdf, urdf_text(robot))
+        if rec.enabled:
+            for traj in rec.trajectories:
+                record_trajectory(rec_dir / f"traj{traj:03d}.rrd", urdf, result.frame[result.frame.traj == traj],
+                                  rec.every)
+        write_json(sim_dir / "summary.json", summary)
+    log.info("momentum drift: linear %.2e N s, angular %.2e N m s; Jacobian floor %.2e m; %.1f s",
+             summary["max_linear_momentum_Ns"], summary["max_angular_momentum_Nms"],
+             summary["jacobian_floor_rmse_m"], summary["wall_time_s"])
+    return summary
+
+
+@hydra.main(version_base=None, config_path="../conf", config_name="simulate")
+def main(cfg: DictConfig) -> None:
+    stage_main(run, cfg)
+
+
+if __name__ == "__main__":
+    main()

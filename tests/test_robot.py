@@ -1,0 +1,145 @@
+"""Robot model: Table 2 reading, URDF round trip, kinematics against independent computations."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ffsr.config import ConfigError, RobotParams
+from ffsr.robot import (EE_FRAME, build_model, ee_position, free_floating_inertia, generalized_jacobian,
+                        load_params, mass_matrix, momentum, neutral, urdf_text, zero_momentum_base_twist)
+
+THETA0 = np.array([np.pi, 0.67, 0.53, -2.23, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_params()
+
+
+@pytest.fixture(scope="module")
+def model(params):
+    return build_model(params)
+
+
+def random_q(model, rng):
+    q = neutral(model, rng.uniform(-np.pi, np.pi, 6))
+    q[:3] = rng.normal(size=3)
+    quat = rng.normal(size=4)
+    q[3:7] = quat / np.linalg.norm(quat)
+    return q
+
+
+def test_masses_and_structure(model):
+    total = sum(model.inertias[i].mass for i in range(model.njoints))
+    assert total == pytest.approx(58.9939, abs=1e-9)
+    assert (model.nq, model.nv) == (13, 12)
+    assert [model.names[i] for i in range(1, model.njoints)] == ["base"] + [f"joint{i}" for i in range(1, 7)]
+    assert model.existFrame(EE_FRAME)
+    assert np.allclose(model.gravity.vector, 0.0)
+
+
+def test_link_com_matches_dh_reading(params, model):
+    """CM of link i = o_i + R_i b_i with DH frame i placed by the chain (docs/robot.md)."""
+    data = model.createData()
+    rng = np.random.default_rng(3)
+    q = random_q(model, rng)
+    oMdh = dh_chain(params, q)
+    pin.forwardKinematics(model, data, q)
+    for i in range(6):
+        com_world = data.oMi[i + 2].act(model.inertias[i + 2].lever)
+        expect = oMdh[i + 1][:3, :3] @ params.link_com[i] + oMdh[i + 1][:3, 3]
+        assert np.allclose(com_world, expect, atol=1e-12)
+
+
+def dh_chain(p: RobotParams, q: np.ndarray) -> list[np.ndarray]:
+    """Independent standard-DH chain as 4x4 matrices: [frame 0, frame 1, ..., frame 6] in the world."""
+    def T(theta, d, a, alpha):
+        ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+        return np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st],
+                         [0, sa, ca, d], [0, 0, 0, 1.0]])
+    x, y, z, w = q[3:7]
+    R = pin.Quaternion(w, x, y, z).toRotationMatrix()
+    oMb = np.eye(4)
+    oMb[:3, :3], oMb[:3, 3] = R, q[:3]
+    bM0 = np.eye(4)
+    bM0[:3, 3] = p.mount
+    frames = [oMb @ bM0]
+    for i in range(6):
+        frames.append(frames[-1] @ T(q[7 + i] + p.dh_theta_offset[i], p.dh_d[i], p.dh_a[i], p.dh_alpha[i]))
+    return frames
+
+
+def test_ee_matches_independent_dh_chain(params, model):
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        q = random_q(model, rng)
+        assert np.allclose(ee_position(model, data, q), dh_chain(params, q)[-1][:3, 3], atol=1e-12)
+
+
+def test_urdf_round_trip(tmp_path, params, model):
+    path = tmp_path / "ffsr6.urdf"
+    path.write_text(urdf_text(params))
+    m2 = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    m2.gravity = pin.Motion.Zero()  # URDF has no gravity field; pinocchio defaults to -9.81 z
+    d1, d2 = model.createData(), m2.createData()
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q = random_q(model, rng)
+        v, tau = rng.normal(size=12), rng.normal(size=12)
+        assert np.allclose(mass_matrix(model, d1, q), mass_matrix(m2, d2, q), atol=1e-12)
+        assert np.allclose(pin.aba(model, d1, q, v, tau), pin.aba(m2, d2, q, v, tau), atol=1e-9)
+        pin.framesForwardKinematics(m2, d2, q)
+        assert np.allclose(ee_position(model, d1, q), d2.oMf[m2.getFrameId(EE_FRAME)].translation, atol=1e-12)
+
+
+def test_zero_momentum_twist_gives_zero_momentum(model):
+    data = model.createData()
+    rng = np.random.default_rng(2)
+    q = random_q(model, rng)
+    v = np.zeros(12)
+    v[6:] = rng.normal(size=6)
+    v[:6] = zero_momentum_base_twist(model, data, q, v[6:])
+    assert np.abs(momentum(model, data, q, v)).max() < 1e-12
+    assert np.abs(v[:6]).max() > 1e-3  # the base does move
+
+
+def test_generalized_jacobian_is_ee_velocity_under_zero_momentum(model):
+    data = model.createData()
+    rng = np.random.default_rng(4)
+    q = random_q(model, rng)
+    dtheta = rng.normal(size=6)
+    v = np.concatenate([zero_momentum_base_twist(model, data, q, dtheta), dtheta])
+    pin.forwardKinematics(model, data, q, v)
+    vel = pin.getFrameVelocity(model, data, model.getFrameId(EE_FRAME), pin.LOCAL_WORLD_ALIGNED).linear
+    assert np.allclose(generalized_jacobian(model, data, q) @ dtheta, vel, atol=1e-12)
+
+
+def test_free_floating_inertia_is_spd_and_spans_joints(model):
+    data = model.createData()
+    H = free_floating_inertia(model, data, neutral(model, THETA0))
+    assert np.allclose(H, H.T)
+    assert np.linalg.eigvalsh(H).min() > 0
+    d = np.diag(H)
+    assert d.max() / d.min() > 30  # why one gain for all joints fails (docs/simulator.md)
+
+
+@pytest.mark.parametrize("path, value, key", [
+    (("base", "mass"), -1.0, r"robot\.base\.mass"),
+    (("base", "mass"), float("nan"), r"robot\.base\.mass"),
+    (("links", "mass"), [1, 1, 1, 1, 1, -2], r"robot\.links\.mass"),
+    (("links", "mass"), [1, 1, 1, 1, float("inf"), 1], r"robot\.links\.mass"),
+    (("base", "inertia"), [1, 1, 5, 0, 0, 0], r"robot\.base\.inertia"),
+    (("dh", "d"), [0, 0, 0], r"robot\.dh\.d"),
+])
+def test_bad_robot_params_named(path, value, key):
+    import copy
+
+    import yaml
+    from pathlib import Path
+
+    raw = yaml.safe_load((Path(__file__).parent.parent / "conf" / "robot" / "ffsr6.yaml").read_text())
+    bad = copy.deepcopy(raw)
+    bad[path[0]][path[1]] = value
+    with pytest.raises(ConfigError, match=key):
+        RobotParams.from_dict(bad)
+    RobotParams.from_dict(raw)

@@ -1,0 +1,88 @@
+"""simulate -> dataset end to end on tiny configs, reproducibility, recordings, and bad input."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ffsr import data as D
+from ffsr.record import entity_paths, verify
+from pipelines import dataset, simulate
+from tests.stage_utils import TINY_SIM, compose_stage, run_cli
+
+
+@pytest.fixture(scope="module")
+def sim_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("out")
+    simulate.run(compose_stage("simulate", out, TINY_SIM))
+    return out
+
+
+def test_simulate_writes_schema_and_summary(sim_out):
+    df = pd.read_parquet(sim_out / "sim" / "trajectories.parquet")
+    assert list(df.columns) == D.TRAJECTORY_COLUMNS
+    assert len(df) == 4 * 120 and sorted(df.traj.unique()) == [0, 1, 2, 3]
+    assert np.allclose(np.linalg.norm(df[D.BASE_QUAT].to_numpy(), axis=1), 1.0)
+    s = json.loads((sim_out / "sim" / "summary.json").read_text())
+    assert s["max_linear_momentum_Ns"] < 1e-9 and s["max_angular_momentum_Nms"] < 1e-9
+    assert 0 < s["jacobian_floor_rmse_m"] < 1e-4 and s["wall_time_s"] > 0 and len(s["config_hash"]) == 16
+    assert (sim_out / "robot" / "ffsr6.urdf").is_file()
+    assert not [p for p in sim_out.rglob(".*tmp-*")]
+
+
+def test_same_seed_same_bytes_other_seed_differs(sim_out, tmp_path):
+    simulate.run(compose_stage("simulate", tmp_path / "a", TINY_SIM))
+    simulate.run(compose_stage("simulate", tmp_path / "b", [*TINY_SIM, "seed=1"]))
+    ref = (sim_out / "sim" / "trajectories.parquet").read_bytes()
+    assert (tmp_path / "a" / "sim" / "trajectories.parquet").read_bytes() == ref
+    assert (tmp_path / "b" / "sim" / "trajectories.parquet").read_bytes() != ref
+
+
+def test_recording_verifies_and_has_entities(sim_out):
+    path = sim_out / "recordings" / "simulate" / "traj000.rrd"
+    verify(path)
+    paths = entity_paths(path)
+    for e in ("/transforms", "/world/ee_path", "/signals/theta", "/signals/torque", "/signals/base_omega"):
+        assert e in paths
+    assert any(p.startswith("/ffsr6/visual_geometries/link6") for p in paths)
+
+
+def test_dataset_splits_by_trajectory(sim_out):
+    stats = dataset.run(compose_stage("dataset", sim_out))
+    parts = {n: pd.read_parquet(sim_out / "dataset" / f"{n}.parquet") for n in D.SPLITS}
+    ids = {n: set(p.traj.unique()) for n, p in parts.items()}
+    assert ids["train"].isdisjoint(ids["val"]) and ids["train"].isdisjoint(ids["test"])
+    assert ids["val"].isdisjoint(ids["test"]) and set().union(*ids.values()) == {0, 1, 2, 3}
+    assert sum(len(p) for p in parts.values()) == 4 * 120
+    mean = stats["normalization"]["mean"]["theta2"]
+    assert mean == pytest.approx(parts["train"].theta2.mean())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("args, key", [
+    (["sim.dt=0"], "sim.dt"), (["sim.substeps=0"], "sim.substeps"),
+    (["sim.num_trajectories=0"], "sim.num_trajectories"),
+    (["robot.base.mass=-40"], "robot.base.mass"), (["robot.links.mass=[1,1,1,1,1,.nan]"], "robot.links.mass"),
+])
+def test_cli_bad_input_one_line_no_output(tmp_path, args, key):
+    res = run_cli("pipelines.simulate", f"out_dir={tmp_path / 'o'}", *args)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {key}") and "Traceback" not in res.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_cli_missing_upstream(tmp_path):
+    res = run_cli("pipelines.dataset", f"out_dir={tmp_path}")
+    assert res.returncode == 2 and "run the `simulate` stage first" in res.stderr
+    assert "Traceback" not in res.stderr and not (tmp_path / "dataset").exists()
+
+
+@pytest.mark.slow
+def test_cli_corrupt_upstream(tmp_path):
+    (tmp_path / "sim").mkdir()
+    (tmp_path / "sim" / "trajectories.parquet").write_text("not parquet")
+    res = run_cli("pipelines.dataset", f"out_dir={tmp_path}")
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "dataset").exists()
