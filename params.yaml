@@ -5,3 +5,6 @@ seed: 0
 sim:
   num_trajectories: 20
   steps: 5000
+ablation:                # Tables 3-4: one DVC matrix stage per value
+  den_layers: [1, 2, 3, 4]
+  dkn_dims: [20, 30, 40, 50]

@@ -2,8 +2,10 @@ defaults:
   - stage
   - robot: ffsr6
   - sim: default
+  - den: default
+  - dkn: default
   - override hydra/job_logging: stdout
   - _self_
-what: sim                # which benchmark: sim
+what: sim                # which benchmark: sim | learn
 seconds: 3.0             # simulated time per measurement [s]
 batches: [1, 10, 20, 40] # batch sizes to time [-]

@@ -268,3 +268,77 @@ class RecordSettings:
             raise ConfigError(f"{prefix}trajectories: must be >= 0, got {list(trajs)}")
         return cls(enabled=_bool(d, "enabled", prefix), trajectories=trajs,
                    every=_int(d, "every", prefix, lo=1))
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """Optimisation budget shared by DEN and DKN training.
+
+    max_epochs, patience (early stopping on val/loss), batch_size : [-].  lr : Adam learning rate [-].
+    weight_decay : decoupled weight decay (AdamW) [-]; 0 = plain Adam, as the paper.
+    min_delta : smallest relative val improvement that resets patience [-].
+    threads : torch threads; 0 = the cores divided among the jobs running at once.
+    """
+
+    max_epochs: int
+    patience: int
+    batch_size: int
+    lr: float
+    min_delta: float
+    threads: int
+    weight_decay: float = 0.0
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], prefix: str) -> "TrainSettings":
+        return cls(max_epochs=_int(d, "max_epochs", prefix, lo=1), patience=_int(d, "patience", prefix, lo=1),
+                   batch_size=_int(d, "batch_size", prefix, lo=1),
+                   lr=_float(d, "lr", prefix, lo=0.0, lo_open=True),
+                   min_delta=_float(d, "min_delta", prefix, lo=0.0),
+                   threads=_int(d, "threads", prefix, lo=0),
+                   weight_decay=_float(d, "weight_decay", prefix, lo=0.0))
+
+
+@dataclass(frozen=True)
+class DENSettings:
+    """Deep estimation network (eq. 15): [Q (4), theta (6)] -> Psi (3 x 6) [m/rad].
+
+    hidden_layers : l, ELU layers of ``width`` neurons.  train : optimisation budget.
+    """
+
+    hidden_layers: int
+    width: int
+    train: TrainSettings
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], prefix: str = "den.") -> "DENSettings":
+        return cls(hidden_layers=_int(d, "hidden_layers", prefix, lo=1), width=_int(d, "width", prefix, lo=1),
+                   train=TrainSettings.from_dict(d, prefix))
+
+
+@dataclass(frozen=True)
+class DKNSettings:
+    """Deep Koopman network (eqs. 17-19): z = [x; Phi(x)] of dimension d, z+ = A z + B u, x = C z.
+
+    d : lifted dimension (> 12, the state size).  blocks, width : residual blocks of the encoder.
+    horizon : S, prediction steps in the loss.  alpha1, alpha2 : weights of the lifted-space and
+    state-space terms of eq. 19.  eval_steps : prediction length of the test metric (Table 4: 10).
+    """
+
+    d: int
+    blocks: int
+    width: int
+    horizon: int
+    alpha1: float
+    alpha2: float
+    eval_steps: int
+    train: TrainSettings
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], prefix: str = "dkn.") -> "DKNSettings":
+        s = cls(d=_int(d, "d", prefix, lo=1), blocks=_int(d, "blocks", prefix, lo=1),
+                width=_int(d, "width", prefix, lo=1), horizon=_int(d, "horizon", prefix, lo=1),
+                alpha1=_float(d, "alpha1", prefix, lo=0.0), alpha2=_float(d, "alpha2", prefix, lo=0.0),
+                eval_steps=_int(d, "eval_steps", prefix, lo=1), train=TrainSettings.from_dict(d, prefix))
+        if s.d <= 12:
+            raise ConfigError(f"{prefix}d: the lifted dimension must exceed the state size 12, got {s.d}")
+        return s

@@ -69,15 +69,19 @@ class Recorder:
 
     # -- signals --------------------------------------------------------------------------------
     def log_series(self, name: str, t: np.ndarray, values: np.ndarray,
-                   labels: Sequence[str] | None = None) -> None:
-        """Time series under /signals/<name>: values (T,) or (T, k), one line per column."""
+                   labels: Sequence[str] | None = None, timeline: str = "t") -> None:
+        """Series under /signals/<name>: values (T,) or (T, k), one line per column.
+
+        t is seconds on the ``t`` timeline, or integer steps on any other (sequence) timeline.
+        """
         values = np.asarray(values, float)
         if values.ndim == 1:
             values = values[:, None]
         labels = list(labels) if labels is not None else [f"{name}[{i}]" for i in range(values.shape[1])]
         self.rec.log(f"signals/{name}", rr.SeriesLines(names=labels), static=True)
-        self.rec.send_columns(f"signals/{name}", indexes=[rr.TimeColumn("t", duration=np.asarray(t, float))],
-                              columns=rr.Scalars.columns(scalars=values))
+        index = (rr.TimeColumn("t", duration=np.asarray(t, float)) if timeline == "t"
+                 else rr.TimeColumn(timeline, sequence=np.asarray(t, np.int64)))
+        self.rec.send_columns(f"signals/{name}", indexes=[index], columns=rr.Scalars.columns(scalars=values))
 
 
 def rerun_cli() -> str | None:

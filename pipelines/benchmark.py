@@ -1,8 +1,12 @@
-"""`python -m pipelines.benchmark what=sim`: measured side by side in one run, printed as a table.
+"""`python -m pipelines.benchmark sim|learn`: measured side by side in one run, printed as a table.
 
 sim: simulator cost per robot and RK4 substep, and the real-time factor per core at the configured
 substep (sim.dt / sim.substeps), beside the bare pinocchio calls one substep needs (4 aba + 1
 integrate, called from Python) and the batched aba alone. One process, one thread.
+
+learn: batch-1 latency of Psi (DEN) and z = [x; Phi(x)] (DKN) from the plain-numpy exports the
+controllers use, beside the LightningModule's own forward (torch eager, no_grad) and TorchScript.
+Freshly initialised networks of the configured sizes: latency does not depend on the weights.
 """
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 from omegaconf import DictConfig
 
-from ffsr.config import ConfigError, RobotParams, SimSettings
+from ffsr.config import ConfigError, DENSettings, DKNSettings, RobotParams, SimSettings
 from ffsr.robot import build_model, neutral
 from ffsr.sim import Simulator
 from pipelines._app import plain, positional_to_override, stage_main
@@ -67,10 +71,54 @@ def bench_sim(robot: RobotParams, sim_s: SimSettings, seconds: float, batches: l
     return rows
 
 
+def _per_call_us(fn: Callable[[], object], n: int = 2000) -> float:
+    fn()
+    return _best_of(lambda: [fn() for _ in range(n)]) / n * 1e6
+
+
+def bench_learn(den_s: DENSettings, dkn_s: DKNSettings) -> list[dict]:
+    import torch
+
+    from ffsr.learn.den import DEN
+    from ffsr.learn.dkn import DKN
+    from ffsr.learn.export import ExportedDEN, ExportedDKN
+
+    torch.set_num_threads(1)
+    den = DEN(den_s.hidden_layers, den_s.width).eval()
+    dkn = DKN(dkn_s.d, dkn_s.blocks, dkn_s.width).eval()
+    e_den, e_dkn = ExportedDEN.from_module(den), ExportedDKN.from_module(dkn)
+    quat, theta = np.array([0.0, 0.0, 0.0, 1.0]), THETA0.copy()
+    x = np.concatenate([THETA0, np.full(6, 0.1)])
+    inp_t = torch.as_tensor(np.concatenate([quat, theta]), dtype=torch.float32)[None]
+    x_t = torch.as_tensor(x, dtype=torch.float32)[None]
+    assert np.allclose(e_den.psi(quat, theta), den(inp_t)[0].detach().numpy(), atol=1e-5)
+    assert np.allclose(e_dkn.lift(x)[12:], dkn.lift(x_t)[0, 12:].detach().numpy(), atol=1e-5)
+    ts_den, ts_enc = torch.jit.script(den.net), torch.jit.script(dkn.encoder)
+    rows = []
+    with torch.no_grad():
+        for name, ours, eager, script in (
+                (f"DEN Psi (l={den_s.hidden_layers}, width {den_s.width})", lambda: e_den.psi(quat, theta),
+                 lambda: den(inp_t), lambda: ts_den(inp_t)),
+                (f"DKN lift (d={dkn_s.d}, {dkn_s.blocks} blocks of {dkn_s.width})", lambda: e_dkn.lift(x),
+                 lambda: dkn.lift(x_t), lambda: ts_enc(x_t))):
+            t_ours, t_eager, t_script = _per_call_us(ours), _per_call_us(eager), _per_call_us(script)
+            rows.append({"what": name, "export_us": t_ours, "lightning_forward_us": t_eager,
+                         "torchscript_us": t_script, "speedup": t_eager / t_ours})
+    return rows
+
+
 def run(cfg: DictConfig) -> list[dict]:
     what = str(cfg.what)
+    if what == "learn":
+        rows = bench_learn(DENSettings.from_dict(plain(cfg, "den")), DKNSettings.from_dict(plain(cfg, "dkn")))
+        print("batch-1 inference, one thread [us per call]")
+        print(f"{'network':<42} {'numpy export':>12} {'Lightning forward':>18} {'TorchScript':>12} {'speed-up':>9}")
+        for r in rows:
+            print(f"{r['what']:<42} {r['export_us']:>12.1f} {r['lightning_forward_us']:>18.1f} "
+                  f"{r['torchscript_us']:>12.1f} {r['speedup']:>8.2f}x")
+        return rows
     if what != "sim":
-        raise ConfigError(f"what: unknown benchmark {what!r} (choose: sim)")
+        raise ConfigError(f"what: unknown benchmark {what!r} (choose: sim, learn)")
     robot = RobotParams.from_dict(plain(cfg, "robot"))
     sim_s = SimSettings.from_dict(plain(cfg, "sim"))
     batches = [int(b) for b in cfg.batches]

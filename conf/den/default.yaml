@@ -1,0 +1,10 @@
+# DEN (eq. 15): [Q, theta] -> Psi (3 x 6). Paper: l = 3 ELU layers of 256, Adam lr 1e-3.
+hidden_layers: 3         # l [-]
+width: 256               # neurons per hidden layer [-]
+lr: 1.0e-3               # Adam learning rate [-]
+weight_decay: 0.0        # AdamW decoupled weight decay; 0 = plain Adam (paper) [-]
+batch_size: 1024         # samples per step [-]
+max_epochs: 250          # [-]
+patience: 20             # epochs without val/loss improvement before stopping [-]
+min_delta: 1.0e-3        # relative improvement that counts [-]
+threads: 0               # torch threads; 0 = cores / jobs running at once [-]

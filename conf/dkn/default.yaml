@@ -1,0 +1,16 @@
+# DKN (eqs. 17-19): ResNet encoder, z = [x; Phi(x)] in R^d, z+ = A z + B u. Paper: 3 blocks of 256, ReLU,
+# d = 30, S = 9, alpha1 = alpha2 = 1, Adam lr 1e-3.
+d: 30                    # lifted dimension (> 12) [-]
+blocks: 3                # residual blocks [-]
+width: 256               # neurons per layer [-]
+horizon: 9               # S, prediction steps in the loss [-]
+alpha1: 1.0              # weight of the lifted-space term [-]
+alpha2: 1.0              # weight of the state term [-]
+eval_steps: 10           # steps of the test metric (Table 4: ten-step prediction) [-]
+lr: 1.0e-3               # Adam learning rate [-]
+weight_decay: 0.0        # AdamW decoupled weight decay; 0 = plain Adam (paper) [-]
+batch_size: 256          # windows per step [-]
+max_epochs: 40           # [-]
+patience: 8              # [-]
+min_delta: 1.0e-3        # relative improvement that counts [-]
+threads: 0               # torch threads; 0 = cores / jobs running at once [-]

@@ -1,0 +1,6 @@
+defaults:
+  - stage
+  - tables: default
+  - dkn: default
+  - override hydra/job_logging: stdout
+  - _self_

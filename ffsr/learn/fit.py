@@ -1,0 +1,80 @@
+"""One training routine for both networks: Lightning Trainer, early stopping, best checkpoint, CSV logs."""
+from __future__ import annotations
+
+import logging
+import math
+import os
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import lightning as L
+import torch
+from lightning.pytorch.callbacks import Callback, EarlyStopping, ModelCheckpoint
+from lightning.pytorch.loggers import CSVLogger
+
+from ffsr.config import TrainSettings
+
+log = logging.getLogger(__name__)
+
+
+class EpochHistory(Callback):
+    """Keeps train/val metrics per epoch and reports progress on the log."""
+
+    def __init__(self, name: str, max_epochs: int):
+        self.name, self.max_epochs = name, max_epochs
+        self.rows: list[dict] = []
+
+    def on_train_epoch_end(self, trainer, module):  # runs after the epoch's validation
+        row = {"epoch": trainer.current_epoch}
+        row.update({k: float(v) for k, v in trainer.callback_metrics.items()})
+        self.rows.append(row)
+        if trainer.current_epoch % 5 == 0 or trainer.current_epoch + 1 == self.max_epochs:
+            log.info("%s epoch %d/%d  train/loss %.4g  val/loss %.4g", self.name, trainer.current_epoch + 1,
+                     self.max_epochs, row.get("train/loss", math.nan), row.get("val/loss", math.nan))
+
+
+@dataclass
+class FitResult:
+    module: L.LightningModule          # the best (lowest val/loss) weights
+    checkpoint: Path
+    epochs: int
+    wall_time_s: float
+    history: list[dict] = field(default_factory=list)
+
+
+def fit(module: L.LightningModule, datamodule: L.LightningDataModule, out: Path, s: TrainSettings,
+        seed: int, name: str, concurrent_jobs: int = 1) -> FitResult:
+    """Train with early stopping on val (relative ``min_delta`` via the log of the loss); reload the best."""
+    torch.set_num_threads(s.threads or max(1, (os.cpu_count() or 1) // concurrent_jobs))
+    for msg in (".*IterableDataset.*has `__len__`", ".*smaller than the logging interval",
+                ".*isinstance\\(treespec, LeafSpec\\)", ".*Checkpoint directory .* exists and is not empty"):
+        warnings.filterwarnings("ignore", message=msg)  # expected with our in-memory batches / staging dir
+    history = EpochHistory(name, s.max_epochs)
+    ckpt = ModelCheckpoint(dirpath=out, filename="model", monitor="val/loss", mode="min", save_top_k=1,
+                           enable_version_counter=False)
+    trainer = L.Trainer(
+        max_epochs=s.max_epochs, accelerator="cpu", devices=1, deterministic=True,
+        logger=CSVLogger(out, name="logs", version=""),
+        callbacks=[EarlyStopping("val/log_loss", patience=s.patience, min_delta=s.min_delta, mode="min"),
+                   ckpt, history],
+        enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0,
+        log_every_n_steps=10**9)
+    t0 = time.perf_counter()
+    trainer.fit(module, datamodule=datamodule)
+    wall = time.perf_counter() - t0
+    best = type(module).load_from_checkpoint(ckpt.best_model_path, map_location="cpu")
+    best.eval()
+    return FitResult(best, Path(ckpt.best_model_path), trainer.current_epoch, wall, history.rows)
+
+
+def adam(params, lr: float, weight_decay: float) -> torch.optim.Optimizer:
+    """Adam (the paper's), or AdamW when a decoupled weight decay is asked for."""
+    if weight_decay > 0:
+        return torch.optim.AdamW(params, lr=lr, weight_decay=weight_decay)
+    return torch.optim.Adam(params, lr=lr)
+
+
+def seed_everything(seed: int) -> None:
+    L.seed_everything(seed, workers=True, verbose=False)

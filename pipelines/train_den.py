@@ -1,0 +1,103 @@
+"""Stage `train_den`: the DEN of eqs. 15-16 (Table 3 ablation over den.hidden_layers).
+
+Reads out_dir/dataset/; writes out_dir/models/den_l{l}/ (model.ckpt, den.npz, metrics.json, logs/,
+prediction.png) and out_dir/recordings/train/den_l{l}/train.rrd. ``mode=evaluate`` recomputes the
+test metrics from an existing checkpoint and prints them, writing nothing.
+"""
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import hydra
+import numpy as np
+import torch
+from omegaconf import DictConfig
+
+from ffsr import data as D
+from ffsr.config import DENSettings
+from ffsr.io import atomic_dirs, write_json
+from ffsr.learn.data import DENData, control_period
+from ffsr.learn.den import DEN
+from ffsr.learn.evaluate import analytic_jacobians, den_metrics, rmse
+from ffsr.learn.export import ExportedDEN
+from ffsr.learn.fit import fit, seed_everything
+from ffsr.plots import den_prediction
+from ffsr.record import Recorder
+from ffsr.robot import build_model
+from pipelines._app import plain, stage_main
+from pipelines._train import concurrent_jobs, load_checkpoint, load_dataset, mode, record_history
+
+log = logging.getLogger(__name__)
+
+
+def model_dir(out: Path, s: DENSettings) -> Path:
+    return out / "models" / f"den_l{s.hidden_layers}"
+
+
+def evaluate(den: DEN, data: DENData, robot_model) -> dict:
+    m = den_metrics(den, data.arrays["test"], robot_model)
+    with torch.no_grad():
+        for split in ("train", "val"):
+            inp, dth, dp = data.arrays[split].all()
+            m[f"{split}_rmse_one_step"] = rmse((den.predict_dp(inp, dth) - dp).double().numpy())
+    return m
+
+
+def plot_prediction(path: Path, den: DEN, data: DENData, robot_model, title: str, n: int = 1000) -> None:
+    """Fig. 7 analogue on the first n steps of the first test trajectory."""
+    a = data.arrays["test"]
+    idx = np.flatnonzero(a.traj == a.traj[0])[:n]
+    inp, dth, dp = (x[idx] for x in a.all())
+    with torch.no_grad():
+        pred = den.predict_dp(inp, dth).double().numpy()
+    floor = np.einsum("bij,bj->bi", analytic_jacobians(robot_model, a.q[idx]), dth.double().numpy()) * den.hparams.dt
+    p = a.p[idx]
+    den_prediction(path, a.t[idx], p + dp.double().numpy(), p + pred, p + floor, title)
+
+
+def run(cfg: DictConfig) -> dict:
+    s = DENSettings.from_dict(plain(cfg, "den"))
+    m = mode(cfg)
+    out, seed = Path(cfg.out_dir), int(cfg.seed)
+    splits, norm = load_dataset(out)
+    mean, std = norm.arrays(D.BASE_QUAT + D.THETA)
+    data = DENData(splits, s.train.batch_size, seed)
+    robot_model = build_model()
+    target = model_dir(out, s)
+    if m == "evaluate":
+        den = load_checkpoint(DEN, target / "model.ckpt")
+        metrics = evaluate(den, data, robot_model)
+        print(json.dumps(metrics, indent=2, sort_keys=True))
+        return metrics
+
+    seed_everything(seed)
+    den = DEN(s.hidden_layers, s.width, s.train.lr, control_period(splits["train"]), mean.tolist(), std.tolist(),
+              s.train.weight_decay)
+    name = f"den_l{s.hidden_layers}"
+    with atomic_dirs(target, out / "recordings" / "train" / name) as (stage, rec_dir):
+        res = fit(den, data, stage, s.train, seed, name, concurrent_jobs())
+        metrics = evaluate(res.module, data, robot_model)
+        metrics.update(epochs=res.epochs, wall_time_s=res.wall_time_s, hidden_layers=s.hidden_layers,
+                       width=s.width, parameters=sum(p.numel() for p in res.module.parameters()),
+                       train_samples=len(data.arrays["train"]), seed=seed)
+        ExportedDEN.from_module(res.module).save(stage / "den.npz")
+        plot_prediction(stage / "prediction.png", res.module, data, robot_model,
+                        f"DEN l={s.hidden_layers}: one-step EE prediction, test trajectory")
+        with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}") as rec:
+            record_history(rec, res.history)
+        write_json(stage / "metrics.json", metrics)
+    log.info("%s: test RMSE %.3g m (analytic floor %.3g m), |Psi - J_g|/|J_g| %.3g, %d epochs, %.0f s", name,
+             metrics["test_rmse_one_step"], metrics["analytic_rmse_one_step"],
+             metrics["psi_rel_frobenius_error"], metrics["epochs"], metrics["wall_time_s"])
+    return metrics
+
+
+@hydra.main(version_base=None, config_path="../conf", config_name="train_den")
+def main(cfg: DictConfig) -> None:
+    stage_main(run, cfg)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,185 @@
+"""DEN and DKN stages on a tiny dataset: loss drops, metrics recompute from the checkpoint, exports match."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from ffsr.learn.data import DKNWindows, ShuffledBatches, window_starts
+from ffsr.learn.den import DEN
+from ffsr.learn.dkn import DKN
+from ffsr.learn.export import ExportedDEN, ExportedDKN
+from ffsr.record import entity_paths, verify
+from pipelines import dataset, simulate, tables, train_den, train_dkn
+from tests.stage_utils import TINY_SIM, compose_stage, run_cli
+
+TINY_DEN = ["den.width=32", "den.max_epochs=6", "den.batch_size=64", "den.patience=50"]
+TINY_DKN = ["dkn.width=32", "dkn.max_epochs=4", "dkn.batch_size=32", "dkn.patience=50", "dkn.d=16"]
+
+
+@pytest.fixture(scope="module")
+def data_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("learn")
+    simulate.run(compose_stage("simulate", out, [*TINY_SIM, "sim.steps=200", "record.enabled=false"]))
+    dataset.run(compose_stage("dataset", out))
+    return out
+
+
+@pytest.fixture(scope="module")
+def den_out(data_out):
+    metrics = train_den.run(compose_stage("train_den", data_out, TINY_DEN))
+    return data_out / "models" / "den_l3", metrics
+
+
+@pytest.fixture(scope="module")
+def dkn_out(data_out):
+    metrics = train_dkn.run(compose_stage("train_dkn", data_out, TINY_DKN))
+    return data_out / "models" / "dkn_d16", metrics
+
+
+def test_window_starts_stay_in_one_trajectory():
+    traj = np.array([0, 0, 0, 1, 1, 1, 1])
+    assert window_starts(traj, 3).tolist() == [0, 3, 4]
+
+
+def test_shuffled_batches_cover_each_row_once_and_reshuffle():
+    ds = ShuffledBatches(10, 4, lambda idx: idx, seed=0)
+    e1 = torch.cat(list(ds))
+    e2 = torch.cat(list(ds))
+    assert sorted(e1.tolist()) == list(range(10)) and not torch.equal(e1, e2) and len(ds) == 3
+
+
+def test_den_trains_and_writes_everything(den_out):
+    d, m = den_out
+    for f in ("model.ckpt", "den.npz", "metrics.json", "prediction.png", "logs/metrics.csv"):
+        assert (d / f).is_file(), f
+    log = pd.read_csv(d / "logs" / "metrics.csv")
+    train = log["train/loss"].dropna().to_numpy()
+    assert train[-1] < 0.5 * train[0]
+    saved = json.loads((d / "metrics.json").read_text())
+    for k in ("test_rmse_one_step", "analytic_rmse_one_step", "psi_rel_frobenius_error", "wall_time_s"):
+        assert np.isfinite(saved[k]) and saved[k] > 0
+    assert saved["analytic_rmse_one_step"] < saved["test_rmse_one_step"]  # the floor is a floor
+    assert saved["epochs"] == 6
+
+
+def test_den_metrics_recompute_from_checkpoint(den_out, data_out):
+    d, m = den_out
+    again = train_den.run(compose_stage("train_den", data_out, [*TINY_DEN, "mode=evaluate"]))
+    saved = json.loads((d / "metrics.json").read_text())
+    for k in ("test_rmse_one_step", "analytic_rmse_one_step", "psi_rel_frobenius_error", "val_rmse_one_step"):
+        assert again[k] == pytest.approx(saved[k], rel=1e-6)
+
+
+def test_den_export_matches_module(den_out):
+    d, _ = den_out
+    den = DEN.load_from_checkpoint(d / "model.ckpt").eval()
+    exp = ExportedDEN.load(d / "den.npz")
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        theta = rng.uniform(-3, 3, 6)
+        ref = den(torch.as_tensor(np.concatenate([quat, theta]), dtype=torch.float32)[None])[0].detach().numpy()
+        assert np.allclose(exp.psi(quat, theta), ref, atol=1e-5)
+
+
+def test_dkn_trains_and_recomputes(dkn_out, data_out):
+    d, m = dkn_out
+    log = pd.read_csv(d / "logs" / "metrics.csv")
+    train = log["train/loss"].dropna().to_numpy()
+    assert train[-1] < train[0]
+    saved = json.loads((d / "metrics.json").read_text())
+    assert all(np.isfinite(saved[k]) for k in ("test_rmse_ten_step", "test_rmse_ten_step_normalized"))
+    again = train_dkn.run(compose_stage("train_dkn", data_out, [*TINY_DKN, "mode=evaluate"]))
+    assert again["test_rmse_ten_step"] == pytest.approx(saved["test_rmse_ten_step"], rel=1e-6)
+    assert (d / "rollout.png").is_file()
+
+
+def test_dkn_export_is_the_same_linear_model_in_physical_units(dkn_out, data_out):
+    d, _ = dkn_out
+    dkn = DKN.load_from_checkpoint(d / "model.ckpt").eval()
+    exp = ExportedDKN.load(d / "dkn.npz")
+    test = pd.read_parquet(data_out / "dataset" / "test.parquet")
+    x, u = DKNWindows.from_frame(test, 11).batch(torch.arange(3))
+    with torch.no_grad():
+        ref = dkn.predict_x(x[:, 0], u).double().numpy()
+    for b in range(3):
+        z = exp.lift(x[b, 0].double().numpy())
+        assert np.allclose(exp.C @ z, x[b, 0].double().numpy())
+        for i in range(10):
+            z = exp.A @ z + exp.B @ u[b, i].double().numpy()
+            assert np.allclose(exp.C @ z, ref[b, i], atol=1e-4 * (1 + np.abs(ref[b, i]).max()))
+
+
+def test_training_is_deterministic(data_out, den_out, tmp_path):
+    import shutil
+
+    shutil.copytree(data_out / "dataset", tmp_path / "dataset")
+    again = train_den.run(compose_stage("train_den", tmp_path, TINY_DEN))
+    saved = json.loads((den_out[0] / "metrics.json").read_text())
+    assert again["test_rmse_one_step"] == saved["test_rmse_one_step"]
+
+
+def test_recordings_have_loss_curves(den_out, dkn_out, data_out):
+    rec = data_out / "recordings" / "train"
+    verify(rec / "den_l3" / "train.rrd")
+    verify(rec / "dkn_d16" / "train.rrd")
+    assert "/signals/train_loss" in entity_paths(rec / "den_l3" / "train.rrd")
+    paths = entity_paths(rec / "dkn_d16" / "train.rrd")
+    assert {"/signals/val_loss", "/signals/rollout/theta_true", "/signals/rollout/theta_ten_step"} <= paths
+
+
+def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out):
+    train_den.run(compose_stage("train_den", data_out, [*TINY_DEN, "den.hidden_layers=1"]))
+    res = tables.run(compose_stage("tables", data_out, [
+        "tables.den_layers=[1,3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1"]))
+    t3 = pd.read_csv(data_out / "tables" / "table3_den.csv")
+    t4 = pd.read_csv(data_out / "tables" / "table4_dkn.csv")
+    assert list(t3.l) == [1, 3] and list(t3.rmse_paper_m) == [9.87e-5, 6.65e-5]
+    assert t4.rmse_ours.iloc[0] == pytest.approx(res["table4"][0]["rmse_ours"])
+    assert np.isfinite(t4.dmdc_rmse.iloc[0])
+    assert list(t4.rmse_paper) == [0.1]
+    assert "Analytic generalized-Jacobian floor" in (data_out / "tables" / "report.md").read_text()
+    with pytest.raises(Exception, match="no paper value"):
+        tables.run(compose_stage("tables", data_out, ["tables.den_layers=[1,3]", "tables.dkn_dims=[16]"]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("module, args, key", [
+    ("pipelines.train_den", ["den.hidden_layers=0"], "den.hidden_layers"),
+    ("pipelines.train_dkn", ["dkn.d=12"], "dkn.d"),
+    ("pipelines.train_den", ["den.lr=-1"], "den.lr"),
+])
+def test_cli_bad_settings(data_out, module, args, key):
+    res = run_cli(module, f"out_dir={data_out}", *args)
+    assert res.returncode == 2 and res.stderr.strip().splitlines()[-1].startswith(f"error: {key}")
+    assert "Traceback" not in res.stderr
+
+
+@pytest.mark.slow
+def test_cli_missing_dataset_and_corrupt_checkpoint(tmp_path, data_out):
+    res = run_cli("pipelines.train_den", f"out_dir={tmp_path}")
+    assert res.returncode == 2 and "run the `dataset` stage first" in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "models").exists()
+    import shutil
+
+    shutil.copytree(data_out / "dataset", tmp_path / "dataset")
+    (tmp_path / "models" / "dkn_d30").mkdir(parents=True)
+    (tmp_path / "models" / "dkn_d30" / "model.ckpt").write_bytes(b"garbage")
+    res = run_cli("pipelines.train_dkn", f"out_dir={tmp_path}", "mode=evaluate")
+    assert res.returncode == 2 and "not a readable checkpoint" in res.stderr and "Traceback" not in res.stderr
+    assert [p.name for p in (tmp_path / "models" / "dkn_d30").iterdir()] == ["model.ckpt"]
+
+
+@pytest.mark.slow
+def test_multirun_sweep_trains_each_model(tmp_path, data_out):
+    import shutil
+
+    shutil.copytree(data_out / "dataset", tmp_path / "dataset")
+    res = run_cli("pipelines.train_den", "-m", f"out_dir={tmp_path}", "den.hidden_layers=1,2", *TINY_DEN[:-1],
+                  "den.max_epochs=2")
+    assert res.returncode == 0, res.stderr[-2000:]
+    for l in (1, 2):
+        assert json.loads((tmp_path / "models" / f"den_l{l}" / "metrics.json").read_text())["hidden_layers"] == l
