@@ -1,0 +1,1 @@
+"""Learning: the DEN and DKN LightningModules, their data, training, metrics and exports."""
