@@ -78,6 +78,10 @@ def shape_report(t3: pd.DataFrame, t4: pd.DataFrame, tol: float) -> list[str]:
         lines.append(f"- No-lifting reference (least-squares x+ = Ax + Bu, d = 12): {t4.dmdc_rmse.iloc[0]:.3g}. "
                      "A lifted model z+ = Az + Bu keeps the input gain B constant, while the arm's "
                      "configuration-dependent inertia makes it vary; see docs/learning.md.")
+    lines.append(f"- Generalisation gap (split by trajectory): train-split RMSE is {t3.train_rmse_m.min():.3g} m "
+                 f"(DEN) and {t4.train_rmse.min():.3g} (DKN), i.e. {t3.rmse_ours_m.min() / t3.train_rmse_m.min():.1f}x "
+                 f"and {t4.rmse_ours.min() / t4.train_rmse.min():.1f}x below test; a random window split would "
+                 "report numbers near the train column.")
     lines += ["", "Units: DEN in m; DKN RMSE of x = [theta (rad), dtheta (rad/s)] over predicted steps 1..10,",
               "physical units (the paper gives none); the normalised column divides each component by its",
               "train-split std."]
@@ -93,7 +97,7 @@ def run(cfg: DictConfig) -> dict:
     for l in layers:
         m = _metrics(out / "models" / f"den_l{l}" / "metrics.json", f"train_den den.hidden_layers={l}")
         rows3.append({"l": l, "rmse_ours_m": m["test_rmse_one_step"], "rmse_paper_m": p3[l],
-                      "analytic_floor_m": m["analytic_rmse_one_step"],
+                      "analytic_floor_m": m["analytic_rmse_one_step"], "train_rmse_m": m["train_rmse_one_step"],
                       "psi_rel_frobenius_error": m["psi_rel_frobenius_error"], "epochs": m["epochs"],
                       "wall_time_s": m["wall_time_s"]})
     rows4 = []
@@ -101,6 +105,7 @@ def run(cfg: DictConfig) -> dict:
         m = _metrics(out / "models" / f"dkn_d{d}" / "metrics.json", f"train_dkn dkn.d={d}")
         rows4.append({"d": d, "rmse_ours": m["test_rmse_ten_step"], "rmse_paper": p4[d],
                       "rmse_ours_normalized": m["test_rmse_ten_step_normalized"],
+                      "train_rmse": m["train_rmse_ten_step"],
                       "rmse_theta_rad": m["test_rmse_ten_step_theta_rad"],
                       "rmse_dtheta_rad_s": m["test_rmse_ten_step_dtheta_rad_s"], "epochs": m["epochs"],
                       "wall_time_s": m["wall_time_s"]})
