@@ -35,6 +35,7 @@ class ChunkResult:
     """Columns of a chunk of trajectories and its diagnostics."""
 
     columns: dict[str, np.ndarray]
+    momentum: np.ndarray            # (rows, 6) total momentum per row: linear [N s], angular [N m s], world
     max_linear_momentum: float
     max_angular_momentum: float
     jacobian_sq_err: float          # sum over transitions of ||p(k+1) - p(k) - J_g dtheta dt||^2 [m^2]
@@ -48,6 +49,7 @@ class GenerationResult:
     """All trajectories (time-major rows) and the summary the simulate stage reports."""
 
     frame: pd.DataFrame
+    momentum: np.ndarray            # (rows, 6) aligned with frame
     summary: dict
 
 
@@ -66,15 +68,17 @@ def _simulate_chunk(params: RobotParams, sim_s: SimSettings, ex: ExcitationSetti
     n_redraw = max(1, int(round(ex.redraw_interval / dt)))
 
     cols = {c: np.zeros((B, n)) for c in D.TRAJECTORY_COLUMNS}
+    mom = np.zeros((B, n, 6))
     v_prev = np.zeros((B, N_JOINTS))
     v_next = np.zeros((B, N_JOINTS))
-    h_lin = h_ang = 0.0
     jac_sq, jac_n = 0.0, 0
     prev_p, prev_pred = None, None
     sat = np.zeros(N_JOINTS)
     flips = np.zeros(N_JOINTS)
     prev_u = np.zeros((B, N_JOINTS))
     u = np.zeros((B, N_JOINTS))
+    ee = np.empty((B, 3))
+    pred = np.empty((B, 3))
     for k in range(n):
         if k % n_redraw == 0:
             v_prev = v_next
@@ -85,43 +89,34 @@ def _simulate_chunk(params: RobotParams, sim_s: SimSettings, ex: ExcitationSetti
             v_next = np.where(out, inward * np.abs(v_next), v_next)
         s = (k % n_redraw) / n_redraw
         v_d = v_prev + (v_next - v_prev) * 0.5 * (1.0 - np.cos(np.pi * s))
-        w_lin, w_ang = state.base_twist_world()
-        h = sim.momentum(state)
-        h_lin = max(h_lin, float(np.abs(np.linalg.norm(h[:, :3], axis=1)).max()))
-        h_ang = max(h_ang, float(np.abs(np.linalg.norm(h[:, 3:], axis=1)).max()))
-        ee = np.empty((B, 3))
-        pred = np.empty((B, 3))
+        mom[:, k] = sim.momentum(state)
         for b in range(B):
             q = state.q[b]
-            H = free_floating_inertia(nominal, nd, q)
-            u[b] = H @ (v_d[b] - state.dtheta[b]) / ex.time_constant
-            ee[b] = ee_position(nominal, nd, q) if sim_s.mass_scale == sim_s.inertia_scale == 1.0 else \
-                ee_position(sim.model, sim.data, q)
+            u[b] = free_floating_inertia(nominal, nd, q) @ (v_d[b] - state.dtheta[b]) / ex.time_constant
+            ee[b] = ee_position(sim.model, sim.data, q)
             pred[b] = generalized_jacobian(sim.model, sim.data, q) @ state.dtheta[b] * dt
         if prev_p is not None:
             jac_sq += float(np.sum((ee - prev_p - prev_pred) ** 2))
             jac_n += B
-        prev_p, prev_pred = ee, pred
+        prev_p, prev_pred = ee.copy(), pred.copy()
         u_applied = sim.saturate(u)
         sat += np.sum(np.abs(u) >= sim_s.torque_limit, axis=0)
         if k > 0:
             flips += np.sum(np.sign(u_applied) * np.sign(prev_u) < 0, axis=0)
         prev_u = u_applied.copy()
 
-        row = {"traj": np.array(trajs, float), "step": np.full(B, k, float), "t": np.full(B, state.t)}
-        for c, x in zip(D.BASE_POS + D.BASE_QUAT, state.q[:, :7].T):
-            row[c] = x
-        for c, x in zip(D.BASE_VEL + D.BASE_OMEGA, np.hstack([w_lin, w_ang]).T):
-            row[c] = x
-        for blk, x in ((D.THETA, state.theta), (D.DTHETA, state.dtheta), (D.TORQUE, u_applied),
-                       (D.DIST, np.broadcast_to(sim.disturbance(state.t), (B, N_JOINTS))), (D.EE, ee)):
-            for c, xc in zip(blk, x.T):
-                row[c] = xc
-        for c in D.TRAJECTORY_COLUMNS:
-            cols[c][:, k] = row[c]
+        w_lin, w_ang = state.base_twist_world()
+        blocks = ((D.BASE_POS + D.BASE_QUAT, state.q[:, :7]), (D.BASE_VEL, w_lin), (D.BASE_OMEGA, w_ang),
+                  (D.THETA, state.theta), (D.DTHETA, state.dtheta), (D.TORQUE, u_applied),
+                  (D.DIST, np.broadcast_to(sim.disturbance(state.t), (B, N_JOINTS))), (D.EE, ee))
+        cols["traj"][:, k], cols["step"][:, k], cols["t"][:, k] = trajs, k, state.t
+        for names, x in blocks:
+            for c, xc in zip(names, x.T):
+                cols[c][:, k] = xc
         state = sim.step(u_applied)
-    return ChunkResult({c: v.reshape(-1) for c, v in cols.items()}, h_lin, h_ang, jac_sq, jac_n,
-                       sat, flips)
+    norms = np.linalg.norm(mom.reshape(-1, 2, 3), axis=2)
+    return ChunkResult({c: v.reshape(-1) for c, v in cols.items()}, mom.reshape(-1, 6),
+                       float(norms[:, 0].max()), float(norms[:, 1].max()), jac_sq, jac_n, sat, flips)
 
 
 def _chunk_job(args):
@@ -151,6 +146,7 @@ def generate(params: RobotParams, sim_s: SimSettings, ex: ExcitationSettings, se
                 log.info("simulated chunk %d/%d", i + 1, len(jobs))
     cols = {c: np.concatenate([r.columns[c] for r in results]) for c in D.TRAJECTORY_COLUMNS}
     frame = D.to_frame(cols)
+    momentum = np.concatenate([r.momentum for r in results])
     steps = ex.num_trajectories * ex.steps
     jac_n = sum(r.jacobian_count for r in results)
     summary = {
@@ -165,4 +161,4 @@ def generate(params: RobotParams, sim_s: SimSettings, ex: ExcitationSettings, se
         "wall_time_s": time.perf_counter() - t0,
         "workers": workers,
     }
-    return GenerationResult(frame, summary)
+    return GenerationResult(frame, momentum, summary)

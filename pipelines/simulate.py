@@ -34,8 +34,8 @@ def settings(cfg: DictConfig):
     return robot, sim, ex, rec
 
 
-def record_trajectory(path: Path, urdf: Path, df, every: int) -> None:
-    """One trajectory: robot in 3-D every `every` steps, EE path, joint/torque/momentum-free series."""
+def record_trajectory(path: Path, urdf: Path, df, momentum: np.ndarray, every: int) -> None:
+    """One trajectory: robot in 3-D every `every` steps, EE path, joint, torque and momentum series."""
     t = df["t"].to_numpy()
     q = df[D.BASE_POS + D.BASE_QUAT + D.THETA].to_numpy()
     with Recorder(path, "ffsr_simulate") as r:
@@ -46,6 +46,8 @@ def record_trajectory(path: Path, urdf: Path, df, every: int) -> None:
         r.log_series("torque", t, df[D.TORQUE].to_numpy(), D.TORQUE)
         r.log_series("base_omega", t, df[D.BASE_OMEGA].to_numpy(), D.BASE_OMEGA)
         r.log_series("base_position", t, df[D.BASE_POS].to_numpy(), D.BASE_POS)
+        r.log_series("momentum", t, momentum, ["linear_x", "linear_y", "linear_z",
+                                               "angular_x", "angular_y", "angular_z"])
 
 
 def run(cfg: DictConfig) -> dict:
@@ -63,7 +65,8 @@ def run(cfg: DictConfig) -> dict:
         atomic_write_text(urdf, urdf_text(robot))
         if rec.enabled:
             for traj in rec.trajectories:
-                record_trajectory(rec_dir / f"traj{traj:03d}.rrd", urdf, result.frame[result.frame.traj == traj],
+                rows = (result.frame.traj == traj).to_numpy()
+                record_trajectory(rec_dir / f"traj{traj:03d}.rrd", urdf, result.frame[rows], result.momentum[rows],
                                   rec.every)
         write_json(sim_dir / "summary.json", summary)
     log.info("momentum drift: linear %.2e N s, angular %.2e N m s; Jacobian floor %.2e m; %.1f s",

@@ -42,7 +42,8 @@ def test_recording_verifies_and_has_entities(sim_out):
     path = sim_out / "recordings" / "simulate" / "traj000.rrd"
     verify(path)
     paths = entity_paths(path)
-    for e in ("/transforms", "/world/ee_path", "/signals/theta", "/signals/torque", "/signals/base_omega"):
+    for e in ("/transforms", "/world/ee_path", "/signals/theta", "/signals/torque", "/signals/base_omega",
+              "/signals/momentum"):
         assert e in paths
     assert any(p.startswith("/ffsr6/visual_geometries/link6") for p in paths)
 
