@@ -143,8 +143,7 @@ class Simulator:
         if self.state is None:
             raise RuntimeError("Simulator.step called before reset")
         s = self.settings
-        u = np.clip(np.broadcast_to(np.asarray(u, float), (self.batch, N_JOINTS)),
-                    -s.torque_limit, s.torque_limit)
+        u = self.saturate(np.broadcast_to(np.asarray(u, float), (self.batch, N_JOINTS)))
         h = s.dt / s.substeps
         q, v, t = self.state.q, self.state.v, self.state.t
         for i in range(s.substeps):
@@ -153,6 +152,7 @@ class Simulator:
         return self.state.copy()
 
     def saturate(self, u: np.ndarray) -> np.ndarray:
+        """u clipped to +-torque_limit [N m], the torque the plant actually receives."""
         lim = self.settings.torque_limit
         return np.clip(u, -lim, lim)
 

@@ -7,10 +7,15 @@ integrate, called from Python) and the batched aba alone. One process, one threa
 learn: batch-1 latency of Psi (DEN) and z = [x; Phi(x)] (DKN) from the plain-numpy exports the
 controllers use, beside the LightningModule's own forward (torch eager, no_grad) and TorchScript.
 Freshly initialised networks of the configured sizes: latency does not depend on the weights.
+
+train: wall time of Lightning DEN training epochs on out_dir/dataset with our in-memory
+``ShuffledBatches`` beside a per-sample ``TensorDataset`` DataLoader (shuffle=True), same model,
+batch size, thread count and seed.
 """
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Callable
 
 import hydra
@@ -107,8 +112,54 @@ def bench_learn(den_s: DENSettings, dkn_s: DKNSettings) -> list[dict]:
     return rows
 
 
+def bench_train(den_s: DENSettings, out: Path, epochs: int, seed: int) -> list[dict]:
+    import lightning as L
+    import torch
+    from torch.utils.data import DataLoader, TensorDataset
+
+    from ffsr import data as D
+    from ffsr.learn.data import DENData, control_period
+    from ffsr.learn.den import DEN
+    from pipelines._train import load_dataset
+
+    splits, norm = load_dataset(out)
+    mean, std = norm.arrays(D.BASE_QUAT + D.THETA)
+    ours = DENData(splits, den_s.train.batch_size, seed)
+
+    class PerSample(L.LightningDataModule):
+        def train_dataloader(self):
+            return DataLoader(TensorDataset(*ours.arrays["train"].all()), batch_size=den_s.train.batch_size,
+                              shuffle=True, generator=torch.Generator().manual_seed(seed))
+
+        def val_dataloader(self):
+            return ours.val_dataloader()
+
+    torch.set_num_threads(den_s.train.threads or 1)
+    rows = []
+    for name, dm in (("in-memory slices (ours)", ours), ("per-sample TensorDataset", PerSample())):
+        L.seed_everything(seed, verbose=False)
+        den = DEN(den_s.hidden_layers, den_s.width, den_s.train.lr, control_period(splits["train"]),
+                  mean.tolist(), std.tolist())
+        trainer = L.Trainer(max_epochs=epochs, accelerator="cpu", devices=1, logger=False,
+                            enable_checkpointing=False, enable_progress_bar=False, enable_model_summary=False,
+                            num_sanity_val_steps=0)
+        t = time.perf_counter()
+        trainer.fit(den, datamodule=dm)
+        rows.append({"loader": name, "s_per_epoch": (time.perf_counter() - t) / epochs})
+    for r in rows:
+        r["ratio_to_ours"] = r["s_per_epoch"] / rows[0]["s_per_epoch"]
+    return rows
+
+
 def run(cfg: DictConfig) -> list[dict]:
     what = str(cfg.what)
+    if what == "train":
+        rows = bench_train(DENSettings.from_dict(plain(cfg, "den")), Path(cfg.out_dir), int(cfg.epochs),
+                           int(cfg.seed))
+        print(f"DEN training (Lightning), {cfg.epochs} epochs each, seconds per epoch")
+        for r in rows:
+            print(f"{r['loader']:<28} {r['s_per_epoch']:>8.2f} s/epoch {r['ratio_to_ours']:>6.2f}x")
+        return rows
     if what == "learn":
         rows = bench_learn(DENSettings.from_dict(plain(cfg, "den")), DKNSettings.from_dict(plain(cfg, "dkn")))
         print("batch-1 inference, one thread [us per call]")
@@ -118,7 +169,7 @@ def run(cfg: DictConfig) -> list[dict]:
                   f"{r['torchscript_us']:>12.1f} {r['speedup']:>8.2f}x")
         return rows
     if what != "sim":
-        raise ConfigError(f"what: unknown benchmark {what!r} (choose: sim, learn)")
+        raise ConfigError(f"what: unknown benchmark {what!r} (choose: sim, learn, train)")
     robot = RobotParams.from_dict(plain(cfg, "robot"))
     sim_s = SimSettings.from_dict(plain(cfg, "sim"))
     batches = [int(b) for b in cfg.batches]
