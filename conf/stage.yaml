@@ -5,7 +5,7 @@ hydra:
   run:
     dir: .
   sweep:
-    dir: ${out_dir}/.multirun
+    dir: ${out_dir}/.multirun/${hydra.job.name}   # sweep provenance (multirun.yaml), one per stage
     subdir: ${hydra.job.num}
   output_subdir: null
   job:
