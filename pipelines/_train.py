@@ -44,7 +44,7 @@ def load_dataset(out: Path) -> tuple[dict, D.Normalization]:
     except Exception as e:
         raise InputDataError(f"{ds}: {e}") from None
     for name, df in splits.items():
-        if df.traj.nunique() < 1 or len(df) < 20:
+        if len(df) < 20:
             raise InputDataError(f"{ds / (name + '.parquet')}: too few rows ({len(df)})")
     return splits, norm
 

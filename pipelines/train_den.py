@@ -20,7 +20,7 @@ from ffsr.config import DENSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.learn.data import DENData, control_period
 from ffsr.learn.den import DEN
-from ffsr.learn.evaluate import analytic_jacobians, den_metrics, rmse
+from ffsr.learn.evaluate import analytic_dp, den_metrics, rmse
 from ffsr.learn.export import ExportedDEN
 from ffsr.learn.fit import fit, seed_everything
 from ffsr.plots import den_prediction
@@ -30,10 +30,6 @@ from pipelines._app import plain, stage_main
 from pipelines._train import concurrent_jobs, load_checkpoint, load_dataset, mode, record_history
 
 log = logging.getLogger(__name__)
-
-
-def model_dir(out: Path, s: DENSettings) -> Path:
-    return out / "models" / f"den_l{s.hidden_layers}"
 
 
 def evaluate(den: DEN, data: DENData, robot_model) -> dict:
@@ -52,7 +48,7 @@ def plot_prediction(path: Path, den: DEN, data: DENData, robot_model, title: str
     inp, dth, dp = (x[idx] for x in a.all())
     with torch.no_grad():
         pred = den.predict_dp(inp, dth).double().numpy()
-    floor = np.einsum("bij,bj->bi", analytic_jacobians(robot_model, a.q[idx]), dth.double().numpy()) * den.hparams.dt
+    floor = analytic_dp(robot_model, a.q[idx], dth.double().numpy(), den.hparams.dt)
     p = a.p[idx]
     den_prediction(path, a.t[idx], p + dp.double().numpy(), p + pred, p + floor, title)
 
@@ -65,7 +61,8 @@ def run(cfg: DictConfig) -> dict:
     mean, std = norm.arrays(D.BASE_QUAT + D.THETA)
     data = DENData(splits, s.train.batch_size, seed)
     robot_model = build_model()
-    target = model_dir(out, s)
+    name = f"den_l{s.hidden_layers}"
+    target = out / "models" / name
     if m == "evaluate":
         den = load_checkpoint(DEN, target / "model.ckpt")
         metrics = evaluate(den, data, robot_model)
@@ -75,7 +72,6 @@ def run(cfg: DictConfig) -> dict:
     seed_everything(seed)
     den = DEN(s.hidden_layers, s.width, s.train.lr, control_period(splits["train"]), mean.tolist(), std.tolist(),
               s.train.weight_decay)
-    name = f"den_l{s.hidden_layers}"
     with atomic_dirs(target, out / "recordings" / "train" / name) as (stage, rec_dir):
         res = fit(den, data, stage, s.train, seed, name, concurrent_jobs())
         metrics = evaluate(res.module, data, robot_model)

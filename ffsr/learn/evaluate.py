@@ -27,6 +27,11 @@ def analytic_jacobians(model: pin.Model, q: np.ndarray) -> np.ndarray:
     return np.stack([generalized_jacobian(model, data, qi) for qi in q])
 
 
+def analytic_dp(model: pin.Model, q: np.ndarray, dtheta: np.ndarray, dt: float) -> np.ndarray:
+    """One-step EE displacement J_g(q) dtheta dt [m] of the exact generalized Jacobian (the floor)."""
+    return np.einsum("bij,bj->bi", analytic_jacobians(model, q), dtheta) * dt
+
+
 @torch.no_grad()
 def den_metrics(den, arrays: DENArrays, model: pin.Model) -> dict:
     inp, dtheta, dp = arrays.all()
@@ -35,7 +40,7 @@ def den_metrics(den, arrays: DENArrays, model: pin.Model) -> dict:
     dth, dpn = dtheta.double().numpy(), dp.double().numpy()
     J = analytic_jacobians(model, arrays.q)
     pred = np.einsum("bij,bj->bi", psi, dth) * dt
-    floor = np.einsum("bij,bj->bi", J, dth) * dt
+    floor = np.einsum("bij,bj->bi", J, dth) * dt  # = analytic_dp, reusing J for the Frobenius error
     rel = np.linalg.norm(psi - J, axis=(1, 2)) / np.linalg.norm(J, axis=(1, 2))
     return {"test_rmse_one_step": rmse(pred - dpn), "analytic_rmse_one_step": rmse(floor - dpn),
             "psi_rel_frobenius_error": float(rel.mean()), "test_samples": int(len(dpn))}
