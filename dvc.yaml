@@ -7,21 +7,26 @@ stages:
       python -m pipelines.simulate out_dir=${out_dir} seed=${seed}
       sim.num_trajectories=${sim.num_trajectories} sim.steps=${sim.steps}
     deps:
-      - pipelines/simulate.py
       - pipelines/_app.py
+      - pipelines/simulate.py
+      - ffsr/artifacts.py
       - ffsr/config.py
-      - ffsr/robot.py
-      - ffsr/lie.py
-      - ffsr/sim.py
-      - ffsr/datagen.py
+      - ffsr/control/velocity_loop.py
       - ffsr/data.py
+      - ffsr/datagen.py
+      - ffsr/episode.py
       - ffsr/io.py
+      - ffsr/lie.py
       - ffsr/record.py
-      - conf/stage.yaml
-      - conf/simulate.yaml
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/sim.py
+      - conf/plant/default.yaml
+      - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/sim/default.yaml
-      - conf/record/default.yaml
+      - conf/simulate.yaml
+      - conf/stage.yaml
     params:
       - seed
       - sim
@@ -33,13 +38,16 @@ stages:
   dataset:
     cmd: python -m pipelines.dataset out_dir=${out_dir} seed=${seed}
     deps:
-      - pipelines/dataset.py
       - pipelines/_app.py
-      - ffsr/data.py
+      - pipelines/dataset.py
+      - ffsr/artifacts.py
       - ffsr/config.py
-      - conf/stage.yaml
+      - ffsr/data.py
+      - ffsr/io.py
+      - ffsr/robot.py
       - conf/dataset.yaml
       - conf/dataset/default.yaml
+      - conf/stage.yaml
       - ${out_dir}/sim/trajectories.parquet
     params:
       - seed
@@ -51,16 +59,26 @@ stages:
       l: ${ablation.den_layers}
     cmd: python -m pipelines.train_den out_dir=${out_dir} seed=${seed} den.hidden_layers=${item.l}
     deps:
-      - pipelines/train_den.py
-      - pipelines/_train.py
       - pipelines/_app.py
-      - ffsr/learn
+      - pipelines/_train.py
+      - pipelines/train_den.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/io.py
+      - ffsr/learn/data.py
+      - ffsr/learn/den.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
-      - ffsr/config.py
+      - ffsr/robot.py
+      - conf/den/default.yaml
+      - conf/robot/ffsr6.yaml
       - conf/stage.yaml
       - conf/train_den.yaml
-      - conf/den/default.yaml
       - ${out_dir}/dataset
     params:
       - seed
@@ -73,16 +91,25 @@ stages:
       d: ${ablation.dkn_dims}
     cmd: python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn.d=${item.d}
     deps:
-      - pipelines/train_dkn.py
-      - pipelines/_train.py
       - pipelines/_app.py
-      - ffsr/learn
+      - pipelines/_train.py
+      - pipelines/train_dkn.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/io.py
+      - ffsr/learn/data.py
+      - ffsr/learn/dkn.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
-      - ffsr/config.py
+      - ffsr/robot.py
+      - conf/dkn/default.yaml
       - conf/stage.yaml
       - conf/train_dkn.yaml
-      - conf/dkn/default.yaml
       - ${out_dir}/dataset
     params:
       - seed
@@ -94,10 +121,20 @@ stages:
     # collects the models listed in conf/tables/default.yaml (kept equal to params.yaml's ablation; tested)
     cmd: python -m pipelines.tables out_dir=${out_dir} seed=${seed}
     deps:
+      - pipelines/_app.py
       - pipelines/tables.py
-      - pipelines/_train.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/io.py
+      - ffsr/learn/data.py
       - ffsr/learn/evaluate.py
+      - ffsr/metrics.py
       - ffsr/plots.py
+      - ffsr/report.py
+      - ffsr/robot.py
+      - conf/dkn/default.yaml
+      - conf/stage.yaml
       - conf/tables.yaml
       - conf/tables/default.yaml
       - ${out_dir}/dataset

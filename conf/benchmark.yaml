@@ -1,6 +1,7 @@
 defaults:
   - stage
   - robot: ffsr6
+  - plant: default
   - sim: default
   - den: default
   - dkn: default

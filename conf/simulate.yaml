@@ -1,6 +1,7 @@
 defaults:
   - stage
   - robot: ffsr6
+  - plant: default
   - sim: default
   - record: default
   - override hydra/job_logging: stdout

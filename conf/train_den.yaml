@@ -1,5 +1,6 @@
 defaults:
   - stage
+  - robot: ffsr6
   - den: default
   - override hydra/job_logging: stdout
   - override hydra/launcher: joblib

@@ -1,14 +1,21 @@
-"""Typed, validated settings for every config group.
+"""One config schema: nested frozen dataclasses shaped exactly like the yaml groups in ``conf/``.
 
-`pipelines/` turns a Hydra ``DictConfig`` into plain dicts and calls the ``from_dict`` constructors
-here; nothing else in ``ffsr`` reads a config. Every check raises :class:`ConfigError` whose message
-starts with the offending key, so a stage can print one line and exit.
+Every field says its unit and its allowed range or shape in its metadata (:func:`param`); the checks
+run in ``__post_init__``, so ``PlantSettings(dt=-1, ...)`` fails as surely as ``sim.dt=-1`` on the
+command line. :func:`load` builds a settings tree from a plain mapping (a resolved Hydra node): it
+names a missing or unknown key, and nested groups are built from nested mappings. Every error is a
+:class:`ConfigError` whose message starts with the full key (``sim.mismatch.mass_scale: ...``) and
+states the allowed range. Defaults live only in ``conf/``: no field here has one.
+
+Cross-field checks of one group go in :meth:`Settings.validate`.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
+import typing
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
@@ -17,328 +24,483 @@ class ConfigError(ValueError):
     """A configuration value is missing, malformed or out of range. The message names the key."""
 
 
-def _get(d: Mapping[str, Any], key: str, prefix: str) -> Any:
-    if d is None or key not in d:
-        raise ConfigError(f"{prefix}{key}: missing")
-    return d[key]
+def param(unit: str = "-", *, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
+          hi_open: bool = False, shape: tuple[int, ...] | None = None,
+          choices: tuple[str, ...] | None = None, doc: str = "") -> Any:
+    """A settings field: its unit, allowed range [lo, hi] (open ends with lo_open / hi_open), array
+    shape or string choices, and a one-line meaning. No default: defaults live in conf/."""
+    return field(metadata={"unit": unit, "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open,
+                           "shape": shape, "choices": choices, "doc": doc})
 
 
-def _float(d: Mapping[str, Any], key: str, prefix: str, *, lo: float | None = None,
-           lo_open: bool = False, hi: float | None = None) -> float:
-    raw = _get(d, key, prefix)
+def allowed_range(meta: Mapping[str, Any]) -> str:
+    """Human form of a field's range, e.g. ``(0, inf)`` or ``[1, 10]``."""
+    lo = "-inf" if meta["lo"] is None else f"{meta['lo']:g}"
+    hi = "inf" if meta["hi"] is None else f"{meta['hi']:g}"
+    left = "(" if meta["lo"] is None or meta["lo_open"] else "["
+    right = ")" if meta["hi"] is None or meta["hi_open"] else "]"
+    return f"{left}{lo}, {hi}{right}"
+
+
+def _in_range(x: np.ndarray, meta: Mapping[str, Any]) -> bool:
+    lo, hi = meta["lo"], meta["hi"]
+    ok = np.ones(np.shape(x), bool)
+    if lo is not None:
+        ok &= (x > lo) if meta["lo_open"] else (x >= lo)
+    if hi is not None:
+        ok &= (x < hi) if meta["hi_open"] else (x <= hi)
+    return bool(np.all(ok))
+
+
+def _unit(meta: Mapping[str, Any]) -> str:
+    return "" if meta["unit"] == "-" else f" [{meta['unit']}]"
+
+
+def _check_range(key: str, x, meta: Mapping[str, Any]) -> None:
+    if not _in_range(np.asarray(x, float), meta):
+        raise ConfigError(f"{key}: must lie in {allowed_range(meta)}{_unit(meta)}, got {_show(x)}")
+
+
+def _show(x) -> str:
+    if isinstance(x, np.ndarray):
+        return np.array2string(x, separator=", ", threshold=20)
+    return repr(x)
+
+
+def _to_float(key: str, raw, meta) -> float:
+    if isinstance(raw, bool):
+        raise ConfigError(f"{key}: expected a number in {allowed_range(meta)}{_unit(meta)}, got {raw!r}")
     try:
         x = float(raw)
     except (TypeError, ValueError):
-        raise ConfigError(f"{prefix}{key}: expected a number, got {raw!r}") from None
+        raise ConfigError(f"{key}: expected a number in {allowed_range(meta)}{_unit(meta)}, got {raw!r}") from None
     if not math.isfinite(x):
-        raise ConfigError(f"{prefix}{key}: must be finite, got {raw!r}")
-    if lo is not None and (x <= lo if lo_open else x < lo):
-        raise ConfigError(f"{prefix}{key}: must be {'>' if lo_open else '>='} {lo}, got {x}")
-    if hi is not None and x > hi:
-        raise ConfigError(f"{prefix}{key}: must be <= {hi}, got {x}")
+        raise ConfigError(f"{key}: must be finite, in {allowed_range(meta)}{_unit(meta)}, got {raw!r}")
+    _check_range(key, x, meta)
     return x
 
 
-def _int(d: Mapping[str, Any], key: str, prefix: str, *, lo: int | None = None) -> int:
-    raw = _get(d, key, prefix)
+def _to_int(key: str, raw, meta) -> int:
+    if isinstance(raw, float) and raw.is_integer():
+        raw = int(raw)
     if isinstance(raw, bool) or not isinstance(raw, (int, np.integer)):
-        if isinstance(raw, float) and raw.is_integer():
-            raw = int(raw)
-        else:
-            raise ConfigError(f"{prefix}{key}: expected an integer, got {raw!r}")
+        raise ConfigError(f"{key}: expected an integer in {allowed_range(meta)}, got {raw!r}")
     x = int(raw)
-    if lo is not None and x < lo:
-        raise ConfigError(f"{prefix}{key}: must be >= {lo}, got {x}")
+    _check_range(key, x, meta)
     return x
 
 
-def _array(d: Mapping[str, Any], key: str, prefix: str, shape: tuple[int, ...], *,
-           nonneg: bool = False, positive: bool = False) -> np.ndarray:
-    raw = _get(d, key, prefix)
+def _to_array(key: str, raw, meta) -> np.ndarray:
+    shape = meta["shape"]
     try:
-        a = np.asarray(raw, dtype=float)
+        a = np.array(raw, dtype=float)
     except (TypeError, ValueError):
-        raise ConfigError(f"{prefix}{key}: expected numbers of shape {shape}, got {raw!r}") from None
-    if a.shape != shape:
-        raise ConfigError(f"{prefix}{key}: expected shape {shape}, got {a.shape}")
+        raise ConfigError(f"{key}: expected numbers of shape {shape}, got {raw!r}") from None
+    if shape is not None and a.shape != tuple(shape):
+        raise ConfigError(f"{key}: expected shape {tuple(shape)}, got {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ConfigError(f"{prefix}{key}: must be finite, got {raw!r}")
-    if positive and np.any(a <= 0):
-        raise ConfigError(f"{prefix}{key}: must be > 0, got {raw!r}")
-    if nonneg and np.any(a < 0):
-        raise ConfigError(f"{prefix}{key}: must be >= 0, got {raw!r}")
+        raise ConfigError(f"{key}: must be finite, got {_show(a)}")
+    _check_range(key, a, meta)
+    a.setflags(write=False)
     return a
 
 
-def _bool(d: Mapping[str, Any], key: str, prefix: str) -> bool:
-    raw = _get(d, key, prefix)
-    if not isinstance(raw, bool):
-        raise ConfigError(f"{prefix}{key}: expected true/false, got {raw!r}")
+def _to_int_tuple(key: str, raw, meta) -> tuple[int, ...]:
+    if isinstance(raw, (str, bytes, Mapping)) or not hasattr(raw, "__iter__"):
+        raise ConfigError(f"{key}: expected a list of integers in {allowed_range(meta)}, got {raw!r}")
+    return tuple(_to_int(f"{key}[{i}]", v, meta) for i, v in enumerate(raw))
+
+
+def _to_float_map(key: str, raw, meta) -> dict[int, float]:
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f"{key}: expected a mapping of integer keys to numbers, got {raw!r}")
+    out = {}
+    for k, v in raw.items():
+        try:
+            ik = int(k)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{key}: keys must be integers, got {k!r}") from None
+        out[ik] = _to_float(f"{key}.{k}", v, meta)
+    return out
+
+
+def _to_str(key: str, raw, meta) -> str:
+    if not isinstance(raw, str):
+        raise ConfigError(f"{key}: expected a string, got {raw!r}")
+    if meta["choices"] is not None and raw not in meta["choices"]:
+        raise ConfigError(f"{key}: must be one of {', '.join(meta['choices'])}, got {raw!r}")
     return raw
 
 
-def _check_inertia(name: str, I6: np.ndarray) -> None:
-    """Raise unless [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] is a physical (positive-definite) inertia."""
-    I = inertia_matrix(I6)
-    eig = np.linalg.eigvalsh(I)
-    if eig.min() <= 0:
-        raise ConfigError(f"{name}: inertia must be positive definite, eigenvalues {eig}")
-    if eig.max() > eig.sum() - eig.max() + 1e-12:  # triangle inequality of principal moments
-        raise ConfigError(f"{name}: principal moments {eig} violate the triangle inequality")
+def _to_bool(key: str, raw, meta) -> bool:
+    if not isinstance(raw, (bool, np.bool_)):
+        raise ConfigError(f"{key}: expected true or false, got {raw!r}")
+    return bool(raw)
 
 
-def inertia_matrix(I6: Sequence[float]) -> np.ndarray:
+_COERCE = {float: _to_float, int: _to_int, bool: _to_bool, str: _to_str, np.ndarray: _to_array,
+           tuple[int, ...]: _to_int_tuple, dict[int, float]: _to_float_map}
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Base of every settings group. ``KEY`` is the group's dotted path in the composed config."""
+
+    KEY: ClassVar[str] = ""
+    SHARES_NODE: ClassVar[bool] = False   # the node also holds another group's keys (the root, ``sim``)
+
+    def __post_init__(self) -> None:
+        hints = _hints(type(self))
+        for f in dataclasses.fields(self):
+            key = _join(self.KEY, f.name)
+            typ, raw = hints[f.name], getattr(self, f.name)
+            if isinstance(typ, type) and issubclass(typ, Settings):
+                if isinstance(raw, Mapping):
+                    raw = load(typ, raw)
+                elif not isinstance(raw, typ):
+                    raise ConfigError(f"{key}: expected a group of keys {sorted(field_names(typ))}, got {raw!r}")
+                object.__setattr__(self, f.name, raw)
+                continue
+            object.__setattr__(self, f.name, _COERCE[typ](key, raw, f.metadata))
+        self.validate()
+
+    def validate(self) -> None:
+        """Cross-field checks of this group; raise ConfigError naming the key."""
+
+    def key(self, name: str) -> str:
+        """Full dotted key of field ``name``."""
+        return _join(self.KEY, name)
+
+    def replace(self: SettingsT, **changes: Any) -> SettingsT:
+        """A copy with fields changed, validated again; nested fields by dotted names passed as a mapping,
+        e.g. ``plant.replace(substeps=64, **{"mismatch.mass_scale": 1.2})``."""
+        direct = {k: v for k, v in changes.items() if "." not in k}
+        nested: dict[str, dict] = {}
+        for k, v in changes.items():
+            if "." in k:
+                head, rest = k.split(".", 1)
+                nested.setdefault(head, {})[rest] = v
+        for head, sub in nested.items():
+            direct[head] = getattr(self, head).replace(**sub)
+        return dataclasses.replace(self, **direct)
+
+    def to_dict(self) -> dict:
+        """Plain nested dict (lists for arrays), the inverse of :func:`load`."""
+        out = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = (v.to_dict() if isinstance(v, Settings) else v.tolist() if isinstance(v, np.ndarray)
+                           else list(v) if isinstance(v, tuple) else v)
+        return out
+
+
+def _join(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
+
+
+_HINTS: dict[type, dict[str, Any]] = {}
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    if cls not in _HINTS:
+        _HINTS[cls] = typing.get_type_hints(cls)
+    return _HINTS[cls]
+
+
+def field_names(cls: type[Settings]) -> set[str]:
+    return {f.name for f in dataclasses.fields(cls)}
+
+
+SettingsT = typing.TypeVar("SettingsT", bound=Settings)
+
+
+def load(cls: type[SettingsT], raw: Mapping[str, Any] | None) -> SettingsT:
+    """Settings ``cls`` from a plain mapping; every field required. Unknown keys are refused too,
+    unless the group shares its node with another group (``SHARES_NODE``: the root, ``sim``)."""
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f"{cls.KEY or 'config'}: expected a group of keys, got {raw!r}")
+    names = field_names(cls)
+    missing = sorted(names - set(raw))
+    if missing:
+        raise ConfigError(f"{_join(cls.KEY, missing[0])}: missing")
+    unknown = sorted(set(raw) - names)
+    if unknown and not cls.SHARES_NODE:
+        raise ConfigError(f"{_join(cls.KEY, str(unknown[0]))}: unknown key (allowed: {', '.join(sorted(names))})")
+    return cls(**{n: raw[n] for n in names})
+
+
+def describe(cls: type[Settings]) -> list[tuple[str, str, str, str]]:
+    """(key, unit, allowed range or shape, meaning) of every leaf field, for docs and errors."""
+    rows = []
+    hints = _hints(cls)
+    for f in dataclasses.fields(cls):
+        typ = hints[f.name]
+        if isinstance(typ, type) and issubclass(typ, Settings):
+            rows += describe(typ)
+            continue
+        m = f.metadata
+        allowed = (f"one of {', '.join(m['choices'])}" if m["choices"] else
+                   f"shape {m['shape']}, in {allowed_range(m)}" if m["shape"] else
+                   "true/false" if typ is bool else "" if typ is str else allowed_range(m))
+        rows.append((_join(cls.KEY, f.name), m["unit"], allowed, m["doc"]))
+    return rows
+
+
+# ----------------------------------------------------------------------------------------------
+# stage keys (conf/stage.yaml)
+# ----------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class StageSettings(Settings):
+    """Keys every stage takes (the config root)."""
+
+    SHARES_NODE: ClassVar[bool] = True
+    out_dir: str = param(doc="every input is read from and every output written under this folder")
+    seed: int = param(lo=0, doc="seed of every random draw of the stage")
+
+
+@dataclass(frozen=True)
+class TrainModeSettings(Settings):
+    SHARES_NODE: ClassVar[bool] = True
+    mode: str = param(choices=("train", "evaluate"),
+                      doc="train, or recompute the test metrics from model.ckpt and write nothing")
+
+
+@dataclass(frozen=True)
+class BenchmarkSettings(Settings):
+    SHARES_NODE: ClassVar[bool] = True
+    what: str = param(choices=("sim", "learn", "train"), doc="which benchmark")
+    seconds: float = param("s", lo=0, lo_open=True, doc="simulated time per measurement")
+    batches: tuple[int, ...] = param(lo=1, doc="batch sizes to time")
+    epochs: int = param(lo=1, doc="training epochs per data-loading variant")
+
+    def validate(self) -> None:
+        if not self.batches:
+            raise ConfigError(f"{self.key('batches')}: need at least one batch size >= 1")
+
+
+# ----------------------------------------------------------------------------------------------
+# robot (conf/robot/ffsr6.yaml): Table 2
+# ----------------------------------------------------------------------------------------------
+
+def inertia_matrix(I6) -> np.ndarray:
     """3x3 inertia tensor [kg m^2] from [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]."""
     ixx, iyy, izz, ixy, ixz, iyz = (float(x) for x in I6)
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
+def _check_inertia(key: str, I6: np.ndarray) -> None:
+    """Raise unless [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] is a physical (positive-definite) inertia."""
+    eig = np.linalg.eigvalsh(inertia_matrix(I6))
+    if eig.min() <= 0:
+        raise ConfigError(f"{key}: inertia must be positive definite, eigenvalues {eig}")
+    if eig.max() > eig.sum() - eig.max() + 1e-12:  # triangle inequality of principal moments
+        raise ConfigError(f"{key}: principal moments {eig} violate the triangle inequality")
+
+
 @dataclass(frozen=True)
-class RobotParams:
-    """Table 2 of the paper. Arrays are per link (6 rows), SI units.
+class BaseParams(Settings):
+    KEY: ClassVar[str] = "robot.base"
+    mass: float = param("kg", lo=0, lo_open=True)
+    inertia: np.ndarray = param("kg m^2", shape=(6,), doc="[Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the CM, base frame")
+    mount: np.ndarray = param("m", shape=(3,), doc="b0: joint 1 position from the base CM, base frame")
 
-    Attributes
-    ----------
-    base_mass : float, kg.  base_inertia : (6,), kg m^2 about the base CM, base frame.
-    mount : (3,), m, joint 1 position from the base CM in the base frame (b0).
-    link_mass : (6,), kg.  link_inertia : (6, 6), kg m^2 about each link CM in its DH frame.
-    link_com : (6, 3), m, CM of link i in standard-DH frame i (b_i).
-    dh_d, dh_a : (6,), m.  dh_alpha, dh_theta_offset : (6,), rad.
-    """
+    def validate(self) -> None:
+        _check_inertia(self.key("inertia"), self.inertia)
 
-    name: str
-    base_mass: float
-    base_inertia: np.ndarray
-    mount: np.ndarray
-    link_mass: np.ndarray
-    link_inertia: np.ndarray
-    link_com: np.ndarray
-    dh_d: np.ndarray
-    dh_alpha: np.ndarray
-    dh_a: np.ndarray
-    dh_theta_offset: np.ndarray
+
+@dataclass(frozen=True)
+class LinkParams(Settings):
+    KEY: ClassVar[str] = "robot.links"
+    mass: np.ndarray = param("kg", shape=(6,), lo=0, lo_open=True)
+    inertia: np.ndarray = param("kg m^2", shape=(6, 6), doc="per link, about its CM in DH frame i")
+    com: np.ndarray = param("m", shape=(6, 3), doc="b_i: CM of link i in standard-DH frame i")
+
+    def validate(self) -> None:
+        for i in range(6):
+            _check_inertia(f"{self.key('inertia')}[{i}]", self.inertia[i])
+
+
+@dataclass(frozen=True)
+class DHParams(Settings):
+    KEY: ClassVar[str] = "robot.dh"
+    d: np.ndarray = param("m", shape=(6,))
+    alpha: np.ndarray = param("rad", shape=(6,))
+    a: np.ndarray = param("m", shape=(6,))
+    theta_offset: np.ndarray = param("rad", shape=(6,))
+
+
+@dataclass(frozen=True)
+class RobotParams(Settings):
+    """Table 2 of the paper, SI units (docs/robot.md)."""
+
+    KEY: ClassVar[str] = "robot"
+    name: str = param()
+    base: BaseParams = param()
+    links: LinkParams = param()
+    dh: DHParams = param()
 
     @property
     def total_mass(self) -> float:
-        return float(self.base_mass + self.link_mass.sum())
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], prefix: str = "robot.") -> "RobotParams":
-        base = _get(d, "base", prefix)
-        links = _get(d, "links", prefix)
-        dh = _get(d, "dh", prefix)
-        p = cls(
-            name=str(d.get("name", "ffsr6")),
-            base_mass=_float(base, "mass", prefix + "base.", lo=0.0, lo_open=True),
-            base_inertia=_array(base, "inertia", prefix + "base.", (6,)),
-            mount=_array(base, "mount", prefix + "base.", (3,)),
-            link_mass=_array(links, "mass", prefix + "links.", (6,), positive=True),
-            link_inertia=_array(links, "inertia", prefix + "links.", (6, 6)),
-            link_com=_array(links, "com", prefix + "links.", (6, 3)),
-            dh_d=_array(dh, "d", prefix + "dh.", (6,)),
-            dh_alpha=_array(dh, "alpha", prefix + "dh.", (6,)),
-            dh_a=_array(dh, "a", prefix + "dh.", (6,)),
-            dh_theta_offset=_array(dh, "theta_offset", prefix + "dh.", (6,)),
-        )
-        _check_inertia(prefix + "base.inertia", p.base_inertia)
-        for i in range(6):
-            _check_inertia(f"{prefix}links.inertia[{i}]", p.link_inertia[i])
-        return p
+        return float(self.base.mass + self.links.mass.sum())
 
     def scaled(self, mass_scale: float, inertia_scale: float) -> "RobotParams":
         """The same robot with every mass and inertia scaled (the paper's parameter uncertainty)."""
-        from dataclasses import replace
+        base = dataclasses.replace(self.base, mass=self.base.mass * mass_scale,
+                                   inertia=self.base.inertia * inertia_scale)
+        links = dataclasses.replace(self.links, mass=self.links.mass * mass_scale,
+                                    inertia=self.links.inertia * inertia_scale)
+        return dataclasses.replace(self, base=base, links=links)
 
-        return replace(self, base_mass=self.base_mass * mass_scale,
-                       base_inertia=self.base_inertia * inertia_scale,
-                       link_mass=self.link_mass * mass_scale,
-                       link_inertia=self.link_inertia * inertia_scale)
+
+# ----------------------------------------------------------------------------------------------
+# plant (conf/plant/default.yaml, at package sim): what every closed loop needs
+# ----------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class MismatchSettings(Settings):
+    KEY: ClassVar[str] = "sim.mismatch"
+    mass_scale: float = param(lo=0, lo_open=True, doc="plant masses = nominal x scale")
+    inertia_scale: float = param(lo=0, lo_open=True, doc="plant inertias = nominal x scale")
 
 
 @dataclass(frozen=True)
-class SimSettings:
-    """Plant integration and perturbations.
-
-    dt : control period [s] (zero-order hold of the torque).  substeps : RK4 steps per period.
-    torque_limit : |u| saturation [N m].  mass_scale, inertia_scale : plant = nominal x scale.
-    disturbance : add Delta_m(t) = amplitude (sin 20t + cos 10t - exp(-0.1 t)) [N m] on every joint.
-    """
-
-    dt: float = 0.01
-    substeps: int = 10
-    torque_limit: float = 5.0
-    mass_scale: float = 1.0
-    inertia_scale: float = 1.0
-    disturbance: bool = False
-    disturbance_amplitude: float = 0.01
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], prefix: str = "sim.") -> "SimSettings":
-        mm = _get(d, "mismatch", prefix)
-        dist = _get(d, "disturbance", prefix)
-        return cls(
-            dt=_float(d, "dt", prefix, lo=0.0, lo_open=True),
-            substeps=_int(d, "substeps", prefix, lo=1),
-            torque_limit=_float(d, "torque_limit", prefix, lo=0.0, lo_open=True),
-            mass_scale=_float(mm, "mass_scale", prefix + "mismatch.", lo=0.0, lo_open=True),
-            inertia_scale=_float(mm, "inertia_scale", prefix + "mismatch.", lo=0.0, lo_open=True),
-            disturbance=_bool(dist, "enabled", prefix + "disturbance."),
-            disturbance_amplitude=_float(dist, "amplitude", prefix + "disturbance.", lo=0.0),
-        )
+class DisturbanceSettings(Settings):
+    KEY: ClassVar[str] = "sim.disturbance"
+    enabled: bool = param(doc="add Delta_m(t) on every joint")
+    amplitude: float = param("N m", lo=0, doc="Delta_m(t) = amplitude (sin 20t + cos 10t - exp(-0.1 t))")
 
 
 @dataclass(frozen=True)
-class ExcitationSettings:
-    """Random-motion data generation (paper section 4).
+class PlantSettings(Settings):
+    """The ground-truth plant: integration, torque hold and limit, perturbations, start configuration."""
 
-    num_trajectories, steps : runs and control steps per run.
-    dtheta_max : (6,) bound of the uniformly drawn desired joint rates [rad/s].
-    redraw_interval : time between new draws of the desired rates [s].
-    time_constant : closed-loop time constant of the velocity loop [s]; the gain is the nominal
-        free-floating joint-space inertia divided by it, so every joint gets the same bandwidth.
-    theta0 : (6,) initial joint angles [rad].  theta_range : (6,) half-width of the box around theta0
-        that a desired rate may not push a joint out of [rad].
-    batch : trajectories integrated together in one process; workers : processes (0 = all cores).
-    """
+    KEY: ClassVar[str] = "sim"
+    SHARES_NODE: ClassVar[bool] = True
+    dt: float = param("s", lo=0, lo_open=True, doc="control period, zero-order hold of the torque")
+    substeps: int = param(lo=1, doc="RK4 (Munthe-Kaas) steps per control period")
+    torque_limit: float = param("N m", lo=0, lo_open=True, doc="|u| saturation per joint")
+    theta0: np.ndarray = param("rad", shape=(6,), doc="initial joint angles (at rest, zero momentum)")
+    mismatch: MismatchSettings = param()
+    disturbance: DisturbanceSettings = param()
 
-    num_trajectories: int
-    steps: int
-    dtheta_max: np.ndarray
-    redraw_interval: float
-    time_constant: float
-    theta0: np.ndarray
-    theta_range: np.ndarray
-    batch: int
-    workers: int
 
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], dt: float, prefix: str = "sim.") -> "ExcitationSettings":
-        ex = _get(d, "excitation", prefix)
-        p = prefix + "excitation."
-        s = cls(
-            num_trajectories=_int(d, "num_trajectories", prefix, lo=1),
-            steps=_int(d, "steps", prefix, lo=2),
-            dtheta_max=_array(ex, "dtheta_max", p, (6,), nonneg=True),
-            redraw_interval=_float(ex, "redraw_interval", p, lo=0.0, lo_open=True),
-            time_constant=_float(ex, "time_constant", p, lo=0.0, lo_open=True),
-            theta0=_array(ex, "theta0", p, (6,)),
-            theta_range=_array(ex, "theta_range", p, (6,), positive=True),
-            batch=_int(ex, "batch", p, lo=1),
-            workers=_int(ex, "workers", p, lo=0),
-        )
-        if s.time_constant < 2 * dt:
-            raise ConfigError(f"{p}time_constant: must be >= 2 sim.dt ({2 * dt}) for a stable "
-                              f"velocity loop at the zero-order hold, got {s.time_constant}")
-        return s
+# ----------------------------------------------------------------------------------------------
+# data generation (conf/sim/default.yaml, at package sim)
+# ----------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ExcitationSettings(Settings):
+    """The random-rate reference of paper section 4 and how its runs are spread over processes."""
+
+    KEY: ClassVar[str] = "sim.excitation"
+    dtheta_max: np.ndarray = param("rad/s", shape=(6,), lo=0, doc="desired joint rates ~ U(-max, max)")
+    redraw_interval: float = param("s", lo=0, lo_open=True, doc="new desired rates every ..., half-cosine blended")
+    theta_range: np.ndarray = param("rad", shape=(6,), lo=0, lo_open=True,
+                                    doc="workspace box half-width around sim.theta0")
+    batch: int = param(lo=1, doc="trajectories integrated together in one process")
+    workers: int = param(lo=0, doc="processes; 0 = one per core")
 
 
 @dataclass(frozen=True)
-class DatasetSettings:
-    """Split by whole trajectories: fractions of trajectories for validation and test [-]."""
-
-    val_fraction: float = 0.15
-    test_fraction: float = 0.15
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], prefix: str = "dataset.") -> "DatasetSettings":
-        s = cls(val_fraction=_float(d, "val_fraction", prefix, lo=0.0, hi=1.0),
-                test_fraction=_float(d, "test_fraction", prefix, lo=0.0, hi=1.0))
-        if s.val_fraction + s.test_fraction >= 1.0:
-            raise ConfigError(f"{prefix}val_fraction + test_fraction: must be < 1, got "
-                              f"{s.val_fraction + s.test_fraction}")
-        return s
+class VelocityLoopSettings(Settings):
+    KEY: ClassVar[str] = "sim.velocity_loop"
+    time_constant: float = param("s", lo=0, lo_open=True,
+                                 doc="closed-loop time constant; gain = H*(theta) / time_constant")
 
 
 @dataclass(frozen=True)
-class RecordSettings:
-    """Rerun recording: which trajectories to record and every how many control steps [-]."""
+class DataGenSettings(Settings):
+    KEY: ClassVar[str] = "sim"
+    SHARES_NODE: ClassVar[bool] = True
+    num_trajectories: int = param(lo=1, doc="random-motion runs")
+    steps: int = param(lo=2, doc="control steps per run")
+    excitation: ExcitationSettings = param()
+    velocity_loop: VelocityLoopSettings = param()
 
-    enabled: bool = True
-    trajectories: tuple[int, ...] = field(default=(0,))
-    every: int = 5
 
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], prefix: str = "record.") -> "RecordSettings":
-        raw = _get(d, "trajectories", prefix)
-        try:
-            trajs = tuple(int(t) for t in raw)
-        except (TypeError, ValueError):
-            raise ConfigError(f"{prefix}trajectories: expected a list of integers, got {raw!r}") from None
-        if any(t < 0 for t in trajs):
-            raise ConfigError(f"{prefix}trajectories: must be >= 0, got {list(trajs)}")
-        return cls(enabled=_bool(d, "enabled", prefix), trajectories=trajs,
-                   every=_int(d, "every", prefix, lo=1))
+# ----------------------------------------------------------------------------------------------
+# dataset, recordings
+# ----------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class DatasetSettings(Settings):
+    """Split by whole trajectories."""
+
+    KEY: ClassVar[str] = "dataset"
+    val_fraction: float = param(lo=0, hi=1, hi_open=True, doc="of the trajectories")
+    test_fraction: float = param(lo=0, hi=1, hi_open=True, doc="of the trajectories")
+
+    def validate(self) -> None:
+        if self.val_fraction + self.test_fraction >= 1.0:
+            raise ConfigError(f"dataset.val_fraction + dataset.test_fraction: must be < 1, got "
+                              f"{self.val_fraction + self.test_fraction}")
 
 
 @dataclass(frozen=True)
-class TrainSettings:
-    """Optimisation budget shared by DEN and DKN training.
+class RecordSettings(Settings):
+    KEY: ClassVar[str] = "record"
+    enabled: bool = param(doc="write rerun recordings")
+    trajectories: tuple[int, ...] = param(lo=0, doc="which simulated trajectories get a recording")
+    every: int = param(lo=1, doc="log the 3-D robot every ... control steps")
 
-    max_epochs, patience (early stopping on val/loss), batch_size : [-].  lr : Adam learning rate [-].
-    weight_decay : decoupled weight decay (AdamW) [-]; 0 = plain Adam, as the paper.
-    min_delta : smallest relative val improvement that resets patience [-].
-    threads : torch threads; 0 = the cores divided among the jobs running at once.
-    """
 
-    max_epochs: int
-    patience: int
-    batch_size: int
-    lr: float
-    min_delta: float
-    threads: int
-    weight_decay: float = 0.0
+# ----------------------------------------------------------------------------------------------
+# learning (conf/den/default.yaml, conf/dkn/default.yaml)
+# ----------------------------------------------------------------------------------------------
 
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], prefix: str) -> "TrainSettings":
-        return cls(max_epochs=_int(d, "max_epochs", prefix, lo=1), patience=_int(d, "patience", prefix, lo=1),
-                   batch_size=_int(d, "batch_size", prefix, lo=1),
-                   lr=_float(d, "lr", prefix, lo=0.0, lo_open=True),
-                   min_delta=_float(d, "min_delta", prefix, lo=0.0),
-                   threads=_int(d, "threads", prefix, lo=0),
-                   weight_decay=_float(d, "weight_decay", prefix, lo=0.0))
+@dataclass(frozen=True)
+class TrainSettings(Settings):
+    """Optimisation budget shared by DEN and DKN training (flat in each group's yaml)."""
+
+    max_epochs: int = param(lo=1)
+    patience: int = param(lo=1, doc="epochs without val/loss improvement before stopping")
+    batch_size: int = param(lo=1, doc="samples per step")
+    lr: float = param(lo=0, lo_open=True, doc="Adam learning rate")
+    min_delta: float = param(lo=0, doc="smallest relative val improvement that resets patience")
+    threads: int = param(lo=0, doc="torch threads; 0 = the cores divided among the jobs running at once")
+    weight_decay: float = param(lo=0, doc="AdamW decoupled weight decay; 0 = plain Adam, as the paper")
 
 
 @dataclass(frozen=True)
-class DENSettings:
-    """Deep estimation network (eq. 15): [Q (4), theta (6)] -> Psi (3 x 6) [m/rad].
+class DENSettings(TrainSettings):
+    """Deep estimation network (eq. 15): [Q (4), theta (6)] -> Psi (3 x 6) [m/rad]."""
 
-    hidden_layers : l, ELU layers of ``width`` neurons.  train : optimisation budget.
-    """
-
-    hidden_layers: int
-    width: int
-    train: TrainSettings
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], prefix: str = "den.") -> "DENSettings":
-        return cls(hidden_layers=_int(d, "hidden_layers", prefix, lo=1), width=_int(d, "width", prefix, lo=1),
-                   train=TrainSettings.from_dict(d, prefix))
+    KEY: ClassVar[str] = "den"
+    hidden_layers: int = param(lo=1, doc="l, ELU layers of `width` neurons")
+    width: int = param(lo=1, doc="neurons per hidden layer")
 
 
 @dataclass(frozen=True)
-class DKNSettings:
-    """Deep Koopman network (eqs. 17-19): z = [x; Phi(x)] of dimension d, z+ = A z + B u, x = C z.
+class DKNSettings(TrainSettings):
+    """Deep Koopman network (eqs. 17-19): z = [x; Phi(x)] of dimension d, z+ = A z + B u, x = C z."""
 
-    d : lifted dimension (> 12, the state size).  blocks, width : residual blocks of the encoder.
-    horizon : S, prediction steps in the loss.  alpha1, alpha2 : weights of the lifted-space and
-    state-space terms of eq. 19.  eval_steps : prediction length of the test metric (Table 4: 10).
-    """
+    KEY: ClassVar[str] = "dkn"
+    d: int = param(lo=13, doc="lifted dimension, above the state size 12")
+    blocks: int = param(lo=1, doc="residual blocks of the encoder")
+    width: int = param(lo=1, doc="neurons per layer")
+    horizon: int = param(lo=1, doc="S, prediction steps in the loss")
+    alpha1: float = param(lo=0, doc="weight of the lifted-space term of eq. 19")
+    alpha2: float = param(lo=0, doc="weight of the state term of eq. 19")
+    eval_steps: int = param(lo=1, doc="prediction length of the test metric (Table 4: 10)")
 
-    d: int
-    blocks: int
-    width: int
-    horizon: int
-    alpha1: float
-    alpha2: float
-    eval_steps: int
-    train: TrainSettings
 
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], prefix: str = "dkn.") -> "DKNSettings":
-        s = cls(d=_int(d, "d", prefix, lo=1), blocks=_int(d, "blocks", prefix, lo=1),
-                width=_int(d, "width", prefix, lo=1), horizon=_int(d, "horizon", prefix, lo=1),
-                alpha1=_float(d, "alpha1", prefix, lo=0.0), alpha2=_float(d, "alpha2", prefix, lo=0.0),
-                eval_steps=_int(d, "eval_steps", prefix, lo=1), train=TrainSettings.from_dict(d, prefix))
-        if s.d <= 12:
-            raise ConfigError(f"{prefix}d: the lifted dimension must exceed the state size 12, got {s.d}")
-        return s
+# ----------------------------------------------------------------------------------------------
+# tables (conf/tables/default.yaml)
+# ----------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TablesSettings(Settings):
+    KEY: ClassVar[str] = "tables"
+    den_layers: tuple[int, ...] = param(lo=1, doc="l of the DEN models to collect")
+    dkn_dims: tuple[int, ...] = param(lo=13, doc="d of the DKN models to collect")
+    paper_table3: dict[int, float] = param("m", lo=0, lo_open=True, doc="the paper's one-step RMSE of p_e")
+    paper_table4: dict[int, float] = param(lo=0, lo_open=True, doc="the paper's ten-step RMSE of x")
+    flat_tolerance: float = param(lo=0, lo_open=True, doc="relative change below which the DKN curve is flat")
+
+    def validate(self) -> None:
+        for key, wanted, table in (("paper_table3", self.den_layers, self.paper_table3),
+                                   ("paper_table4", self.dkn_dims, self.paper_table4)):
+            missing = [k for k in wanted if k not in table]
+            if missing:
+                raise ConfigError(f"{self.key(key)}: no paper value for {missing}")

@@ -14,15 +14,15 @@ import pandas as pd
 
 from ffsr.robot import N_JOINTS
 
-J = range(1, N_JOINTS + 1)
+_JOINT_IDS = range(1, N_JOINTS + 1)
 BASE_POS = ["base_px", "base_py", "base_pz"]
 BASE_QUAT = ["base_qx", "base_qy", "base_qz", "base_qw"]
 BASE_VEL = ["base_vx", "base_vy", "base_vz"]
 BASE_OMEGA = ["base_wx", "base_wy", "base_wz"]
-THETA = [f"theta{i}" for i in J]
-DTHETA = [f"dtheta{i}" for i in J]
-TORQUE = [f"u{i}" for i in J]
-DIST = [f"dist{i}" for i in J]
+THETA = [f"theta{i}" for i in _JOINT_IDS]
+DTHETA = [f"dtheta{i}" for i in _JOINT_IDS]
+TORQUE = [f"u{i}" for i in _JOINT_IDS]
+DIST = [f"dist{i}" for i in _JOINT_IDS]
 EE = ["ee_x", "ee_y", "ee_z"]
 TRAJECTORY_COLUMNS = (["traj", "step", "t"] + BASE_POS + BASE_QUAT + BASE_VEL + BASE_OMEGA
                       + THETA + DTHETA + TORQUE + DIST + EE)

@@ -1,47 +1,29 @@
-"""Random-motion training data (paper section 4): desired joint rates drawn uniformly, tracked by a
-proportional velocity loop on the nominal free-floating joint-space inertia.
+"""Random-motion training data (paper section 4): the random-rate reference tracked by the velocity
+loop, run through :func:`ffsr.episode.run_episode` in parallel chunks of trajectories.
 
-The desired rate of joint j is re-drawn from U(-dtheta_max_j, dtheta_max_j) every ``redraw_interval``
-and blended from the previous draw with a half-cosine over that interval, so it is C^1 and the loop
-needs no torque spikes. Workspace: at each re-draw, a joint whose angle would end the next interval
-outside ``theta0 +- theta_range`` gets its new rate pointed back toward ``theta0``.
-
-Velocity loop: u = H*(theta) (dtheta_d - dtheta) / time_constant, where H* = Hm - Hbm^T Hb^-1 Hbm is
-the nominal free-floating joint-space inertia, so every joint has the same closed-loop pole
-1 - dt / time_constant at the zero-order hold whatever its inertia (0.01 to 1 kg m^2 here).
+Each trajectory draws from its own generator seeded by ``[seed, traj]`` and chunks are fixed by
+``excitation.batch``, so the result does not depend on the number of worker processes.
 """
 from __future__ import annotations
 
 import logging
-import os
-import time
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
 import multiprocessing as mp
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from ffsr import data as D
-from ffsr.config import ExcitationSettings, RobotParams, SimSettings
-from ffsr.robot import N_JOINTS, build_model, ee_position, free_floating_inertia, generalized_jacobian
+from ffsr.config import DataGenSettings, PlantSettings, RobotParams
+from ffsr.control.velocity_loop import VelocityLoop
+from ffsr.episode import EpisodeResult, run_episode
+from ffsr.references import RandomRates
+from ffsr.robot import build_model, generalized_jacobian
 from ffsr.sim import Simulator
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class ChunkResult:
-    """Columns of a chunk of trajectories and its diagnostics."""
-
-    columns: dict[str, np.ndarray]
-    momentum: np.ndarray            # (rows, 6) total momentum per row: linear [N s], angular [N m s], world
-    max_linear_momentum: float
-    max_angular_momentum: float
-    jacobian_sq_err: float          # sum over transitions of ||p(k+1) - p(k) - J_g dtheta dt||^2 [m^2]
-    jacobian_count: int
-    saturated: np.ndarray = field(default_factory=lambda: np.zeros(N_JOINTS))   # steps per joint
-    sign_flips: np.ndarray = field(default_factory=lambda: np.zeros(N_JOINTS))  # steps per joint
 
 
 @dataclass
@@ -53,112 +35,98 @@ class GenerationResult:
     summary: dict
 
 
-def desired_rates(rng: np.random.Generator, ex: ExcitationSettings) -> np.ndarray:
-    return rng.uniform(-ex.dtheta_max, ex.dtheta_max)
+def simulate_trajectories(robot: RobotParams, plant: PlantSettings, gen: DataGenSettings, seed: int,
+                          trajs: list[int]) -> EpisodeResult:
+    """Trajectories ``trajs`` integrated together as one batch: robot b draws from ``[seed, trajs[b]]``."""
+    sim = Simulator(robot, plant, batch=len(trajs))
+    sim.reset()
+    reference = RandomRates(gen.excitation, plant.theta0, plant.dt, [np.random.default_rng([seed, t]) for t in trajs])
+    return run_episode(sim, VelocityLoop(robot, gen.velocity_loop, plant.dt), reference, gen.steps)
 
 
-def _simulate_chunk(params: RobotParams, sim_s: SimSettings, ex: ExcitationSettings, seed: int,
-                    trajs: list[int]) -> ChunkResult:
-    B, n, dt = len(trajs), ex.steps, sim_s.dt
-    rngs = [np.random.default_rng([seed, t]) for t in trajs]
-    sim = Simulator(params, sim_s, batch=B)
-    nominal = build_model(params)
-    nd = nominal.createData()
-    state = sim.reset(np.broadcast_to(ex.theta0, (B, N_JOINTS)))
-    n_redraw = max(1, int(round(ex.redraw_interval / dt)))
-
-    cols = {c: np.zeros((B, n)) for c in D.TRAJECTORY_COLUMNS}
-    mom = np.zeros((B, n, 6))
-    v_prev = np.zeros((B, N_JOINTS))
-    v_next = np.zeros((B, N_JOINTS))
-    jac_sq, jac_n = 0.0, 0
-    prev_p, prev_pred = None, None
-    sat = np.zeros(N_JOINTS)
-    flips = np.zeros(N_JOINTS)
-    prev_u = np.zeros((B, N_JOINTS))
-    u = np.zeros((B, N_JOINTS))
-    ee = np.empty((B, 3))
-    pred = np.empty((B, 3))
-    for k in range(n):
-        if k % n_redraw == 0:
-            v_prev = v_next
-            v_next = np.stack([desired_rates(r, ex) for r in rngs])
-            end = state.theta + n_redraw * dt * 0.5 * (v_prev + v_next)
-            out = np.abs(end - ex.theta0) > ex.theta_range
-            inward = -np.sign(state.theta - ex.theta0)
-            v_next = np.where(out, inward * np.abs(v_next), v_next)
-        s = (k % n_redraw) / n_redraw
-        v_d = v_prev + (v_next - v_prev) * 0.5 * (1.0 - np.cos(np.pi * s))
-        mom[:, k] = sim.momentum(state)
-        for b in range(B):
-            q = state.q[b]
-            u[b] = free_floating_inertia(nominal, nd, q) @ (v_d[b] - state.dtheta[b]) / ex.time_constant
-            ee[b] = ee_position(sim.model, sim.data, q)
-            pred[b] = generalized_jacobian(sim.model, sim.data, q) @ state.dtheta[b] * dt
-        if prev_p is not None:
-            jac_sq += float(np.sum((ee - prev_p - prev_pred) ** 2))
-            jac_n += B
-        prev_p, prev_pred = ee.copy(), pred.copy()
-        u_applied = sim.saturate(u)
-        sat += np.sum(np.abs(u) >= sim_s.torque_limit, axis=0)
-        if k > 0:
-            flips += np.sum(np.sign(u_applied) * np.sign(prev_u) < 0, axis=0)
-        prev_u = u_applied.copy()
-
-        w_lin, w_ang = state.base_twist_world()
-        blocks = ((D.BASE_POS + D.BASE_QUAT, state.q[:, :7]), (D.BASE_VEL, w_lin), (D.BASE_OMEGA, w_ang),
-                  (D.THETA, state.theta), (D.DTHETA, state.dtheta), (D.TORQUE, u_applied),
-                  (D.DIST, np.broadcast_to(sim.disturbance(state.t), (B, N_JOINTS))), (D.EE, ee))
-        cols["traj"][:, k], cols["step"][:, k], cols["t"][:, k] = trajs, k, state.t
-        for names, x in blocks:
-            for c, xc in zip(names, x.T):
-                cols[c][:, k] = xc
-        state = sim.step(u_applied)
-    norms = np.linalg.norm(mom.reshape(-1, 2, 3), axis=2)
-    return ChunkResult({c: v.reshape(-1) for c, v in cols.items()}, mom.reshape(-1, 6),
-                       float(norms[:, 0].max()), float(norms[:, 1].max()), jac_sq, jac_n, sat, flips)
+def to_columns(result: EpisodeResult, trajs: list[int]) -> dict[str, np.ndarray]:
+    """Trajectory-schema columns (``ffsr.data``), rows ordered by trajectory then step."""
+    T, B = result.steps, len(trajs)
+    cols = {"traj": np.repeat(np.asarray(trajs, float), T), "step": np.tile(np.arange(T, dtype=float), B),
+            "t": np.tile(result.t, B)}
+    blocks = ((D.BASE_POS, result.base_position), (D.BASE_QUAT, result.base_quat), (D.BASE_VEL, result.base_velocity),
+              (D.BASE_OMEGA, result.base_omega), (D.THETA, result.theta), (D.DTHETA, result.dtheta),
+              (D.TORQUE, result.u), (D.DIST, result.disturbance), (D.EE, result.ee))
+    for names, x in blocks:
+        for c, xc in zip(names, np.moveaxis(x, -1, 0)):   # xc (T, B)
+            cols[c] = xc.T.reshape(-1)
+    return cols
 
 
-def _chunk_job(args):
-    return _simulate_chunk(*args)
+@dataclass
+class ChunkDiagnostics:
+    """What the summary reports about a chunk, computed from its EpisodeResult."""
+
+    max_linear_momentum: float      # [N s]
+    max_angular_momentum: float     # [N m s]
+    jacobian_sq_err: float          # sum over transitions of ||p(k+1) - p(k) - J_g dtheta dt||^2 [m^2]
+    jacobian_count: int
+    saturated: np.ndarray           # steps per joint at the torque limit
+    sign_flips: np.ndarray          # steps per joint where the applied torque changed sign
 
 
-def generate(params: RobotParams, sim_s: SimSettings, ex: ExcitationSettings, seed: int) -> GenerationResult:
-    """Simulate ``ex.num_trajectories`` random-motion runs, in chunks of ``ex.batch`` across processes.
+def diagnostics(result: EpisodeResult, true_model, dt: float, torque_limit: float) -> ChunkDiagnostics:
+    """Momentum drift, the exact-Jacobian floor of the one-step EE prediction, saturation and chatter.
 
-    Each trajectory draws from its own generator seeded by (seed, traj) and chunks are fixed by
-    ``ex.batch``, so the result does not depend on the number of worker processes.
+    ``true_model`` is the plant's own (perturbed) model: the floor is what the exact generalized
+    Jacobian achieves, a diagnostic of the data, never something a controller sees.
     """
-    t0 = time.perf_counter()
-    ids = list(range(ex.num_trajectories))
+    norms = np.linalg.norm(result.momentum.reshape(-1, 2, 3), axis=2)
+    data = true_model.createData()
+    q, dth, ee = result.q, result.dtheta, result.ee
+    T, B = result.steps, q.shape[1]
+    pred = np.array([[generalized_jacobian(true_model, data, q[k, b]) @ dth[k, b] for b in range(B)]
+                     for k in range(T - 1)]) * dt
+    u, cmd = result.u, result.u_cmd
+    return ChunkDiagnostics(float(norms[:, 0].max()), float(norms[:, 1].max()),
+                            float(np.sum((ee[1:] - ee[:-1] - pred) ** 2)), (T - 1) * B,
+                            np.sum(np.abs(cmd) >= torque_limit, axis=(0, 1)).astype(float),
+                            np.sum(np.sign(u[1:]) * np.sign(u[:-1]) < 0, axis=(0, 1)).astype(float))
+
+
+def _chunk_job(args) -> tuple[dict, np.ndarray, ChunkDiagnostics]:
+    robot, plant, gen, seed, trajs = args
+    res = simulate_trajectories(robot, plant, gen, seed, trajs)
+    true_model = build_model(robot.scaled(plant.mismatch.mass_scale, plant.mismatch.inertia_scale))
+    momentum = np.moveaxis(res.momentum, 1, 0).reshape(-1, 6)   # rows ordered like to_columns
+    return to_columns(res, trajs), momentum, diagnostics(res, true_model, plant.dt, plant.torque_limit)
+
+
+def generate(robot: RobotParams, plant: PlantSettings, gen: DataGenSettings, seed: int) -> GenerationResult:
+    """Simulate ``gen.num_trajectories`` random-motion runs, in chunks of ``excitation.batch`` across processes."""
+    ex = gen.excitation
+    ids = list(range(gen.num_trajectories))
     chunks = [ids[i:i + ex.batch] for i in range(0, len(ids), ex.batch)]
     workers = min(len(chunks), ex.workers or os.cpu_count() or 1)
-    jobs = [(params, sim_s, ex, seed, c) for c in chunks]
-    results: list[ChunkResult] = []
+    jobs = [(robot, plant, gen, seed, c) for c in chunks]
     if workers <= 1:
+        results = []
         for i, j in enumerate(jobs):
             results.append(_chunk_job(j))
             log.info("simulated trajectories %d-%d (%d/%d chunks)", j[-1][0], j[-1][-1], i + 1, len(jobs))
     else:
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-            for i, r in enumerate(pool.map(_chunk_job, jobs)):
-                results.append(r)
-                log.info("simulated chunk %d/%d", i + 1, len(jobs))
-    cols = {c: np.concatenate([r.columns[c] for r in results]) for c in D.TRAJECTORY_COLUMNS}
+            results = list(pool.map(_chunk_job, jobs))
+    cols = {c: np.concatenate([r[0][c] for r in results]) for c in D.TRAJECTORY_COLUMNS}
     frame = D.to_frame(cols)
-    momentum = np.concatenate([r.momentum for r in results])
-    steps = ex.num_trajectories * ex.steps
-    jac_n = sum(r.jacobian_count for r in results)
+    momentum = np.concatenate([r[1] for r in results])
+    diag = [r[2] for r in results]
+    steps = gen.num_trajectories * gen.steps
+    jac_n = sum(d.jacobian_count for d in diag)
     summary = {
-        "num_trajectories": ex.num_trajectories,
-        "steps": ex.steps,
+        "num_trajectories": gen.num_trajectories,
+        "steps": gen.steps,
         "rows": len(frame),
-        "max_linear_momentum_Ns": max(r.max_linear_momentum for r in results),
-        "max_angular_momentum_Nms": max(r.max_angular_momentum for r in results),
-        "jacobian_floor_rmse_m": float(np.sqrt(sum(r.jacobian_sq_err for r in results) / max(jac_n, 1))),
-        "saturation_fraction": (sum(r.saturated for r in results) / steps).tolist(),
-        "sign_flip_fraction": (sum(r.sign_flips for r in results) / steps).tolist(),
-        "wall_time_s": time.perf_counter() - t0,
+        "max_linear_momentum_Ns": max(d.max_linear_momentum for d in diag),
+        "max_angular_momentum_Nms": max(d.max_angular_momentum for d in diag),
+        "jacobian_floor_rmse_m": float(np.sqrt(sum(d.jacobian_sq_err for d in diag) / max(jac_n, 1))),
+        "saturation_fraction": (sum(d.saturated for d in diag) / steps).tolist(),
+        "sign_flip_fraction": (sum(d.sign_flips for d in diag) / steps).tolist(),
         "workers": workers,
     }
     return GenerationResult(frame, momentum, summary)

@@ -84,6 +84,10 @@ class MissingInputError(FileNotFoundError):
     """An upstream stage's output is missing."""
 
 
+class InputDataError(ValueError):
+    """An upstream file exists but cannot be used (corrupt, wrong schema)."""
+
+
 def require_file(path: str | os.PathLike, producer: str) -> Path:
     """Return ``path`` or raise :class:`MissingInputError` naming the stage that writes it."""
     path = Path(path)

@@ -31,15 +31,15 @@ def den_prediction(path: Path, t: np.ndarray, p_next: np.ndarray, p_pred: np.nda
     plt.close(fig)
 
 
-def dkn_rollout(path: Path, t: np.ndarray, x_true: np.ndarray, x_ten: np.ndarray, x_open: np.ndarray,
-                title: str) -> None:
-    """Fig. 8 analogue: theta and dtheta, truth vs ten-step-ahead predictions vs one open-loop rollout."""
+def dkn_rollout(path: Path, t: np.ndarray, x_true: np.ndarray, x_ahead: np.ndarray, x_open: np.ndarray,
+                steps: int, title: str) -> None:
+    """Fig. 8 analogue: theta and dtheta, truth vs steps-ahead predictions vs one open-loop rollout."""
     fig, ax = plt.subplots(6, 2, figsize=(11, 11), sharex=True)
     for j in range(6):
         for col, (off, unit) in enumerate(((0, "rad"), (6, "rad/s"))):
             a = ax[j, col]
             a.plot(t, x_true[:, off + j], "k", lw=1.5, label="simulator")
-            a.plot(t, x_ten[:, off + j], "--", color="tab:orange", lw=1.2, label="10-step-ahead")
+            a.plot(t, x_ahead[:, off + j], "--", color="tab:orange", lw=1.2, label=f"{steps}-step-ahead")
             a.plot(t, x_open[:, off + j], ":", color="tab:blue", lw=1.2, label="open-loop rollout")
             a.set_ylabel(("$\\theta_%d$" if col == 0 else "$\\dot\\theta_%d$") % (j + 1) + f" [{unit}]")
     ax[0, 0].legend(loc="upper right", fontsize=7)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 from typing import Sequence
 
@@ -83,9 +84,21 @@ class Recorder:
                  else rr.TimeColumn(timeline, sequence=np.asarray(t, np.int64)))
         self.rec.send_columns(f"signals/{name}", indexes=[index], columns=rr.Scalars.columns(scalars=values))
 
+    def log_history(self, history: list[dict]) -> None:
+        """Per-epoch train/val curves on the ``epoch`` timeline, one entity per metric."""
+        keys = sorted({k for row in history for k in row if k != "epoch"})
+        for k in keys:
+            rows = [r for r in history if k in r]
+            self.log_series(k.replace("/", "_"), np.array([r["epoch"] for r in rows]), np.array([r[k] for r in rows]),
+                            [k], timeline="epoch")
+
 
 def rerun_cli() -> str | None:
-    """Path of the ``rerun`` command-line tool, if installed."""
+    """Path of the ``rerun`` command-line tool: beside this Python first (a venv that is not activated
+    keeps it there), then on PATH."""
+    beside = Path(sys.executable).parent / "rerun"
+    if beside.is_file():
+        return str(beside)
     return shutil.which("rerun")
 
 
@@ -101,7 +114,10 @@ def verify(path: str | Path) -> None:
 
 def entity_paths(path: str | Path) -> set[str]:
     """Entity paths present in a recording (parsed from ``rerun rrd print``)."""
-    res = subprocess.run([rerun_cli() or "rerun", "rrd", "print", str(path)], capture_output=True, text=True,
+    cli = rerun_cli()
+    if cli is None:
+        raise RuntimeError("the rerun CLI is not installed")
+    res = subprocess.run([cli, "rrd", "print", str(path)], capture_output=True, text=True,
                          check=True)
     out = set()
     for line in res.stdout.splitlines():

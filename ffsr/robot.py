@@ -7,8 +7,6 @@ the origin of DH frame 6. The world (inertial) frame is the initial base frame. 
 """
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any, Mapping
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -18,18 +16,6 @@ from ffsr.config import RobotParams, inertia_matrix
 
 N_JOINTS = 6
 EE_FRAME = "ee"
-
-
-def load_params(robot_cfg: Mapping[str, Any] | RobotParams | None = None) -> RobotParams:
-    """Robot parameters from a config mapping, defaulting to ``conf/robot/ffsr6.yaml``."""
-    if isinstance(robot_cfg, RobotParams):
-        return robot_cfg
-    if robot_cfg is None:
-        import yaml
-
-        path = Path(__file__).resolve().parent.parent / "conf" / "robot" / "ffsr6.yaml"
-        robot_cfg = yaml.safe_load(path.read_text())
-    return RobotParams.from_dict(robot_cfg)
 
 
 def _rot_x(a: float) -> np.ndarray:
@@ -47,31 +33,30 @@ def dh_placement(p: RobotParams, i: int) -> pin.SE3:
 
     Joint i turns about z_(i-1); frame i = Rz(theta_offset_i) Tz(d_i) Tx(a_i) Rx(alpha_i).
     """
-    R = _rot_z(p.dh_theta_offset[i]) @ _rot_x(p.dh_alpha[i])
-    t = _rot_z(p.dh_theta_offset[i]) @ np.array([p.dh_a[i], 0.0, p.dh_d[i]])
+    R = _rot_z(p.dh.theta_offset[i]) @ _rot_x(p.dh.alpha[i])
+    t = _rot_z(p.dh.theta_offset[i]) @ np.array([p.dh.a[i], 0.0, p.dh.d[i]])
     return pin.SE3(R, t)
 
 
 def link_inertia(p: RobotParams, i: int) -> pin.Inertia:
     """Spatial inertia of link i expressed in its joint frame."""
-    inertia_dh = pin.Inertia(float(p.link_mass[i]), p.link_com[i].copy(), inertia_matrix(p.link_inertia[i]))
+    inertia_dh = pin.Inertia(float(p.links.mass[i]), p.links.com[i].copy(), inertia_matrix(p.links.inertia[i]))
     return dh_placement(p, i).act(inertia_dh)
 
 
-def build_model(robot_cfg: Mapping[str, Any] | RobotParams | None = None) -> pin.Model:
+def build_model(p: RobotParams) -> pin.Model:
     """The FFSR as a ``pinocchio.Model``: free-flyer ``base``, revolute ``joint1..6``, frame ``ee``.
 
     Gravity is zero. nq = 13 (position, quaternion xyzw, 6 angles), nv = 12.
     """
-    p = load_params(robot_cfg)
     model = pin.Model()
     model.name = p.name
     model.gravity = pin.Motion.Zero()
     parent = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
-    model.appendBodyToJoint(parent, pin.Inertia(p.base_mass, np.zeros(3), inertia_matrix(p.base_inertia)),
+    model.appendBodyToJoint(parent, pin.Inertia(p.base.mass, np.zeros(3), inertia_matrix(p.base.inertia)),
                             pin.SE3.Identity())
     model.addBodyFrame("base_link", parent, pin.SE3.Identity(), model.addJointFrame(parent, 0))
-    placement = pin.SE3(np.eye(3), p.mount.copy())  # DH frame 0 is parallel to the base frame
+    placement = pin.SE3(np.eye(3), p.base.mount.copy())  # DH frame 0 is parallel to the base frame
     for i in range(N_JOINTS):
         jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
         model.appendBodyToJoint(jid, link_inertia(p, i), pin.SE3.Identity())
@@ -167,28 +152,27 @@ def _segment_visual(t: np.ndarray, radius: float, rgba: str) -> str:
 
 def _base_box(p: RobotParams) -> np.ndarray:
     """Edge lengths of the uniform box with the base's mass and principal inertias [m]."""
-    ixx, iyy, izz = p.base_inertia[:3]
-    s = 12.0 / p.base_mass
+    ixx, iyy, izz = p.base.inertia[:3]
+    s = 12.0 / p.base.mass
     sq = np.array([iyy + izz - ixx, ixx + izz - iyy, ixx + iyy - izz]) * s / 2.0
     return np.sqrt(np.maximum(sq, 1e-6))
 
 
-def urdf_text(robot_cfg: Mapping[str, Any] | RobotParams | None = None) -> str:
+def urdf_text(p: RobotParams) -> str:
     """URDF of the same robot as :func:`build_model`: links ``base``, ``link1..6``, ``ee``.
 
     Load it with ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())``. Visuals: the base is
     the uniform box of equal inertia plus a pedestal to the mount, links are cylinders between joints.
     """
-    p = load_params(robot_cfg)
     box = _base_box(p)
     grey, blue, orange = "0.7 0.7 0.75 1", "0.2 0.4 0.8 1", "0.9 0.5 0.1 1"
-    base_inertial = pin.Inertia(p.base_mass, np.zeros(3), inertia_matrix(p.base_inertia))
+    base_inertial = pin.Inertia(p.base.mass, np.zeros(3), inertia_matrix(p.base.inertia))
     out = [f'<?xml version="1.0"?>\n<robot name={quoteattr(p.name)}>',
            f'<link name="base">{_inertial(base_inertial)}'
            f'<visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="{_fmt(box)}"/></geometry>'
            f'<material name="{grey}"><color rgba="{grey}"/></material></visual>'
-           f'{_segment_visual(p.mount, 0.05, grey)}</link>']
-    parent, placement = "base", pin.SE3(np.eye(3), p.mount.copy())
+           f'{_segment_visual(p.base.mount, 0.05, grey)}</link>']
+    parent, placement = "base", pin.SE3(np.eye(3), p.base.mount.copy())
     for i in range(N_JOINTS):
         child = f"link{i + 1}"
         seg = dh_placement(p, i).translation

@@ -6,6 +6,9 @@ free-flyer convention. The torque u is held over each control period ``dt`` (zer
 saturated to +-``torque_limit``, and integrated with ``substeps`` steps of a Runge-Kutta-Munthe-Kaas
 method of order 4 on SO(3) x R^3 x R^6 (no re-normalisation needed; the quaternion stays unit).
 The joint disturbance Delta_m(t) is evaluated at every RK stage time.
+
+The plant's (possibly perturbed) model is private: a closed loop sees the robot only through
+:meth:`Simulator.measure`, and controllers build their own nominal model.
 """
 from __future__ import annotations
 
@@ -14,9 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ffsr.config import RobotParams, SimSettings
+from ffsr.config import PlantSettings, RobotParams
+from ffsr.episode import Measurement
 from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate, quat_rotate_array
-from ffsr.robot import N_JOINTS, build_model, momentum, zero_momentum_base_twist
+from ffsr.robot import N_JOINTS, build_model, ee_position, momentum, zero_momentum_base_twist
 
 NQ, NV = 7 + N_JOINTS, 6 + N_JOINTS
 
@@ -58,23 +62,42 @@ class State:
 class Simulator:
     """Ground-truth plant for a batch of ``batch`` robots sharing one set of (perturbed) parameters.
 
-    ``plant_params`` is the nominal robot; the plant uses it scaled by ``settings.mass_scale`` and
-    ``settings.inertia_scale``. ``reset(theta, dtheta)`` starts every robot at zero total momentum
-    with the base at the world origin; ``step(u)`` advances one control period.
+    ``robot`` is the nominal robot; the plant uses it scaled by ``settings.mismatch``. ``reset()``
+    starts every robot at rest (or at given rates) with zero total momentum and the base at the world
+    origin; ``step(u)`` advances one control period and returns the torque actually applied;
+    ``measure()`` is what the robot's sensors report.
     """
 
-    def __init__(self, plant_params: RobotParams, settings: SimSettings, batch: int = 1):
+    def __init__(self, robot: RobotParams, settings: PlantSettings, batch: int = 1):
         self.settings = settings
         self.batch = batch
-        self.model = build_model(plant_params.scaled(settings.mass_scale, settings.inertia_scale))
-        self.data = self.model.createData()
-        self._pool = pin.ModelPool(self.model, batch)
+        mm = settings.mismatch
+        self._model = build_model(robot.scaled(mm.mass_scale, mm.inertia_scale))
+        self._data = self._model.createData()
+        self._pool = pin.ModelPool(self._model, batch)
         self._tau = np.zeros((batch, NV))
-        self.state: State | None = None
+        self._state: State | None = None
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return self.settings.dt
+
+    @property
+    def state(self) -> State:
+        """A copy of the full plant state (for diagnostics and tests; controllers use measure())."""
+        return self._require_state().copy()
+
+    def _require_state(self) -> State:
+        if self._state is None:
+            raise RuntimeError("Simulator used before reset()")
+        return self._state
 
     # -- set-up -------------------------------------------------------------------------------
-    def reset(self, theta: np.ndarray, dtheta: np.ndarray | None = None, t0: float = 0.0) -> State:
-        """Start at joint angles theta (B, 6) [rad] and rates dtheta (B, 6) [rad/s], zero momentum."""
+    def reset(self, theta: np.ndarray | None = None, dtheta: np.ndarray | None = None, t0: float = 0.0) -> None:
+        """Start at joint angles theta (B, 6) [rad] (default ``settings.theta0``) and rates dtheta
+        (B, 6) [rad/s] (default rest), with zero total momentum."""
+        theta = self.settings.theta0 if theta is None else theta
         theta = np.broadcast_to(np.asarray(theta, float), (self.batch, N_JOINTS))
         dtheta = np.zeros_like(theta) if dtheta is None else np.broadcast_to(
             np.asarray(dtheta, float), (self.batch, N_JOINTS))
@@ -84,18 +107,17 @@ class Simulator:
         q[:, 7:] = theta
         v[:, 6:] = dtheta
         for b in range(self.batch):
-            v[b, :6] = zero_momentum_base_twist(self.model, self.data, q[b], v[b, 6:])
-        self.state = State(t0, q, v)
-        return self.state.copy()
+            v[b, :6] = zero_momentum_base_twist(self._model, self._data, q[b], v[b, 6:])
+        self._state = State(t0, q, v)
 
     # -- dynamics -----------------------------------------------------------------------------
     def _accel(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, t: float) -> np.ndarray:
         tau = self._tau
         tau[:, 6:] = u
-        if self.settings.disturbance:
-            tau[:, 6:] += joint_disturbance(t, self.settings.disturbance_amplitude)
+        if self.settings.disturbance.enabled:
+            tau[:, 6:] += joint_disturbance(t, self.settings.disturbance.amplitude)
         if self.batch == 1:
-            return pin.aba(self.model, self.data, q[0], v[0], tau[0])[None, :].copy()
+            return pin.aba(self._model, self._data, q[0], v[0], tau[0])[None, :].copy()
         return pin.abaInParallel(1, self._pool, q.T, v.T, tau.T).T
 
     def _cols(self, a: np.ndarray) -> tuple:
@@ -138,18 +160,17 @@ class Simulator:
         dv = (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]) / 6.0
         return self._stage(p0, quat0, q0, v0, h, (dp, drot, dj, dv))
 
-    def step(self, u: np.ndarray) -> State:
-        """Hold torque u (B, 6) [N m] (saturated) for one control period; return the new state."""
-        if self.state is None:
-            raise RuntimeError("Simulator.step called before reset")
+    def step(self, u: np.ndarray) -> np.ndarray:
+        """Hold torque u (B, 6) [N m] for one control period; return the torque applied (saturated)."""
+        state = self._require_state()
         s = self.settings
-        u = self.saturate(np.broadcast_to(np.asarray(u, float), (self.batch, N_JOINTS)))
+        applied = self.saturate(np.broadcast_to(np.asarray(u, float), (self.batch, N_JOINTS)))
         h = s.dt / s.substeps
-        q, v, t = self.state.q, self.state.v, self.state.t
+        q, v, t = state.q, state.v, state.t
         for i in range(s.substeps):
-            q, v = self.rk4_step(q, v, u, t + i * h, h)
-        self.state = State(t + s.dt, q, v)
-        return self.state.copy()
+            q, v = self.rk4_step(q, v, applied, t + i * h, h)
+        self._state = State(t + s.dt, q, v)
+        return applied
 
     def saturate(self, u: np.ndarray) -> np.ndarray:
         """u clipped to +-torque_limit [N m], the torque the plant actually receives."""
@@ -158,19 +179,28 @@ class Simulator:
 
     def disturbance(self, t: float) -> np.ndarray:
         """The joint disturbance (6,) [N m] applied at time t (zeros when off)."""
-        if not self.settings.disturbance:
+        d = self.settings.disturbance
+        if not d.enabled:
             return np.zeros(N_JOINTS)
-        return np.full(N_JOINTS, joint_disturbance(t, self.settings.disturbance_amplitude))
+        return np.full(N_JOINTS, joint_disturbance(t, d.amplitude))
 
-    # -- diagnostics --------------------------------------------------------------------------
-    def momentum(self, state: State | None = None) -> np.ndarray:
+    # -- sensors and diagnostics --------------------------------------------------------------
+    def measure(self) -> Measurement:
+        """What the robot's sensors report now: joint encoders, base pose and twist (world frame),
+        EE position (world frame). Arrays are (B, n)."""
+        st = self._require_state()
+        v_world, w_world = st.base_twist_world()
+        ee = np.stack([ee_position(self._model, self._data, st.q[b]) for b in range(self.batch)])
+        return Measurement(t=st.t, theta=st.theta.copy(), dtheta=st.dtheta.copy(), base_position=st.q[:, :3].copy(),
+                           base_quat=st.base_quat.copy(), base_velocity=v_world, base_omega=w_world, ee=ee)
+
+    def momentum(self) -> np.ndarray:
         """Total momentum (B, 6): linear [N s], angular about the CM [N m s], world frame."""
-        state = state or self.state
-        return np.stack([momentum(self.model, self.data, state.q[b], state.v[b])
-                         for b in range(state.q.shape[0])])
+        st = self._require_state()
+        return np.stack([momentum(self._model, self._data, st.q[b], st.v[b]) for b in range(self.batch)])
 
-    def kinetic_energy(self, state: State | None = None) -> np.ndarray:
+    def kinetic_energy(self) -> np.ndarray:
         """Kinetic energy (B,) [J]."""
-        state = state or self.state
-        return np.array([pin.computeKineticEnergy(self.model, self.data, state.q[b], state.v[b])
-                         for b in range(state.q.shape[0])])
+        st = self._require_state()
+        return np.array([pin.computeKineticEnergy(self._model, self._data, st.q[b], st.v[b])
+                         for b in range(self.batch)])

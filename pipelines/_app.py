@@ -1,4 +1,4 @@
-"""What every stage shares: config to plain containers, one-line errors, exit code 2."""
+"""What every stage shares: typed settings from the composed config, one-line errors, exit code 2."""
 from __future__ import annotations
 
 import logging
@@ -7,23 +7,24 @@ from typing import Any, Callable
 
 from omegaconf import DictConfig, OmegaConf
 
-from ffsr.config import ConfigError
-from ffsr.io import MissingInputError
+from ffsr.config import ConfigError, Settings, StageSettings, load
+from ffsr.io import InputDataError, MissingInputError
 
 log = logging.getLogger("ffsr")
 
 
-class InputDataError(ValueError):
-    """An upstream file exists but cannot be used (corrupt, wrong schema)."""
-
-
-def plain(cfg: DictConfig, key: str | None = None) -> Any:
-    """Resolved plain-Python view of ``cfg`` (or of ``cfg[key]``), with the key named on failure."""
-    try:
-        node = cfg if key is None else cfg[key]
-    except Exception:  # omegaconf raises several types for a missing key
-        raise ConfigError(f"{key}: missing") from None
+def plain(cfg: DictConfig, key: str = "") -> Any:
+    """Resolved plain-Python view of ``cfg`` (or of the node at dotted ``key``), the key named on failure."""
+    node = OmegaConf.select(cfg, key) if key else cfg
+    if node is None:
+        raise ConfigError(f"{key}: missing")
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+
+
+def settings(cfg: DictConfig, *classes: type[Settings]):
+    """The settings groups ``classes`` loaded from their nodes (``cls.KEY``) of the composed config."""
+    out = tuple(load(cls, plain(cfg, cls.KEY)) for cls in classes)
+    return out[0] if len(out) == 1 else out
 
 
 def positional_to_override(key: str) -> None:
@@ -33,8 +34,10 @@ def positional_to_override(key: str) -> None:
 
 
 def stage_main(run: Callable[[DictConfig], Any], cfg: DictConfig) -> Any:
-    """Call ``run(cfg)``; turn expected failures into one line on stderr and exit status 2."""
+    """Check the keys every stage takes, call ``run(cfg)``; expected failures become one line on stderr
+    and exit status 2."""
     try:
+        settings(cfg, StageSettings)
         return run(cfg)
     except (ConfigError, MissingInputError, InputDataError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -23,12 +23,11 @@ import numpy as np
 import pinocchio as pin
 from omegaconf import DictConfig
 
-from ffsr.config import ConfigError, DENSettings, DKNSettings, RobotParams, SimSettings
+from ffsr import artifacts as A
+from ffsr.config import BenchmarkSettings, DENSettings, DKNSettings, PlantSettings, RobotParams, StageSettings
 from ffsr.robot import build_model, neutral
 from ffsr.sim import Simulator
-from pipelines._app import plain, positional_to_override, stage_main
-
-THETA0 = np.array([np.pi, 0.67, 0.53, -2.23, 0.0, 0.0])
+from pipelines._app import positional_to_override, settings, stage_main
 
 
 def _best_of(fn: Callable[[], None], repeats: int = 3) -> float:
@@ -40,13 +39,13 @@ def _best_of(fn: Callable[[], None], repeats: int = 3) -> float:
     return best
 
 
-def bench_sim(robot: RobotParams, sim_s: SimSettings, seconds: float, batches: list[int]) -> list[dict]:
+def bench_sim(robot: RobotParams, sim_s: PlantSettings, seconds: float, batches: tuple[int, ...]) -> list[dict]:
     h = sim_s.dt / sim_s.substeps
     steps = max(1, int(round(seconds / sim_s.dt)))
     model = build_model(robot)
     data = model.createData()
     rng = np.random.default_rng(0)
-    q, v, tau = neutral(model, THETA0), rng.normal(size=12) * 0.1, rng.normal(size=12)
+    q, v, tau = neutral(model, sim_s.theta0), rng.normal(size=12) * 0.1, rng.normal(size=12)
     n_sub = steps * sim_s.substeps
 
     def bare():
@@ -59,7 +58,7 @@ def bench_sim(robot: RobotParams, sim_s: SimSettings, seconds: float, batches: l
     rows = []
     for B in batches:
         sim = Simulator(robot, sim_s, batch=B)
-        sim.reset(np.tile(THETA0, (B, 1)), rng.uniform(-1, 1, (B, 6)))
+        sim.reset(dtheta=rng.uniform(-1, 1, (B, 6)))
         u = rng.uniform(-1, 1, (B, 6))
 
         def ours():
@@ -81,7 +80,7 @@ def _per_call_us(fn: Callable[[], object], n: int = 2000) -> float:
     return _best_of(lambda: [fn() for _ in range(n)]) / n * 1e6
 
 
-def bench_learn(den_s: DENSettings, dkn_s: DKNSettings) -> list[dict]:
+def bench_learn(den_s: DENSettings, dkn_s: DKNSettings, theta0: np.ndarray) -> list[dict]:
     import torch
 
     from ffsr.learn.den import DEN
@@ -89,11 +88,14 @@ def bench_learn(den_s: DENSettings, dkn_s: DKNSettings) -> list[dict]:
     from ffsr.learn.export import ExportedDEN, ExportedDKN
 
     torch.set_num_threads(1)
-    den = DEN(den_s.hidden_layers, den_s.width).eval()
-    dkn = DKN(dkn_s.d, dkn_s.blocks, dkn_s.width).eval()
+    den = DEN(hidden_layers=den_s.hidden_layers, width=den_s.width, lr=den_s.lr, dt=0.01, in_mean=[0.0] * 10,
+              in_std=[1.0] * 10, weight_decay=den_s.weight_decay).eval()
+    dkn = DKN(d=dkn_s.d, blocks=dkn_s.blocks, width=dkn_s.width, horizon=dkn_s.horizon, alpha1=dkn_s.alpha1,
+              alpha2=dkn_s.alpha2, lr=dkn_s.lr, x_mean=[0.0] * 12, x_scale=[1.0] * 12, u_scale=[1.0] * 6,
+              weight_decay=dkn_s.weight_decay).eval()
     e_den, e_dkn = ExportedDEN.from_module(den), ExportedDKN.from_module(dkn)
-    quat, theta = np.array([0.0, 0.0, 0.0, 1.0]), THETA0.copy()
-    x = np.concatenate([THETA0, np.full(6, 0.1)])
+    quat, theta = np.array([0.0, 0.0, 0.0, 1.0]), np.array(theta0)
+    x = np.concatenate([theta, np.full(6, 0.1)])
     inp_t = torch.as_tensor(np.concatenate([quat, theta]), dtype=torch.float32)[None]
     x_t = torch.as_tensor(x, dtype=torch.float32)[None]
     assert np.allclose(e_den.psi(quat, theta), den(inp_t)[0].detach().numpy(), atol=1e-5)
@@ -120,26 +122,25 @@ def bench_train(den_s: DENSettings, out: Path, epochs: int, seed: int) -> list[d
     from ffsr import data as D
     from ffsr.learn.data import DENData, control_period
     from ffsr.learn.den import DEN
-    from pipelines._train import load_dataset
-
-    splits, norm = load_dataset(out)
+    splits, norm = A.load_dataset(out)
     mean, std = norm.arrays(D.BASE_QUAT + D.THETA)
-    ours = DENData(splits, den_s.train.batch_size, seed)
+    ours = DENData(splits, den_s.batch_size, seed)
 
     class PerSample(L.LightningDataModule):
         def train_dataloader(self):
-            return DataLoader(TensorDataset(*ours.arrays["train"].all()), batch_size=den_s.train.batch_size,
+            return DataLoader(TensorDataset(*ours.arrays["train"].all()), batch_size=den_s.batch_size,
                               shuffle=True, generator=torch.Generator().manual_seed(seed))
 
         def val_dataloader(self):
             return ours.val_dataloader()
 
-    torch.set_num_threads(den_s.train.threads or 1)
+    torch.set_num_threads(den_s.threads or 1)
     rows = []
     for name, dm in (("in-memory slices (ours)", ours), ("per-sample TensorDataset", PerSample())):
         L.seed_everything(seed, verbose=False)
-        den = DEN(den_s.hidden_layers, den_s.width, den_s.train.lr, control_period(splits["train"]),
-                  mean.tolist(), std.tolist())
+        den = DEN(hidden_layers=den_s.hidden_layers, width=den_s.width, lr=den_s.lr,
+                  dt=control_period(splits["train"]), in_mean=mean.tolist(), in_std=std.tolist(),
+                  weight_decay=den_s.weight_decay)
         trainer = L.Trainer(max_epochs=epochs, accelerator="cpu", devices=1, logger=False,
                             enable_checkpointing=False, enable_progress_bar=False, enable_model_summary=False,
                             num_sanity_val_steps=0)
@@ -152,30 +153,23 @@ def bench_train(den_s: DENSettings, out: Path, epochs: int, seed: int) -> list[d
 
 
 def run(cfg: DictConfig) -> list[dict]:
-    what = str(cfg.what)
-    if what == "train":
-        rows = bench_train(DENSettings.from_dict(plain(cfg, "den")), Path(cfg.out_dir), int(cfg.epochs),
-                           int(cfg.seed))
-        print(f"DEN training (Lightning), {cfg.epochs} epochs each, seconds per epoch")
+    stage, b = settings(cfg, StageSettings, BenchmarkSettings)
+    if b.what == "train":
+        rows = bench_train(settings(cfg, DENSettings), Path(stage.out_dir), b.epochs, stage.seed)
+        print(f"DEN training (Lightning), {b.epochs} epochs each, seconds per epoch")
         for r in rows:
             print(f"{r['loader']:<28} {r['s_per_epoch']:>8.2f} s/epoch {r['ratio_to_ours']:>6.2f}x")
         return rows
-    if what == "learn":
-        rows = bench_learn(DENSettings.from_dict(plain(cfg, "den")), DKNSettings.from_dict(plain(cfg, "dkn")))
+    robot, sim_s = settings(cfg, RobotParams, PlantSettings)
+    if b.what == "learn":
+        rows = bench_learn(*settings(cfg, DENSettings, DKNSettings), sim_s.theta0)
         print("batch-1 inference, one thread [us per call]")
         print(f"{'network':<42} {'numpy export':>12} {'Lightning forward':>18} {'TorchScript':>12} {'speed-up':>9}")
         for r in rows:
             print(f"{r['what']:<42} {r['export_us']:>12.1f} {r['lightning_forward_us']:>18.1f} "
                   f"{r['torchscript_us']:>12.1f} {r['speedup']:>8.2f}x")
         return rows
-    if what != "sim":
-        raise ConfigError(f"what: unknown benchmark {what!r} (choose: sim, learn, train)")
-    robot = RobotParams.from_dict(plain(cfg, "robot"))
-    sim_s = SimSettings.from_dict(plain(cfg, "sim"))
-    batches = [int(b) for b in cfg.batches]
-    if not batches or min(batches) < 1:
-        raise ConfigError(f"batches: need a list of batch sizes >= 1, got {batches}")
-    rows = bench_sim(robot, sim_s, float(cfg.seconds), batches)
+    rows = bench_sim(robot, sim_s, b.seconds, b.batches)
     h_ms = sim_s.dt / sim_s.substeps * 1e3
     print(f"simulator, RK4 substep {h_ms:g} ms, one core (real-time factor = simulated / wall time)")
     print(f"{'batch':>5} {'ours us/robot/substep':>22} {'ours RTF':>9} {'bare 4 aba+integrate us':>24} "

@@ -11,29 +11,30 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
+from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.config import DatasetSettings
-from ffsr.io import atomic_dir, require_file, write_json
-from pipelines._app import InputDataError, plain, stage_main
+from ffsr.config import DatasetSettings, StageSettings
+from ffsr.io import InputDataError, atomic_dir, require_file, write_json
+from pipelines._app import settings, stage_main
 
 log = logging.getLogger(__name__)
 
 
 def run(cfg: DictConfig) -> dict:
-    s = DatasetSettings.from_dict(plain(cfg, "dataset"))
-    out = Path(cfg.out_dir)
-    src = require_file(out / "sim" / "trajectories.parquet", "simulate")
+    stage, s = settings(cfg, StageSettings, DatasetSettings)
+    out = Path(stage.out_dir)
+    src = require_file(A.trajectories_path(out), "simulate")
     try:
         df = D.read_trajectories(src)
-        splits = D.split_by_trajectory(df["traj"].to_numpy(), s.val_fraction, s.test_fraction, int(cfg.seed))
+        splits = D.split_by_trajectory(df["traj"].to_numpy(), s.val_fraction, s.test_fraction, stage.seed)
     except Exception as e:  # corrupt parquet, wrong schema, too few trajectories
         raise InputDataError(f"{src}: {e}") from None
     train = df[df.traj.isin(splits["train"])]
     norm = D.Normalization.fit(train, D.NORMALIZED_COLUMNS)
     stats = {"splits": {k: v.tolist() for k, v in splits.items()},
-             "rows": {}, "normalization": norm.to_dict(), "seed": int(cfg.seed),
+             "rows": {}, "normalization": norm.to_dict(), "seed": stage.seed,
              "val_fraction": s.val_fraction, "test_fraction": s.test_fraction}
-    with atomic_dir(out / "dataset") as d:
+    with atomic_dir(A.dataset_dir(out)) as d:
         for name in D.SPLITS:
             part = df[df.traj.isin(splits[name])].reset_index(drop=True)
             D.write_parquet(part, d / f"{name}.parquet")

@@ -6,32 +6,24 @@ out_dir/recordings/simulate/traj###.rrd.
 from __future__ import annotations
 
 import logging
+import time
 from pathlib import Path
 
 import hydra
 import numpy as np
 from omegaconf import DictConfig
 
+from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.config import ConfigError, ExcitationSettings, RecordSettings, RobotParams, SimSettings
+from ffsr.config import (ConfigError, DataGenSettings, PlantSettings, RecordSettings, RobotParams,
+                         StageSettings)
 from ffsr.datagen import generate
 from ffsr.io import atomic_dirs, atomic_write_text, config_hash, write_json
 from ffsr.record import Recorder
 from ffsr.robot import urdf_text
-from pipelines._app import plain, stage_main
+from pipelines._app import plain, settings, stage_main
 
 log = logging.getLogger(__name__)
-
-
-def settings(cfg: DictConfig):
-    robot = RobotParams.from_dict(plain(cfg, "robot"))
-    sim = SimSettings.from_dict(plain(cfg, "sim"))
-    ex = ExcitationSettings.from_dict(plain(cfg, "sim"), dt=sim.dt)
-    rec = RecordSettings.from_dict(plain(cfg, "record"))
-    bad = [t for t in rec.trajectories if t >= ex.num_trajectories]
-    if rec.enabled and bad:
-        raise ConfigError(f"record.trajectories: {bad} not below sim.num_trajectories={ex.num_trajectories}")
-    return robot, sim, ex, rec
 
 
 def record_trajectory(path: Path, urdf: Path, df, momentum: np.ndarray, every: int) -> None:
@@ -51,17 +43,23 @@ def record_trajectory(path: Path, urdf: Path, df, momentum: np.ndarray, every: i
 
 
 def run(cfg: DictConfig) -> dict:
-    robot, sim, ex, rec = settings(cfg)
-    seed = int(cfg.seed)
-    out = Path(cfg.out_dir)
-    log.info("simulating %d trajectories x %d steps (dt=%g s, %d RK4 substeps)", ex.num_trajectories,
-             ex.steps, sim.dt, sim.substeps)
-    result = generate(robot, sim, ex, seed)
-    summary = dict(result.summary, seed=seed,
-                   config_hash=config_hash({"robot": plain(cfg, "robot"), "sim": plain(cfg, "sim"), "seed": seed}))
-    with atomic_dirs(out / "sim", out / "robot", out / "recordings" / "simulate") as (sim_dir, robot_dir, rec_dir):
-        D.write_parquet(result.frame, sim_dir / "trajectories.parquet")
-        urdf = robot_dir / f"{robot.name}.urdf"
+    stage, robot, plant, gen, rec = settings(cfg, StageSettings, RobotParams, PlantSettings, DataGenSettings,
+                                             RecordSettings)
+    bad = [t for t in rec.trajectories if t >= gen.num_trajectories]
+    if rec.enabled and bad:
+        raise ConfigError(f"record.trajectories: {bad} not below sim.num_trajectories={gen.num_trajectories}")
+    out = Path(stage.out_dir)
+    log.info("simulating %d trajectories x %d steps (dt=%g s, %d RK4 substeps)", gen.num_trajectories,
+             gen.steps, plant.dt, plant.substeps)
+    t0 = time.perf_counter()
+    result = generate(robot, plant, gen, stage.seed)
+    summary = dict(result.summary, seed=stage.seed, wall_time_s=time.perf_counter() - t0,
+                   config_hash=config_hash({"robot": plain(cfg, "robot"), "sim": plain(cfg, "sim"),
+                                            "seed": stage.seed}))
+    with atomic_dirs(A.sim_dir(out), A.robot_dir(out), A.recordings_dir(out, "simulate")) as (sim_dir, robot_dir,
+                                                                                             rec_dir):
+        D.write_parquet(result.frame, sim_dir / A.trajectories_path(out).name)
+        urdf = robot_dir / A.urdf_path(out, robot.name).name
         atomic_write_text(urdf, urdf_text(robot))
         if rec.enabled:
             for traj in rec.trajectories:

@@ -2,7 +2,8 @@
 
 Reads out_dir/dataset/; writes out_dir/models/den_l{l}/ (model.ckpt, den.npz, metrics.json, logs/,
 prediction.png) and out_dir/recordings/train/den_l{l}/train.rrd. ``mode=evaluate`` recomputes the
-test metrics from an existing checkpoint and prints them, writing nothing.
+test metrics from an existing checkpoint and prints them, writing nothing. The analytic floor uses the
+composed robot group, so ``robot.*`` overrides reach it.
 """
 from __future__ import annotations
 
@@ -15,19 +16,21 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
+from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.config import DENSettings
+from ffsr.config import DENSettings, RobotParams, StageSettings, TrainModeSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.learn.data import DENData, control_period
 from ffsr.learn.den import DEN
-from ffsr.learn.evaluate import analytic_dp, den_metrics, rmse
+from ffsr.learn.evaluate import analytic_dp, den_metrics
 from ffsr.learn.export import ExportedDEN
 from ffsr.learn.fit import fit, seed_everything
+from ffsr.metrics import rmse
 from ffsr.plots import den_prediction
 from ffsr.record import Recorder
 from ffsr.robot import build_model
-from pipelines._app import plain, stage_main
-from pipelines._train import concurrent_jobs, load_checkpoint, load_dataset, mode, record_history
+from pipelines._app import settings, stage_main
+from pipelines._train import concurrent_jobs
 
 log = logging.getLogger(__name__)
 
@@ -54,36 +57,35 @@ def plot_prediction(path: Path, den: DEN, data: DENData, robot_model, title: str
 
 
 def run(cfg: DictConfig) -> dict:
-    s = DENSettings.from_dict(plain(cfg, "den"))
-    m = mode(cfg)
-    out, seed = Path(cfg.out_dir), int(cfg.seed)
-    splits, norm = load_dataset(out)
+    stage, robot, s, mode = settings(cfg, StageSettings, RobotParams, DENSettings, TrainModeSettings)
+    out, seed = Path(stage.out_dir), stage.seed
+    splits, norm = A.load_dataset(out)
     mean, std = norm.arrays(D.BASE_QUAT + D.THETA)
-    data = DENData(splits, s.train.batch_size, seed)
-    robot_model = build_model()
-    name = f"den_l{s.hidden_layers}"
-    target = out / "models" / name
-    if m == "evaluate":
-        den = load_checkpoint(DEN, target / "model.ckpt")
+    data = DENData(splits, s.batch_size, seed)
+    robot_model = build_model(robot)
+    name = A.den_name(s.hidden_layers)
+    target = A.den_dir(out, s.hidden_layers)
+    if mode.mode == "evaluate":
+        den = A.load_checkpoint(DEN, target / "model.ckpt", f"train_den den.hidden_layers={s.hidden_layers}")
         metrics = evaluate(den, data, robot_model)
         print(json.dumps(metrics, indent=2, sort_keys=True))
         return metrics
 
     seed_everything(seed)
-    den = DEN(s.hidden_layers, s.width, s.train.lr, control_period(splits["train"]), mean.tolist(), std.tolist(),
-              s.train.weight_decay)
-    with atomic_dirs(target, out / "recordings" / "train" / name) as (stage, rec_dir):
-        res = fit(den, data, stage, s.train, seed, name, concurrent_jobs())
+    den = DEN(hidden_layers=s.hidden_layers, width=s.width, lr=s.lr, dt=control_period(splits["train"]),
+              in_mean=mean.tolist(), in_std=std.tolist(), weight_decay=s.weight_decay)
+    with atomic_dirs(target, A.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
+        res = fit(den, data, stage_dir, s, seed, name, concurrent_jobs())
         metrics = evaluate(res.module, data, robot_model)
         metrics.update(epochs=res.epochs, wall_time_s=res.wall_time_s, hidden_layers=s.hidden_layers,
                        width=s.width, parameters=sum(p.numel() for p in res.module.parameters()),
                        train_samples=len(data.arrays["train"]), seed=seed)
-        ExportedDEN.from_module(res.module).save(stage / "den.npz")
-        plot_prediction(stage / "prediction.png", res.module, data, robot_model,
+        ExportedDEN.from_module(res.module).save(stage_dir / "den.npz")
+        plot_prediction(stage_dir / "prediction.png", res.module, data, robot_model,
                         f"DEN l={s.hidden_layers}: one-step EE prediction, test trajectory")
         with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}") as rec:
-            record_history(rec, res.history)
-        write_json(stage / "metrics.json", metrics)
+            rec.log_history(res.history)
+        write_json(stage_dir / "metrics.json", metrics)
     log.info("%s: test RMSE %.3g m (analytic floor %.3g m), |Psi - J_g|/|J_g| %.3g, %d epochs, %.0f s", name,
              metrics["test_rmse_one_step"], metrics["analytic_rmse_one_step"],
              metrics["psi_rel_frobenius_error"], metrics["epochs"], metrics["wall_time_s"])

@@ -15,8 +15,9 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
+from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.config import DKNSettings
+from ffsr.config import DKNSettings, StageSettings, TrainModeSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.learn.data import DKNData, DKNWindows
 from ffsr.learn.dkn import DKN
@@ -25,8 +26,8 @@ from ffsr.learn.export import ExportedDKN
 from ffsr.learn.fit import fit, seed_everything
 from ffsr.plots import dkn_rollout
 from ffsr.record import Recorder
-from pipelines._app import plain, stage_main
-from pipelines._train import concurrent_jobs, load_checkpoint, load_dataset, mode, record_history
+from pipelines._app import settings, stage_main
+from pipelines._train import concurrent_jobs
 
 log = logging.getLogger(__name__)
 X_COLS = D.THETA + D.DTHETA
@@ -36,8 +37,8 @@ def evaluate(dkn: DKN, splits: dict, s: DKNSettings, x_std: np.ndarray) -> dict:
     """Test metrics, plus the same RMSE on the training trajectories (the generalisation gap)."""
     m = dkn_metrics(dkn, DKNWindows.from_frame(splits["test"], s.eval_steps + 1), x_std)
     train = dkn_metrics(dkn, DKNWindows.from_frame(splits["train"], s.eval_steps + 1), x_std)
-    m["train_rmse_ten_step"] = train["test_rmse_ten_step"]
-    m["train_rmse_ten_step_normalized"] = train["test_rmse_ten_step_normalized"]
+    m["train_rmse_multistep"] = train["test_rmse_multistep"]
+    m["train_rmse_multistep_normalized"] = train["test_rmse_multistep_normalized"]
     return m
 
 
@@ -56,42 +57,42 @@ def rollout_traces(dkn: DKN, test, steps: int, n: int = 300):
 
 
 def run(cfg: DictConfig) -> dict:
-    s = DKNSettings.from_dict(plain(cfg, "dkn"))
-    m = mode(cfg)
-    out, seed = Path(cfg.out_dir), int(cfg.seed)
-    splits, norm = load_dataset(out)
+    stage, s, mode = settings(cfg, StageSettings, DKNSettings, TrainModeSettings)
+    out, seed = Path(stage.out_dir), stage.seed
+    splits, norm = A.load_dataset(out)
     x_mean, x_std = norm.arrays(X_COLS)
     _, u_std = norm.arrays(D.TORQUE)
-    name = f"dkn_d{s.d}"
-    target = out / "models" / name
-    if m == "evaluate":
-        dkn = load_checkpoint(DKN, target / "model.ckpt")
+    name = A.dkn_name(s.d)
+    target = A.dkn_dir(out, s.d)
+    if mode.mode == "evaluate":
+        dkn = A.load_checkpoint(DKN, target / "model.ckpt", f"train_dkn dkn.d={s.d}")
         metrics = evaluate(dkn, splits, s, x_std)
         print(json.dumps(metrics, indent=2, sort_keys=True))
         return metrics
 
     seed_everything(seed)
-    data = DKNData(splits, s.horizon, s.train.batch_size, seed)
-    dkn = DKN(s.d, s.blocks, s.width, s.horizon, s.alpha1, s.alpha2, s.train.lr, x_mean.tolist(), x_std.tolist(),
-              u_std.tolist(), s.train.weight_decay)
-    with atomic_dirs(target, out / "recordings" / "train" / name) as (stage, rec_dir):
-        res = fit(dkn, data, stage, s.train, seed, name, concurrent_jobs())
+    data = DKNData(splits, s.horizon, s.batch_size, seed)
+    dkn = DKN(d=s.d, blocks=s.blocks, width=s.width, horizon=s.horizon, alpha1=s.alpha1, alpha2=s.alpha2, lr=s.lr,
+              x_mean=x_mean.tolist(), x_scale=x_std.tolist(), u_scale=u_std.tolist(), weight_decay=s.weight_decay)
+    with atomic_dirs(target, A.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
+        res = fit(dkn, data, stage_dir, s, seed, name, concurrent_jobs())
         metrics = evaluate(res.module, splits, s, x_std)
         metrics.update(epochs=res.epochs, wall_time_s=res.wall_time_s, d=s.d, horizon=s.horizon,
                        parameters=sum(p.numel() for p in res.module.parameters()),
                        train_windows=len(data.windows["train"]), seed=seed)
-        ExportedDKN.from_module(res.module).save(stage / "dkn.npz")
+        ExportedDKN.from_module(res.module).save(stage_dir / "dkn.npz")
         t, x_true, x_ahead, x_open = rollout_traces(res.module, splits["test"], s.eval_steps)
-        dkn_rollout(stage / "rollout.png", t, x_true, x_ahead, x_open,
+        dkn_rollout(stage_dir / "rollout.png", t, x_true, x_ahead, x_open, s.eval_steps,
                     f"DKN d={s.d}: {s.eval_steps}-step-ahead and open-loop prediction, test trajectory")
         with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}") as rec:
-            record_history(rec, res.history)
-            for label, arr in (("true", x_true), ("ten_step", x_ahead), ("open_loop", x_open)):
+            rec.log_history(res.history)
+            ahead = f"{s.eval_steps}_step"
+            for label, arr in (("true", x_true), (ahead, x_ahead), ("open_loop", x_open)):
                 rec.log_series(f"rollout/theta_{label}", t, arr[:, :6], [f"{c}_{label}" for c in D.THETA])
                 rec.log_series(f"rollout/dtheta_{label}", t, arr[:, 6:], [f"{c}_{label}" for c in D.DTHETA])
-        write_json(stage / "metrics.json", metrics)
+        write_json(stage_dir / "metrics.json", metrics)
     log.info("%s: test %d-step RMSE %.3g (physical), %.3g (normalised); %d epochs, %.0f s", name, s.eval_steps,
-             metrics["test_rmse_ten_step"], metrics["test_rmse_ten_step_normalized"], metrics["epochs"],
+             metrics["test_rmse_multistep"], metrics["test_rmse_multistep_normalized"], metrics["epochs"],
              metrics["wall_time_s"])
     return metrics
 

@@ -1,23 +1,24 @@
-"""Shared fixtures: tiny, fast settings built from the real config files."""
+"""Shared fixtures: the real default settings from conf/, composed once per test session."""
 import os
 
-import numpy as np
+import pytest
 
-from ffsr.config import ExcitationSettings
+from ffsr.config import DataGenSettings, PlantSettings, RobotParams
+from tests.stage_utils import group
 
 os.environ.setdefault("RERUN_ANALYTICS", "off")
 
 
-def excitation(steps: int = 500, num_trajectories: int = 2, batch: int = 2) -> ExcitationSettings:
-    """The default excitation of conf/sim/default.yaml with fewer, shorter trajectories."""
-    from pathlib import Path
-
-    import yaml
-
-    raw = yaml.safe_load((Path(__file__).parent.parent / "conf" / "sim" / "default.yaml").read_text())
-    raw.update(num_trajectories=num_trajectories, steps=steps)
-    raw["excitation"].update(batch=batch, workers=1)
-    return ExcitationSettings.from_dict(raw, dt=raw["dt"])
+@pytest.fixture(scope="session")
+def robot() -> RobotParams:
+    return group(RobotParams)
 
 
-THETA0 = np.array([np.pi, 0.67, 0.53, -2.23, 0.0, 0.0])
+@pytest.fixture(scope="session")
+def plant() -> PlantSettings:
+    return group(PlantSettings)
+
+
+@pytest.fixture(scope="session")
+def datagen() -> DataGenSettings:
+    return group(DataGenSettings)

@@ -1,4 +1,4 @@
-"""Helpers for stage tests: compose the real configs, run a stage in-process or as a CLI."""
+"""Helpers for tests: compose the real configs (defaults live only in conf/), run a stage as a CLI."""
 from __future__ import annotations
 
 import os
@@ -8,6 +8,9 @@ from pathlib import Path
 
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
+from omegaconf import OmegaConf
+
+from ffsr.config import load
 
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
@@ -15,10 +18,21 @@ TINY_SIM = ["sim.num_trajectories=4", "sim.steps=120", "sim.excitation.batch=2",
             "sim.excitation.workers=1", "record.every=10"]
 
 
-def compose_stage(name: str, out_dir: Path, overrides=()):
+def compose_config(name: str, overrides=()):
     GlobalHydra.instance().clear()
     with initialize_config_dir(str(CONF), version_base=None):
-        return compose(name, overrides=[f"out_dir={out_dir}", *overrides])
+        return compose(name, overrides=list(overrides))
+
+
+def compose_stage(name: str, out_dir: Path, overrides=()):
+    return compose_config(name, [f"out_dir={out_dir}", *overrides])
+
+
+def group(cls, stage: str = "simulate", overrides=()):
+    """Settings ``cls`` as the stage ``stage`` composes them from conf/ (with Hydra overrides)."""
+    cfg = compose_config(stage, overrides)
+    node = OmegaConf.select(cfg, cls.KEY) if cls.KEY else cfg
+    return load(cls, OmegaConf.to_container(node, resolve=True))
 
 
 def run_cli(module: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:

@@ -1,56 +1,109 @@
-"""Random-motion data: a stable velocity loop at the 10 ms hold, reproducible, in the workspace."""
+"""Random-motion data: a stable velocity loop at the 10 ms hold, reproducible, in the workspace, unchanged."""
 import numpy as np
 import pytest
 
-from ffsr.config import SimSettings
-from ffsr.datagen import _simulate_chunk, generate
-from ffsr.robot import load_params
-from tests.conftest import excitation
+from ffsr.control.velocity_loop import VelocityLoop
+from ffsr.datagen import diagnostics, generate, simulate_trajectories, to_columns
+from ffsr.episode import ReferenceSample, run_episode
+from ffsr.robot import build_model, free_floating_inertia, neutral
+from ffsr.sim import Simulator
+from tests.stage_utils import TINY_SIM, compose_stage
 
 
 @pytest.fixture(scope="module")
-def params():
-    return load_params()
+def episode(robot, plant, datagen):
+    return simulate_trajectories(robot, plant, datagen.replace(steps=1500), 0, [0, 1])
 
 
 @pytest.fixture(scope="module")
-def chunk(params):
-    return _simulate_chunk(params, SimSettings(), excitation(steps=1500), 0, [0, 1])
+def diag(episode, robot, plant):
+    return diagnostics(episode, build_model(robot), plant.dt, plant.torque_limit)
 
 
-def test_velocity_loop_neither_chatters_nor_saturates(chunk):
+def test_velocity_loop_neither_chatters_nor_saturates(diag):
     steps = 2 * 1500
-    assert np.all(chunk.sign_flips / steps < 0.05), chunk.sign_flips / steps
-    assert np.all(chunk.saturated / steps < 0.05), chunk.saturated / steps
+    assert np.all(diag.sign_flips / steps < 0.05), diag.sign_flips / steps
+    assert np.all(diag.saturated / steps < 0.05), diag.saturated / steps
 
 
-def test_rates_follow_the_paper_ranges(chunk):
-    dth = np.stack([chunk.columns[f"dtheta{i}"] for i in range(1, 7)], 1)
+def test_rates_follow_the_paper_ranges(episode):
+    dth = episode.dtheta.reshape(-1, 6)
     assert np.abs(dth[:, :3]).max() <= 1.2 and np.abs(dth[:, 3:]).max() <= 0.6
     assert np.abs(dth[:, :3]).max() > 0.5  # and the range is used
 
 
-def test_jacobian_floor_is_small(chunk):
-    rmse = np.sqrt(chunk.jacobian_sq_err / chunk.jacobian_count)
+def test_rates_track_the_reference(episode):
+    """After the first second, the measured rates follow the random-rate reference (a 50 ms lag: ~11 %)."""
+    err = episode.dtheta[100:] - episode.dtheta_ref[100:]
+    assert np.sqrt(np.mean(err ** 2)) < 0.2 * np.sqrt(np.mean(episode.dtheta_ref[100:] ** 2))
+    assert np.all(np.isnan(episode.p_ref))  # a joint-rate reference only
+
+
+def test_jacobian_floor_is_small(diag):
+    rmse = np.sqrt(diag.jacobian_sq_err / diag.jacobian_count)
     assert 1e-7 < rmse < 1e-4
 
 
-def test_uniform_gain_would_chatter(params):
+def test_uniform_gain_would_chatter(robot, plant, datagen):
     """Why the gain is scaled: u = 10 (dtheta_d - dtheta) on joint 6 (0.01 kg m^2) flips sign every step."""
-    from ffsr.robot import build_model, free_floating_inertia, neutral
-
-    m = build_model(params)
-    H = free_floating_inertia(m, m.createData(), neutral(m, excitation().theta0))
-    pole = 1 - 10.0 * 0.01 / H[5, 5]
+    m = build_model(robot)
+    H = free_floating_inertia(m, m.createData(), neutral(m, plant.theta0))
+    pole = 1 - 10.0 * plant.dt / H[5, 5]
     assert pole < -1  # discrete loop unstable at the hold
-    assert abs(1 - 0.01 / excitation().time_constant) < 1  # ours: same stable pole on every joint
+    assert abs(1 - plant.dt / datagen.velocity_loop.time_constant) < 1  # ours: same stable pole on every joint
 
 
-def test_independent_of_worker_count(params):
-    ex1 = excitation(steps=60, num_trajectories=3, batch=2)
-    a = generate(params, SimSettings(), ex1, 5).frame
-    from dataclasses import replace
-    b = generate(params, SimSettings(), replace(ex1, workers=2), 5).frame
+class ConstantRates:
+    def __init__(self, dtheta):
+        self.dtheta = np.asarray(dtheta, float)
+
+    def reset(self, measurement):
+        pass
+
+    def sample(self, measurement):
+        return ReferenceSample(dtheta=self.dtheta[None])
+
+
+def test_the_loop_uses_the_nominal_model(robot, plant, datagen):
+    """A rate step from rest: the error decays by 1 - dt/tau = 0.8 per step on the nominal plant and by
+    1 - dt/(1.2 tau) on a plant 1.2x heavier (H* scales by 1.2): the controller never sees the plant."""
+    tau = datagen.velocity_loop.time_constant
+    for scale in (1.0, 1.2):
+        p = plant.replace(**{"mismatch.mass_scale": scale, "mismatch.inertia_scale": scale})
+        sim = Simulator(robot, p)
+        sim.reset()
+        res = run_episode(sim, VelocityLoop(robot, datagen.velocity_loop, p.dt), ConstantRates(np.full(6, 0.02)), 8)
+        e = res.dtheta_ref[:, 0] - res.dtheta[:, 0]
+        assert np.allclose(e[1:] / e[:-1], 1 - p.dt / (scale * tau), atol=2e-3)
+
+
+def test_independent_of_worker_count(robot, plant, datagen):
+    gen = datagen.replace(steps=60, num_trajectories=3, **{"excitation.batch": 2, "excitation.workers": 1})
+    a = generate(robot, plant, gen, 5).frame
+    b = generate(robot, plant, gen.replace(**{"excitation.workers": 2}), 5).frame
     assert a.equals(b)
-    c = generate(params, SimSettings(), ex1, 6).frame
+    c = generate(robot, plant, gen, 6).frame
     assert not a.equals(c)
+
+
+def test_columns_are_trajectory_major(episode):
+    cols = to_columns(episode, [7, 9])
+    assert list(cols["traj"][:3]) == [7, 7, 7] and cols["traj"][1500] == 9
+    assert cols["theta2"][1500 + 4] == episode.theta[4, 1, 1] and cols["step"][1501] == 1
+
+
+# Column sums of the default simulate stage on TINY_SIM, as written by the code before the episode runner
+# existed (commit be2dfed). The parquet was byte-identical then; this keeps the behaviour from drifting.
+GOLDEN_SUMS = {"theta1": 1531.139169647297, "theta2": 326.28479500847675, "dtheta1": 63.97115487420457,
+               "u2": 0.4621030560117987, "u6": -0.15734227887717747, "ee_x": 282.3924124771944,
+               "base_wz": -24.138576617054483}
+
+
+def test_simulate_output_matches_the_pre_refactor_golden(tmp_path):
+    import pandas as pd
+
+    from pipelines import simulate
+    simulate.run(compose_stage("simulate", tmp_path, [*TINY_SIM, "record.enabled=false"]))
+    df = pd.read_parquet(tmp_path / "sim" / "trajectories.parquet")
+    for col, ref in GOLDEN_SUMS.items():
+        assert df[col].sum() == pytest.approx(ref, rel=1e-12, abs=1e-13), col

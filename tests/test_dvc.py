@@ -1,28 +1,129 @@
-"""dvc.yaml stays consistent with the code and the configs (no dvc run needed)."""
+"""dvc.yaml stays consistent with the code and the configs (no dvc run needed).
+
+Each stage's code dependencies are derived from what its module imports, transitively inside ffsr/ and
+pipelines/, and its config dependencies from the defaults lists its primary config composes. dvc.yaml must
+list every one of them (a folder covers what is under it) and nothing that is not one of them.
+"""
+import ast
+import re
 from pathlib import Path
 
+import pytest
 import yaml
 
+from ffsr import artifacts as A
+
 ROOT = Path(__file__).resolve().parent.parent
+OUT = "${out_dir}"
+STAGES = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
 
 
-def test_stages_modules_and_deps_exist():
-    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
-    assert list(stages) == ["simulate", "dataset", "train_den", "train_dkn", "tables"]
-    for name, st in stages.items():
-        module = st["cmd"].split("-m ")[1].split()[0]
-        assert (ROOT / (module.replace(".", "/") + ".py")).is_file(), name
-        for dep in st["deps"]:
-            if not dep.startswith("${out_dir}"):
-                assert (ROOT / dep).exists(), (name, dep)
+def module_file(module: str) -> Path | None:
+    base = ROOT / module.replace(".", "/")
+    for p in (base.with_suffix(".py"), base / "__init__.py"):
+        if p.is_file():
+            return p
+    return None
 
 
-def test_matrix_matches_tables_config():
-    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+def has_code(path: Path) -> bool:
+    body = ast.parse(path.read_text()).body
+    return any(not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)) for n in body)
+
+
+def imported_files(path: Path, seen: set[Path] | None = None) -> set[Path]:
+    """Files of ffsr/ and pipelines/ that ``path`` imports, transitively (imports inside functions count)."""
+    seen = set() if seen is None else seen
+    if path in seen:
+        return seen
+    seen.add(path)
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        for name in names:
+            if name.split(".")[0] not in ("ffsr", "pipelines"):
+                continue
+            parts = name.split(".")
+            for i in range(1, len(parts) + 1):  # a package's __init__ runs on import
+                f = module_file(".".join(parts[:i]))
+                if f is not None and (f.name != "__init__.py" or has_code(f)):
+                    imported_files(f, seen)
+    return seen
+
+
+def config_name(module_path: Path) -> str:
+    for node in ast.walk(ast.parse(module_path.read_text())):
+        if isinstance(node, ast.keyword) and node.arg == "config_name":
+            return node.value.value
+    raise AssertionError(f"{module_path}: no @hydra.main(config_name=...)")
+
+
+def composed_files(name: str, choices: dict[str, str]) -> set[Path]:
+    """conf/<name>.yaml and every group file its defaults list pulls in (hydra's own groups excluded)."""
+    path = ROOT / "conf" / f"{name}.yaml"
+    files = {path}
+    for entry in yaml.safe_load(path.read_text()).get("defaults", []):
+        if isinstance(entry, str):
+            if entry != "_self_":
+                files |= composed_files(entry, choices)
+            continue
+        (group, option), = entry.items()
+        if group.startswith("override ") or group.startswith("hydra/"):
+            continue
+        group = group.split("@")[0]
+        option = choices.get(group, option)
+        files |= composed_files(f"{group}/{option}", choices) if (ROOT / "conf" / group / f"{option}.yaml").is_file() \
+            else set()
+    return files
+
+
+def stage_dependencies(cmd: str) -> set[str]:
+    module = cmd.split("-m ")[1].split()[0]
+    path = module_file(module)
+    choices = dict(m.groups() for m in re.finditer(r"(?:^|\s)([a-z_]+)=([a-z0-9_]+)(?=\s|$)", cmd)
+                   if (ROOT / "conf" / m.group(1)).is_dir())
+    files = imported_files(path) | composed_files(config_name(path), choices)
+    return {str(f.relative_to(ROOT)) for f in files}
+
+
+def covers(dep: str, f: str) -> bool:
+    return f == dep or f.startswith(dep.rstrip("/") + "/")
+
+
+def test_stage_order():
+    assert list(STAGES) == ["simulate", "dataset", "train_den", "train_dkn", "tables"]
+
+
+@pytest.mark.parametrize("name", list(STAGES))
+def test_code_and_config_dependencies_are_complete_and_current(name):
+    st = STAGES[name]
+    listed = [d for d in st["deps"] if not d.startswith(OUT)]
+    needed = stage_dependencies(st["cmd"])
+    missing = sorted(f for f in needed if not any(covers(d, f) for d in listed))
+    stale = sorted(d for d in listed if not any(covers(d, f) for f in needed))
+    assert not missing, f"{name}: dvc.yaml misses {missing}"
+    assert not stale, f"{name}: dvc.yaml lists {stale}, which the stage does not use"
+
+
+def test_the_derivation_sees_lazy_and_package_imports():
+    files = stage_dependencies("python -m pipelines.benchmark")
+    assert "ffsr/learn/den.py" in files  # imported inside a function
+    assert "ffsr/learn/__init__.py" not in files or has_code(ROOT / "ffsr/learn/__init__.py")
+    assert "conf/plant/default.yaml" in stage_dependencies("python -m pipelines.simulate")
+
+
+def test_matrix_matches_tables_config_and_artifact_paths():
     tables = yaml.safe_load((ROOT / "conf" / "tables" / "default.yaml").read_text())
-    assert params["ablation"]["den_layers"] == tables["den_layers"]
-    assert params["ablation"]["dkn_dims"] == tables["dkn_dims"]
-    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
-    deps = " ".join(stages["tables"]["deps"])
-    assert all(f"den_l{l}/" in deps for l in tables["den_layers"])
-    assert all(f"dkn_d{d}/" in deps for d in tables["dkn_dims"])
+    assert PARAMS["ablation"]["den_layers"] == tables["den_layers"]
+    assert PARAMS["ablation"]["dkn_dims"] == tables["dkn_dims"]
+    deps = set(STAGES["tables"]["deps"])
+    assert {str(A.den_dir(OUT, l) / "metrics.json") for l in tables["den_layers"]} <= deps
+    assert {str(A.dkn_dir(OUT, d) / "metrics.json") for d in tables["dkn_dims"]} <= deps
+    assert str(A.dataset_dir(OUT)) in deps
+    outs = {o for st in STAGES.values() for o in st["outs"]}
+    assert {str(A.sim_dir(OUT)), str(A.dataset_dir(OUT)), str(A.tables_dir(OUT)),
+            str(A.den_dir(OUT, "${item.l}")), str(A.dkn_dir(OUT, "${item.d}"))} <= outs

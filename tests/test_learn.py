@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 import torch
 
+from ffsr.config import ConfigError
 from ffsr.learn.data import DKNWindows, ShuffledBatches, window_starts
 from ffsr.learn.den import DEN
 from ffsr.learn.dkn import DKN
@@ -91,9 +92,9 @@ def test_dkn_trains_and_recomputes(dkn_out, data_out):
     train = log["train/loss"].dropna().to_numpy()
     assert train[-1] < train[0]
     saved = json.loads((d / "metrics.json").read_text())
-    assert all(np.isfinite(saved[k]) for k in ("test_rmse_ten_step", "test_rmse_ten_step_normalized"))
+    assert all(np.isfinite(saved[k]) for k in ("test_rmse_multistep", "test_rmse_multistep_normalized"))
     again = train_dkn.run(compose_stage("train_dkn", data_out, [*TINY_DKN, "mode=evaluate"]))
-    assert again["test_rmse_ten_step"] == pytest.approx(saved["test_rmse_ten_step"], rel=1e-6)
+    assert again["test_rmse_multistep"] == pytest.approx(saved["test_rmse_multistep"], rel=1e-6)
     assert (d / "rollout.png").is_file()
 
 
@@ -128,7 +129,7 @@ def test_recordings_have_loss_curves(den_out, dkn_out, data_out):
     verify(rec / "dkn_d16" / "train.rrd")
     assert "/signals/train_loss" in entity_paths(rec / "den_l3" / "train.rrd")
     paths = entity_paths(rec / "dkn_d16" / "train.rrd")
-    assert {"/signals/val_loss", "/signals/rollout/theta_true", "/signals/rollout/theta_ten_step"} <= paths
+    assert {"/signals/val_loss", "/signals/rollout/theta_true", "/signals/rollout/theta_10_step"} <= paths
 
 
 def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out):
@@ -142,7 +143,7 @@ def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out):
     assert np.isfinite(t4.dmdc_rmse.iloc[0])
     assert list(t4.rmse_paper) == [0.1]
     assert "Analytic generalized-Jacobian floor" in (data_out / "tables" / "report.md").read_text()
-    with pytest.raises(Exception, match="no paper value"):
+    with pytest.raises(ConfigError, match=r"^tables\.paper_table4: no paper value for \[16\]"):
         tables.run(compose_stage("tables", data_out, ["tables.den_layers=[1,3]", "tables.dkn_dims=[16]"]))
 
 

@@ -3,16 +3,14 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ffsr.config import ConfigError, RobotParams
+from ffsr.config import ConfigError, RobotParams, load
 from ffsr.robot import (EE_FRAME, build_model, ee_position, free_floating_inertia, generalized_jacobian,
-                        load_params, mass_matrix, momentum, neutral, urdf_text, zero_momentum_base_twist)
-
-THETA0 = np.array([np.pi, 0.67, 0.53, -2.23, 0.0, 0.0])
+                        mass_matrix, momentum, neutral, urdf_text, zero_momentum_base_twist)
 
 
 @pytest.fixture(scope="module")
-def params():
-    return load_params()
+def params(robot):
+    return robot
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +44,7 @@ def test_link_com_matches_dh_reading(params, model):
     pin.forwardKinematics(model, data, q)
     for i in range(6):
         com_world = data.oMi[i + 2].act(model.inertias[i + 2].lever)
-        expect = oMdh[i + 1][:3, :3] @ params.link_com[i] + oMdh[i + 1][:3, 3]
+        expect = oMdh[i + 1][:3, :3] @ params.links.com[i] + oMdh[i + 1][:3, 3]
         assert np.allclose(com_world, expect, atol=1e-12)
 
 
@@ -61,10 +59,10 @@ def dh_chain(p: RobotParams, q: np.ndarray) -> list[np.ndarray]:
     oMb = np.eye(4)
     oMb[:3, :3], oMb[:3, 3] = R, q[:3]
     bM0 = np.eye(4)
-    bM0[:3, 3] = p.mount
+    bM0[:3, 3] = p.base.mount
     frames = [oMb @ bM0]
     for i in range(6):
-        frames.append(frames[-1] @ T(q[7 + i] + p.dh_theta_offset[i], p.dh_d[i], p.dh_a[i], p.dh_alpha[i]))
+        frames.append(frames[-1] @ T(q[7 + i] + p.dh.theta_offset[i], p.dh.d[i], p.dh.a[i], p.dh.alpha[i]))
     return frames
 
 
@@ -114,9 +112,9 @@ def test_generalized_jacobian_is_ee_velocity_under_zero_momentum(model):
     assert np.allclose(generalized_jacobian(model, data, q) @ dtheta, vel, atol=1e-12)
 
 
-def test_free_floating_inertia_is_spd_and_spans_joints(model):
+def test_free_floating_inertia_is_spd_and_spans_joints(model, plant):
     data = model.createData()
-    H = free_floating_inertia(model, data, neutral(model, THETA0))
+    H = free_floating_inertia(model, data, neutral(model, plant.theta0))
     assert np.allclose(H, H.T)
     assert np.linalg.eigvalsh(H).min() > 0
     d = np.diag(H)
@@ -131,15 +129,8 @@ def test_free_floating_inertia_is_spd_and_spans_joints(model):
     (("base", "inertia"), [1, 1, 5, 0, 0, 0], r"robot\.base\.inertia"),
     (("dh", "d"), [0, 0, 0], r"robot\.dh\.d"),
 ])
-def test_bad_robot_params_named(path, value, key):
-    import copy
-
-    import yaml
-    from pathlib import Path
-
-    raw = yaml.safe_load((Path(__file__).parent.parent / "conf" / "robot" / "ffsr6.yaml").read_text())
-    bad = copy.deepcopy(raw)
+def test_bad_robot_params_named(params, path, value, key):
+    bad = params.to_dict()
     bad[path[0]][path[1]] = value
-    with pytest.raises(ConfigError, match=key):
-        RobotParams.from_dict(bad)
-    RobotParams.from_dict(raw)
+    with pytest.raises(ConfigError, match="^" + key):
+        load(RobotParams, bad)

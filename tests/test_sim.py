@@ -1,17 +1,12 @@
-"""The plant: conservation laws, RK4 order, zero-momentum start, perturbations."""
+"""The plant: conservation laws, RK4 order, zero-momentum start, perturbations, sensors."""
 import numpy as np
 import pytest
 
-from ffsr.config import SimSettings
-from ffsr.robot import EE_FRAME, build_model, ee_position, generalized_jacobian, load_params
-from ffsr.sim import Simulator, joint_disturbance
-
-THETA0 = np.array([np.pi, 0.67, 0.53, -2.23, 0.0, 0.0])
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
+from ffsr.control.velocity_loop import VelocityLoop
+from ffsr.episode import run_episode
+from ffsr.references import RandomRates
+from ffsr.robot import build_model, ee_position, free_floating_inertia, generalized_jacobian, neutral
+from ffsr.sim import Simulator
 
 
 def smooth_torque(k: int, dt: float, phase: np.ndarray) -> np.ndarray:
@@ -21,111 +16,151 @@ def smooth_torque(k: int, dt: float, phase: np.ndarray) -> np.ndarray:
     return scale * (np.sin(w * k * dt + phase) - np.sin(phase))  # starts at 0: no velocity drift
 
 
-def run(params, settings, steps, batch=1, seed=0, dtheta=None):
-    sim = Simulator(params, settings, batch=batch)
+def run(robot, plant, steps, batch=1, seed=0):
+    sim = Simulator(robot, plant, batch=batch)
     rng = np.random.default_rng(seed)
     phase = rng.uniform(0, 2 * np.pi, (batch, 6))
-    dtheta = rng.uniform(-0.5, 0.5, (batch, 6)) if dtheta is None else dtheta
-    state = sim.reset(THETA0 + rng.normal(0, 0.1, (batch, 6)), dtheta)
+    sim.reset(plant.theta0 + rng.normal(0, 0.1, (batch, 6)), rng.uniform(-0.5, 0.5, (batch, 6)))
     for k in range(steps):
-        state = sim.step(smooth_torque(k, settings.dt, phase))
-    return sim, state
+        sim.step(smooth_torque(k, plant.dt, phase))
+    return sim, sim.state
 
 
-def test_reset_has_zero_momentum_and_world_at_base(params):
-    sim = Simulator(params, SimSettings(), batch=3)
-    state = sim.reset(THETA0, np.random.default_rng(0).normal(size=(3, 6)))
-    assert np.abs(sim.momentum(state)).max() < 1e-12
+def random_motion(robot, plant, datagen, steps, seed, batch=2):
+    """The data-generation closed loop, through the public episode runner."""
+    sim = Simulator(robot, plant, batch=batch)
+    sim.reset()
+    ref = RandomRates(datagen.excitation, plant.theta0, plant.dt, [np.random.default_rng([seed, b]) for b in range(batch)])
+    return run_episode(sim, VelocityLoop(robot, datagen.velocity_loop, plant.dt), ref, steps)
+
+
+def test_reset_has_zero_momentum_and_world_at_base(robot, plant):
+    sim = Simulator(robot, plant, batch=3)
+    sim.reset(dtheta=np.random.default_rng(0).normal(size=(3, 6)))
+    state = sim.state
+    assert np.abs(sim.momentum()).max() < 1e-12
     assert np.allclose(state.q[:, :6], 0.0) and np.allclose(state.q[:, 6], 1.0)
+    assert np.array_equal(state.theta, np.broadcast_to(plant.theta0, (3, 6)))
 
 
-def test_momentum_drift_over_50s_of_random_motion(params):
+def test_momentum_drift_over_50s_of_random_motion(robot, plant, datagen):
     """<= 1e-6 in linear [N s] and angular [N m s] momentum over 50 s of the data-generation motion."""
-    from ffsr.datagen import _simulate_chunk
-    from tests.conftest import excitation
-
-    res = _simulate_chunk(params, SimSettings(), excitation(steps=5000), 11, [0, 1])
-    theta = res.columns["theta2"]
-    assert theta.max() - theta.min() > 0.5  # it really moved
-    assert res.max_linear_momentum <= 1e-6 and res.max_angular_momentum <= 1e-6
+    res = random_motion(robot, plant, datagen, 5000, 11)
+    assert np.ptp(res.theta[:, :, 1]) > 0.5  # it really moved
+    norms = np.linalg.norm(res.momentum.reshape(-1, 2, 3), axis=-1)
+    assert norms.max() <= 1e-6
 
 
-def test_rk4_order(params):
+def test_rk4_order(robot, plant):
     """Halving the substep cuts the 1 s error ~16x (order 4), against a 64-substep reference."""
-    ref = run(params, SimSettings(substeps=64), 100)[1]
+    ref = run(robot, plant.replace(substeps=64), 100)[1]
     errs = []
     for n in (2, 4, 8):
-        s = run(params, SimSettings(substeps=n), 100)[1]
+        s = run(robot, plant.replace(substeps=n), 100)[1]
         errs.append(max(np.abs(s.q - ref.q).max(), np.abs(s.v - ref.v).max()))
     ratios = np.array(errs[:-1]) / np.array(errs[1:])
     assert np.all((ratios > 12) & (ratios < 20)), ratios
 
 
-def test_kinetic_energy_conserved_without_torque(params):
-    sim = Simulator(params, SimSettings(), batch=2)
-    state = sim.reset(THETA0, np.random.default_rng(1).uniform(-1, 1, (2, 6)))
-    e0 = sim.kinetic_energy(state)
+def test_kinetic_energy_conserved_without_torque(robot, plant):
+    sim = Simulator(robot, plant, batch=2)
+    sim.reset(dtheta=np.random.default_rng(1).uniform(-1, 1, (2, 6)))
+    e0 = sim.kinetic_energy()
     for _ in range(500):
-        state = sim.step(np.zeros((2, 6)))
-    assert np.abs(sim.kinetic_energy(state) / e0 - 1).max() < 1e-8
+        sim.step(np.zeros((2, 6)))
+    assert np.abs(sim.kinetic_energy() / e0 - 1).max() < 1e-8
 
 
-def test_momentum_zero_under_joint_disturbance(params):
+def test_momentum_zero_under_joint_disturbance(robot, plant, datagen):
     """Joint torques are internal: the paper's Delta_m(t) (and 10x it) leaves the momentum at zero."""
-    from ffsr.datagen import _simulate_chunk
-    from tests.conftest import excitation
-
     for amplitude in (0.01, 0.1):
-        s = SimSettings(disturbance=True, disturbance_amplitude=amplitude)
-        res = _simulate_chunk(params, s, excitation(steps=500), 3, [0, 1])
-        assert np.abs(res.columns["dist1"][1:] - res.columns["dist1"][:-1]).max() > 0  # time-varying
-        assert res.max_linear_momentum < 1e-9 and res.max_angular_momentum < 1e-9
+        p = plant.replace(**{"disturbance.enabled": True, "disturbance.amplitude": amplitude})
+        res = random_motion(robot, p, datagen, 500, 3)
+        assert np.ptp(res.disturbance[:, 0, 0]) > amplitude  # time-varying and applied
+        assert np.abs(res.momentum).max() < 1e-9
 
 
-def test_quaternion_stays_unit(params):
-    _, state = run(params, SimSettings(substeps=2), 300, batch=2)
+def test_disturbance_enters_as_a_joint_torque(robot, plant):
+    """From rest with u = 0, the rate after a short hold is h H*^-1 Delta_m(t): an external joint torque
+    on the arm, not a force on the base."""
+    p = plant.replace(dt=1e-4, substeps=1, **{"disturbance.enabled": True, "disturbance.amplitude": 0.5})
+    sim = Simulator(robot, p)
+    t0 = 1.3
+    sim.reset(t0=t0)
+    sim.step(np.zeros(6))
+    model = build_model(robot)
+    H = free_floating_inertia(model, model.createData(), neutral(model, plant.theta0))
+    d_mid = sim.disturbance(t0 + p.dt / 2)
+    expect = p.dt * np.linalg.solve(H, d_mid)
+    assert np.linalg.norm(sim.state.dtheta[0] - expect) < 1e-3 * np.linalg.norm(expect)
+    assert np.abs(d_mid).min() > 0.1
+
+
+def test_quaternion_stays_unit(robot, plant):
+    _, state = run(robot, plant.replace(substeps=2), 300, batch=2)
     assert np.allclose(np.linalg.norm(state.base_quat, axis=1), 1.0, atol=1e-14)
 
 
-def test_single_and_batched_paths_agree(params):
-    one = run(params, SimSettings(), 50, batch=1, seed=5)[1]
-    sim = Simulator(params, SimSettings(), batch=3)
+def test_single_and_batched_paths_agree(robot, plant):
+    one = run(robot, plant, 50, batch=1, seed=5)[1]
+    sim = Simulator(robot, plant, batch=3)
     rng = np.random.default_rng(5)
     phase = rng.uniform(0, 2 * np.pi, (1, 6))
-    dtheta = rng.uniform(-0.5, 0.5, (1, 6))
-    state = sim.reset(THETA0 + rng.normal(0, 0.1, (1, 6)), dtheta)
+    sim.reset(plant.theta0 + rng.normal(0, 0.1, (1, 6)), rng.uniform(-0.5, 0.5, (1, 6)))
     for k in range(50):
-        state = sim.step(smooth_torque(k, 0.01, phase))
+        sim.step(smooth_torque(k, 0.01, phase))
+    state = sim.state
     assert np.allclose(state.q, one.q, atol=1e-12) and np.allclose(state.v, one.v, atol=1e-12)
 
 
-def test_torque_saturates(params):
-    sim = Simulator(params, SimSettings(torque_limit=5.0))
-    assert np.allclose(sim.saturate(np.array([[10.0, -7, 3, 0, 5, -5]])), [[5, -5, 3, 0, 5, -5]])
+def test_torque_beyond_the_limit_acts_as_the_limit(robot, plant):
+    """The plant cannot tell a 10x command from the limit itself, and step() reports what it applied."""
+    lim = plant.torque_limit
+    cmd = np.array([[10.0, -7.0, 3.0, 0.0, 5.0, -50.0]]) * lim / 5.0
+    a, b = Simulator(robot, plant), Simulator(robot, plant)
+    a.reset(), b.reset()
+    applied = a.step(cmd)
+    b.step(applied)
+    assert np.abs(applied).max() == lim and np.array_equal(applied[0, 2:4], cmd[0, 2:4])
+    assert np.array_equal(a.state.v, b.state.v)
 
 
-def test_generalized_jacobian_against_simulated_ee_motion(params):
-    """Central finite difference of the simulated EE position matches J_g dtheta."""
-    model = build_model(params)
+def test_generalized_jacobian_against_simulated_ee_motion(robot, plant):
+    """Central finite difference of the measured EE position matches J_g dtheta."""
+    model = build_model(robot)
     data = model.createData()
-    s = SimSettings(dt=1e-4, substeps=1)
-    sim = Simulator(params, s)
-    state = sim.reset(THETA0, np.array([0.8, -0.5, 0.6, 1.0, -0.7, 0.4]))
-    p_prev = ee_position(model, data, state.q[0])
-    mid = sim.step(np.zeros((1, 6)))
-    p_next = ee_position(model, data, sim.step(np.zeros((1, 6))).q[0])
-    fd = (p_next - p_prev) / (2 * s.dt)
+    sim = Simulator(robot, plant.replace(dt=1e-4, substeps=1))
+    sim.reset(dtheta=np.array([0.8, -0.5, 0.6, 1.0, -0.7, 0.4]))
+    p_prev = sim.measure().ee[0]
+    sim.step(np.zeros((1, 6)))
+    mid = sim.state
+    sim.step(np.zeros((1, 6)))
+    fd = (sim.measure().ee[0] - p_prev) / (2 * 1e-4)
     pred = generalized_jacobian(model, data, mid.q[0]) @ mid.dtheta[0]
     assert np.linalg.norm(fd - pred) < 1e-6 * max(1.0, np.linalg.norm(pred))
     assert np.linalg.norm(pred) > 0.05
 
 
-def test_mismatch_scales_the_plant(params):
-    sim = Simulator(params, SimSettings(mass_scale=1.2, inertia_scale=1.2))
-    total = sum(sim.model.inertias[i].mass for i in range(sim.model.njoints))
-    assert total == pytest.approx(1.2 * params.total_mass)
+def test_mismatch_makes_the_plant_heavier(robot, plant):
+    """Every mass and inertia x 1.2: from rest, the same torque gives 1/1.2 the joint acceleration."""
+    u = np.array([[0.5, 1.0, 0.5, 0.05, 0.03, 0.01]])
+    rates = []
+    for scale in (1.0, 1.2):
+        sim = Simulator(robot, plant.replace(dt=1e-4, substeps=1, **{"mismatch.mass_scale": scale,
+                                                                       "mismatch.inertia_scale": scale}))
+        sim.reset()
+        sim.step(u)
+        rates.append(sim.state.dtheta[0])
+    assert np.allclose(rates[1], rates[0] / 1.2, rtol=1e-6)
 
 
-def test_disturbance_formula():
-    t = 0.3
-    assert joint_disturbance(t, 0.01) == pytest.approx(0.01 * (np.sin(6.0) + np.cos(3.0) - np.exp(-0.03)))
+def test_measurement_is_the_sensors(robot, plant):
+    """EE from the plant's kinematics, base twist in the world frame, joint state; no access to the model."""
+    sim = Simulator(robot, plant.replace(**{"mismatch.mass_scale": 1.2}), batch=2)
+    sim.reset(dtheta=np.full((2, 6), 0.3))
+    m = sim.measure()
+    model = build_model(robot)  # kinematics do not depend on the masses
+    assert np.allclose(m.ee[1], ee_position(model, model.createData(), sim.state.q[1]), atol=1e-14)
+    assert m.q.shape == (2, 13) and m.x.shape == (2, 12) and np.allclose(m.dtheta, 0.3)
+    assert np.linalg.norm(m.base_omega) > 0  # the base reacts
+    assert not hasattr(sim, "model") and not hasattr(sim, "data")

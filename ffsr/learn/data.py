@@ -6,7 +6,6 @@ tensors (a per-sample ``TensorDataset`` loader was ~2x slower end to end).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable
 
 import lightning as L
@@ -76,10 +75,6 @@ class SplitData(L.LightningDataModule):
     def val_dataloader(self):
         a = self.parts["val"]
         return _loader(ShuffledBatches(len(a), self.val_batch or len(a), a.batch, self.seed, shuffle=False))
-
-
-def read_splits(dataset_dir: Path) -> dict[str, pd.DataFrame]:
-    return {name: D.read_trajectories(dataset_dir / f"{name}.parquet") for name in D.SPLITS}
 
 
 # -- DEN ------------------------------------------------------------------------------------------

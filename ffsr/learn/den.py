@@ -24,14 +24,14 @@ def mlp(n_in: int, n_out: int, hidden_layers: int, width: int) -> nn.Sequential:
 class DEN(L.LightningModule):
     """Psi(Q, theta) [m/rad], world frame. ``forward(inp (B, 10)) -> (B, 3, 6)``."""
 
-    def __init__(self, hidden_layers: int = 3, width: int = 256, lr: float = 1e-3, dt: float = 0.01,
-                 in_mean: list[float] | None = None, in_std: list[float] | None = None,
-                 weight_decay: float = 0.0):
+    def __init__(self, *, hidden_layers: int, width: int, lr: float, dt: float, in_mean: list[float],
+                 in_std: list[float], weight_decay: float):
+        """in_mean, in_std (10,): train-split statistics of [Q, theta]; dt [s]: the control period."""
         super().__init__()
         self.save_hyperparameters()
         self.net = mlp(10, 18, hidden_layers, width)
-        self.register_buffer("in_mean", torch.tensor(in_mean or [0.0] * 10, dtype=torch.float32))
-        self.register_buffer("in_std", torch.tensor(in_std or [1.0] * 10, dtype=torch.float32))
+        self.register_buffer("in_mean", torch.tensor(in_mean, dtype=torch.float32))
+        self.register_buffer("in_std", torch.tensor(in_std, dtype=torch.float32))
 
     def forward(self, inp: torch.Tensor) -> torch.Tensor:
         return self.net((inp - self.in_mean) / self.in_std).view(-1, 3, 6)
@@ -58,4 +58,4 @@ class DEN(L.LightningModule):
         self.log("val/rmse_one_step", rmse, batch_size=len(batch[0]))
 
     def configure_optimizers(self):
-        return adam(self.parameters(), self.hparams.lr, self.hparams.get("weight_decay", 0.0))
+        return adam(self.parameters(), self.hparams.lr, self.hparams.weight_decay)

@@ -41,10 +41,9 @@ class Encoder(nn.Module):
 
 
 class DKN(L.LightningModule):
-    def __init__(self, d: int = 30, blocks: int = 3, width: int = 256, horizon: int = 9, alpha1: float = 1.0,
-                 alpha2: float = 1.0, lr: float = 1e-3, x_mean: list[float] | None = None,
-                 x_scale: list[float] | None = None, u_scale: list[float] | None = None,
-                 weight_decay: float = 0.0):
+    def __init__(self, *, d: int, blocks: int, width: int, horizon: int, alpha1: float, alpha2: float,
+                 lr: float, x_mean: list[float], x_scale: list[float], u_scale: list[float], weight_decay: float):
+        """x_mean, x_scale (12,) and u_scale (6,): train-split mean and std of x and std of u."""
         super().__init__()
         self.save_hyperparameters()
         self.encoder = Encoder(d - N_X, blocks, width)
@@ -53,9 +52,9 @@ class DKN(L.LightningModule):
         with torch.no_grad():
             self.A.weight.copy_(torch.eye(d))
             self.B.weight.zero_()
-        self.register_buffer("x_mean", torch.tensor(x_mean or [0.0] * N_X, dtype=torch.float32))
-        self.register_buffer("x_scale", torch.tensor(x_scale or [1.0] * N_X, dtype=torch.float32))
-        self.register_buffer("u_scale", torch.tensor(u_scale or [1.0] * N_U, dtype=torch.float32))
+        self.register_buffer("x_mean", torch.tensor(x_mean, dtype=torch.float32))
+        self.register_buffer("x_scale", torch.tensor(x_scale, dtype=torch.float32))
+        self.register_buffer("u_scale", torch.tensor(u_scale, dtype=torch.float32))
 
     # -- model ----------------------------------------------------------------------------------
     def lift(self, x: torch.Tensor) -> torch.Tensor:
@@ -98,7 +97,7 @@ class DKN(L.LightningModule):
         self.log("val/log_loss", parts["loss"].log(), batch_size=len(batch[0]))
 
     def configure_optimizers(self):
-        return adam(self.parameters(), self.hparams.lr, self.hparams.get("weight_decay", 0.0))
+        return adam(self.parameters(), self.hparams.lr, self.hparams.weight_decay)
 
     # -- physical-unit matrices -----------------------------------------------------------------
     def physical_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

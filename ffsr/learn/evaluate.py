@@ -2,9 +2,10 @@
 
 DEN: RMSE (eq. 29) of the one-step EE prediction p(k) + Psi dtheta dt against p(k+1) [m]; the same for the
 analytic generalized Jacobian of the simulator (the floor); mean relative Frobenius error of Psi.
-DKN: RMSE of x over a ``steps``-step open-loop prediction from each test window start, with eps(k) the
+DKN: RMSE of x over an ``eval_steps``-step open-loop prediction from each test window start, with eps(k) the
 12-vector error at every predicted step 1..steps, in physical units (rad and rad/s mixed, as the paper's
 x) and normalised (each component divided by its train-split std); also the angle and rate parts alone.
+The step count is stored beside the value as ``eval_steps`` (keys say ``multistep``, Table 4 uses 10).
 """
 from __future__ import annotations
 
@@ -13,13 +14,8 @@ import pinocchio as pin
 import torch
 
 from ffsr.learn.data import DENArrays, DKNWindows
+from ffsr.metrics import rmse
 from ffsr.robot import generalized_jacobian
-
-
-def rmse(err: np.ndarray) -> float:
-    """sqrt(mean_k ||eps(k)||^2) over all leading axes, eps the last axis (eq. 29)."""
-    err = np.asarray(err, float)
-    return float(np.sqrt(np.mean(np.sum(err ** 2, axis=-1))))
 
 
 def analytic_jacobians(model: pin.Model, q: np.ndarray) -> np.ndarray:
@@ -60,9 +56,9 @@ def dkn_predictions(dkn, windows: DKNWindows) -> tuple[np.ndarray, np.ndarray]:
 def dkn_metrics(dkn, windows: DKNWindows, x_std: np.ndarray) -> dict:
     pred, true = dkn_predictions(dkn, windows)
     err = pred - true
-    return {"test_rmse_ten_step": rmse(err), "test_rmse_ten_step_normalized": rmse(err / x_std),
-            "test_rmse_ten_step_theta_rad": rmse(err[..., :6]),
-            "test_rmse_ten_step_dtheta_rad_s": rmse(err[..., 6:]),
+    return {"test_rmse_multistep": rmse(err), "test_rmse_multistep_normalized": rmse(err / x_std),
+            "test_rmse_multistep_theta_rad": rmse(err[..., :6]),
+            "test_rmse_multistep_dtheta_rad_s": rmse(err[..., 6:]),
             "test_rmse_last_step": rmse(err[:, -1]), "test_windows": int(len(err)),
             "eval_steps": int(err.shape[1])}
 
@@ -79,4 +75,5 @@ def dmdc_baseline(train: DKNWindows, test: DKNWindows, x_std: np.ndarray) -> dic
         z = z @ A.T + ut[:, i] @ B.T
         errs.append(z - xt[:, i + 1])
     err = np.stack(errs, 1)
-    return {"test_rmse_ten_step": rmse(err), "test_rmse_ten_step_normalized": rmse(err / x_std)}
+    return {"test_rmse_multistep": rmse(err), "test_rmse_multistep_normalized": rmse(err / x_std),
+            "eval_steps": int(err.shape[1])}

@@ -10,6 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ffsr import artifacts as A
+from ffsr.io import InputDataError, require_file
+
 
 def _linears(seq) -> list:
     import torch
@@ -57,7 +60,7 @@ class ExportedDEN:
 
     @classmethod
     def load(cls, path: Path) -> "ExportedDEN":
-        z = np.load(path)
+        z = np.load(path, allow_pickle=False)
         n = int(z["n"])
         return cls([z[f"W{i}"] for i in range(n)], [z[f"b{i}"] for i in range(n)], z["in_mean"], z["in_std"],
                    float(z["dt"]))
@@ -117,7 +120,25 @@ class ExportedDKN:
 
     @classmethod
     def load(cls, path: Path) -> "ExportedDKN":
-        z = np.load(path)
+        z = np.load(path, allow_pickle=False)
         n = int(z["n"])
         return cls(z["w_in"], z["b_in"], [z[f"W{i}"] for i in range(n)], [z[f"b{i}"] for i in range(n)],
                    z["w_out"], z["x_mean"], z["x_scale"], z["A"], z["B"], z["C"])
+
+
+def load_den(out: A.PathLike, layers: int) -> ExportedDEN:
+    """The DEN export of ``train_den den.hidden_layers=<layers>`` under ``out``; one-line errors."""
+    path = require_file(A.den_dir(out, layers) / "den.npz", f"train_den den.hidden_layers={layers}")
+    try:
+        return ExportedDEN.load(path)
+    except Exception as e:
+        raise InputDataError(f"{path}: not a readable DEN export ({type(e).__name__}: {e})") from None
+
+
+def load_dkn(out: A.PathLike, d: int) -> ExportedDKN:
+    """The DKN export (lift, physical A, B, C) of ``train_dkn dkn.d=<d>`` under ``out``; one-line errors."""
+    path = require_file(A.dkn_dir(out, d) / "dkn.npz", f"train_dkn dkn.d={d}")
+    try:
+        return ExportedDKN.load(path)
+    except Exception as e:
+        raise InputDataError(f"{path}: not a readable DKN export ({type(e).__name__}: {e})") from None

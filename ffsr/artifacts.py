@@ -1,0 +1,113 @@
+"""Every output path, named once, and the loading of what later stages read (the learned exports load
+through ``ffsr.learn.export.load_den`` / ``load_dkn``, so that a stage which never reads a model does not
+depend on that code).
+
+Stages, tests and the DVC consistency test call these; nothing else spells a folder name. ``out`` is the
+stage's ``out_dir`` (a path, or the string ``${out_dir}`` when dvc.yaml is checked).
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from ffsr import data as D
+from ffsr.io import InputDataError, require_file
+
+PathLike = str | os.PathLike
+
+
+def robot_dir(out: PathLike) -> Path:
+    return Path(out) / "robot"
+
+
+def urdf_path(out: PathLike, robot_name: str) -> Path:
+    return robot_dir(out) / f"{robot_name}.urdf"
+
+
+def sim_dir(out: PathLike) -> Path:
+    return Path(out) / "sim"
+
+
+def trajectories_path(out: PathLike) -> Path:
+    return sim_dir(out) / "trajectories.parquet"
+
+
+def dataset_dir(out: PathLike) -> Path:
+    return Path(out) / "dataset"
+
+
+def den_name(layers: int) -> str:
+    return f"den_l{layers}"
+
+
+def dkn_name(d: int) -> str:
+    return f"dkn_d{d}"
+
+
+def models_dir(out: PathLike) -> Path:
+    return Path(out) / "models"
+
+
+def den_dir(out: PathLike, layers: int) -> Path:
+    return models_dir(out) / den_name(layers)
+
+
+def dkn_dir(out: PathLike, d: int) -> Path:
+    return models_dir(out) / dkn_name(d)
+
+
+def tables_dir(out: PathLike) -> Path:
+    return Path(out) / "tables"
+
+
+def control_dir(out: PathLike, case: int) -> Path:
+    """Closed-loop results of paper case 1 (fixed point) or 2 (circle)."""
+    return Path(out) / "control" / f"case{case}"
+
+
+def monte_carlo_dir(out: PathLike) -> Path:
+    return Path(out) / "monte_carlo"
+
+
+def recordings_dir(out: PathLike, *parts: str) -> Path:
+    """Rerun recordings of a stage, e.g. ``recordings_dir(out, "train", den_name(3))``."""
+    return Path(out).joinpath("recordings", *parts)
+
+
+# -- loading --------------------------------------------------------------------------------------
+
+def load_dataset(out: PathLike) -> tuple[dict, D.Normalization]:
+    """Splits and train-split normalisation from out/dataset, with one-line errors."""
+    ds = dataset_dir(out)
+    for name in D.SPLITS:
+        require_file(ds / f"{name}.parquet", "dataset")
+    stats_path = require_file(ds / "stats.json", "dataset")
+    try:
+        splits = {name: D.read_trajectories(ds / f"{name}.parquet") for name in D.SPLITS}
+        norm = D.Normalization.from_dict(json.loads(stats_path.read_text())["normalization"])
+    except Exception as e:
+        raise InputDataError(f"{ds}: {e}") from None
+    for name, df in splits.items():
+        if len(df) < 20:
+            raise InputDataError(f"{ds / (name + '.parquet')}: too few rows ({len(df)})")
+    return splits, norm
+
+
+def load_checkpoint(cls, path: Path, producer: str):
+    """A LightningModule from its checkpoint, in eval mode; one-line errors."""
+    require_file(path, producer)
+    try:
+        module = cls.load_from_checkpoint(path, map_location="cpu")
+    except Exception as e:
+        raise InputDataError(f"{path}: not a readable checkpoint ({type(e).__name__})") from None
+    module.eval()
+    return module
+
+
+def load_metrics(path: Path, producer: str) -> dict:
+    require_file(path, producer)
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise InputDataError(f"{path}: {e}") from None

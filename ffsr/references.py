@@ -1,0 +1,51 @@
+"""References: what a closed loop tracks (``ffsr.episode.Reference``).
+
+RandomRates is the excitation of paper section 4: desired joint rates drawn uniformly, re-drawn every
+``redraw_interval`` and blended from the previous draw with a half-cosine over that interval, so they
+are C^1 and the velocity loop needs no torque spikes. Workspace guard: at each re-draw, a joint whose
+angle would end the next interval outside ``centre +- theta_range`` gets its new rate pointed back
+toward the centre.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ffsr.config import ExcitationSettings
+from ffsr.episode import Measurement, ReferenceSample
+
+
+class RandomRates:
+    """Joint-rate reference for B robots, robot b drawing from ``rngs[b]``.
+
+    centre (6,) [rad]: the middle of the workspace box; dt [s]: the control period (one sample per step).
+    """
+
+    def __init__(self, settings: ExcitationSettings, centre: np.ndarray, dt: float,
+                 rngs: list[np.random.Generator]):
+        self.s, self.centre, self.rngs = settings, np.asarray(centre, float), rngs
+        self.dt = dt
+        self.n_redraw = max(1, int(round(settings.redraw_interval / dt)))
+        self.reset(None)
+
+    def reset(self, measurement: Measurement | None) -> None:
+        self.k = 0
+        self.v_prev = np.zeros((len(self.rngs), 6))
+        self.v_next = np.zeros((len(self.rngs), 6))
+
+    def _draw(self) -> np.ndarray:
+        return np.stack([r.uniform(-self.s.dtheta_max, self.s.dtheta_max) for r in self.rngs])
+
+    def sample(self, measurement: Measurement) -> ReferenceSample:
+        k, n = self.k, self.n_redraw
+        if k % n == 0:
+            theta = measurement.theta
+            self.v_prev = self.v_next
+            v_next = self._draw()
+            end = theta + n * self.dt * 0.5 * (self.v_prev + v_next)
+            out = np.abs(end - self.centre) > self.s.theta_range
+            inward = -np.sign(theta - self.centre)
+            self.v_next = np.where(out, inward * np.abs(v_next), v_next)
+        s = (k % n) / n
+        self.k += 1
+        v_d = self.v_prev + (self.v_next - self.v_prev) * 0.5 * (1.0 - np.cos(np.pi * s))
+        return ReferenceSample(dtheta=v_d)
