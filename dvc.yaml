@@ -117,6 +117,98 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}
       - ${out_dir}/recordings/train/dkn_d${item.d}
 
+  control_case1:
+    cmd: python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed}
+    deps:
+      - pipelines/_app.py
+      - pipelines/control.py
+      - pipelines/control_case1.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control/dk_fosmc.py
+      - ffsr/control/dk_mpc.py
+      - ffsr/control/exp_ctfosmc.py
+      - ffsr/control/factory.py
+      - ffsr/control/gl.py
+      - ffsr/control/joint_reference.py
+      - ffsr/control/mpc.py
+      - ffsr/control/qp.py
+      - ffsr/control/tfo_mpc.py
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/io.py
+      - ffsr/learn/export.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/sim.py
+      - conf/case/case1.yaml
+      - conf/control_case1.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+    params:
+      - seed
+    outs:
+      - ${out_dir}/control/case1
+      - ${out_dir}/recordings/control/case1
+
+  control_case2:
+    cmd: python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed}
+    deps:
+      - pipelines/_app.py
+      - pipelines/control.py
+      - pipelines/control_case2.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control/dk_fosmc.py
+      - ffsr/control/dk_mpc.py
+      - ffsr/control/exp_ctfosmc.py
+      - ffsr/control/factory.py
+      - ffsr/control/gl.py
+      - ffsr/control/joint_reference.py
+      - ffsr/control/mpc.py
+      - ffsr/control/qp.py
+      - ffsr/control/tfo_mpc.py
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/io.py
+      - ffsr/learn/export.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/sim.py
+      - conf/case/case2.yaml
+      - conf/control_case2.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+    params:
+      - seed
+    outs:
+      - ${out_dir}/control/case2
+      - ${out_dir}/recordings/control/case2
+
   tables:
     # collects the models listed in conf/tables/default.yaml (kept equal to params.yaml's ablation; tested)
     cmd: python -m pipelines.tables out_dir=${out_dir} seed=${seed}
@@ -146,5 +238,7 @@ stages:
       - ${out_dir}/models/dkn_d30/metrics.json
       - ${out_dir}/models/dkn_d40/metrics.json
       - ${out_dir}/models/dkn_d50/metrics.json
+      - ${out_dir}/control/case1/metrics.csv
+      - ${out_dir}/control/case2/metrics.csv
     outs:
       - ${out_dir}/tables

@@ -1,13 +1,16 @@
 defaults:
   - stage
   - robot: ffsr6
-  - plant: default
+  - plant: uncertain
   - sim: default
   - den: default
   - dkn: default
+  - case: case1
+  - controller: all
   - override hydra/job_logging: stdout
   - _self_
-what: sim                # which benchmark: sim | learn | train
+what: sim                # which benchmark: sim | learn | train | control
 seconds: 3.0             # simulated time per measurement [s]
 batches: [1, 10, 20, 40] # batch sizes to time [-]
 epochs: 3                # training epochs per data-loading variant (train) [-]
+steps: 2000              # control steps per controller (control: case 1, 20 s) [-]

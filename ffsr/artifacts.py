@@ -105,9 +105,14 @@ def load_checkpoint(cls, path: Path, producer: str):
     return module
 
 
-def load_metrics(path: Path, producer: str) -> dict:
+def load_metrics(path: Path, producer: str, required: tuple[str, ...] = ()) -> dict:
+    """A stage's metrics.json; names the producer when it is missing, unreadable or lacks a key."""
     require_file(path, producer)
     try:
-        return json.loads(path.read_text())
+        m = json.loads(path.read_text())
     except json.JSONDecodeError as e:
         raise InputDataError(f"{path}: {e}") from None
+    missing = [k for k in required if k not in m]
+    if missing:
+        raise InputDataError(f"{path}: no {', '.join(missing)} (written by another version? rerun `{producer}`)")
+    return m

@@ -11,6 +11,8 @@ Cross-field checks of one group go in :meth:`Settings.validate`.
 """
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
 import math
 import typing
@@ -111,6 +113,12 @@ def _to_int_tuple(key: str, raw, meta) -> tuple[int, ...]:
     return tuple(_to_int(f"{key}[{i}]", v, meta) for i, v in enumerate(raw))
 
 
+def _to_str_tuple(key: str, raw, meta) -> tuple[str, ...]:
+    if isinstance(raw, (str, bytes, Mapping)) or not hasattr(raw, "__iter__"):
+        raise ConfigError(f"{key}: expected a list of names from {', '.join(meta['choices'] or ())}, got {raw!r}")
+    return tuple(_to_str(f"{key}[{i}]", v, meta) for i, v in enumerate(raw))
+
+
 def _to_float_map(key: str, raw, meta) -> dict[int, float]:
     if not isinstance(raw, Mapping):
         raise ConfigError(f"{key}: expected a mapping of integer keys to numbers, got {raw!r}")
@@ -139,24 +147,42 @@ def _to_bool(key: str, raw, meta) -> bool:
 
 
 _COERCE = {float: _to_float, int: _to_int, bool: _to_bool, str: _to_str, np.ndarray: _to_array,
-           tuple[int, ...]: _to_int_tuple, dict[int, float]: _to_float_map}
+           tuple[int, ...]: _to_int_tuple, tuple[str, ...]: _to_str_tuple, dict[int, float]: _to_float_map}
+
+
+_PATH: contextvars.ContextVar[str | None] = contextvars.ContextVar("settings_path", default=None)
+
+
+@contextlib.contextmanager
+def _at(path: str | None):
+    token = _PATH.set(path)
+    try:
+        yield
+    finally:
+        _PATH.reset(token)
 
 
 @dataclass(frozen=True)
 class Settings:
-    """Base of every settings group. ``KEY`` is the group's dotted path in the composed config."""
+    """Base of every settings group. ``KEY`` is the group's dotted path in the composed config; a group
+    class nested at more than one place gets its actual path from its parent (``path``)."""
 
     KEY: ClassVar[str] = ""
     SHARES_NODE: ClassVar[bool] = False   # the node also holds another group's keys (the root, ``sim``)
 
+    @property
+    def path(self) -> str:
+        return self.__dict__.get("_path", self.KEY)
+
     def __post_init__(self) -> None:
+        object.__setattr__(self, "_path", _PATH.get() or self.KEY)
         hints = _hints(type(self))
         for f in dataclasses.fields(self):
-            key = _join(self.KEY, f.name)
+            key = _join(self.path, f.name)
             typ, raw = hints[f.name], getattr(self, f.name)
             if isinstance(typ, type) and issubclass(typ, Settings):
                 if isinstance(raw, Mapping):
-                    raw = load(typ, raw)
+                    raw = load(typ, raw, key)
                 elif not isinstance(raw, typ):
                     raise ConfigError(f"{key}: expected a group of keys {sorted(field_names(typ))}, got {raw!r}")
                 object.__setattr__(self, f.name, raw)
@@ -169,7 +195,7 @@ class Settings:
 
     def key(self, name: str) -> str:
         """Full dotted key of field ``name``."""
-        return _join(self.KEY, name)
+        return _join(self.path, name)
 
     def replace(self: SettingsT, **changes: Any) -> SettingsT:
         """A copy with fields changed, validated again; nested fields by dotted names passed as a mapping,
@@ -182,7 +208,8 @@ class Settings:
                 nested.setdefault(head, {})[rest] = v
         for head, sub in nested.items():
             direct[head] = getattr(self, head).replace(**sub)
-        return dataclasses.replace(self, **direct)
+        with _at(self.path):
+            return dataclasses.replace(self, **direct)
 
     def to_dict(self) -> dict:
         """Plain nested dict (lists for arrays), the inverse of :func:`load`."""
@@ -214,35 +241,39 @@ def field_names(cls: type[Settings]) -> set[str]:
 SettingsT = typing.TypeVar("SettingsT", bound=Settings)
 
 
-def load(cls: type[SettingsT], raw: Mapping[str, Any] | None) -> SettingsT:
-    """Settings ``cls`` from a plain mapping; every field required. Unknown keys are refused too,
-    unless the group shares its node with another group (``SHARES_NODE``: the root, ``sim``)."""
+def load(cls: type[SettingsT], raw: Mapping[str, Any] | None, path: str | None = None) -> SettingsT:
+    """Settings ``cls`` from a plain mapping at dotted ``path`` (default ``cls.KEY``); every field
+    required. Unknown keys are refused too, unless the group shares its node with another group
+    (``SHARES_NODE``: the root, ``sim``)."""
+    path = cls.KEY if path is None else path
     if not isinstance(raw, Mapping):
-        raise ConfigError(f"{cls.KEY or 'config'}: expected a group of keys, got {raw!r}")
+        raise ConfigError(f"{path or 'config'}: expected a group of keys, got {raw!r}")
     names = field_names(cls)
     missing = sorted(names - set(raw))
     if missing:
-        raise ConfigError(f"{_join(cls.KEY, missing[0])}: missing")
+        raise ConfigError(f"{_join(path, missing[0])}: missing")
     unknown = sorted(set(raw) - names)
     if unknown and not cls.SHARES_NODE:
-        raise ConfigError(f"{_join(cls.KEY, str(unknown[0]))}: unknown key (allowed: {', '.join(sorted(names))})")
-    return cls(**{n: raw[n] for n in names})
+        raise ConfigError(f"{_join(path, str(unknown[0]))}: unknown key (allowed: {', '.join(sorted(names))})")
+    with _at(path):
+        return cls(**{n: raw[n] for n in names})
 
 
-def describe(cls: type[Settings]) -> list[tuple[str, str, str, str]]:
+def describe(cls: type[Settings], path: str | None = None) -> list[tuple[str, str, str, str]]:
     """(key, unit, allowed range or shape, meaning) of every leaf field, for docs and errors."""
+    path = cls.KEY if path is None else path
     rows = []
     hints = _hints(cls)
     for f in dataclasses.fields(cls):
         typ = hints[f.name]
         if isinstance(typ, type) and issubclass(typ, Settings):
-            rows += describe(typ)
+            rows += describe(typ, _join(path, f.name))
             continue
         m = f.metadata
         allowed = (f"one of {', '.join(m['choices'])}" if m["choices"] else
                    f"shape {m['shape']}, in {allowed_range(m)}" if m["shape"] else
                    "true/false" if typ is bool else "" if typ is str else allowed_range(m))
-        rows.append((_join(cls.KEY, f.name), m["unit"], allowed, m["doc"]))
+        rows.append((_join(path, f.name), m["unit"], allowed, m["doc"]))
     return rows
 
 
@@ -269,10 +300,11 @@ class TrainModeSettings(Settings):
 @dataclass(frozen=True)
 class BenchmarkSettings(Settings):
     SHARES_NODE: ClassVar[bool] = True
-    what: str = param(choices=("sim", "learn", "train"), doc="which benchmark")
+    what: str = param(choices=("sim", "learn", "train", "control"), doc="which benchmark")
     seconds: float = param("s", lo=0, lo_open=True, doc="simulated time per measurement")
     batches: tuple[int, ...] = param(lo=1, doc="batch sizes to time")
     epochs: int = param(lo=1, doc="training epochs per data-loading variant")
+    steps: int = param(lo=1, doc="control steps per controller (control)")
 
     def validate(self) -> None:
         if not self.batches:
@@ -489,6 +521,18 @@ class DKNSettings(TrainSettings):
 # tables (conf/tables/default.yaml)
 # ----------------------------------------------------------------------------------------------
 
+CONTROLLERS = ("tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc")
+
+
+@dataclass(frozen=True)
+class PaperCaseTable(Settings):
+    """A closed-loop table of the paper (Tables 5, 6), one value per controller in CONTROLLERS order."""
+
+    rmse: np.ndarray = param("m", shape=(4,), lo=0, lo_open=True)
+    itse: np.ndarray = param(shape=(4,), lo=0, lo_open=True)
+    isci: np.ndarray = param("N^2 m^2", shape=(4,), lo=0, lo_open=True)
+
+
 @dataclass(frozen=True)
 class TablesSettings(Settings):
     KEY: ClassVar[str] = "tables"
@@ -497,6 +541,9 @@ class TablesSettings(Settings):
     paper_table3: dict[int, float] = param("m", lo=0, lo_open=True, doc="the paper's one-step RMSE of p_e")
     paper_table4: dict[int, float] = param(lo=0, lo_open=True, doc="the paper's ten-step RMSE of x")
     flat_tolerance: float = param(lo=0, lo_open=True, doc="relative change below which the DKN curve is flat")
+    cases: tuple[int, ...] = param(lo=1, doc="which control cases get a table (Table 5 = case 1, 6 = case 2)")
+    paper_table5: PaperCaseTable = param(doc="case 1, the fixed point")
+    paper_table6: PaperCaseTable = param(doc="case 2, the circle")
 
     def validate(self) -> None:
         for key, wanted, table in (("paper_table3", self.den_layers, self.paper_table3),
@@ -504,3 +551,60 @@ class TablesSettings(Settings):
             missing = [k for k in wanted if k not in table]
             if missing:
                 raise ConfigError(f"{self.key(key)}: no paper value for {missing}")
+        unknown = [c for c in self.cases if c not in (1, 2)]
+        if unknown:
+            raise ConfigError(f"{self.key('cases')}: the paper has cases 1 and 2 (Tables 5, 6), got {unknown}")
+
+
+# ----------------------------------------------------------------------------------------------
+# control (conf/controller/, conf/case/): paper sections 4.3, 6.3, 6.4
+# ----------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ControllerSettings(Settings):
+    """The four controllers of the paper. Shared keys are shared, as the paper's "all other
+    hyperparameters remaining identical to those in the proposed method". Diagonal weights are given
+    per component of x = [theta (6), dtheta (6)] or of u (6)."""
+
+    KEY: ClassVar[str] = "controller"
+    methods: tuple[str, ...] = param(choices=CONTROLLERS, doc="which controllers a case stage runs")
+    den_layers: int = param(lo=1, doc="DEN model models/den_l{l}")
+    dkn_d: int = param(lo=13, doc="DKN model models/dkn_d{d}")
+    kp: float = param("1/s", lo=0, lo_open=True, doc="k_p of eq. 22")
+    horizon: int = param(lo=1, doc="N_p, prediction steps")
+    alpha: float = param(lo=0, lo_open=True, doc="order alpha of D^(alpha-1) in eq. 25")
+    lam: float = param(lo=0, hi=1, lo_open=True, hi_open=True, doc="lambda of [e]^lambda in eq. 25")
+    xi: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of xi (eq. 25)")
+    Qz: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of the stage weight Q_z (eq. 26)")
+    terminal_scale: float = param(lo=0, doc="Q_N = terminal_scale Q_z (eq. 27)")
+    R: np.ndarray = param(shape=(6,), lo=0, lo_open=True, doc="diagonal of the input weight R")
+    K: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of K of DK-FOSMC (eq. 31) and Exp-CTFOSMC")
+    Kv: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of K_v of Exp-CTFOSMC (eq. 32)")
+    gl_memory: int = param("steps", lo=1, doc="L of eq. 9, samples of the fractional memory")
+    fractional_horizon: str = param(choices=("frozen", "fixed_point"),
+                                    doc="TFO-MPC: fractional term over the horizon frozen at its known value, "
+                                        "or re-evaluated on the previous plan's predicted errors")
+    fixed_point_iterations: int = param(lo=1, doc="QP solves per step with fractional_horizon=fixed_point")
+    qp_solver: str = param(choices=("osqp", "daqp"), doc="QP backend of the two MPCs")
+    osqp_eps: float = param(lo=0, hi=1e-3, lo_open=True, doc="OSQP absolute and relative tolerance")
+    qp_max_iter: int = param(lo=1, doc="iteration limit of the QP backend")
+    exp_form: str = param(choices=("discrete", "literal"),
+                          doc="Exp-CTFOSMC: eq. 32 with gains in continuous-time meaning, or read literally")
+    exp_reference: str = param(choices=("jacobian", "den"),
+                               doc="Exp-CTFOSMC's eq. 22: the explicit nominal J_g, or the learned DEN")
+
+
+@dataclass(frozen=True)
+class CaseSettings(Settings):
+    """A tracking case: a fixed EE target (case 1) or the moving point of eq. 35 (case 2),
+    p_ref(t) = target + axis_a cos(omega t) + axis_b sin(omega t) [m], world frame."""
+
+    KEY: ClassVar[str] = "case"
+    id: int = param(lo=1, doc="case number, names out_dir/control/case{id}")
+    reference: str = param(choices=("fixed", "circle"), doc="kind of EE reference")
+    target: np.ndarray = param("m", shape=(3,), doc="the fixed point, or the centre of the circle")
+    axis_a: np.ndarray = param("m", shape=(3,), doc="circle: offset multiplying cos(omega t)")
+    axis_b: np.ndarray = param("m", shape=(3,), doc="circle: offset multiplying sin(omega t)")
+    omega: float = param("rad/s", lo=0, doc="circle: angular rate")
+    duration: float = param("s", lo=0, lo_open=True, doc="simulated time")
+    theta0: np.ndarray = param("rad", shape=(6,), doc="initial joint angles, at rest")

@@ -24,6 +24,12 @@ DTHETA = [f"dtheta{i}" for i in _JOINT_IDS]
 TORQUE = [f"u{i}" for i in _JOINT_IDS]
 DIST = [f"dist{i}" for i in _JOINT_IDS]
 EE = ["ee_x", "ee_y", "ee_z"]
+# closed-loop series only (EpisodeResult.to_frame)
+TORQUE_CMD = [f"u_cmd{i}" for i in _JOINT_IDS]
+EE_REF = ["p_ref_x", "p_ref_y", "p_ref_z"]
+DTHETA_REF = [f"dtheta_ref{i}" for i in _JOINT_IDS]
+MOMENTUM = ["momentum_lin_x", "momentum_lin_y", "momentum_lin_z", "momentum_ang_x", "momentum_ang_y",
+            "momentum_ang_z"]
 TRAJECTORY_COLUMNS = (["traj", "step", "t"] + BASE_POS + BASE_QUAT + BASE_VEL + BASE_OMEGA
                       + THETA + DTHETA + TORQUE + DIST + EE)
 SPLITS = ("train", "val", "test")

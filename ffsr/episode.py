@@ -123,6 +123,21 @@ class EpisodeResult:
         """(T, B, 13) pinocchio configurations."""
         return np.concatenate([self.base_position, self.base_quat, self.theta], axis=-1)
 
+    def to_frame(self, b: int = 0):
+        """Robot b's series as a pandas DataFrame, one row per step (column names of ``ffsr.data``)."""
+        import pandas as pd
+
+        from ffsr import data as D
+        blocks = ((D.BASE_POS, self.base_position), (D.BASE_QUAT, self.base_quat), (D.BASE_VEL, self.base_velocity),
+                  (D.BASE_OMEGA, self.base_omega), (D.THETA, self.theta), (D.DTHETA, self.dtheta),
+                  (D.TORQUE, self.u), (D.TORQUE_CMD, self.u_cmd), (D.DIST, self.disturbance), (D.EE, self.ee),
+                  (D.EE_REF, self.p_ref), (D.DTHETA_REF, self.dtheta_ref), (D.MOMENTUM, self.momentum))
+        cols = {"step": np.arange(self.steps), "t": self.t}
+        for names, x in blocks:
+            cols.update(zip(names, x[:, b].T))
+        cols["controller_time_s"] = self.controller_time
+        return pd.DataFrame(cols)
+
     def robot(self, b: int) -> "EpisodeResult":
         """The series of robot b alone (B = 1)."""
         return EpisodeResult(**{f.name: (getattr(self, f.name) if f.name in ("t", "controller_time")

@@ -12,3 +12,43 @@ def rmse(err: np.ndarray) -> float:
     """Eq. 29: sqrt(mean_k ||eps(k)||^2) over all leading axes, eps the last axis."""
     err = np.asarray(err, float)
     return float(np.sqrt(np.mean(np.sum(err ** 2, axis=-1))))
+
+
+# -- closed loop (Tables 5-6): functions of an EpisodeResult, robot b ------------------------------
+
+def ee_error(result, b: int = 0) -> np.ndarray:
+    """||p_ref(t_k) - p_e(t_k)|| (T,) [m]."""
+    return np.linalg.norm(result.p_ref[:, b] - result.ee[:, b], axis=-1)
+
+
+def control_metrics(result, dt: float, b: int = 0, settle_band: float = 0.01, final_window: float = 1.0) -> dict:
+    """The case metrics of robot b (docs/control.md):
+
+    rmse [m] (eq. 29 over every step); itse = sum_k k ||e_k||^2 (eq. 34, time counted in steps, the
+    paper's scale) and itse_seconds = sum_k t_k ||e_k||^2 dT [m^2 s^2]; isci = sum_k ||u_k||^2 of the
+    applied torque [N^2 m^2]; attitude_disturbance = sum_k ||omega_0(k)||^2 [rad^2/s^2]; initial_error
+    ||e_0|| [m]; final_error:
+    mean ||e|| over the last ``final_window`` s [m]; settling_time: the time after which ||e|| stays
+    below ``settle_band`` [s] (inf if it never does); isci_first_second: ISCI over the first second (the
+    early effort the paper compares); controller time per step [ms].
+    """
+    e = ee_error(result, b)
+    k = np.arange(len(e))
+    t = result.t - result.t[0]
+    below = e < settle_band
+    if below[-1]:
+        first_bad = np.flatnonzero(~below)
+        settling = float(t[first_bad[-1] + 1]) if len(first_bad) else 0.0
+    else:
+        settling = float("inf")
+    n_final = max(1, int(round(final_window / dt)))
+    n_first = max(1, int(round(1.0 / dt)))
+    ms = 1e3 * result.controller_time
+    return {"rmse": rmse(e[:, None]), "itse": float(np.sum(k * e ** 2)),
+            "itse_seconds": float(np.sum(t * e ** 2) * dt),
+            "isci": float(np.sum(result.u[:, b] ** 2)),
+            "isci_first_second": float(np.sum(result.u[:n_first, b] ** 2)),
+            "attitude_disturbance": float(np.sum(result.base_omega[:, b] ** 2)),
+            "initial_error": float(e[0]), "final_error": float(np.mean(e[-n_final:])), "settling_time": settling,
+            "solve_ms_mean": float(np.mean(ms)), "solve_ms_p99": float(np.percentile(ms, 99)),
+            "solve_ms_max": float(np.max(ms))}

@@ -65,3 +65,105 @@ def ablation(path: Path, x: list[int], ours: list[float], paper: list[float], xl
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+# -- closed loop (Figs. 9-17) -------------------------------------------------------------------
+
+def _err(res) -> np.ndarray:
+    return np.linalg.norm(res.ee[:, 0] - res.p_ref[:, 0], axis=1)
+
+
+def _save(fig, path: Path, dpi: int = 110) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
+def case_trajectories(path: Path, runs: dict, title: str) -> None:
+    """Figs. 9 / 15: EE paths of every controller and the reference, in 3-D [m]."""
+    fig = plt.figure(figsize=(6.5, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    ref = next(iter(runs.values())).p_ref[:, 0]
+    ax.plot(*ref.T, "k--", lw=1.5, label="reference")
+    ax.scatter(*ref[0], color="k", s=20)
+    for label, res in runs.items():
+        ax.plot(*res.ee[:, 0].T, lw=1.2, label=label)
+    ax.scatter(*next(iter(runs.values())).ee[0, 0], color="tab:red", s=25, label="start")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(title)
+    ax.legend(fontsize=7, loc="upper left")
+    _save(fig, path)
+
+
+def case_errors(path: Path, runs: dict, title: str) -> None:
+    """Figs. 10 / 16: ||p_ref - p_e|| against time, linear and log scale."""
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for label, res in runs.items():
+        for a in ax:
+            a.plot(res.t, _err(res), lw=1.1, label=label)
+    ax[0].set_ylabel("||error|| [m]")
+    ax[1].set_yscale("log")
+    ax[1].set_ylabel("||error|| [m] (log)")
+    ax[1].axhline(0.01, color="grey", lw=0.8, ls=":")
+    ax[1].set_xlabel("t [s]")
+    ax[0].legend(fontsize=8)
+    ax[0].set_title(title)
+    _save(fig, path)
+
+
+def case_torques(path: Path, runs: dict, limit: float, title: str) -> None:
+    """Figs. 11 / 17: applied joint torques of each controller [N m]."""
+    fig, ax = plt.subplots(len(runs), 1, figsize=(8, 2.2 * len(runs)), sharex=True, squeeze=False)
+    for a, (label, res) in zip(ax[:, 0], runs.items()):
+        for j in range(6):
+            a.plot(res.t, res.u[:, 0, j], lw=0.9, label=f"u{j + 1}")
+        a.axhline(limit, color="grey", lw=0.6, ls=":")
+        a.axhline(-limit, color="grey", lw=0.6, ls=":")
+        a.set_ylabel("u [N m]")
+        a.set_title(label, fontsize=9)
+    ax[0, 0].legend(fontsize=7, ncol=6, loc="upper right")
+    ax[-1, 0].set_xlabel("t [s]")
+    fig.suptitle(title)
+    _save(fig, path)
+
+
+def case_base_attitude(path: Path, runs: dict, title: str) -> None:
+    """Fig. 12: base attitude change from the start [deg] and the integrated disturbance sum ||omega_0||^2."""
+    fig, ax = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for label, res in runs.items():
+        w = np.clip(np.abs(res.base_quat[:, 0, 3]), 0.0, 1.0)
+        ax[0].plot(res.t, np.degrees(2 * np.arccos(w)), lw=1.1, label=label)
+        ax[1].plot(res.t, np.cumsum(np.sum(res.base_omega[:, 0] ** 2, axis=1)), lw=1.1, label=label)
+    ax[0].set_ylabel("base rotation [deg]")
+    ax[1].set_ylabel("sum ||omega_0||^2 [rad^2/s^2]")
+    ax[1].set_xlabel("t [s]")
+    ax[0].legend(fontsize=8)
+    ax[0].set_title(title)
+    _save(fig, path)
+
+
+def tfo_vs_dk_mpc(path: Path, tfo, dk, title: str) -> None:
+    """Fig. 13: the same MPC on the TFO variable s and on the error e."""
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    ax.semilogy(tfo.t, _err(tfo), lw=1.3, label="TFO-MPC (cost on s)")
+    ax.semilogy(dk.t, _err(dk), lw=1.3, label="DK-MPC (cost on e)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("||error|| [m]")
+    ax.set_title(title)
+    ax.legend()
+    _save(fig, path)
+
+
+def solve_times(path: Path, runs: dict, title: str) -> None:
+    """Fig. 14: per-step controller time [ms] (DEN, lift, linear term and QP for the MPCs)."""
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    for label, res in runs.items():
+        ax.plot(res.t, 1e3 * res.controller_time, lw=0.7, label=f"{label} (mean {1e3 * res.controller_time.mean():.2f} ms)")
+    ax.set_yscale("log")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("controller step [ms]")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    _save(fig, path)

@@ -84,6 +84,20 @@ class Recorder:
                  else rr.TimeColumn(timeline, sequence=np.asarray(t, np.int64)))
         self.rec.send_columns(f"signals/{name}", indexes=[index], columns=rr.Scalars.columns(scalars=values))
 
+    def log_episode(self, urdf_path: str | Path, res, every: int) -> None:
+        """A closed-loop ``EpisodeResult`` (robot 0): the robot in 3-D every ``every`` steps, the EE path and
+        its reference, torques, EE error, base attitude and rate, and the controller time per step."""
+        t = res.t
+        self.log_robot(urdf_path, t[::every], res.q[::every, 0])
+        self.log_path("ee_path", t[::every], res.ee[::every, 0], (230, 120, 20))
+        self.log_path("ee_reference", t[::every], res.p_ref[::every, 0], (40, 40, 40))
+        self.log_series("torque", t, res.u[:, 0], [f"u{j + 1}" for j in range(6)])
+        self.log_series("torque_commanded", t, res.u_cmd[:, 0], [f"u_cmd{j + 1}" for j in range(6)])
+        self.log_series("ee_error", t, np.linalg.norm(res.ee[:, 0] - res.p_ref[:, 0], axis=1), ["||e|| [m]"])
+        self.log_series("base_quat", t, res.base_quat[:, 0], ["qx", "qy", "qz", "qw"])
+        self.log_series("base_omega", t, res.base_omega[:, 0], ["wx", "wy", "wz"])
+        self.log_series("controller_ms", t, 1e3 * res.controller_time, ["controller step [ms]"])
+
     def log_history(self, history: list[dict]) -> None:
         """Per-epoch train/val curves on the ``epoch`` timeline, one entity per metric."""
         keys = sorted({k for row in history for k in row if k != "epoch"})

@@ -49,3 +49,29 @@ class RandomRates:
         self.k += 1
         v_d = self.v_prev + (self.v_next - self.v_prev) * 0.5 * (1.0 - np.cos(np.pi * s))
         return ReferenceSample(dtheta=v_d)
+
+
+class EEPath:
+    """p_ref(t) = target + axis_a cos(omega t) + axis_b sin(omega t) [m], world frame: a fixed point
+    (axis_a = axis_b = 0, case 1) or the moving point of eq. 35 (case 2)."""
+
+    def __init__(self, target: np.ndarray, axis_a: np.ndarray, axis_b: np.ndarray, omega: float):
+        self.target, self.a, self.b, self.omega = (np.asarray(target, float), np.asarray(axis_a, float),
+                                                   np.asarray(axis_b, float), float(omega))
+
+    @classmethod
+    def from_case(cls, case) -> "EEPath":
+        if case.reference == "fixed":
+            return cls(case.target, np.zeros(3), np.zeros(3), 0.0)
+        return cls(case.target, case.axis_a, case.axis_b, case.omega)
+
+    def at(self, t: np.ndarray | float) -> np.ndarray:
+        """p_ref at time(s) t [s]: (3,) or (T, 3)."""
+        w = self.omega * np.asarray(t, float)[..., None]
+        return self.target + self.a * np.cos(w) + self.b * np.sin(w)
+
+    def reset(self, measurement: Measurement) -> None:
+        pass
+
+    def sample(self, measurement: Measurement) -> ReferenceSample:
+        return ReferenceSample(p=self.at(measurement.t)[None, :])

@@ -1,7 +1,15 @@
 """Tables beside the paper's values, and the sentences generated from the numbers."""
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
+
+
+TABLE3_METRICS = ("test_rmse_one_step", "analytic_rmse_one_step", "train_rmse_one_step", "psi_rel_frobenius_error",
+                  "epochs", "wall_time_s")
+TABLE4_METRICS = ("test_rmse_multistep", "test_rmse_multistep_normalized", "train_rmse_multistep",
+                  "test_rmse_multistep_theta_rad", "test_rmse_multistep_dtheta_rad_s", "eval_steps", "epochs",
+                  "wall_time_s")
 
 
 def table3(metrics: dict[int, dict], paper: dict[int, float]) -> pd.DataFrame:
@@ -67,4 +75,84 @@ def shape_report(t3: pd.DataFrame, t4: pd.DataFrame, tol: float) -> list[str]:
     lines += ["", f"Units: DEN in m; DKN RMSE of x = [theta (rad), dtheta (rad/s)] over predicted steps 1..{steps[-1]},",
               "physical units (the paper gives none); the normalised column divides each component by its",
               "train-split std."]
+    return lines
+
+
+# -- Tables 5-6 and the paper's claims ----------------------------------------------------------
+
+CASE_TABLE = {1: 5, 2: 6}
+PAPER_ORDER = ("tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc")
+NAMES = {"tfo_mpc": "TFO-MPC", "dk_mpc": "DK-MPC", "dk_fosmc": "DK-FOSMC", "exp_ctfosmc": "Exp-CTFOSMC"}
+
+
+def case_table(metrics: pd.DataFrame, paper) -> pd.DataFrame:
+    """Our case metrics (metrics.csv) beside the paper's RMSE, ITSE and ISCI, with ours / paper."""
+    rows = []
+    for _, m in metrics.iterrows():
+        row = {"method": m["method"]}
+        i = PAPER_ORDER.index(m["method"])
+        for k in ("rmse", "itse", "isci"):
+            ref = float(getattr(paper, k)[i])
+            row.update({f"{k}_ours": m[k], f"{k}_paper": ref, f"{k}_ratio": m[k] / ref})
+        for k in ("initial_error", "final_error", "settling_time", "attitude_disturbance", "isci_first_second", "solve_ms_mean",
+                  "qp_failures"):
+            row[k] = m[k]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _verdict(ok: bool) -> str:
+    return "**holds**" if ok else "**fails**"
+
+
+def _best(t: pd.DataFrame, col: str, fn=min) -> str:
+    return t.loc[t[col].idxmin() if fn is min else t[col].idxmax(), "method"]
+
+
+def _fmt_ranking(t: pd.DataFrame, col: str) -> str:
+    return ", ".join(f"{NAMES[m]} {v:.3g}" for m, v in sorted(zip(t.method, t[col]), key=lambda mv: mv[1]))
+
+
+def claims_report(tables: dict[int, pd.DataFrame]) -> list[str]:
+    """Each claim of the paper's sections 6.3-6.4 that our numbers can test, marked holds or fails."""
+    lines = ["# Tables 5-6: the paper's closed-loop claims against our numbers", ""]
+    for case, t in tables.items():
+        full = set(PAPER_ORDER) <= set(t.method)
+        lines.append(f"## Case {case} (Table {CASE_TABLE.get(case, '?')})")
+        lines.append("")
+        if not full:
+            lines += ["Not all four controllers ran; claims need all four.", ""]
+            continue
+        v = {m: t.set_index("method").loc[m] for m in PAPER_ORDER}
+        tfo, dk, fo, ex = (v[m] for m in PAPER_ORDER)
+        items = [
+            ("TFO-MPC has the lowest ITSE", _best(t, "itse_ours") == "tfo_mpc", _fmt_ranking(t, "itse_ours")),
+            ("DK-MPC has the lowest ISCI (least energy)", _best(t, "isci_ours") == "dk_mpc",
+             _fmt_ranking(t, "isci_ours")),
+            ("DK-MPC has the worst RMSE and ITSE (slowest, least precise)",
+             _best(t, "rmse_ours", max) == "dk_mpc" and _best(t, "itse_ours", max) == "dk_mpc",
+             f"RMSE: {_fmt_ranking(t, 'rmse_ours')}"),
+            ("the TFO variable improves on DK-MPC in RMSE and ITSE",
+             tfo.rmse_ours < dk.rmse_ours and tfo.itse_ours < dk.itse_ours,
+             f"RMSE {tfo.rmse_ours:.3g} vs {dk.rmse_ours:.3g} m, ITSE {tfo.itse_ours:.3g} vs {dk.itse_ours:.3g}"),
+            ("TFO-MPC needs less energy than DK-FOSMC and Exp-CTFOSMC",
+             tfo.isci_ours < fo.isci_ours and tfo.isci_ours < ex.isci_ours,
+             f"ISCI {tfo.isci_ours:.3g} vs {fo.isci_ours:.3g} and {ex.isci_ours:.3g} "
+             f"({100 * (1 - tfo.isci_ours / fo.isci_ours):+.1f} % and {100 * (1 - tfo.isci_ours / ex.isci_ours):+.1f} % "
+             "saved; paper: " + ("18.6 % and 18.1 %" if case == 1 else "10.8 % and 12.8 %") + ")"),
+            ("the FOSMC baselines spend the most effort in the first second",
+             min(fo.isci_first_second, ex.isci_first_second) > max(tfo.isci_first_second, dk.isci_first_second),
+             f"ISCI over 0-1 s: {_fmt_ranking(t, 'isci_first_second')}"),
+            ("DK-MPC disturbs the base attitude least", _best(t, "attitude_disturbance") == "dk_mpc",
+             f"sum ||omega_0||^2: {_fmt_ranking(t, 'attitude_disturbance')}"),
+            ("DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE and ITSE under the mismatch",
+             fo.rmse_ours < ex.rmse_ours and fo.itse_ours < ex.itse_ours,
+             f"RMSE {fo.rmse_ours:.3g} vs {ex.rmse_ours:.3g} m, ITSE {fo.itse_ours:.3g} vs {ex.itse_ours:.3g}"),
+        ]
+        for claim, ok, numbers in items:
+            lines.append(f"- {claim}: {_verdict(bool(ok))} ({numbers}).")
+        scale = float(np.median(t.rmse_ratio))
+        lines += [f"- Our RMSE is {scale:.2g}x the paper's (median over methods). The paper gives neither its "
+                  f"initial configuration nor its run length; ours starts {tfo.initial_error:.3g} m from the "
+                  "reference, and RMSE and ITSE scale with that distance and with the run length.", ""]
     return lines

@@ -27,6 +27,44 @@ def settings(cfg: DictConfig, *classes: type[Settings]):
     return out[0] if len(out) == 1 else out
 
 
+def hydra_error_line(e: Exception) -> str:
+    """One line for what Hydra's composition rejects (it would print several and exit 1)."""
+    from hydra.errors import ConfigCompositionException, MissingConfigException
+
+    text = str(e).strip()
+    if isinstance(e, MissingConfigException) and getattr(e, "missing_cfg_file", None) and "/" in e.missing_cfg_file:
+        group, option = e.missing_cfg_file.rsplit("/", 1)
+        return f"{group.replace('/', '.')}: unknown option {option!r} (choose: {', '.join(e.options or [])})"
+    if isinstance(e, ConfigCompositionException) and text.startswith("Could not override '"):
+        key = text.split("'")[1]
+        return f"{key}: unknown key for this stage (see conf/ and docs/architecture.md)"
+    return text.splitlines()[0]
+
+
+def preflight(config_name: str, argv: list[str] | None = None) -> None:
+    """Compose ``conf/<config_name>.yaml`` with the command line's overrides before Hydra does, so that an
+    unknown option, key or malformed override ends in one line and exit status 2. Runs with Hydra's own
+    flags (-m, --cfg, --help, ...) are left to Hydra."""
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    args = sys.argv[1:] if argv is None else argv
+    if any(a.startswith("-") for a in args):
+        return
+    conf = Path(__file__).resolve().parent.parent / "conf"
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(str(conf), version_base=None):
+            compose(config_name, overrides=list(args))
+    except Exception as e:  # hydra raises several types; each becomes one line
+        print(f"error: {hydra_error_line(e)}", file=sys.stderr)
+        sys.exit(2)
+    finally:
+        GlobalHydra.instance().clear()
+
+
 def positional_to_override(key: str) -> None:
     """Let ``python -m pipelines.<stage> VALUE`` mean ``key=VALUE`` (Hydra only takes key=value)."""
     if len(sys.argv) > 1 and "=" not in sys.argv[1] and not sys.argv[1].startswith("-"):

@@ -1,4 +1,4 @@
-"""`python -m pipelines.benchmark sim|learn`: measured side by side in one run, printed as a table.
+"""`python -m pipelines.benchmark sim|learn|train|control`: measured side by side in one run, printed as a table.
 
 sim: simulator cost per robot and RK4 substep, and the real-time factor per core at the configured
 substep (sim.dt / sim.substeps), beside the bare pinocchio calls one substep needs (4 aba + 1
@@ -11,6 +11,11 @@ Freshly initialised networks of the configured sizes: latency does not depend on
 train: wall time of Lightning DEN training epochs on out_dir/dataset with our in-memory
 ``ShuffledBatches`` beside a per-sample ``TensorDataset`` DataLoader (shuffle=True), same model,
 batch size, thread count and seed.
+
+control: per-step latency of each controller over a case-1 run (>= 2000 steps, gc off), per QP backend,
+beside the plant's own time per simulated second; then the QPs TFO-MPC met, re-solved by daqp (exact),
+OSQP at several tolerances, naive CVXPY and the uncondensed sparse OSQP problem (ffsr/control/benchmark.py).
+Reads the DEN/DKN exports of controller.den_layers / controller.dkn_d under out_dir.
 """
 from __future__ import annotations
 
@@ -24,10 +29,11 @@ import pinocchio as pin
 from omegaconf import DictConfig
 
 from ffsr import artifacts as A
-from ffsr.config import BenchmarkSettings, DENSettings, DKNSettings, PlantSettings, RobotParams, StageSettings
+from ffsr.config import (BenchmarkSettings, CaseSettings, ControllerSettings, DENSettings, DKNSettings,
+                         PlantSettings, RobotParams, StageSettings)
 from ffsr.robot import build_model, neutral
 from ffsr.sim import Simulator
-from pipelines._app import positional_to_override, settings, stage_main
+from pipelines._app import preflight, positional_to_override, settings, stage_main
 
 
 def _best_of(fn: Callable[[], None], repeats: int = 3) -> float:
@@ -154,6 +160,8 @@ def bench_train(den_s: DENSettings, out: Path, epochs: int, seed: int) -> list[d
 
 def run(cfg: DictConfig) -> list[dict]:
     stage, b = settings(cfg, StageSettings, BenchmarkSettings)
+    if b.what == "control":
+        return bench_control(cfg, Path(stage.out_dir), b.steps)
     if b.what == "train":
         rows = bench_train(settings(cfg, DENSettings), Path(stage.out_dir), b.epochs, stage.seed)
         print(f"DEN training (Lightning), {b.epochs} epochs each, seconds per epoch")
@@ -181,6 +189,37 @@ def run(cfg: DictConfig) -> list[dict]:
     return rows
 
 
+def _print_rows(title: str, rows: list[dict], first: str) -> None:
+    print(title)
+    cols = list(dict.fromkeys(k for r in rows for k in r if k != first))
+    print(f"{first:<48}" + "".join(f"{c:>16}" for c in cols))
+    for r in rows:
+        cells = "".join(f"{r[c]:>16.4g}" if isinstance(r.get(c), float) else f"{str(r.get(c, '')):>16}"
+                        for c in cols)
+        print(f"{r[first]:<48}" + cells)
+
+
+def bench_control(cfg: DictConfig, out: Path, steps: int) -> dict:
+    from ffsr.control import benchmark as CB
+    from ffsr.control.factory import ControlModels, build_controller
+    from ffsr.learn.export import load_den, load_dkn
+
+    robot, plant, case, ctrl = settings(cfg, RobotParams, PlantSettings, CaseSettings, ControllerSettings)
+    models = ControlModels(robot, load_den(out, ctrl.den_layers), load_dkn(out, ctrl.dkn_d))
+    variants = [(f"{m} / {qp}", m, ctrl.replace(qp_solver=qp)) for m in ("tfo_mpc", "dk_mpc")
+                for qp in ("osqp", "daqp")] + [(m, m, ctrl) for m in ("dk_fosmc", "exp_ctfosmc")]
+    rows, captured = CB.controller_latency(robot, plant, case, lambda m, s: build_controller(m, models, s, plant),
+                                           variants, steps)
+    _print_rows(f"controller step on case {case.id}, {steps} steps, gc off [ms per step; s per simulated s]",
+                rows, "variant")
+    c, z0s, rs = captured["tfo_mpc / daqp"]
+    qp_rows = CB.qp_formulations(c, z0s, rs, n_cvxpy=min(300, len(z0s)))
+    print()
+    _print_rows(f"TFO-MPC's {len(z0s)} QPs of that run ({c.mpc.layout.size} variables), then 500 at random "
+                "states; per solve [ms]; max |U - exact| [N m]", qp_rows, "formulation")
+    return {"controllers": rows, "qp": qp_rows}
+
+
 @hydra.main(version_base=None, config_path="../conf", config_name="benchmark")
 def main(cfg: DictConfig) -> None:
     stage_main(run, cfg)
@@ -188,4 +227,5 @@ def main(cfg: DictConfig) -> None:
 
 if __name__ == "__main__":
     positional_to_override("what")
+    preflight("benchmark")
     main()

@@ -15,7 +15,7 @@ from ffsr import artifacts as A
 from ffsr import data as D
 from ffsr.config import DatasetSettings, StageSettings
 from ffsr.io import InputDataError, atomic_dir, require_file, write_json
-from pipelines._app import settings, stage_main
+from pipelines._app import preflight, settings, stage_main
 
 log = logging.getLogger(__name__)
 
@@ -50,4 +50,5 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    preflight("dataset")
     main()

@@ -21,7 +21,7 @@ from ffsr.datagen import generate
 from ffsr.io import atomic_dirs, atomic_write_text, config_hash, write_json
 from ffsr.record import Recorder
 from ffsr.robot import urdf_text
-from pipelines._app import plain, settings, stage_main
+from pipelines._app import preflight, plain, settings, stage_main
 
 log = logging.getLogger(__name__)
 
@@ -79,4 +79,5 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    preflight("simulate")
     main()

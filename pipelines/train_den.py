@@ -29,7 +29,7 @@ from ffsr.metrics import rmse
 from ffsr.plots import den_prediction
 from ffsr.record import Recorder
 from ffsr.robot import build_model
-from pipelines._app import settings, stage_main
+from pipelines._app import preflight, settings, stage_main
 from pipelines._train import concurrent_jobs
 
 log = logging.getLogger(__name__)
@@ -98,4 +98,5 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    preflight("train_den")
     main()

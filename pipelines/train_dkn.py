@@ -26,7 +26,7 @@ from ffsr.learn.export import ExportedDKN
 from ffsr.learn.fit import fit, seed_everything
 from ffsr.plots import dkn_rollout
 from ffsr.record import Recorder
-from pipelines._app import settings, stage_main
+from pipelines._app import preflight, settings, stage_main
 from pipelines._train import concurrent_jobs
 
 log = logging.getLogger(__name__)
@@ -103,4 +103,5 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    preflight("train_dkn")
     main()

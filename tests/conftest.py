@@ -4,7 +4,7 @@ import os
 import pytest
 
 from ffsr.config import DataGenSettings, PlantSettings, RobotParams
-from tests.stage_utils import group
+from tests.stage_utils import TINY_SIM, compose_stage, group
 
 os.environ.setdefault("RERUN_ANALYTICS", "off")
 
@@ -22,3 +22,35 @@ def plant() -> PlantSettings:
 @pytest.fixture(scope="session")
 def datagen() -> DataGenSettings:
     return group(DataGenSettings)
+
+
+# -- a tiny trained pipeline (simulate -> dataset -> DEN l=3 -> DKN d=16), shared by the stage tests --
+
+TINY_DEN = ["den.width=32", "den.max_epochs=6", "den.batch_size=64", "den.patience=50"]
+TINY_DKN = ["dkn.width=32", "dkn.max_epochs=4", "dkn.batch_size=32", "dkn.patience=50", "dkn.d=16"]
+
+
+@pytest.fixture(scope="session")
+def data_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("learn")
+    from pipelines import dataset, simulate
+
+    simulate.run(compose_stage("simulate", out, [*TINY_SIM, "sim.steps=200", "record.enabled=false"]))
+    dataset.run(compose_stage("dataset", out))
+    return out
+
+
+@pytest.fixture(scope="session")
+def den_out(data_out):
+    from pipelines import train_den
+
+    metrics = train_den.run(compose_stage("train_den", data_out, TINY_DEN))
+    return data_out / "models" / "den_l3", metrics
+
+
+@pytest.fixture(scope="session")
+def dkn_out(data_out):
+    from pipelines import train_dkn
+
+    metrics = train_dkn.run(compose_stage("train_dkn", data_out, TINY_DKN))
+    return data_out / "models" / "dkn_d16", metrics

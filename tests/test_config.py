@@ -14,10 +14,25 @@ from tests.stage_utils import CONF, compose_config, group, run_cli
 
 # every yaml file of a group -> the settings class it must match exactly
 GROUP_FILES = {
-    "robot/ffsr6.yaml": C.RobotParams, "plant/default.yaml": C.PlantSettings, "sim/default.yaml": C.DataGenSettings,
-    "dataset/default.yaml": C.DatasetSettings, "record/default.yaml": C.RecordSettings,
-    "den/default.yaml": C.DENSettings, "dkn/default.yaml": C.DKNSettings, "tables/default.yaml": C.TablesSettings,
+    "robot/ffsr6.yaml": C.RobotParams, "plant/default.yaml": C.PlantSettings, "plant/uncertain.yaml": C.PlantSettings,
+    "sim/default.yaml": C.DataGenSettings, "dataset/default.yaml": C.DatasetSettings,
+    "record/default.yaml": C.RecordSettings, "den/default.yaml": C.DENSettings, "dkn/default.yaml": C.DKNSettings,
+    "tables/default.yaml": C.TablesSettings, "case/case1.yaml": C.CaseSettings, "case/case2.yaml": C.CaseSettings,
+    **{f"controller/{n}.yaml": C.ControllerSettings for n in ("paper", "all", *C.CONTROLLERS)},
 }
+
+
+def resolved(path: str) -> dict:
+    """A group file with its in-group defaults merged in, as Hydra composes it."""
+    from omegaconf import OmegaConf
+
+    raw = yaml.safe_load((CONF / path).read_text())
+    group = path.split("/")[0]
+    merged = OmegaConf.create({})
+    for entry in raw.pop("defaults", []):
+        if entry != "_self_":
+            merged = OmegaConf.merge(merged, resolved(f"{group}/{entry}.yaml"))
+    return OmegaConf.to_container(OmegaConf.merge(merged, raw), resolve=False)
 
 
 def settings_classes():
@@ -42,9 +57,10 @@ def test_every_group_file_has_a_schema():
 
 @pytest.mark.parametrize("path", sorted(GROUP_FILES))
 def test_yaml_group_is_shaped_exactly_like_its_dataclass(path):
-    raw = yaml.safe_load((CONF / path).read_text())
+    raw = resolved(path)
     assert yaml_tree(raw) == key_tree(GROUP_FILES[path])
-    C.load(GROUP_FILES[path], raw)  # and it validates
+    if "${" not in str(raw):  # interpolations resolve only in a composed stage config (tested there)
+        C.load(GROUP_FILES[path], raw)  # and it validates
 
 
 @pytest.mark.parametrize("cls", settings_classes(), ids=lambda c: c.__name__)
@@ -104,6 +120,34 @@ def test_bad_override_is_named_with_its_range(override, key):
     from pipelines import simulate
     with pytest.raises(ConfigError, match="^" + key.replace(".", r"\.")):
         simulate.run(cfg)
+
+
+@pytest.mark.parametrize("stage", ["control_case1", "control_case2", "benchmark"])
+def test_control_stages_compose_and_validate(stage):
+    case = group(C.CaseSettings, stage)
+    assert np.array_equal(case.theta0, group(C.PlantSettings, stage).theta0)  # ${sim.theta0}
+    assert group(C.ControllerSettings, stage).methods == C.CONTROLLERS
+
+
+@pytest.mark.parametrize("override, key", [
+    ("controller.alpha=0", "controller.alpha"), ("controller.lam=1", "controller.lam"),
+    ("controller.lam=0", "controller.lam"), ("controller.horizon=0", "controller.horizon"),
+    ("controller.Qz=[1,1,1,1,1,1,1,1,1,1,1,-1]", "controller.Qz"), ("controller.R=[1,1,1,1,1,0]", "controller.R"),
+    ("controller.qp_solver=cvxopt", "controller.qp_solver"), ("controller.gl_memory=0", "controller.gl_memory"),
+    ("controller.methods=[tfo_mpc,pid]", r"controller.methods\[1\]"), ("case.duration=-1", "case.duration"),
+    ("case.target=[1,2]", "case.target"), ("controller.xi=[1]", "controller.xi"),
+])
+def test_bad_controller_and_case_values_are_named(override, key):
+    cls = C.CaseSettings if override.startswith("case") else C.ControllerSettings
+    with pytest.raises(ConfigError, match="^" + key.replace(".", r"\.")):
+        group(cls, "control_case1", [override])
+
+
+def test_one_settings_class_at_two_paths_names_each_path():
+    t = group(C.TablesSettings, "tables")
+    assert t.paper_table5.key("rmse") == "tables.paper_table5.rmse"
+    with pytest.raises(ConfigError, match=r"^tables\.paper_table6\.isci: expected shape \(4,\)"):
+        t.replace(**{"paper_table6.isci": [1.0]})
 
 
 def test_robot_overrides_reach_the_den_stage():

@@ -12,6 +12,8 @@ import pytest
 import yaml
 
 from ffsr import artifacts as A
+from ffsr.config import ControllerSettings
+from tests.stage_utils import group
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = "${out_dir}"
@@ -63,13 +65,15 @@ def config_name(module_path: Path) -> str:
 
 
 def composed_files(name: str, choices: dict[str, str]) -> set[Path]:
-    """conf/<name>.yaml and every group file its defaults list pulls in (hydra's own groups excluded)."""
+    """conf/<name>.yaml and every group file its defaults list pulls in (hydra's own groups excluded);
+    a plain entry inside a group file names a file of the same group."""
     path = ROOT / "conf" / f"{name}.yaml"
     files = {path}
+    group_dir = name.rsplit("/", 1)[0] + "/" if "/" in name else ""
     for entry in yaml.safe_load(path.read_text()).get("defaults", []):
         if isinstance(entry, str):
             if entry != "_self_":
-                files |= composed_files(entry, choices)
+                files |= composed_files(group_dir + entry, choices)
             continue
         (group, option), = entry.items()
         if group.startswith("override ") or group.startswith("hydra/"):
@@ -95,7 +99,8 @@ def covers(dep: str, f: str) -> bool:
 
 
 def test_stage_order():
-    assert list(STAGES) == ["simulate", "dataset", "train_den", "train_dkn", "tables"]
+    assert list(STAGES) == ["simulate", "dataset", "train_den", "train_dkn", "control_case1", "control_case2",
+                            "tables"]
 
 
 @pytest.mark.parametrize("name", list(STAGES))
@@ -114,6 +119,8 @@ def test_the_derivation_sees_lazy_and_package_imports():
     assert "ffsr/learn/den.py" in files  # imported inside a function
     assert "ffsr/learn/__init__.py" not in files or has_code(ROOT / "ffsr/learn/__init__.py")
     assert "conf/plant/default.yaml" in stage_dependencies("python -m pipelines.simulate")
+    case1 = stage_dependencies("python -m pipelines.control_case1")
+    assert {"conf/controller/paper.yaml", "conf/plant/default.yaml", "ffsr/control/tfo_mpc.py"} <= case1
 
 
 def test_matrix_matches_tables_config_and_artifact_paths():
@@ -124,6 +131,13 @@ def test_matrix_matches_tables_config_and_artifact_paths():
     assert {str(A.den_dir(OUT, l) / "metrics.json") for l in tables["den_layers"]} <= deps
     assert {str(A.dkn_dir(OUT, d) / "metrics.json") for d in tables["dkn_dims"]} <= deps
     assert str(A.dataset_dir(OUT)) in deps
+    assert {str(A.control_dir(OUT, c) / "metrics.csv") for c in tables["cases"]} <= deps
+    for c in (1, 2):
+        st = STAGES[f"control_case{c}"]
+        ctrl = group(ControllerSettings, f"control_case{c}")  # the models the stage reads by default
+        assert {str(A.den_dir(OUT, ctrl.den_layers) / "den.npz"),
+                str(A.dkn_dir(OUT, ctrl.dkn_d) / "dkn.npz")} <= set(st["deps"])
+        assert {str(A.control_dir(OUT, c)), str(A.recordings_dir(OUT, "control", f"case{c}"))} == set(st["outs"])
     outs = {o for st in STAGES.values() for o in st["outs"]}
     assert {str(A.sim_dir(OUT)), str(A.dataset_dir(OUT)), str(A.tables_dir(OUT)),
             str(A.den_dir(OUT, "${item.l}")), str(A.dkn_dir(OUT, "${item.d}"))} <= outs

@@ -12,31 +12,9 @@ from ffsr.learn.den import DEN
 from ffsr.learn.dkn import DKN
 from ffsr.learn.export import ExportedDEN, ExportedDKN
 from ffsr.record import entity_paths, verify
-from pipelines import dataset, simulate, tables, train_den, train_dkn
-from tests.stage_utils import TINY_SIM, compose_stage, run_cli
-
-TINY_DEN = ["den.width=32", "den.max_epochs=6", "den.batch_size=64", "den.patience=50"]
-TINY_DKN = ["dkn.width=32", "dkn.max_epochs=4", "dkn.batch_size=32", "dkn.patience=50", "dkn.d=16"]
-
-
-@pytest.fixture(scope="module")
-def data_out(tmp_path_factory):
-    out = tmp_path_factory.mktemp("learn")
-    simulate.run(compose_stage("simulate", out, [*TINY_SIM, "sim.steps=200", "record.enabled=false"]))
-    dataset.run(compose_stage("dataset", out))
-    return out
-
-
-@pytest.fixture(scope="module")
-def den_out(data_out):
-    metrics = train_den.run(compose_stage("train_den", data_out, TINY_DEN))
-    return data_out / "models" / "den_l3", metrics
-
-
-@pytest.fixture(scope="module")
-def dkn_out(data_out):
-    metrics = train_dkn.run(compose_stage("train_dkn", data_out, TINY_DKN))
-    return data_out / "models" / "dkn_d16", metrics
+from pipelines import tables, train_den, train_dkn
+from tests.conftest import TINY_DEN, TINY_DKN
+from tests.stage_utils import compose_stage, run_cli
 
 
 def test_window_starts_stay_in_one_trajectory():
@@ -135,7 +113,7 @@ def test_recordings_have_loss_curves(den_out, dkn_out, data_out):
 def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out):
     train_den.run(compose_stage("train_den", data_out, [*TINY_DEN, "den.hidden_layers=1"]))
     res = tables.run(compose_stage("tables", data_out, [
-        "tables.den_layers=[1,3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1"]))
+        "tables.den_layers=[1,3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1", "tables.cases=[]"]))
     t3 = pd.read_csv(data_out / "tables" / "table3_den.csv")
     t4 = pd.read_csv(data_out / "tables" / "table4_dkn.csv")
     assert list(t3.l) == [1, 3] and list(t3.rmse_paper_m) == [9.87e-5, 6.65e-5]
@@ -144,7 +122,8 @@ def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out):
     assert list(t4.rmse_paper) == [0.1]
     assert "Analytic generalized-Jacobian floor" in (data_out / "tables" / "report.md").read_text()
     with pytest.raises(ConfigError, match=r"^tables\.paper_table4: no paper value for \[16\]"):
-        tables.run(compose_stage("tables", data_out, ["tables.den_layers=[1,3]", "tables.dkn_dims=[16]"]))
+        tables.run(compose_stage("tables", data_out, ["tables.den_layers=[1,3]", "tables.dkn_dims=[16]",
+                                                      "tables.cases=[]"]))
 
 
 @pytest.mark.slow

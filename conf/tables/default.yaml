@@ -12,3 +12,12 @@ paper_table4:                    # ten-step RMSE of x [paper gives no unit]
   40: 8.39e-2
   50: 8.31e-2
 flat_tolerance: 0.1              # relative change below which the DKN curve counts as flat [-]
+cases: [1, 2]                    # control cases collected from outputs/control/case{n}/metrics.csv
+paper_table5:                    # case 1; columns: TFO-MPC, DK-MPC, DK-FOSMC, Exp-CTFOSMC
+  rmse: [0.124, 0.168, 0.122, 0.127]     # [m]
+  itse: [830.0, 3600.0, 860.0, 1040.0]   # sum_k k ||e_k||^2 [m^2]
+  isci: [1490.0, 660.0, 1830.0, 1820.0]  # sum_k ||u_k||^2 [N^2 m^2]
+paper_table6:                    # case 2
+  rmse: [0.0284, 0.0424, 0.0296, 0.0306]
+  itse: [370.0, 7820.0, 2030.0, 2170.0]
+  isci: [782.0, 311.0, 877.0, 897.0]

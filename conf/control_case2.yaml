@@ -1,0 +1,9 @@
+defaults:
+  - stage
+  - robot: ffsr6
+  - plant: uncertain
+  - case: case2
+  - controller: all
+  - record: default
+  - override hydra/job_logging: stdout
+  - _self_

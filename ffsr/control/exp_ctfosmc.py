@@ -1,0 +1,72 @@
+"""Exp-CTFOSMC (eqs. 32-33): a fractional-order sliding-mode acceleration law mapped to torque by
+computed torque on the explicit *nominal* model.
+
+    v(k) = G^+ [ K_v e(k) - [dT I; 0] theta_dot(k) + xi D[e(k)]^lambda - (I - K) xi D[e(k-1)]^lambda ]
+    u    = H* v + c*,   H* = Hm - Hbm' Hb^-1 Hbm,   c* = cm - Hbm' Hb^-1 cb
+
+with G = [0.5 dT^2 I; dT I], the one-step increment of x = [theta; theta_dot] under acceleration v.
+
+``exp_form=literal`` applies eq. 32 as printed. G^+ ~ [0.5 I, I / dT] then divides the rate row by dT:
+the rate loop's discrete pole is 1 - (K_v,rate + dT/2) / (1 + dT^2/4) ~ -19 at dT = 10 ms and the run
+diverges. ``exp_form=discrete`` (default) keeps the structure and reads the bracket as a continuous-time
+rate [unit/s] of x, held for one period: G v = dT [bracket], i.e. v = G_d^+ [bracket] with
+G_d = G / dT = [0.5 dT I; I]. Its rate pole is 1 - dT (K_v,rate + dT/2) / (1 + dT^2/4) ~ 0.80
+(docs/control.md derives both).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ffsr.config import ControllerSettings, RobotParams
+from ffsr.control.gl import TFOTerms
+from ffsr.control.joint_reference import DENReference
+from ffsr.episode import Measurement, ReferenceSample
+from ffsr.lie import quat_rotate_array
+from ffsr.robot import build_model, mass_matrix
+
+N = 6
+
+
+def acceleration_map(dt: float, form: str) -> np.ndarray:
+    """The (6, 12) pseudo-inverse that maps the bracket of eq. 32 to v."""
+    I = np.eye(N)
+    G = np.vstack([0.5 * dt ** 2 * I, dt * I])
+    return np.linalg.pinv(G if form == "literal" else G / dt)
+
+
+def computed_torque_terms(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray):
+    """(H*, c*) of eq. 33 on ``model`` at configuration q (13,) and velocity v (12,), base twist in the
+    base frame: the arm's joint-space inertia and bias under zero external wrench on the base."""
+    M = mass_matrix(model, data, q)
+    c = pin.nonLinearEffects(model, data, q, v)
+    Hb, Hbm = M[:6, :6], M[:6, 6:]
+    X = np.linalg.solve(Hb, np.column_stack([Hbm, c[:6]]))     # Hb^-1 [Hbm, cb]
+    return M[6:, 6:] - Hbm.T @ X[:, :N], c[6:] - Hbm.T @ X[:, N]
+
+
+class ExpCTFOSMC:
+    def __init__(self, reference: DENReference, nominal: RobotParams, s: ControllerSettings, dt: float):
+        self.reference, self.dt = reference, dt
+        self.G_pinv = acceleration_map(dt, s.exp_form)
+        self.drift = np.vstack([(dt if s.exp_form == "literal" else 1.0) * np.eye(N), np.zeros((N, N))])
+        self.Kv, self.I_minus_K = s.Kv, 1.0 - s.K
+        self.tfo = TFOTerms(s.xi, s.alpha, s.lam, s.gl_memory, dt)
+        self._model = build_model(nominal)
+        self._data = self._model.createData()
+
+    def reset(self, measurement: Measurement, reference: ReferenceSample) -> None:
+        self.tfo.reset()
+
+    def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
+        m = measurement
+        x = m.x[0]
+        e = self.reference.desired(m, np.atleast_2d(reference.p)[0]) - x
+        self.tfo.push(e)
+        bracket = self.Kv * e - self.drift @ m.dtheta[0] + self.tfo.current() - self.I_minus_K * self.tfo.delayed()
+        v_dot = self.G_pinv @ bracket
+        quat_inv = m.base_quat[0] * np.array([-1.0, -1.0, -1.0, 1.0])  # world -> base
+        v = np.concatenate([quat_rotate_array(quat_inv, m.base_velocity[0]),
+                            quat_rotate_array(quat_inv, m.base_omega[0]), m.dtheta[0]])
+        H, c = computed_torque_terms(self._model, self._data, m.q[0], v)
+        return (H @ v_dot + c)[None, :]

@@ -1,0 +1,44 @@
+"""TFO-MPC (eqs. 24-28), the paper's method: the lifted-linear MPC on the TFO variable
+
+    s(k+i|k) = e(k+i|k) + xi D^(alpha-1)[e(k+i-1)]^lambda.
+
+The fractional term is nonlinear in the future errors; ``controller.fractional_horizon`` says how it
+enters the QP:
+- ``frozen``: c_i = xi D^(alpha-1)[e(k)]^lambda for every i. This is exact for i = 1 (it needs only
+  e(k), e(k-1), ..., all known at step k) and holds that value for i >= 2.
+- ``fixed_point``: c_i = xi D^(alpha-1)[e(k+i-1|k)]^lambda with the predicted errors of the last plan
+  (the previous step's, shifted, on the first solve), re-solved ``fixed_point_iterations`` times.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ffsr.control.gl import TFOTerms
+from ffsr.control.mpc import KoopmanMPC
+
+
+class TFOMPC(KoopmanMPC):
+    def __init__(self, reference, dkn, s, dt: float, u_max: float):
+        self.tfo = TFOTerms(s.xi, s.alpha, s.lam, s.gl_memory, dt)
+        super().__init__(reference, dkn, s, dt, u_max)
+
+    def reset(self, measurement, reference) -> None:
+        super().reset(measurement, reference)
+        self.tfo.reset()
+
+    def offsets(self, x_d: np.ndarray, z0: np.ndarray, plan: np.ndarray) -> np.ndarray:
+        """(Np, 12) c_i of the fixed-point reading, from the errors predicted by ``plan``."""
+        e_future = x_d - self.mpc.predict(z0, plan)[:-1]        # e(k+1|k) .. e(k+Np-1|k)
+        return self.tfo.ahead(e_future)                          # c_1 .. c_Np
+
+    def targets(self, x_d: np.ndarray, e: np.ndarray, z0: np.ndarray) -> np.ndarray:
+        self.tfo.push(e)
+        if self.s.fractional_horizon == "frozen":
+            return x_d + self.tfo.current()
+        return x_d + self.offsets(x_d, z0, self.layout.shifted(self.plan))
+
+    def refine(self, z0: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        if self.s.fractional_horizon == "fixed_point":
+            for _ in range(self.s.fixed_point_iterations - 1):
+                self.plan = self.solve(z0, x_d + self.offsets(x_d, z0, self.plan))
+        return self.plan

@@ -1,0 +1,70 @@
+"""The case stages' app: paper cases 1 and 2 (`control_case1`, `control_case2` preset `case=`).
+
+Reads out_dir/models/den_l{l}/den.npz and out_dir/models/dkn_d{d}/dkn.npz (``controller.den_layers``,
+``controller.dkn_d``); runs every controller of ``controller.methods`` (``controller=<name>`` picks one) on
+the plant of ``sim.*`` (20 % heavier, disturbed: conf/plant/uncertain.yaml) and writes
+out_dir/control/case{id}/ (metrics.csv, timeseries_<method>.parquet, the figures) and
+out_dir/recordings/control/case{id}/<method>.rrd.
+"""
+from __future__ import annotations
+
+import logging
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+from omegaconf import DictConfig
+
+from ffsr import artifacts as A
+from ffsr import plots
+from ffsr.cases import check_reachable, run_case
+from ffsr.config import (CaseSettings, ControllerSettings, PlantSettings, RecordSettings, RobotParams,
+                         StageSettings)
+from ffsr.control.factory import LABELS, ControlModels
+from ffsr.io import atomic_dirs
+from ffsr.learn.export import load_den, load_dkn
+from ffsr.record import Recorder
+from ffsr.robot import urdf_text
+from pipelines._app import settings
+
+log = logging.getLogger(__name__)
+METRIC_COLUMNS = ["method", "rmse", "itse", "itse_seconds", "isci", "isci_first_second", "attitude_disturbance",
+                  "initial_error", "final_error", "settling_time", "solve_ms_mean", "solve_ms_p99", "solve_ms_max",
+                  "qp_failures"]
+
+
+def figures(d: Path, runs: dict, case: CaseSettings, torque_limit: float) -> None:
+    labelled = {LABELS[m]: r.result for m, r in runs.items()}
+    name = f"case {case.id}"
+    plots.case_trajectories(d / "trajectory_3d.png", labelled, f"EE paths, {name}")
+    plots.case_errors(d / "error.png", labelled, f"EE error, {name}")
+    plots.case_torques(d / "torques.png", labelled, torque_limit, f"Joint torques, {name}")
+    plots.case_base_attitude(d / "base_attitude.png", labelled, f"Base attitude, {name}")
+    plots.solve_times(d / "solve_time.png", labelled, f"Controller time per step, {name}")
+    if "tfo_mpc" in runs and "dk_mpc" in runs:
+        plots.tfo_vs_dk_mpc(d / "tfo_vs_dk_mpc.png", runs["tfo_mpc"].result, runs["dk_mpc"].result,
+                            f"Effect of the TFO variable, {name}")
+
+
+def run(cfg: DictConfig) -> pd.DataFrame:
+    stage, robot, plant, case, ctrl, rec = settings(cfg, StageSettings, RobotParams, PlantSettings, CaseSettings,
+                                                    ControllerSettings, RecordSettings)
+    out = Path(stage.out_dir)
+    check_reachable(robot, plant, case)
+    models = ControlModels(robot, load_den(out, ctrl.den_layers), load_dkn(out, ctrl.dkn_d))
+    runs = {m: run_case(robot, plant, case, ctrl, models, m) for m in ctrl.methods}
+    table = pd.DataFrame([{"method": m, **r.metrics} for m, r in runs.items()])[METRIC_COLUMNS]
+    with atomic_dirs(A.control_dir(out, case.id), A.recordings_dir(out, "control", f"case{case.id}")) as (d, rec_dir):
+        table.to_csv(d / "metrics.csv", index=False, float_format="%.6g")
+        for m, r in runs.items():
+            r.result.to_frame().to_parquet(d / f"timeseries_{m}.parquet", index=False, compression="zstd")
+        figures(d, runs, case, plant.torque_limit)
+        if rec.enabled:
+            with tempfile.TemporaryDirectory() as tmp:
+                urdf = Path(tmp) / f"{robot.name}.urdf"
+                urdf.write_text(urdf_text(robot))
+                for m, r in runs.items():
+                    with Recorder(rec_dir / f"{m}.rrd", f"ffsr_control_case{case.id}_{m}") as recorder:
+                        recorder.log_episode(urdf, r.result, rec.every)
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    return table

@@ -1,0 +1,147 @@
+"""The four control laws: what they compute, that they converge, and how they fail safely."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ffsr.control.exp_ctfosmc import acceleration_map, computed_torque_terms
+from ffsr.control.factory import ControlModels, build_controller
+from ffsr.control.gl import FractionalMemory, signed_power
+from ffsr.episode import run_episode
+from ffsr.references import EEPath
+from ffsr.robot import build_model, neutral
+from ffsr.sim import Simulator
+
+
+@pytest.fixture(scope="module")
+def models(robot, jacobian_den, linear_dkn):
+    return ControlModels(robot, jacobian_den, linear_dkn)
+
+
+def start(name, models, s, plant, case):
+    """A plant reset at the case's start, a fresh controller and the case's reference."""
+    sim = Simulator(models.nominal, plant)
+    sim.reset(case.theta0)
+    return sim, build_controller(name, models, s, plant), EEPath.from_case(case)
+
+
+def episode(name, models, ctrl, plant, case, seconds, **changes):
+    sim, c, ref = start(name, models, ctrl.replace(**changes), plant, case)
+    res = run_episode(sim, c, ref, int(round(seconds / plant.dt)))
+    return res, c, np.linalg.norm(res.ee[:, 0] - res.p_ref[:, 0], axis=1)
+
+
+@pytest.mark.parametrize("name", ["tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc"])
+def test_converges_on_case1_under_mismatch_and_disturbance(name, models, ctrl, uncertain_plant, case1):
+    _, c, e = episode(name, models, ctrl, uncertain_plant, case1, 12.0)
+    assert e[0] > 0.15 and np.mean(e[-100:]) < 0.01, (name, e[0], np.mean(e[-100:]))
+    assert getattr(c, "qp_failures", 0) == 0
+
+
+def test_tfo_mpc_is_faster_than_dk_mpc(models, ctrl, uncertain_plant, case1):
+    """The paper's claim for the TFO variable (Fig. 13): the same MPC on s converges sooner than on e."""
+    e_tfo = episode("tfo_mpc", models, ctrl, uncertain_plant, case1, 5.0)[2]
+    e_dk = episode("dk_mpc", models, ctrl, uncertain_plant, case1, 5.0)[2]
+    assert np.sum(e_tfo ** 2) < np.sum(e_dk ** 2) and e_tfo[-1] < e_dk[-1]
+
+
+def test_frozen_fractional_term_is_the_known_one_held(models, ctrl, plant, case1):
+    """frozen: every r_i = x_d + xi D^(a-1)[e(k)]^lam, computed from e(k), e(k-1), ... only."""
+    mem = FractionalMemory(ctrl.alpha - 1, ctrl.gl_memory, plant.dt, 12)
+    sim, c, ref = start("tfo_mpc", models, ctrl, plant, case1)
+    for _ in range(5):
+        m = sim.measure()
+        x_d = c.reference.desired(m, ref.at(m.t))
+        e = x_d - m.x[0]
+        mem.push(signed_power(e, ctrl.lam))
+        r = c.targets(x_d, e, m.x[0])
+        assert r.shape == (12,) and np.allclose(r, x_d + ctrl.xi * mem.value(0), rtol=1e-12, atol=1e-14)
+        c.plan = c.solve(m.x[0], r)
+        sim.step(c.layout.first(c.plan))
+    assert np.abs(ctrl.xi * mem.value(0)).max() > 0.01  # the term is not negligible
+
+
+def test_fixed_point_uses_the_predicted_errors_of_the_plan(models, ctrl, plant, case1):
+    sim, c, ref = start("tfo_mpc", models, ctrl.replace(fractional_horizon="fixed_point"), plant, case1)
+    for _ in range(3):
+        m = sim.measure()
+        sim.step(c.step(m, ref.sample(m)))
+    m = sim.measure()
+    x_d = c.reference.desired(m, ref.at(m.t))
+    z0, e = m.x[0], x_d - m.x[0]
+    plan = c.layout.shifted(c.plan)
+    r = c.targets(x_d, e, z0)                          # pushes e(k)
+    expect = x_d + c.tfo.ahead(x_d - c.mpc.predict(z0, plan)[:-1])
+    assert r.shape == (ctrl.horizon, 12) and np.allclose(r, expect)
+    assert np.allclose(r[0], x_d + c.tfo.current())   # c_1 is exact in both readings
+    assert not np.allclose(r[-1], r[0])
+
+
+def test_a_failed_qp_falls_back_to_the_shifted_plan(models, ctrl, plant, case1):
+    sim, good, ref = start("tfo_mpc", models, ctrl, plant, case1)
+    m = sim.measure()
+    u0 = good.step(m, ref.sample(m))
+    plan = good.plan.copy()
+    sim.step(u0)
+    failing = build_controller("tfo_mpc", models, ctrl.replace(qp_max_iter=1), plant)  # OSQP: iteration limit
+    failing.plan = plan
+    m = sim.measure()
+    u1 = failing.step(m, ref.sample(m))
+    assert failing.qp_failures == 1 and "maximum iterations" in failing.last.status
+    assert np.array_equal(u1[0], plan[6:12])
+    res, c, _ = episode("tfo_mpc", models, ctrl, plant, case1, 0.5, qp_max_iter=1)
+    assert c.qp_failures == len(res.t) and np.all(np.isfinite(res.u))  # never crashes the run
+
+
+def test_non_finite_qp_data_is_a_failure_not_a_crash(models, ctrl, plant, case1):
+    c = build_controller("dk_mpc", models, ctrl.replace(qp_solver="daqp"), plant)
+    c.plan = np.arange(c.layout.size, dtype=float)
+    U = c.solve(np.full(12, np.nan), np.zeros(12))
+    assert c.qp_failures == 1 and np.array_equal(U, c.layout.shifted(np.arange(c.layout.size, dtype=float)))
+
+
+def test_computed_torque_gives_the_asked_acceleration(robot):
+    """u = H* v + c* on the nominal model makes the free-floating arm accelerate at v (pinocchio's aba)."""
+    model = build_model(robot)
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q = neutral(model, rng.uniform(-2, 2, 6))
+        quat = rng.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat)
+        v = rng.normal(size=12) * 0.5
+        v_dot = rng.normal(size=6)
+        H, c = computed_torque_terms(model, data, q, v)
+        a = pin.aba(model, data, q, v, np.concatenate([np.zeros(6), H @ v_dot + c]))
+        assert np.allclose(a[6:], v_dot, atol=1e-10)
+
+
+@pytest.mark.parametrize("form, pole", [("literal", -19.0), ("discrete", 0.80)])
+def test_exp_ctfosmc_rate_pole(ctrl, plant, form, pole):
+    """theta_dot(k+1) = theta_dot + dT v: d/d theta_dot of the rate loop, fractional terms aside."""
+    dt = plant.dt
+    drift = (dt if form == "literal" else 1.0)
+    # bracket = Kv e - drift [theta_dot; 0] with e = [0; -theta_dot] (theta_dot_d = 0)
+    dbracket = np.concatenate([-drift * np.eye(6), -np.diag(ctrl.Kv[6:])])
+    dv = acceleration_map(dt, form) @ dbracket
+    assert np.allclose(np.diag(np.eye(6) + dt * dv), pole, atol=0.02)
+
+
+def test_exp_ctfosmc_converges_on_the_nominal_plant_and_literal_does_not(models, ctrl, plant, case1):
+    e = episode("exp_ctfosmc", models, ctrl, plant, case1, 8.0)[2]
+    assert np.mean(e[-100:]) < 0.005
+    res, _, e_lit = episode("exp_ctfosmc", models, ctrl, plant, case1, 5.0, exp_form="literal")
+    saturated = np.mean(np.abs(res.u[50:]) >= plant.torque_limit)
+    assert saturated > 0.5 and np.mean(e_lit[-100:]) > 0.01  # bang-bang chatter held only by the box
+
+
+def test_reference_layer_is_eqs_22_23(jacobian_den, robot, plant):
+    """theta_dot_d = kp J^+ (p_ref - p_e) with the Moore-Penrose inverse; x_d = [theta + theta_dot_d dT; theta_dot_d]."""
+    from ffsr.control.joint_reference import desired_state
+    rng = np.random.default_rng(3)
+    theta = plant.theta0 + rng.normal(0, 0.2, 6)
+    J = jacobian_den.psi(np.array([0, 0, 0, 1.0]), theta)
+    err = rng.normal(0, 0.1, 3)
+    x_d = desired_state(theta, J, err, 1.5, 0.01)
+    dth = 1.5 * np.linalg.pinv(J) @ err
+    assert np.allclose(x_d, np.concatenate([theta + dth * 0.01, dth]), rtol=1e-10, atol=1e-13)
+    assert np.allclose(J @ x_d[6:], 1.5 * err)  # the EE moves toward the target at rate kp

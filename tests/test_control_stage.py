@@ -1,0 +1,95 @@
+"""The case stages end to end on tiny trained models: outputs, one-controller runs, Tables 5-6, bad input."""
+import hashlib
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ffsr import artifacts as A
+from ffsr.record import entity_paths, verify
+from pipelines import control_case1, control_case2, tables
+from tests.stage_utils import compose_stage, run_cli
+
+TINY_CASE = ["controller.den_layers=3", "controller.dkn_d=16", "case.duration=1.0", "record.every=20"]
+
+
+@pytest.fixture(scope="module")
+def cases_out(data_out, den_out, dkn_out):
+    t1 = control_case1.run(compose_stage("control_case1", data_out, TINY_CASE))
+    t2 = control_case2.run(compose_stage("control_case2", data_out, [*TINY_CASE, "controller=dk_fosmc",
+                                                                     "record.enabled=false"]))
+    return data_out, t1, t2
+
+
+def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
+    out, t1, _ = cases_out
+    d = A.control_dir(out, 1)
+    m = pd.read_csv(d / "metrics.csv")
+    assert list(m.method) == ["tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc"]
+    for col in ("rmse", "itse", "itse_seconds", "isci", "attitude_disturbance", "final_error", "settling_time",
+                "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "qp_failures"):
+        assert col in m.columns
+    assert np.all(m.isci > 0) and np.all(m.solve_ms_mean > 0) and np.all(np.isfinite(m.rmse))
+    ts = pd.read_parquet(d / "timeseries_tfo_mpc.parquet")
+    assert len(ts) == 100 and np.allclose(ts[["p_ref_x", "p_ref_y", "p_ref_z"]].to_numpy(), [0.5, 0.0, 0.5])
+    err = np.linalg.norm(ts[["ee_x", "ee_y", "ee_z"]].to_numpy() - [0.5, 0.0, 0.5], axis=1)
+    assert np.sqrt(np.mean(err ** 2)) == pytest.approx(m.rmse.iloc[0], rel=1e-5)
+    for f in ("trajectory_3d.png", "error.png", "torques.png", "base_attitude.png", "tfo_vs_dk_mpc.png",
+              "solve_time.png"):
+        assert (d / f).stat().st_size > 1000, f
+    rec = A.recordings_dir(out, "control", "case1") / "tfo_mpc.rrd"
+    verify(rec)
+    assert {"/world/ee_path", "/world/ee_reference", "/signals/torque", "/signals/ee_error",
+            "/signals/base_quat", "/signals/controller_ms", "/transforms"} <= entity_paths(rec)
+
+
+def test_controller_override_runs_only_that_one(cases_out):
+    out, _, t2 = cases_out
+    assert list(t2.method) == ["dk_fosmc"]
+    ts = pd.read_parquet(A.control_dir(out, 2) / "timeseries_dk_fosmc.parquet")
+    ref = ts[["p_ref_x", "p_ref_y", "p_ref_z"]].to_numpy()
+    t = ts.t.to_numpy()
+    assert np.allclose(ref[:, 0], 0.7 - 0.05 * np.cos(np.pi * t / 20))  # eq. 35
+    assert np.allclose(ref[:, 1], 0.05 * np.sin(np.pi * t / 20))
+    assert not A.recordings_dir(out, "control", "case2").joinpath("dk_fosmc.rrd").exists()
+
+
+def test_tables_5_6_beside_the_paper(cases_out):
+    out = cases_out[0]
+    tables.run(compose_stage("tables", out, ["tables.den_layers=[3]", "tables.dkn_dims=[16]",
+                                             "+tables.paper_table4.16=0.1"]))
+    t5 = pd.read_csv(A.tables_dir(out) / "table5_case1.csv")
+    t6 = pd.read_csv(A.tables_dir(out) / "table6_case2.csv")
+    assert list(t5.rmse_paper) == [0.124, 0.168, 0.122, 0.127] and list(t6.method) == ["dk_fosmc"]
+    assert np.allclose(t5.rmse_ratio, t5.rmse_ours / t5.rmse_paper)
+    assert t6.isci_paper.iloc[0] == 877.0
+    text = (A.tables_dir(out) / "report.md").read_text()
+    assert "TFO-MPC has the lowest ITSE: **" in text and "## Table 5 (case 1)" in text
+    assert "Not all four controllers ran" in text  # case 2 had one
+
+
+def tree_digest(path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(path.rglob("*")):
+        if p.is_file():
+            h.update(str(p.relative_to(path)).encode() + p.read_bytes())
+    return h.hexdigest()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("args, start", [
+    (["controller=foo"], "error: controller: unknown option 'foo'"),
+    (["case=case7"], "error: case: unknown option 'case7'"),
+    (["case.target=[1,2]"], "error: case.target: expected shape (3,)"),
+    (["case.target=[0.5,nan,0.5]"], "error: case.target: must be finite"),
+    (["case.target=[3.0,0.0,0.5]"], "error: case.target: the reference comes"),
+    (["case.duration=0"], "error: case.duration: must lie in (0, inf) [s]"),
+    (["controller.dkn_d=40"], "error: missing input"),
+], ids=["controller", "case", "target-length", "target-nan", "target-reach", "duration", "missing-model"])
+def test_cli_bad_input_one_line_nothing_written(cases_out, args, start):
+    out = cases_out[0]
+    before = tree_digest(out)
+    res = run_cli("pipelines.control_case1", f"out_dir={out}", *TINY_CASE, *args)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1 and lines[0].startswith(start), res.stderr
+    assert "Traceback" not in res.stderr and tree_digest(out) == before
