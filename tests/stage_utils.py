@@ -39,3 +39,25 @@ def run_cli(module: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedPr
     env = dict(os.environ, RERUN_ANALYTICS="off", HYDRA_FULL_ERROR="0")
     return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True,
                           env=env, timeout=600)
+
+
+def run_stage(module: str, *args: str) -> tuple[int, str]:
+    """What ``python -m <module> <args>`` does, in this process (no interpreter start-up): the preflight
+    check, the composed config, ``stage_main``. Returns (exit status, stderr). An uncaught exception is
+    not caught here: a traceback fails the test."""
+    import contextlib
+    import importlib
+    import io
+
+    from pipelines._app import preflight, stage_main
+
+    name = module.rsplit(".", 1)[-1]   # every stage's primary config is named after its module
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        try:
+            preflight(name, list(args))
+            stage_main(importlib.import_module(module).run, compose_config(name, args))
+            code = 0
+        except SystemExit as e:
+            code = e.code
+    return code, err.getvalue()

@@ -8,7 +8,7 @@ import pytest
 from ffsr import artifacts as A
 from ffsr.record import entity_paths, verify
 from pipelines import control_case1, control_case2, tables
-from tests.stage_utils import compose_stage, run_cli
+from tests.stage_utils import compose_stage, run_cli, run_stage
 
 TINY_CASE = ["controller.den_layers=3", "controller.dkn_d=16", "case.duration=1.0", "record.every=20"]
 
@@ -77,19 +77,28 @@ def tree_digest(path) -> str:
 
 
 @pytest.mark.slow
+def test_cli_unknown_controller_is_one_line(cases_out):
+    """Through the real command line: Hydra's own rejection becomes one line and exit 2."""
+    out = cases_out[0]
+    before = tree_digest(out)
+    res = run_cli("pipelines.control_case1", f"out_dir={out}", "controller=foo")
+    assert res.returncode == 2 and res.stderr.strip() == ("error: controller: unknown option 'foo' (choose: all, "
+                                                          "dk_fosmc, dk_mpc, exp_ctfosmc, paper, tfo_mpc)")
+    assert tree_digest(out) == before
+
+
 @pytest.mark.parametrize("args, start", [
-    (["controller=foo"], "error: controller: unknown option 'foo'"),
     (["case=case7"], "error: case: unknown option 'case7'"),
     (["case.target=[1,2]"], "error: case.target: expected shape (3,)"),
     (["case.target=[0.5,nan,0.5]"], "error: case.target: must be finite"),
     (["case.target=[3.0,0.0,0.5]"], "error: case.target: the reference comes"),
     (["case.duration=0"], "error: case.duration: must lie in (0, inf) [s]"),
     (["controller.dkn_d=40"], "error: missing input"),
-], ids=["controller", "case", "target-length", "target-nan", "target-reach", "duration", "missing-model"])
-def test_cli_bad_input_one_line_nothing_written(cases_out, args, start):
+], ids=["case", "target-length", "target-nan", "target-reach", "duration", "missing-model"])
+def test_bad_input_one_line_nothing_written(cases_out, args, start):
     out = cases_out[0]
     before = tree_digest(out)
-    res = run_cli("pipelines.control_case1", f"out_dir={out}", *TINY_CASE, *args)
-    lines = res.stderr.strip().splitlines()
-    assert res.returncode == 2 and len(lines) == 1 and lines[0].startswith(start), res.stderr
-    assert "Traceback" not in res.stderr and tree_digest(out) == before
+    code, err = run_stage("pipelines.control_case1", f"out_dir={out}", *TINY_CASE, *args)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(start), err
+    assert tree_digest(out) == before

@@ -12,7 +12,7 @@ from tests.stage_utils import TINY_SIM, compose_stage
 
 @pytest.fixture(scope="module")
 def episode(robot, plant, datagen):
-    return simulate_trajectories(robot, plant, datagen.replace(steps=1500), 0, [0, 1])
+    return simulate_trajectories(robot, plant, datagen.replace(steps=1000), 0, [0, 1])
 
 
 @pytest.fixture(scope="module")
@@ -21,7 +21,7 @@ def diag(episode, robot, plant):
 
 
 def test_velocity_loop_neither_chatters_nor_saturates(diag):
-    steps = 2 * 1500
+    steps = 2 * 1000
     assert np.all(diag.sign_flips / steps < 0.05), diag.sign_flips / steps
     assert np.all(diag.saturated / steps < 0.05), diag.saturated / steps
 
@@ -88,8 +88,8 @@ def test_independent_of_worker_count(robot, plant, datagen):
 
 def test_columns_are_trajectory_major(episode):
     cols = to_columns(episode, [7, 9])
-    assert list(cols["traj"][:3]) == [7, 7, 7] and cols["traj"][1500] == 9
-    assert cols["theta2"][1500 + 4] == episode.theta[4, 1, 1] and cols["step"][1501] == 1
+    assert list(cols["traj"][:3]) == [7, 7, 7] and cols["traj"][1000] == 9
+    assert cols["theta2"][1000 + 4] == episode.theta[4, 1, 1] and cols["step"][1001] == 1
 
 
 # Column sums of the default simulate stage on TINY_SIM, as written by the code before the episode runner

@@ -19,3 +19,18 @@ def test_atomic_dirs_failure_leaves_previous_output(tmp_path):
             raise RuntimeError("interrupted")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]
     assert [p.name for p in (tmp_path / "a").iterdir()] == ["old"]
+
+
+def test_rerun_cli_found_beside_the_interpreter_without_path(monkeypatch):
+    """A venv that is not activated: the CLI sits beside sys.executable, not on PATH."""
+    import sys
+    from pathlib import Path
+
+    from ffsr.record import rerun_cli
+
+    beside = Path(sys.executable).parent / "rerun"
+    monkeypatch.setenv("PATH", "")
+    if beside.is_file():
+        assert rerun_cli() == str(beside)
+    else:
+        assert rerun_cli() is None

@@ -14,7 +14,7 @@ from ffsr.learn.export import ExportedDEN, ExportedDKN
 from ffsr.record import entity_paths, verify
 from pipelines import tables, train_den, train_dkn
 from tests.conftest import TINY_DEN, TINY_DKN
-from tests.stage_utils import compose_stage, run_cli
+from tests.stage_utils import compose_stage, run_cli, run_stage
 
 
 def test_window_starts_stay_in_one_trajectory():
@@ -133,9 +133,13 @@ def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out):
     ("pipelines.train_den", ["den.lr=-1"], "den.lr"),
 ])
 def test_cli_bad_settings(data_out, module, args, key):
-    res = run_cli(module, f"out_dir={data_out}", *args)
-    assert res.returncode == 2 and res.stderr.strip().splitlines()[-1].startswith(f"error: {key}")
-    assert "Traceback" not in res.stderr
+    """The first through the real command line, the others in-process (same code path, no start-up)."""
+    if key == "den.hidden_layers":
+        res = run_cli(module, f"out_dir={data_out}", *args)
+        code, err = res.returncode, res.stderr
+    else:
+        code, err = run_stage(module, f"out_dir={data_out}", *args)
+    assert code == 2 and err.strip().splitlines()[-1].startswith(f"error: {key}") and "Traceback" not in err
 
 
 @pytest.mark.slow
@@ -148,8 +152,8 @@ def test_cli_missing_dataset_and_corrupt_checkpoint(tmp_path, data_out):
     shutil.copytree(data_out / "dataset", tmp_path / "dataset")
     (tmp_path / "models" / "dkn_d30").mkdir(parents=True)
     (tmp_path / "models" / "dkn_d30" / "model.ckpt").write_bytes(b"garbage")
-    res = run_cli("pipelines.train_dkn", f"out_dir={tmp_path}", "mode=evaluate")
-    assert res.returncode == 2 and "not a readable checkpoint" in res.stderr and "Traceback" not in res.stderr
+    code, err = run_stage("pipelines.train_dkn", f"out_dir={tmp_path}", "mode=evaluate")
+    assert code == 2 and "not a readable checkpoint" in err
     assert [p.name for p in (tmp_path / "models" / "dkn_d30").iterdir()] == ["model.ckpt"]
 
 

@@ -44,8 +44,9 @@ def test_reset_has_zero_momentum_and_world_at_base(robot, plant):
 
 
 def test_momentum_drift_over_50s_of_random_motion(robot, plant, datagen):
-    """<= 1e-6 in linear [N s] and angular [N m s] momentum over 50 s of the data-generation motion."""
-    res = random_motion(robot, plant, datagen, 5000, 11)
+    """<= 1e-6 in linear [N s] and angular [N m s] momentum over 50 s of the data-generation motion
+    (one robot: the batched path equals it, test_single_and_batched_paths_agree)."""
+    res = random_motion(robot, plant, datagen, 5000, 11, batch=1)
     assert np.ptp(res.theta[:, :, 1]) > 0.5  # it really moved
     norms = np.linalg.norm(res.momentum.reshape(-1, 2, 3), axis=-1)
     assert norms.max() <= 1e-6

@@ -8,7 +8,7 @@ import pytest
 from ffsr import data as D
 from ffsr.record import entity_paths, verify
 from pipelines import dataset, simulate
-from tests.stage_utils import TINY_SIM, compose_stage, run_cli
+from tests.stage_utils import TINY_SIM, compose_stage, run_cli, run_stage
 
 
 @pytest.fixture(scope="module")
@@ -66,10 +66,14 @@ def test_dataset_splits_by_trajectory(sim_out):
     (["robot.base.mass=-40"], "robot.base.mass"), (["robot.links.mass=[1,1,1,1,1,.nan]"], "robot.links.mass"),
 ])
 def test_cli_bad_input_one_line_no_output(tmp_path, args, key):
-    res = run_cli("pipelines.simulate", f"out_dir={tmp_path / 'o'}", *args)
-    assert res.returncode == 2
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"error: {key}") and "Traceback" not in res.stderr
+    """sim.dt through the real command line, the others in-process (same code path, no start-up)."""
+    if key == "sim.dt" and args == ["sim.dt=0"]:
+        res = run_cli("pipelines.simulate", f"out_dir={tmp_path / 'o'}", *args)
+        code, err = res.returncode, res.stderr
+    else:
+        code, err = run_stage("pipelines.simulate", f"out_dir={tmp_path / 'o'}", *args)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {key}") and "Traceback" not in err
     assert not (tmp_path / "o").exists()
 
 

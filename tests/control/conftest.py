@@ -1,6 +1,7 @@
 """Stand-ins for the learned models, so the control laws are tested without training:
 - the DEN's Psi replaced by the exact generalized Jacobian of the nominal robot;
 - the DKN replaced by a least-squares linear model x+ = A x + B u (no lifting) fitted on random motion.
+  With less data than 3 x 15 s the fit is poor enough that the learned-model controllers diverge.
 """
 import numpy as np
 import pytest
@@ -34,10 +35,13 @@ class LinearModel:
 
 @pytest.fixture(scope="session")
 def linear_dkn(robot, plant, datagen):
-    res = simulate_trajectories(robot, plant, datagen.replace(steps=1500), 3, [0, 1, 2])
-    x = np.concatenate([res.theta, res.dtheta], axis=-1)
-    Z = np.concatenate([x[:-1], res.u[:-1]], axis=-1).reshape(-1, 18)
-    K = np.linalg.lstsq(Z, x[1:].reshape(-1, 12), rcond=None)[0]
+    Z, Y = [], []
+    for traj in (0, 1, 2):  # one robot at a time: the simulator's fast path (same data as a batch)
+        res = simulate_trajectories(robot, plant, datagen.replace(steps=1500), 3, [traj])
+        x = np.concatenate([res.theta, res.dtheta], axis=-1)[:, 0]
+        Z.append(np.concatenate([x[:-1], res.u[:-1, 0]], axis=-1))
+        Y.append(x[1:])
+    K = np.linalg.lstsq(np.vstack(Z), np.vstack(Y), rcond=None)[0]
     return LinearModel(K[:12].T, K[12:].T)
 
 
