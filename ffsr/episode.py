@@ -144,6 +144,9 @@ class EpisodeResult:
                                          else getattr(self, f.name)[:, b:b + 1]) for f in fields(self)})
 
 
+_SENSORS = tuple(f.name for f in fields(Measurement) if f.name != "t")   # stacked into EpisodeResult as is
+
+
 def run_episode(sim: "Simulator", controller: Controller, reference: Reference, steps: int) -> EpisodeResult:
     """Run ``steps`` control periods from the simulator's current (reset) state."""
     if steps < 1:
@@ -160,7 +163,7 @@ def run_episode(sim: "Simulator", controller: Controller, reference: Reference, 
         t0 = time.perf_counter()
         u_cmd = np.asarray(controller.step(m, r), float)
         rows["controller_time"].append(time.perf_counter() - t0)
-        for name in ("theta", "dtheta", "base_position", "base_quat", "base_velocity", "base_omega", "ee"):
+        for name in _SENSORS:
             rows[name].append(getattr(m, name))
         rows["t"].append(m.t)
         rows["p_ref"].append(nan3 if r.p is None else np.broadcast_to(r.p, (B, 3)))

@@ -102,3 +102,14 @@ def test_bad_input_one_line_nothing_written(cases_out, args, start):
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and lines[0].startswith(start), err
     assert tree_digest(out) == before
+
+
+def test_corrupt_model_export_is_one_line(cases_out, tmp_path):
+    import shutil
+
+    out = cases_out[0]
+    shutil.copytree(out / "models", tmp_path / "models")
+    (tmp_path / "models" / "dkn_d16" / "dkn.npz").write_bytes(b"not an npz")
+    code, err = run_stage("pipelines.control_case1", f"out_dir={tmp_path}", *TINY_CASE)
+    assert code == 2 and err.startswith(f"error: {tmp_path}/models/dkn_d16/dkn.npz: not a readable DKN export")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["models"]

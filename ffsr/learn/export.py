@@ -126,19 +126,19 @@ class ExportedDKN:
                    z["w_out"], z["x_mean"], z["x_scale"], z["A"], z["B"], z["C"])
 
 
+def _load(cls, path: Path, what: str):
+    try:
+        return cls.load(path)
+    except Exception as e:
+        raise InputDataError(f"{path}: not a readable {what} export ({type(e).__name__}: {e})") from None
+
+
 def load_den(out: A.PathLike, layers: int) -> ExportedDEN:
     """The DEN export of ``train_den den.hidden_layers=<layers>`` under ``out``; one-line errors."""
-    path = require_file(A.den_dir(out, layers) / "den.npz", f"train_den den.hidden_layers={layers}")
-    try:
-        return ExportedDEN.load(path)
-    except Exception as e:
-        raise InputDataError(f"{path}: not a readable DEN export ({type(e).__name__}: {e})") from None
+    return _load(ExportedDEN, require_file(A.den_dir(out, layers) / "den.npz", f"train_den den.hidden_layers={layers}"),
+                 "DEN")
 
 
 def load_dkn(out: A.PathLike, d: int) -> ExportedDKN:
     """The DKN export (lift, physical A, B, C) of ``train_dkn dkn.d=<d>`` under ``out``; one-line errors."""
-    path = require_file(A.dkn_dir(out, d) / "dkn.npz", f"train_dkn dkn.d={d}")
-    try:
-        return ExportedDKN.load(path)
-    except Exception as e:
-        raise InputDataError(f"{path}: not a readable DKN export ({type(e).__name__}: {e})") from None
+    return _load(ExportedDKN, require_file(A.dkn_dir(out, d) / "dkn.npz", f"train_dkn dkn.d={d}"), "DKN")
