@@ -28,7 +28,7 @@ def arm_reach(robot: RobotParams) -> float:
     return float(np.sum(np.abs(robot.dh.a)) + np.sum(np.abs(robot.dh.d)))
 
 
-def check_reachable(robot: RobotParams, plant: PlantSettings, case: CaseSettings, steps: int = 400) -> None:
+def check_reachable(robot: RobotParams, case: CaseSettings, steps: int = 400) -> None:
     """ConfigError (naming case.target) when the reference leaves the sphere the stretched arm spans
     around joint 1 at the start. The base drifts a few cm at most, so this is a loose necessary test."""
     model = build_model(robot)

@@ -50,7 +50,7 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     stage, robot, plant, case, ctrl, rec = settings(cfg, StageSettings, RobotParams, PlantSettings, CaseSettings,
                                                     ControllerSettings, RecordSettings)
     out = Path(stage.out_dir)
-    check_reachable(robot, plant, case)
+    check_reachable(robot, case)
     models = ControlModels(robot, load_den(out, ctrl.den_layers), load_dkn(out, ctrl.dkn_d))
     runs = {m: run_case(robot, plant, case, ctrl, models, m) for m in ctrl.methods}
     table = pd.DataFrame([{"method": m, **r.metrics} for m, r in runs.items()])[METRIC_COLUMNS]
