@@ -36,7 +36,7 @@ stages:
       - ${out_dir}/recordings/simulate
 
   dataset:
-    cmd: python -m pipelines.dataset out_dir=${out_dir} seed=${seed}
+    cmd: python -m pipelines.dataset out_dir=${out_dir} seed=${seed} dataset.split=${dataset.split}
     deps:
       - pipelines/_app.py
       - pipelines/dataset.py
@@ -51,13 +51,16 @@ stages:
       - ${out_dir}/sim/trajectories.parquet
     params:
       - seed
+      - dataset
     outs:
       - ${out_dir}/dataset
 
   train_den:
     matrix:
       l: ${ablation.den_layers}
-    cmd: python -m pipelines.train_den out_dir=${out_dir} seed=${seed} den.hidden_layers=${item.l}
+    cmd: >-
+      python -m pipelines.train_den out_dir=${out_dir} seed=${seed} den.hidden_layers=${item.l}
+      den.max_epochs=${den.max_epochs}
     deps:
       - pipelines/_app.py
       - pipelines/_train.py
@@ -71,6 +74,7 @@ stages:
       - ffsr/learn/evaluate.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
+      - ffsr/learn/linear.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
@@ -82,14 +86,22 @@ stages:
       - ${out_dir}/dataset
     params:
       - seed
+      - den
     outs:
-      - ${out_dir}/models/den_l${item.l}
+      - ${out_dir}/models/den_l${item.l}/den.npz
+      - ${out_dir}/models/den_l${item.l}/model.ckpt
+      - ${out_dir}/models/den_l${item.l}/prediction.png
+      - ${out_dir}/models/den_l${item.l}/logs
       - ${out_dir}/recordings/train/den_l${item.l}
+    metrics:
+      - ${out_dir}/models/den_l${item.l}/metrics.json
 
   train_dkn:
     matrix:
       d: ${ablation.dkn_dims}
-    cmd: python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn.d=${item.d}
+    cmd: >-
+      python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn.d=${item.d}
+      dkn.max_epochs=${dkn.max_epochs}
     deps:
       - pipelines/_app.py
       - pipelines/_train.py
@@ -103,6 +115,7 @@ stages:
       - ffsr/learn/evaluate.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
+      - ffsr/learn/linear.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
@@ -113,12 +126,23 @@ stages:
       - ${out_dir}/dataset
     params:
       - seed
+      - dkn
     outs:
-      - ${out_dir}/models/dkn_d${item.d}
+      - ${out_dir}/models/dkn_d${item.d}/dkn.npz
+      - ${out_dir}/models/dkn_d${item.d}/model.ckpt
+      - ${out_dir}/models/dkn_d${item.d}/rollout.png
+      - ${out_dir}/models/dkn_d${item.d}/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}
+    metrics:
+      - ${out_dir}/models/dkn_d${item.d}/metrics.json
 
   control_case1:
-    cmd: python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed}
+    cmd: >-
+      python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed}
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
     deps:
       - pipelines/_app.py
       - pipelines/control.py
@@ -159,12 +183,30 @@ stages:
       - ${out_dir}/models/dkn_d30/dkn.npz
     params:
       - seed
+      - controller
     outs:
-      - ${out_dir}/control/case1
+      - ${out_dir}/control/case1/error.csv
+      - ${out_dir}/control/case1/timeseries_tfo_mpc.parquet
+      - ${out_dir}/control/case1/timeseries_dk_mpc.parquet
+      - ${out_dir}/control/case1/timeseries_dk_fosmc.parquet
+      - ${out_dir}/control/case1/timeseries_exp_ctfosmc.parquet
+      - ${out_dir}/control/case1/trajectory_3d.png
+      - ${out_dir}/control/case1/error.png
+      - ${out_dir}/control/case1/torques.png
+      - ${out_dir}/control/case1/base_attitude.png
+      - ${out_dir}/control/case1/solve_time.png
+      - ${out_dir}/control/case1/tfo_vs_dk_mpc.png
       - ${out_dir}/recordings/control/case1
+    metrics:
+      - ${out_dir}/control/case1/metrics.csv
 
   control_case2:
-    cmd: python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed}
+    cmd: >-
+      python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed}
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
     deps:
       - pipelines/_app.py
       - pipelines/control.py
@@ -205,9 +247,93 @@ stages:
       - ${out_dir}/models/dkn_d30/dkn.npz
     params:
       - seed
+      - controller
     outs:
-      - ${out_dir}/control/case2
+      - ${out_dir}/control/case2/error.csv
+      - ${out_dir}/control/case2/timeseries_tfo_mpc.parquet
+      - ${out_dir}/control/case2/timeseries_dk_mpc.parquet
+      - ${out_dir}/control/case2/timeseries_dk_fosmc.parquet
+      - ${out_dir}/control/case2/timeseries_exp_ctfosmc.parquet
+      - ${out_dir}/control/case2/trajectory_3d.png
+      - ${out_dir}/control/case2/error.png
+      - ${out_dir}/control/case2/torques.png
+      - ${out_dir}/control/case2/base_attitude.png
+      - ${out_dir}/control/case2/solve_time.png
+      - ${out_dir}/control/case2/tfo_vs_dk_mpc.png
       - ${out_dir}/recordings/control/case2
+    metrics:
+      - ${out_dir}/control/case2/metrics.csv
+
+  monte_carlo:
+    # finished episodes persist in ${out_dir}/.cache/monte_carlo/<input hash>/ (not an output): an
+    # interrupted repro resumes there
+    cmd: >-
+      python -m pipelines.monte_carlo out_dir=${out_dir} seed=${seed}
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      mc.episodes=${mc.episodes} mc.duration=${mc.duration} mc.ablation.episodes=${mc.ablation.episodes}
+    deps:
+      - pipelines/_app.py
+      - pipelines/monte_carlo.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control/dk_fosmc.py
+      - ffsr/control/dk_mpc.py
+      - ffsr/control/exp_ctfosmc.py
+      - ffsr/control/factory.py
+      - ffsr/control/gl.py
+      - ffsr/control/joint_reference.py
+      - ffsr/control/mpc.py
+      - ffsr/control/qp.py
+      - ffsr/control/tfo_mpc.py
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/io.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/lie.py
+      - ffsr/mc/draws.py
+      - ffsr/mc/episodes.py
+      - ffsr/mc/stats.py
+      - ffsr/mc/store.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/sim.py
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/mc/default.yaml
+      - conf/monte_carlo.yaml
+      - conf/plant/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/models/dkn_d20/dkn.npz
+      - ${out_dir}/models/dkn_d50/dkn.npz
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - controller
+      - mc
+    outs:
+      - ${out_dir}/monte_carlo/episodes.parquet
+      - ${out_dir}/monte_carlo/summary.csv
+      - ${out_dir}/monte_carlo/provenance.json
+      - ${out_dir}/monte_carlo/quantiles.csv
+      - ${out_dir}/monte_carlo/distributions.png
+      - ${out_dir}/monte_carlo/success_vs_draw.png
+      - ${out_dir}/monte_carlo/ablation.png
+      - ${out_dir}/recordings/monte_carlo
+    metrics:
+      - ${out_dir}/monte_carlo/metrics.json
 
   tables:
     # collects the models listed in conf/tables/default.yaml (kept equal to params.yaml's ablation; tested)
@@ -221,9 +347,11 @@ stages:
       - ffsr/io.py
       - ffsr/learn/data.py
       - ffsr/learn/evaluate.py
+      - ffsr/learn/linear.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/report.py
+      - ffsr/report_study.py
       - ffsr/robot.py
       - conf/dkn/default.yaml
       - conf/stage.yaml
@@ -240,5 +368,32 @@ stages:
       - ${out_dir}/models/dkn_d50/metrics.json
       - ${out_dir}/control/case1/metrics.csv
       - ${out_dir}/control/case2/metrics.csv
+      - ${out_dir}/monte_carlo/summary.csv
+      - ${out_dir}/monte_carlo/provenance.json
+      - docs/split_study.csv
     outs:
       - ${out_dir}/tables
+      - ${out_dir}/report.md
+
+plots:
+  - dkn_ablation:
+      template: linear
+      x: d
+      y:
+        outputs/tables/table4_dkn.csv: [rmse_ours, rmse_paper, dmdc_rmse]
+  - case1_error:
+      template: linear
+      x: t
+      y:
+        outputs/control/case1/error.csv: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+  - case2_error:
+      template: linear
+      x: t
+      y:
+        outputs/control/case2/error.csv: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+  - mc_rmse_quantiles:
+      template: linear
+      x: quantile
+      y:
+        outputs/monte_carlo/quantiles.csv: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+  - outputs/monte_carlo/distributions.png

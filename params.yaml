@@ -1,10 +1,31 @@
-# Knobs that DVC passes to the Hydra stages as explicit overrides (see dvc.yaml). Everything else
-# lives in conf/; `dvc exp run -S sim.steps=1000` works because the value lands on the command line.
+# Knobs that DVC passes to the Hydra stages as explicit overrides (see dvc.yaml), so that
+# `dvc exp run -S controller.lam=0.7` reruns exactly the stages downstream of the knob. Every value here
+# equals its default in conf/ (tested): a stage run by hand and one run by dvc agree.
 out_dir: outputs
 seed: 0
 sim:
   num_trajectories: 20
   steps: 5000
+dataset:
+  split: trajectory      # trajectory | window (the split study, docs/learning.md)
+den:
+  max_epochs: 250
+dkn:
+  max_epochs: 40
 ablation:                # Tables 3-4: one DVC matrix stage per value
   den_layers: [1, 2, 3, 4]
   dkn_dims: [20, 30, 40, 50]
+controller:              # the scalar controller knobs of conf/controller/paper.yaml
+  kp: 1.0
+  horizon: 9
+  alpha: 0.5
+  lam: 0.6
+  terminal_scale: 10.0
+  gl_memory: 500
+  qp_solver: osqp
+  fractional_horizon: frozen
+mc:                      # conf/mc/default.yaml
+  episodes: 100
+  duration: 20.0
+  ablation:
+    episodes: 30

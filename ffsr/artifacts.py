@@ -61,6 +61,11 @@ def tables_dir(out: PathLike) -> Path:
     return Path(out) / "tables"
 
 
+def report_path(out: PathLike) -> Path:
+    """The whole reproduction in one page (stage `tables`)."""
+    return Path(out) / "report.md"
+
+
 def control_dir(out: PathLike, case: int) -> Path:
     """Closed-loop results of paper case 1 (fixed point) or 2 (circle)."""
     return Path(out) / "control" / f"case{case}"
@@ -68,6 +73,12 @@ def control_dir(out: PathLike, case: int) -> Path:
 
 def monte_carlo_dir(out: PathLike) -> Path:
     return Path(out) / "monte_carlo"
+
+
+def monte_carlo_store(out: PathLike, key: str) -> Path:
+    """Finished Monte Carlo episodes of the inputs hashed as ``key`` (ffsr.mc.store); no stage's output,
+    so a dvc repro that removes monte_carlo/ keeps them."""
+    return Path(out) / ".cache" / "monte_carlo" / key
 
 
 def recordings_dir(out: PathLike, *parts: str) -> Path:
@@ -98,7 +109,7 @@ def load_checkpoint(cls, path: Path, producer: str):
     """A LightningModule from its checkpoint, in eval mode; one-line errors."""
     require_file(path, producer)
     try:
-        module = cls.load_from_checkpoint(path, map_location="cpu")
+        module = cls.load_from_checkpoint(path, map_location="cpu", weights_only=True)   # never unpickle code
     except Exception as e:
         raise InputDataError(f"{path}: not a readable checkpoint ({type(e).__name__})") from None
     module.eval()

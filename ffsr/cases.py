@@ -28,15 +28,21 @@ def arm_reach(robot: RobotParams) -> float:
     return float(np.sum(np.abs(robot.dh.a)) + np.sum(np.abs(robot.dh.d)))
 
 
+def shoulder_distance(robot: RobotParams, theta0: np.ndarray, points: np.ndarray) -> tuple[float, np.ndarray]:
+    """Largest distance [m] of ``points`` (n, 3) [m, world] from joint 1 with the robot at rest at ``theta0``
+    (base at the origin), and joint 1's position."""
+    model = build_model(robot)
+    data = model.createData()
+    pin.forwardKinematics(model, data, neutral(model, theta0))
+    shoulder = data.oMi[model.getJointId("joint1")].translation.copy()
+    return float(np.max(np.linalg.norm(np.atleast_2d(points) - shoulder, axis=1))), shoulder
+
+
 def check_reachable(robot: RobotParams, case: CaseSettings, steps: int = 400) -> None:
     """ConfigError (naming case.target) when the reference leaves the sphere the stretched arm spans
     around joint 1 at the start. The base drifts a few cm at most, so this is a loose necessary test."""
-    model = build_model(robot)
-    data = model.createData()
-    pin.forwardKinematics(model, data, neutral(model, case.theta0))
-    shoulder = data.oMi[model.getJointId("joint1")].translation
     path = EEPath.from_case(case).at(np.linspace(0.0, case.duration, steps))
-    far = float(np.max(np.linalg.norm(path - shoulder, axis=1)))
+    far, shoulder = shoulder_distance(robot, case.theta0, path)
     reach = arm_reach(robot)
     if far > reach:
         raise ConfigError(f"{case.key('target')}: the reference comes {far:.2f} m from joint 1, beyond the "
@@ -53,18 +59,28 @@ class CaseRun:
     wall_time_s: float
 
 
-def run_case(robot: RobotParams, plant: PlantSettings, case: CaseSettings, ctrl: ControllerSettings,
-             models: ControlModels, method: str) -> CaseRun:
-    steps = int(round(case.duration / plant.dt))
-    sim = Simulator(robot, plant)
-    sim.reset(case.theta0)
+def run_controller(robot: RobotParams, plant: PlantSettings, path: EEPath, theta0: np.ndarray, duration: float,
+                   ctrl: ControllerSettings, models: ControlModels, method: str,
+                   body_scales: tuple[np.ndarray, np.ndarray] | None = None, final_window: float = 1.0) -> CaseRun:
+    """One controller from rest at ``theta0`` [rad] tracking ``path`` for ``duration`` [s] on a fresh plant
+    (``sim.*``, times per-body scales when given); metrics with their final window [s]."""
+    steps = int(round(duration / plant.dt))
+    sim = Simulator(robot, plant, body_scales=body_scales)
+    sim.reset(theta0)
     controller = build_controller(method, models, ctrl, plant)
     t0 = time.perf_counter()
-    res = run_episode(sim, controller, EEPath.from_case(case), steps)
+    res = run_episode(sim, controller, path, steps)
     wall = time.perf_counter() - t0
-    metrics = control_metrics(res, plant.dt)
+    metrics = control_metrics(res, plant.dt, final_window=final_window)
     metrics["qp_failures"] = int(getattr(controller, "qp_failures", 0))
-    metrics["wall_s_per_simulated_s"] = wall / case.duration
-    log.info("case %d %s: RMSE %.4g m, ITSE %.4g, ISCI %.4g, final %.2e m, %.1f s wall", case.id, method,
-             metrics["rmse"], metrics["itse"], metrics["isci"], metrics["final_error"], wall)
+    metrics["wall_s_per_simulated_s"] = wall / duration
     return CaseRun(res, metrics, wall)
+
+
+def run_case(robot: RobotParams, plant: PlantSettings, case: CaseSettings, ctrl: ControllerSettings,
+             models: ControlModels, method: str) -> CaseRun:
+    run = run_controller(robot, plant, EEPath.from_case(case), case.theta0, case.duration, ctrl, models, method)
+    m = run.metrics
+    log.info("case %d %s: RMSE %.4g m, ITSE %.4g, ISCI %.4g, final %.2e m, %.1f s wall", case.id, method,
+             m["rmse"], m["itse"], m["isci"], m["final_error"], run.wall_time_s)
+    return run

@@ -362,6 +362,9 @@ class DHParams(Settings):
     theta_offset: np.ndarray = param("rad", shape=(6,))
 
 
+N_BODIES = 7   # the base and six links
+
+
 @dataclass(frozen=True)
 class RobotParams(Settings):
     """Table 2 of the paper, SI units (docs/robot.md)."""
@@ -376,12 +379,14 @@ class RobotParams(Settings):
     def total_mass(self) -> float:
         return float(self.base.mass + self.links.mass.sum())
 
-    def scaled(self, mass_scale: float, inertia_scale: float) -> "RobotParams":
-        """The same robot with every mass and inertia scaled (the paper's parameter uncertainty)."""
-        base = dataclasses.replace(self.base, mass=self.base.mass * mass_scale,
-                                   inertia=self.base.inertia * inertia_scale)
-        links = dataclasses.replace(self.links, mass=self.links.mass * mass_scale,
-                                    inertia=self.links.inertia * inertia_scale)
+    def scaled(self, mass_scale, inertia_scale) -> "RobotParams":
+        """The same robot with its masses and inertias scaled: one scale for every body (the paper's
+        parameter uncertainty), or one per body (7,), base first, then links 1-6 (the Monte Carlo plants)."""
+        ms = np.broadcast_to(np.asarray(mass_scale, float), (N_BODIES,))
+        js = np.broadcast_to(np.asarray(inertia_scale, float), (N_BODIES,))
+        base = dataclasses.replace(self.base, mass=self.base.mass * ms[0], inertia=self.base.inertia * js[0])
+        links = dataclasses.replace(self.links, mass=self.links.mass * ms[1:],
+                                    inertia=self.links.inertia * js[1:, None])
         return dataclasses.replace(self, base=base, links=links)
 
 
@@ -401,6 +406,7 @@ class DisturbanceSettings(Settings):
     KEY: ClassVar[str] = "sim.disturbance"
     enabled: bool = param(doc="add Delta_m(t) on every joint")
     amplitude: float = param("N m", lo=0, doc="Delta_m(t) = amplitude (sin 20t + cos 10t - exp(-0.1 t))")
+    phase: float = param("s", lo=0, doc="time shift: the plant at time t feels Delta_m(t + phase)")
 
 
 @dataclass(frozen=True)
@@ -457,11 +463,16 @@ class DataGenSettings(Settings):
 
 @dataclass(frozen=True)
 class DatasetSettings(Settings):
-    """Split by whole trajectories."""
+    """Split by whole trajectories (default), or by windows of ``window`` steps cut from them."""
 
     KEY: ClassVar[str] = "dataset"
-    val_fraction: float = param(lo=0, hi=1, hi_open=True, doc="of the trajectories")
-    test_fraction: float = param(lo=0, hi=1, hi_open=True, doc="of the trajectories")
+    source: str = param(doc="trajectory parquet to split (data/TRAJECTORY_COLUMNS schema, e.g. a real robot's "
+                            "logs); empty = out_dir/sim/trajectories.parquet")
+    split: str = param(choices=("trajectory", "window"),
+                       doc="unit shuffled into train/val/test: whole trajectories, or windows of them")
+    window: int = param("steps", lo=2, doc="split=window: length of the windows cut from each trajectory")
+    val_fraction: float = param(lo=0, hi=1, hi_open=True, doc="of the split units")
+    test_fraction: float = param(lo=0, hi=1, hi_open=True, doc="of the split units")
 
     def validate(self) -> None:
         if self.val_fraction + self.test_fraction >= 1.0:
@@ -608,3 +619,88 @@ class CaseSettings(Settings):
     omega: float = param("rad/s", lo=0, doc="circle: angular rate")
     duration: float = param("s", lo=0, lo_open=True, doc="simulated time")
     theta0: np.ndarray = param("rad", shape=(6,), doc="initial joint angles, at rest")
+
+
+# ----------------------------------------------------------------------------------------------
+# Monte Carlo study (conf/mc/default.yaml): docs/monte_carlo.md
+# ----------------------------------------------------------------------------------------------
+
+def _check_intervals(s: Settings, *names: str) -> None:
+    """Each field of ``names`` is a [low, high] range."""
+    for name in names:
+        lo, hi = getattr(s, name)
+        if lo > hi:
+            raise ConfigError(f"{s.key(name)}: expected [low, high] with low <= high, got [{lo:g}, {hi:g}]")
+
+
+@dataclass(frozen=True)
+class MCDrawSettings(Settings):
+    """What each episode draws, uniformly, from its own generator [seed, episode]."""
+
+    KEY: ClassVar[str] = "mc.draws"
+    mass_spread: float = param(lo=0, hi=1, hi_open=True, doc="each body's mass x U(1 - s, 1 + s), independently")
+    inertia_spread: float = param(lo=0, hi=1, hi_open=True, doc="each body's inertia x U(1 - s, 1 + s)")
+    disturbance_amplitude: np.ndarray = param("N m", shape=(2,), lo=0, doc="range of Delta_m's amplitude")
+    disturbance_phase: np.ndarray = param("s", shape=(2,), lo=0, doc="range of Delta_m's time shift")
+    theta0_spread: np.ndarray = param("rad", shape=(6,), lo=0,
+                                      doc="initial joint angles = sim.theta0 + U(-s, s), per joint")
+
+    def validate(self) -> None:
+        _check_intervals(self, "disturbance_amplitude", "disturbance_phase")
+
+
+@dataclass(frozen=True)
+class MCTargetSettings(Settings):
+    """The EE references: fixed points (like case 1) and eq.-35-like circles (like case 2)."""
+
+    KEY: ClassVar[str] = "mc.targets"
+    fixed_fraction: float = param(lo=0, hi=1, doc="share of episodes with a fixed point (every 1/f-th, by index)")
+    box_fraction: float = param(lo=0, hi=1, lo_open=True,
+                                doc="target configurations ~ sim.theta0 + U(-f, f) sim.excitation.theta_range")
+    sigma_min: float = param("m/rad", lo=0, doc="smallest singular value of J_g allowed at a target configuration")
+    distance: np.ndarray = param("m", shape=(2,), lo=0, doc="range of the reference's start distance from the EE")
+    radius: np.ndarray = param("m", shape=(2,), lo=0, lo_open=True, doc="range of the circles' radius")
+    omega: float = param("rad/s", lo=0, doc="the circles' angular rate (eq. 35: pi / 20)")
+    max_tries: int = param(lo=1, doc="rejection-sampling attempts per target before the stage fails")
+
+    def validate(self) -> None:
+        _check_intervals(self, "distance", "radius")
+
+
+@dataclass(frozen=True)
+class MCAblationSettings(Settings):
+    """Closed-loop model ablation: TFO-MPC with other lifted models, on the first ``episodes`` draws."""
+
+    KEY: ClassVar[str] = "mc.ablation"
+    episodes: int = param(lo=0, doc="episodes 0 .. n-1 also run the ablation models (0 = none)")
+    dkn_dims: tuple[int, ...] = param(lo=13, doc="other DKN models models/dkn_d{d}")
+    no_lifting: bool = param(doc="also the least-squares x+ = A x + B u of Table 4's reference row (d = 12)")
+
+
+@dataclass(frozen=True)
+class MCSettings(Settings):
+    KEY: ClassVar[str] = "mc"
+    episodes: int = param(lo=1, doc="episodes; every controller of controller.methods runs each (paired design)")
+    duration: float = param("s", lo=0, lo_open=True, doc="simulated time per episode")
+    shard: int = param(lo=-1, doc="run only the episodes e with e % num_shards == shard; -1 = all, then merge")
+    num_shards: int = param(lo=1, doc="shards the episodes are dealt into")
+    workers: int = param(lo=0, doc="processes of this run; 0 = one per core for shard=-1, one for a single shard")
+    success_tolerance: float = param("m", lo=0, lo_open=True, doc="success: mean EE error over the last window below")
+    success_window: float = param("s", lo=0, lo_open=True, doc="the final window of success and final_error")
+    confidence: float = param(lo=0, hi=1, lo_open=True, hi_open=True, doc="level of every interval")
+    bootstrap_resamples: int = param(lo=100, doc="resamples of each bootstrap interval")
+    record: bool = param(doc="rerun recordings of TFO-MPC's best, median and worst episode (by RMSE)")
+    draws: MCDrawSettings = param()
+    targets: MCTargetSettings = param()
+    ablation: MCAblationSettings = param()
+
+    def validate(self) -> None:
+        if self.shard >= self.num_shards:
+            raise ConfigError(f"{self.key('shard')}: must lie in [-1, {self.num_shards - 1}] "
+                              f"(mc.num_shards={self.num_shards}), got {self.shard}")
+        if self.ablation.episodes > self.episodes:
+            raise ConfigError(f"{self.key('ablation.episodes')}: must lie in [0, {self.episodes}] "
+                              f"(mc.episodes), got {self.ablation.episodes}")
+        if self.success_window > self.duration:
+            raise ConfigError(f"{self.key('success_window')}: must lie in (0, {self.duration:g}] [s] "
+                              f"(mc.duration), got {self.success_window:g}")

@@ -45,7 +45,9 @@ def read_trajectories(path: str | Path) -> pd.DataFrame:
     df = pd.read_parquet(path)
     missing = [c for c in TRAJECTORY_COLUMNS if c not in df.columns]
     if missing:
-        raise ValueError(f"{path}: missing columns {missing}")
+        raise ValueError(f"missing columns {missing} (the schema: ffsr.data.TRAJECTORY_COLUMNS, docs/learning.md)")
+    if df.empty:
+        raise ValueError("no rows")
     return df
 
 
@@ -71,6 +73,30 @@ def split_by_trajectory(traj_ids: np.ndarray, val_fraction: float, test_fraction
                          f"val_fraction={val_fraction}, test_fraction={test_fraction}")
     return {"test": np.sort(perm[:n_test]), "val": np.sort(perm[n_test:n_test + n_val]),
             "train": np.sort(perm[n_test + n_val:])}
+
+
+def window_starts(traj: np.ndarray, length: int) -> np.ndarray:
+    """Row indices s such that rows s .. s+length-1 are consecutive steps of one trajectory."""
+    n = len(traj)
+    if n < length:
+        return np.zeros(0, dtype=np.int64)
+    s = np.arange(n - length + 1)
+    return s[traj[s] == traj[s + length - 1]]
+
+
+def split_units(traj: np.ndarray, step: np.ndarray, split: str, window: int) -> np.ndarray:
+    """Per row, the unit that :func:`split_by_trajectory` shuffles: its trajectory (split="trajectory"),
+    or the window of ``window`` consecutive steps of its trajectory it falls in (split="window"), numbered
+    traj * (windows per trajectory) + k. Window units become the ``traj`` of the split parquet files, so
+    every downstream window stays inside one unit."""
+    traj = np.asarray(traj, np.int64)
+    if split == "trajectory":
+        return traj
+    if split != "window":
+        raise ValueError(f"unknown split {split!r}")
+    step = np.asarray(step, np.int64)
+    per_traj = int(step.max()) // window + 1
+    return traj * per_traj + step // window
 
 
 @dataclass(frozen=True)

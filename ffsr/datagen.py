@@ -21,7 +21,7 @@ from ffsr.control.velocity_loop import VelocityLoop
 from ffsr.episode import EpisodeResult, run_episode
 from ffsr.references import RandomRates
 from ffsr.robot import build_model, generalized_jacobian
-from ffsr.sim import Simulator
+from ffsr.sim import Simulator, plant_robot
 
 log = logging.getLogger(__name__)
 
@@ -92,7 +92,7 @@ def diagnostics(result: EpisodeResult, true_model, dt: float, torque_limit: floa
 def _chunk_job(args) -> tuple[dict, np.ndarray, ChunkDiagnostics]:
     robot, plant, gen, seed, trajs = args
     res = simulate_trajectories(robot, plant, gen, seed, trajs)
-    true_model = build_model(robot.scaled(plant.mismatch.mass_scale, plant.mismatch.inertia_scale))
+    true_model = build_model(plant_robot(robot, plant))
     momentum = np.moveaxis(res.momentum, 1, 0).reshape(-1, 6)   # rows ordered like to_columns
     return to_columns(res, trajs), momentum, diagnostics(res, true_model, plant.dt, plant.torque_limit)
 

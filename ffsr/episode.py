@@ -26,6 +26,10 @@ if TYPE_CHECKING:
     from ffsr.sim import Simulator
 
 
+class NumericalFault(ArithmeticError):
+    """A NaN or Inf in the loop (plant state, a network output, QP data, a torque): the episode stops here."""
+
+
 @dataclass(frozen=True)
 class Measurement:
     """What a real robot's sensors report at time t [s], for a batch of B robots.
@@ -148,7 +152,8 @@ _SENSORS = tuple(f.name for f in fields(Measurement) if f.name != "t")   # stack
 
 
 def run_episode(sim: "Simulator", controller: Controller, reference: Reference, steps: int) -> EpisodeResult:
-    """Run ``steps`` control periods from the simulator's current (reset) state."""
+    """Run ``steps`` control periods from the simulator's current (reset) state. A non-finite torque or
+    plant state raises :class:`NumericalFault` naming what and when; nothing non-finite is ever stepped."""
     if steps < 1:
         raise ValueError(f"steps must be >= 1, got {steps}")
     m = sim.measure()
@@ -163,6 +168,8 @@ def run_episode(sim: "Simulator", controller: Controller, reference: Reference, 
         t0 = time.perf_counter()
         u_cmd = np.asarray(controller.step(m, r), float)
         rows["controller_time"].append(time.perf_counter() - t0)
+        if not np.isfinite(u_cmd).all():
+            raise NumericalFault(f"non-finite torque from the controller at t = {m.t:.2f} s")
         for name in _SENSORS:
             rows[name].append(getattr(m, name))
         rows["t"].append(m.t)
@@ -173,4 +180,6 @@ def run_episode(sim: "Simulator", controller: Controller, reference: Reference, 
         rows["u_cmd"].append(np.broadcast_to(u_cmd, (B, 6)))
         rows["u"].append(sim.step(u_cmd))
         m = sim.measure()
+        if not (np.isfinite(m.theta).all() and np.isfinite(m.dtheta).all() and np.isfinite(m.ee).all()):
+            raise NumericalFault(f"non-finite plant state at t = {m.t:.2f} s")
     return EpisodeResult(**{k: np.array(v, dtype=float) for k, v in rows.items()})

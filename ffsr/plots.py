@@ -167,3 +167,46 @@ def solve_times(path: Path, runs: dict, title: str) -> None:
     ax.set_title(title)
     ax.legend(fontsize=8)
     _save(fig, path)
+
+
+# -- Monte Carlo study ----------------------------------------------------------------------------
+
+def mc_distributions(path: Path, frame, variants: list[str], labels: dict, metrics: list[tuple[str, str]],
+                     title: str) -> None:
+    """One box plot per metric (log scale), a box per variant; failed runs left out (their count in the label)."""
+    fig, ax = plt.subplots(1, len(metrics), figsize=(3.3 * len(metrics), 4.2), squeeze=False)
+    for a, (m, unit) in zip(ax[0], metrics):
+        data, names = [], []
+        for v in variants:
+            g = frame[(frame.variant == v)]
+            ok = g.loc[~g.failed, m].to_numpy(float)
+            ok = ok[np.isfinite(ok) & (ok > 0)]
+            data.append(ok)
+            failed = int(g.failed.sum())
+            names.append(labels.get(v, v) + (f"\n({failed} failed)" if failed else ""))
+        a.boxplot(data, whis=(5, 95), showmeans=True, flierprops={"markersize": 3})
+        a.set_xticks(range(1, len(names) + 1), names, rotation=35, ha="right", fontsize=7)
+        a.set_yscale("log")
+        a.set_title(f"{m} [{unit}]" if unit else m, fontsize=9)
+    fig.suptitle(title, fontsize=10)
+    _save(fig, path)
+
+
+def mc_success(path: Path, frame, variants: list[str], labels: dict, draws: list[tuple[str, str]],
+               bins: int = 5) -> None:
+    """Success rate against each draw (quantile bins), a line per variant."""
+    fig, ax = plt.subplots(1, len(draws), figsize=(4.2 * len(draws), 3.6), squeeze=False)
+    for a, (col, label) in zip(ax[0], draws):
+        x = frame[col].to_numpy(float)
+        edges = np.unique(np.quantile(x, np.linspace(0, 1, bins + 1)))
+        for v in variants:
+            g = frame[frame.variant == v]
+            idx = np.clip(np.searchsorted(edges, g[col].to_numpy(float), side="right") - 1, 0, len(edges) - 2)
+            rate = [g.success.to_numpy()[idx == i].mean() if np.any(idx == i) else np.nan for i in range(len(edges) - 1)]
+            a.plot(0.5 * (edges[1:] + edges[:-1]), rate, "o-", label=labels.get(v, v))
+        a.set_xlabel(label)
+        a.set_ylabel("success rate")
+        a.set_ylim(-0.05, 1.05)
+    ax[0, 0].legend(fontsize=7)
+    fig.suptitle("Success (mean error over the last window below tolerance) against the draw", fontsize=10)
+    _save(fig, path)

@@ -6,18 +6,17 @@ import pandas as pd
 
 
 TABLE3_METRICS = ("test_rmse_one_step", "analytic_rmse_one_step", "train_rmse_one_step", "psi_rel_frobenius_error",
-                  "epochs", "wall_time_s")
+                  "epochs")
 TABLE4_METRICS = ("test_rmse_multistep", "test_rmse_multistep_normalized", "train_rmse_multistep",
-                  "test_rmse_multistep_theta_rad", "test_rmse_multistep_dtheta_rad_s", "eval_steps", "epochs",
-                  "wall_time_s")
+                  "test_rmse_multistep_theta_rad", "test_rmse_multistep_dtheta_rad_s", "eval_steps", "epochs")
 
 
 def table3(metrics: dict[int, dict], paper: dict[int, float]) -> pd.DataFrame:
     """Table 3 (DEN one-step RMSE [m]) from each model's metrics.json, keyed by l."""
     return pd.DataFrame([{"l": l, "rmse_ours_m": m["test_rmse_one_step"], "rmse_paper_m": paper[l],
-                          "analytic_floor_m": m["analytic_rmse_one_step"], "train_rmse_m": m["train_rmse_one_step"],
-                          "psi_rel_frobenius_error": m["psi_rel_frobenius_error"], "epochs": m["epochs"],
-                          "wall_time_s": m["wall_time_s"]} for l, m in metrics.items()])
+                          "rmse_ratio": m["test_rmse_one_step"] / paper[l], "analytic_floor_m": m["analytic_rmse_one_step"], "train_rmse_m": m["train_rmse_one_step"],
+                          "psi_rel_frobenius_error": m["psi_rel_frobenius_error"], "epochs": m["epochs"]}
+                         for l, m in metrics.items()])
 
 
 def table4(metrics: dict[int, dict], paper: dict[int, float], dmdc: dict) -> pd.DataFrame:
@@ -27,7 +26,8 @@ def table4(metrics: dict[int, dict], paper: dict[int, float], dmdc: dict) -> pd.
                         "train_rmse": m["train_rmse_multistep"],
                         "rmse_theta_rad": m["test_rmse_multistep_theta_rad"],
                         "rmse_dtheta_rad_s": m["test_rmse_multistep_dtheta_rad_s"], "eval_steps": m["eval_steps"],
-                        "epochs": m["epochs"], "wall_time_s": m["wall_time_s"]} for d, m in metrics.items()])
+                        "epochs": m["epochs"]} for d, m in metrics.items()])
+    t4.insert(3, "rmse_ratio", t4.rmse_ours / t4.rmse_paper)
     t4["dmdc_rmse"] = dmdc["test_rmse_multistep"]
     t4["dmdc_rmse_normalized"] = dmdc["test_rmse_multistep_normalized"]
     return t4
@@ -76,6 +76,28 @@ def shape_report(t3: pd.DataFrame, t4: pd.DataFrame, tol: float) -> list[str]:
               "physical units (the paper gives none); the normalised column divides each component by its",
               "train-split std."]
     return lines
+
+
+# -- the choices the paper left open (each documented and tested; docs/ says why) -----------------
+
+CHOICES = (
+    "Robot: Table 2 read as standard DH with link CMs in DH frame i; the base CM at the world origin at t = 0, "
+    "zero total momentum (docs/robot.md, docs/simulator.md).",
+    "Plant: RK4 (Munthe-Kaas on SO(3)) with 10 substeps of the 10 ms zero-order hold; the 20 % uncertainty read as "
+    "a true robot 20 % heavier than the controllers' nominal model; Delta_m(t) on every joint (docs/simulator.md).",
+    "Data: random joint-rate references tracked by a velocity loop on the nominal model, in a box around the start "
+    "configuration; split by whole trajectories (docs/learning.md).",
+    "DKN: x = [theta, dtheta] (12), C picks x, A and B physical; the test metric is the 10-step RMSE in physical "
+    "units (the paper gives no unit) (docs/learning.md).",
+    "Controllers: x_d held over the horizon; the fractional term frozen over the horizon at its known value; "
+    "GL memory 5 s; D[e(k)] includes e(k); Exp-CTFOSMC's eq. 32 with gains in continuous-time meaning (read "
+    "literally it diverges at dT = 10 ms); QPs condensed, OSQP at eps 1e-8 (docs/control.md).",
+    "Cases: start at rest at sim.theta0; case 1 runs 20 s, case 2 one 40 s lap of eq. 35; ITSE counts time in "
+    "steps (docs/control.md).",
+    "Monte Carlo: draws per [seed, episode], paired across controllers; targets sampled in half the training box "
+    "with sigma_min(J_g) above the data's 5th percentile; 20 s episodes; success = mean error over the last 1 s "
+    "below 1 cm; the plant integrated with 2 substeps (metrics agree with 10 to 1e-8) (docs/monte_carlo.md).",
+)
 
 
 # -- Tables 5-6 and the paper's claims ----------------------------------------------------------

@@ -25,9 +25,19 @@ from ffsr.robot import N_JOINTS, build_model, ee_position, momentum, zero_moment
 NQ, NV = 7 + N_JOINTS, 6 + N_JOINTS
 
 
-def joint_disturbance(t: float, amplitude: float) -> float:
-    """Delta_m(t) = amplitude (sin 20t + cos 10t - exp(-0.1 t)) [N m], the same on every joint."""
+def joint_disturbance(t: float, amplitude: float, phase: float = 0.0) -> float:
+    """Delta_m(t + phase) with Delta_m(t) = amplitude (sin 20t + cos 10t - exp(-0.1 t)) [N m], the same
+    on every joint; ``phase`` [s] shifts it in time (the Monte Carlo study draws it)."""
+    t = t + phase
     return amplitude * (np.sin(20.0 * t) + np.cos(10.0 * t) - np.exp(-0.1 * t))
+
+
+def plant_robot(robot: RobotParams, settings: PlantSettings,
+                body_scales: tuple[np.ndarray, np.ndarray] | None = None) -> RobotParams:
+    """The true robot: nominal x ``settings.mismatch`` (x per-body scales, base first, when given)."""
+    mm = settings.mismatch
+    ms, js = (1.0, 1.0) if body_scales is None else body_scales
+    return robot.scaled(mm.mass_scale * np.asarray(ms), mm.inertia_scale * np.asarray(js))
 
 
 @dataclass
@@ -62,17 +72,18 @@ class State:
 class Simulator:
     """Ground-truth plant for a batch of ``batch`` robots sharing one set of (perturbed) parameters.
 
-    ``robot`` is the nominal robot; the plant uses it scaled by ``settings.mismatch``. ``reset()``
+    ``robot`` is the nominal robot; the plant uses it scaled by ``settings.mismatch`` and, when given, by
+    per-body scales ``body_scales = (mass (7,), inertia (7,))``, base first (the Monte Carlo plants). ``reset()``
     starts every robot at rest (or at given rates) with zero total momentum and the base at the world
     origin; ``step(u)`` advances one control period and returns the torque actually applied;
     ``measure()`` is what the robot's sensors report.
     """
 
-    def __init__(self, robot: RobotParams, settings: PlantSettings, batch: int = 1):
+    def __init__(self, robot: RobotParams, settings: PlantSettings, batch: int = 1,
+                 body_scales: tuple[np.ndarray, np.ndarray] | None = None):
         self.settings = settings
         self.batch = batch
-        mm = settings.mismatch
-        self._model = build_model(robot.scaled(mm.mass_scale, mm.inertia_scale))
+        self._model = build_model(plant_robot(robot, settings, body_scales))
         self._data = self._model.createData()
         self._pool = pin.ModelPool(self._model, batch)
         self._tau = np.zeros((batch, NV))
@@ -115,7 +126,8 @@ class Simulator:
         tau = self._tau
         tau[:, 6:] = u
         if self.settings.disturbance.enabled:
-            tau[:, 6:] += joint_disturbance(t, self.settings.disturbance.amplitude)
+            d = self.settings.disturbance
+            tau[:, 6:] += joint_disturbance(t, d.amplitude, d.phase)
         if self.batch == 1:
             return pin.aba(self._model, self._data, q[0], v[0], tau[0])[None, :].copy()
         return pin.abaInParallel(1, self._pool, q.T, v.T, tau.T).T
@@ -182,7 +194,7 @@ class Simulator:
         d = self.settings.disturbance
         if not d.enabled:
             return np.zeros(N_JOINTS)
-        return np.full(N_JOINTS, joint_disturbance(t, d.amplitude))
+        return np.full(N_JOINTS, joint_disturbance(t, d.amplitude, d.phase))
 
     # -- sensors and diagnostics --------------------------------------------------------------
     def measure(self) -> Measurement:

@@ -1,8 +1,10 @@
 """What every stage shares: typed settings from the composed config, one-line errors, exit code 2."""
 from __future__ import annotations
 
+import json
 import logging
 import sys
+import time
 from typing import Any, Callable
 
 from omegaconf import DictConfig, OmegaConf
@@ -71,12 +73,39 @@ def positional_to_override(key: str) -> None:
         sys.argv[1] = f"{key}={sys.argv[1]}"
 
 
+# the key that tells a matrix stage's runs apart in out_dir/timings/
+TIMING_SUFFIX = {"train_den": "den.hidden_layers", "train_dkn": "dkn.d", "monte_carlo": "mc.shard"}
+
+
+def timing_name(stage: str, cfg: DictConfig) -> str:
+    key = TIMING_SUFFIX.get(stage)
+    value = OmegaConf.select(cfg, key) if key else None
+    if value is None or (stage == "monte_carlo" and value == -1):
+        return stage
+    return f"{stage}@{value}"
+
+
+def write_timing(out_dir: str, name: str, seconds: float) -> None:
+    """out_dir/timings/<name>.json: the stage's wall time. No stage reads it as a dependency; the
+    report lists it."""
+    from pathlib import Path
+
+    from ffsr.io import atomic_write_text
+
+    atomic_write_text(Path(out_dir) / "timings" / f"{name}.json",
+                      json.dumps({"stage": name, "wall_time_s": round(seconds, 3)}) + "\n")
+
+
 def stage_main(run: Callable[[DictConfig], Any], cfg: DictConfig) -> Any:
-    """Check the keys every stage takes, call ``run(cfg)``; expected failures become one line on stderr
-    and exit status 2."""
+    """Check the keys every stage takes, call ``run(cfg)``, record its wall time; expected failures
+    become one line on stderr and exit status 2."""
     try:
-        settings(cfg, StageSettings)
-        return run(cfg)
+        stage = settings(cfg, StageSettings)
+        t0 = time.perf_counter()
+        result = run(cfg)
+        if OmegaConf.select(cfg, "mode") != "evaluate":   # evaluate mode writes nothing
+            write_timing(stage.out_dir, timing_name(run.__module__.rsplit(".", 1)[-1], cfg), time.perf_counter() - t0)
+        return result
     except (ConfigError, MissingInputError, InputDataError) as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)

@@ -3,7 +3,7 @@
 Reads out_dir/models/den_l{l}/den.npz and out_dir/models/dkn_d{d}/dkn.npz (``controller.den_layers``,
 ``controller.dkn_d``); runs every controller of ``controller.methods`` (``controller=<name>`` picks one) on
 the plant of ``sim.*`` (20 % heavier, disturbed: conf/plant/uncertain.yaml) and writes
-out_dir/control/case{id}/ (metrics.csv, timeseries_<method>.parquet, the figures) and
+out_dir/control/case{id}/ (metrics.csv, error.csv, timeseries_<method>.parquet, the figures) and
 out_dir/recordings/control/case{id}/<method>.rrd.
 """
 from __future__ import annotations
@@ -23,11 +23,13 @@ from ffsr.config import (CaseSettings, ControllerSettings, PlantSettings, Record
 from ffsr.control.factory import LABELS, ControlModels
 from ffsr.io import atomic_dirs
 from ffsr.learn.export import load_den, load_dkn
+from ffsr.metrics import ee_error
 from ffsr.record import Recorder
 from ffsr.robot import urdf_text
 from pipelines._app import settings
 
 log = logging.getLogger(__name__)
+ERROR_CURVE_PERIOD = 0.05   # [s] between the rows of error.csv
 METRIC_COLUMNS = ["method", "rmse", "itse", "itse_seconds", "isci", "isci_first_second", "attitude_disturbance",
                   "initial_error", "final_error", "settling_time", "solve_ms_mean", "solve_ms_p99", "solve_ms_max",
                   "qp_failures"]
@@ -46,6 +48,12 @@ def figures(d: Path, runs: dict, case: CaseSettings, torque_limit: float) -> Non
                             f"Effect of the TFO variable, {name}")
 
 
+def error_curves(runs: dict, every: int) -> pd.DataFrame:
+    """||p_ref - p_e|| [m] of every controller against t [s], every ``every`` steps (`dvc plots`)."""
+    first = next(iter(runs.values())).result
+    return pd.DataFrame({"t": first.t[::every], **{m: ee_error(r.result)[::every] for m, r in runs.items()}})
+
+
 def run(cfg: DictConfig) -> pd.DataFrame:
     stage, robot, plant, case, ctrl, rec = settings(cfg, StageSettings, RobotParams, PlantSettings, CaseSettings,
                                                     ControllerSettings, RecordSettings)
@@ -56,6 +64,8 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     table = pd.DataFrame([{"method": m, **r.metrics} for m, r in runs.items()])[METRIC_COLUMNS]
     with atomic_dirs(A.control_dir(out, case.id), A.recordings_dir(out, "control", f"case{case.id}")) as (d, rec_dir):
         table.to_csv(d / "metrics.csv", index=False, float_format="%.6g")
+        error_curves(runs, max(1, int(round(ERROR_CURVE_PERIOD / plant.dt)))).to_csv(
+            d / "error.csv", index=False, float_format="%.6g")
         for m, r in runs.items():
             r.result.to_frame().to_parquet(d / f"timeseries_{m}.parquet", index=False, compression="zstd")
         figures(d, runs, case, plant.torque_limit)

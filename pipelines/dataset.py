@@ -1,7 +1,12 @@
-"""Stage `dataset`: split the simulated trajectories by whole trajectory and fit normalisation.
+"""Stage `dataset`: split the simulated trajectories and fit normalisation.
 
-Reads out_dir/sim/trajectories.parquet; writes out_dir/dataset/{train,val,test}.parquet and
-out_dir/dataset/stats.json (split trajectory ids, row counts, train-split mean/std per column).
+``dataset.split=trajectory`` (default) shuffles whole trajectories into train/val/test; ``split=window``
+cuts every trajectory into windows of ``dataset.window`` steps and shuffles those (then the ``traj``
+column of the split files names the window). Reads out_dir/sim/trajectories.parquet, or ``dataset.source`` (a parquet of your own with the columns of
+``ffsr.data.TRAJECTORY_COLUMNS``, e.g. a real robot's logs; a wrong schema is refused with the missing
+columns listed); writes
+out_dir/dataset/{train,val,test}.parquet and out_dir/dataset/stats.json (split unit ids, row counts,
+train-split mean/std per column).
 """
 from __future__ import annotations
 
@@ -13,7 +18,7 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.config import DatasetSettings, StageSettings
+from ffsr.config import ConfigError, DatasetSettings, StageSettings
 from ffsr.io import InputDataError, atomic_dir, require_file, write_json
 from pipelines._app import preflight, settings, stage_main
 
@@ -23,17 +28,22 @@ log = logging.getLogger(__name__)
 def run(cfg: DictConfig) -> dict:
     stage, s = settings(cfg, StageSettings, DatasetSettings)
     out = Path(stage.out_dir)
-    src = require_file(A.trajectories_path(out), "simulate")
+    src = require_file(A.trajectories_path(out), "simulate") if not s.source else Path(s.source)
+    if not src.is_file():
+        raise ConfigError(f"dataset.source: no such file {src}")
     try:
         df = D.read_trajectories(src)
-        splits = D.split_by_trajectory(df["traj"].to_numpy(), s.val_fraction, s.test_fraction, stage.seed)
+        units = D.split_units(df["traj"].to_numpy(), df["step"].to_numpy(), s.split, s.window)
+        splits = D.split_by_trajectory(units, s.val_fraction, s.test_fraction, stage.seed)
     except Exception as e:  # corrupt parquet, wrong schema, too few trajectories
         raise InputDataError(f"{src}: {e}") from None
+    if s.split == "window":
+        df = df.assign(traj=units.astype(df["traj"].dtype))
     train = df[df.traj.isin(splits["train"])]
     norm = D.Normalization.fit(train, D.NORMALIZED_COLUMNS)
     stats = {"splits": {k: v.tolist() for k, v in splits.items()},
              "rows": {}, "normalization": norm.to_dict(), "seed": stage.seed,
-             "val_fraction": s.val_fraction, "test_fraction": s.test_fraction}
+             "split": s.split, "window": s.window, "val_fraction": s.val_fraction, "test_fraction": s.test_fraction}
     with atomic_dir(A.dataset_dir(out)) as d:
         for name in D.SPLITS:
             part = df[df.traj.isin(splits[name])].reset_index(drop=True)

@@ -53,7 +53,8 @@ def run(cfg: DictConfig) -> dict:
              gen.steps, plant.dt, plant.substeps)
     t0 = time.perf_counter()
     result = generate(robot, plant, gen, stage.seed)
-    summary = dict(result.summary, seed=stage.seed, wall_time_s=time.perf_counter() - t0,
+    wall = time.perf_counter() - t0   # logged, and in out_dir/timings/: never in a file a stage depends on
+    summary = dict(result.summary, seed=stage.seed,
                    config_hash=config_hash({"robot": plain(cfg, "robot"), "sim": plain(cfg, "sim"),
                                             "seed": stage.seed}))
     with atomic_dirs(A.sim_dir(out), A.robot_dir(out), A.recordings_dir(out, "simulate")) as (sim_dir, robot_dir,
@@ -69,7 +70,7 @@ def run(cfg: DictConfig) -> dict:
         write_json(sim_dir / "summary.json", summary)
     log.info("momentum drift: linear %.2e N s, angular %.2e N m s; Jacobian floor %.2e m; %.1f s",
              summary["max_linear_momentum_Ns"], summary["max_angular_momentum_Nms"],
-             summary["jacobian_floor_rmse_m"], summary["wall_time_s"])
+             summary["jacobian_floor_rmse_m"], wall)
     return summary
 
 

@@ -77,7 +77,7 @@ def run(cfg: DictConfig) -> dict:
     with atomic_dirs(target, A.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
         res = fit(den, data, stage_dir, s, seed, name, concurrent_jobs())
         metrics = evaluate(res.module, data, robot_model)
-        metrics.update(epochs=res.epochs, wall_time_s=res.wall_time_s, hidden_layers=s.hidden_layers,
+        metrics.update(epochs=res.epochs, hidden_layers=s.hidden_layers,
                        width=s.width, parameters=sum(p.numel() for p in res.module.parameters()),
                        train_samples=len(data.arrays["train"]), seed=seed)
         ExportedDEN.from_module(res.module).save(stage_dir / "den.npz")
@@ -88,7 +88,7 @@ def run(cfg: DictConfig) -> dict:
         write_json(stage_dir / "metrics.json", metrics)
     log.info("%s: test RMSE %.3g m (analytic floor %.3g m), |Psi - J_g|/|J_g| %.3g, %d epochs, %.0f s", name,
              metrics["test_rmse_one_step"], metrics["analytic_rmse_one_step"],
-             metrics["psi_rel_frobenius_error"], metrics["epochs"], metrics["wall_time_s"])
+             metrics["psi_rel_frobenius_error"], metrics["epochs"], res.wall_time_s)
     return metrics
 
 

@@ -77,7 +77,7 @@ def run(cfg: DictConfig) -> dict:
     with atomic_dirs(target, A.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
         res = fit(dkn, data, stage_dir, s, seed, name, concurrent_jobs())
         metrics = evaluate(res.module, splits, s, x_std)
-        metrics.update(epochs=res.epochs, wall_time_s=res.wall_time_s, d=s.d, horizon=s.horizon,
+        metrics.update(epochs=res.epochs, d=s.d, horizon=s.horizon,
                        parameters=sum(p.numel() for p in res.module.parameters()),
                        train_windows=len(data.windows["train"]), seed=seed)
         ExportedDKN.from_module(res.module).save(stage_dir / "dkn.npz")
@@ -93,7 +93,7 @@ def run(cfg: DictConfig) -> dict:
         write_json(stage_dir / "metrics.json", metrics)
     log.info("%s: test %d-step RMSE %.3g (physical), %.3g (normalised); %d epochs, %.0f s", name, s.eval_steps,
              metrics["test_rmse_multistep"], metrics["test_rmse_multistep_normalized"], metrics["epochs"],
-             metrics["wall_time_s"])
+             res.wall_time_s)
     return metrics
 
 

@@ -54,3 +54,15 @@ def dkn_out(data_out):
 
     metrics = train_dkn.run(compose_stage("train_dkn", data_out, TINY_DKN))
     return data_out / "models" / "dkn_d16", metrics
+
+
+TINY_MC = ["controller.dkn_d=16", "mc.episodes=4", "mc.duration=0.5", "mc.success_window=0.2", "mc.ablation.episodes=2",
+           "mc.ablation.dkn_dims=[]", "mc.workers=1", "mc.bootstrap_resamples=200", "record.every=10"]
+
+
+@pytest.fixture(scope="session")
+def mc_out(data_out, den_out, dkn_out):
+    """The Monte Carlo stage on the tiny models: 4 episodes x 4 controllers + 2 no-lifting ablation runs."""
+    from pipelines import monte_carlo
+
+    return data_out, monte_carlo.run(compose_stage("monte_carlo", data_out, TINY_MC))

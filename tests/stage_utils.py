@@ -61,3 +61,23 @@ def run_stage(module: str, *args: str) -> tuple[int, str]:
         except SystemExit as e:
             code = e.code
     return code, err.getvalue()
+
+
+def tree_digest(path) -> str:
+    """One hash of every file's relative path and bytes under ``path``."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for p in sorted(Path(path).rglob("*")):
+        if p.is_file():
+            h.update(str(p.relative_to(path)).encode() + p.read_bytes())
+    return h.hexdigest()
+
+
+def inputs_only(out, target, parts=("models", "dataset")) -> Path:
+    """A fresh out_dir ``target`` holding copies of ``parts`` of ``out`` (no stored episodes, no outputs)."""
+    import shutil
+
+    for part in parts:
+        shutil.copytree(Path(out) / part, Path(target) / part)
+    return Path(target)

@@ -17,7 +17,7 @@ GROUP_FILES = {
     "robot/ffsr6.yaml": C.RobotParams, "plant/default.yaml": C.PlantSettings, "plant/uncertain.yaml": C.PlantSettings,
     "sim/default.yaml": C.DataGenSettings, "dataset/default.yaml": C.DatasetSettings,
     "record/default.yaml": C.RecordSettings, "den/default.yaml": C.DENSettings, "dkn/default.yaml": C.DKNSettings,
-    "tables/default.yaml": C.TablesSettings, "case/case1.yaml": C.CaseSettings, "case/case2.yaml": C.CaseSettings,
+    "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings, "case/case2.yaml": C.CaseSettings,
     **{f"controller/{n}.yaml": C.ControllerSettings for n in ("paper", "all", *C.CONTROLLERS)},
 }
 
@@ -81,7 +81,7 @@ def test_bad_settings_fail_in_code_too(plant):
     with pytest.raises(ConfigError, match=r"^sim\.mismatch\.mass_scale: must lie in \(0, inf\)"):
         plant.replace(**{"mismatch.mass_scale": 0.0})
     with pytest.raises(ConfigError, match=r"^dataset\.val_fraction \+ dataset\.test_fraction"):
-        C.DatasetSettings(val_fraction=0.5, test_fraction=0.5)
+        C.DatasetSettings(source="", split="trajectory", window=250, val_fraction=0.5, test_fraction=0.5)
     with pytest.raises(ConfigError, match=r"^sim\.theta0: expected shape \(6,\)"):
         plant.replace(theta0=[0.0, 1.0])
 

@@ -1,5 +1,4 @@
 """The case stages end to end on tiny trained models: outputs, one-controller runs, Tables 5-6, bad input."""
-import hashlib
 
 import numpy as np
 import pandas as pd
@@ -8,7 +7,7 @@ import pytest
 from ffsr import artifacts as A
 from ffsr.record import entity_paths, verify
 from pipelines import control_case1, control_case2, tables
-from tests.stage_utils import compose_stage, run_cli, run_stage
+from tests.stage_utils import compose_stage, run_cli, run_stage, tree_digest
 
 TINY_CASE = ["controller.den_layers=3", "controller.dkn_d=16", "case.duration=1.0", "record.every=20"]
 
@@ -54,7 +53,7 @@ def test_controller_override_runs_only_that_one(cases_out):
     assert not A.recordings_dir(out, "control", "case2").joinpath("dk_fosmc.rrd").exists()
 
 
-def test_tables_5_6_beside_the_paper(cases_out):
+def test_tables_5_6_beside_the_paper(cases_out, mc_out):
     out = cases_out[0]
     tables.run(compose_stage("tables", out, ["tables.den_layers=[3]", "tables.dkn_dims=[16]",
                                              "+tables.paper_table4.16=0.1"]))
@@ -66,14 +65,15 @@ def test_tables_5_6_beside_the_paper(cases_out):
     text = (A.tables_dir(out) / "report.md").read_text()
     assert "TFO-MPC has the lowest ITSE: **" in text and "## Table 5 (case 1)" in text
     assert "Not all four controllers ran" in text  # case 2 had one
+    mc = pd.read_csv(A.tables_dir(out) / "table_mc.csv")
+    assert list(mc.paper_table) == [5] * 4 + [6] * 4 and list(mc.rmse_paper[:4]) == [0.124, 0.168, 0.122, 0.127]
+    assert np.allclose(mc.rmse_ratio, mc.rmse_mc_mean / mc.rmse_paper)
+    full = A.report_path(out).read_text()
+    for section in ("## Set-up", "## Choices the paper left open", "## Tables 3-4", "## Table 5: case 1",
+                    "## Monte Carlo study", "## Closed-loop model ablation", "## The split study", "## Stage wall times"):
+        assert section in full, section
+    assert "tfo_mpc@no_lifting" in full and "![distributions](monte_carlo/distributions.png)" in full
 
-
-def tree_digest(path) -> str:
-    h = hashlib.sha256()
-    for p in sorted(path.rglob("*")):
-        if p.is_file():
-            h.update(str(p.relative_to(path)).encode() + p.read_bytes())
-    return h.hexdigest()
 
 
 @pytest.mark.slow

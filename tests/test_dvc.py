@@ -10,14 +10,17 @@ from pathlib import Path
 
 import pytest
 import yaml
+from omegaconf import OmegaConf
 
 from ffsr import artifacts as A
 from ffsr.config import ControllerSettings
-from tests.stage_utils import group
+from tests.stage_utils import compose_config, group
+from tests.test_control_stage import cases_out  # noqa: F401  (the case stages' tiny run)
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = "${out_dir}"
 STAGES = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+DATA_FILES = {"docs/split_study.csv"}   # tracked data a stage reads (the split study's collected results)
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
 
 
@@ -100,13 +103,13 @@ def covers(dep: str, f: str) -> bool:
 
 def test_stage_order():
     assert list(STAGES) == ["simulate", "dataset", "train_den", "train_dkn", "control_case1", "control_case2",
-                            "tables"]
+                            "monte_carlo", "tables"]
 
 
 @pytest.mark.parametrize("name", list(STAGES))
 def test_code_and_config_dependencies_are_complete_and_current(name):
     st = STAGES[name]
-    listed = [d for d in st["deps"] if not d.startswith(OUT)]
+    listed = [d for d in st["deps"] if not d.startswith(OUT) and d not in DATA_FILES]
     needed = stage_dependencies(st["cmd"])
     missing = sorted(f for f in needed if not any(covers(d, f) for d in listed))
     stale = sorted(d for d in listed if not any(covers(d, f) for f in needed))
@@ -137,7 +140,70 @@ def test_matrix_matches_tables_config_and_artifact_paths():
         ctrl = group(ControllerSettings, f"control_case{c}")  # the models the stage reads by default
         assert {str(A.den_dir(OUT, ctrl.den_layers) / "den.npz"),
                 str(A.dkn_dir(OUT, ctrl.dkn_d) / "dkn.npz")} <= set(st["deps"])
-        assert {str(A.control_dir(OUT, c)), str(A.recordings_dir(OUT, "control", f"case{c}"))} == set(st["outs"])
+        assert str(A.recordings_dir(OUT, "control", f"case{c}")) in st["outs"]
+        assert st["metrics"] == [str(A.control_dir(OUT, c) / "metrics.csv")]
     outs = {o for st in STAGES.values() for o in st["outs"]}
-    assert {str(A.sim_dir(OUT)), str(A.dataset_dir(OUT)), str(A.tables_dir(OUT)),
-            str(A.den_dir(OUT, "${item.l}")), str(A.dkn_dir(OUT, "${item.d}"))} <= outs
+    assert {str(A.sim_dir(OUT)), str(A.dataset_dir(OUT)), str(A.tables_dir(OUT)), str(A.report_path(OUT)),
+            str(A.den_dir(OUT, "${item.l}") / "den.npz"), str(A.dkn_dir(OUT, "${item.d}") / "dkn.npz")} <= outs
+    assert str(A.monte_carlo_dir(OUT) / "summary.csv") in deps
+
+
+def written_files(d) -> set[str]:
+    return {p.relative_to(d).as_posix().split("/")[0] for p in d.rglob("*") if p.is_file()}
+
+
+def test_file_outputs_list_everything_the_stage_writes(mc_out):
+    """Stages whose folder holds a metrics file list their files one by one (DVC refuses an output inside
+    another); a file left off would be untracked."""
+    out, _ = mc_out
+    st = STAGES["monte_carlo"]
+    declared = set()
+    for p in st["outs"] + st["metrics"]:
+        if p.startswith(str(A.monte_carlo_dir(OUT)) + "/"):
+            declared.add(Path(p).name)
+    assert declared == written_files(A.monte_carlo_dir(out))
+    for name, folder, item in (("train_den", A.den_dir(out, 3), "${item.l}"), ("train_dkn", A.dkn_dir(out, 16), "${item.d}")):
+        st = STAGES[name]
+        declared = {p.rsplit("/", 1)[1] for p in st["outs"] + st["metrics"] if "/models/" in p}
+        assert declared == written_files(folder), name
+
+
+def test_case_stage_outputs_list_every_file(cases_out):  # noqa: F811
+    out = cases_out[0]
+    st = STAGES["control_case1"]
+    declared = {Path(p).name for p in st["outs"] + st["metrics"] if "/control/case1/" in p}
+    assert declared == written_files(A.control_dir(out, 1))
+
+
+def test_params_equal_the_conf_defaults():
+    """dvc passes params.yaml's knobs on the command line: each equals its conf/ default, so a stage run
+    by hand and one run by dvc compute the same thing."""
+    cfg = compose_config("monte_carlo")
+    for section in ("controller", "mc"):
+        for key, value in flat(PARAMS[section], section):
+            assert OmegaConf.select(cfg, key) == value, key
+    assert OmegaConf.select(compose_config("dataset"), "dataset.split") == PARAMS["dataset"]["split"]
+    assert OmegaConf.select(compose_config("train_den"), "den.max_epochs") == PARAMS["den"]["max_epochs"]
+    assert OmegaConf.select(compose_config("train_dkn"), "dkn.max_epochs") == PARAMS["dkn"]["max_epochs"]
+    sim = compose_config("simulate").sim
+    assert (sim.num_trajectories, sim.steps) == (PARAMS["sim"]["num_trajectories"], PARAMS["sim"]["steps"])
+
+
+def flat(d: dict, prefix: str):
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from flat(v, f"{prefix}.{k}")
+        else:
+            yield f"{prefix}.{k}", v
+
+
+@pytest.mark.parametrize("name", list(STAGES))
+def test_every_param_a_stage_declares_reaches_its_command(name):
+    """`dvc exp run -S key=value` must change what the stage computes: every scalar knob of a declared
+    params section is passed as key=${key}; and a stage passes no knob it does not declare."""
+    st = STAGES[name]
+    declared = [p for p in st.get("params", []) if p != "seed"]
+    passed = set(re.findall(r"([a-z_.]+)=\$\{\1\}", st["cmd"]))
+    wanted = {k for p in declared for k, _ in (flat(PARAMS[p], p) if isinstance(PARAMS.get(p), dict)
+                                                else [(p, None)])}
+    assert wanted == passed - {"out_dir", "seed"}, name

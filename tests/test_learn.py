@@ -1,5 +1,6 @@
 """DEN and DKN stages on a tiny dataset: loss drops, metrics recompute from the checkpoint, exports match."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -37,8 +38,9 @@ def test_den_trains_and_writes_everything(den_out):
     train = log["train/loss"].dropna().to_numpy()
     assert train[-1] < 0.5 * train[0]
     saved = json.loads((d / "metrics.json").read_text())
-    for k in ("test_rmse_one_step", "analytic_rmse_one_step", "psi_rel_frobenius_error", "wall_time_s"):
+    for k in ("test_rmse_one_step", "analytic_rmse_one_step", "psi_rel_frobenius_error"):
         assert np.isfinite(saved[k]) and saved[k] > 0
+    assert "wall_time_s" not in saved   # a wall clock in a tracked file changes it on every rerun
     assert saved["analytic_rmse_one_step"] < saved["test_rmse_one_step"]  # the floor is a floor
     assert saved["epochs"] == 6
 
@@ -110,7 +112,7 @@ def test_recordings_have_loss_curves(den_out, dkn_out, data_out):
     assert {"/signals/val_loss", "/signals/rollout/theta_true", "/signals/rollout/theta_10_step"} <= paths
 
 
-def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out):
+def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out):
     train_den.run(compose_stage("train_den", data_out, [*TINY_DEN, "den.hidden_layers=1"]))
     res = tables.run(compose_stage("tables", data_out, [
         "tables.den_layers=[1,3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1", "tables.cases=[]"]))
@@ -167,3 +169,28 @@ def test_multirun_sweep_trains_each_model(tmp_path, data_out):
     assert res.returncode == 0, res.stderr[-2000:]
     for l in (1, 2):
         assert json.loads((tmp_path / "models" / f"den_l{l}" / "metrics.json").read_text())["hidden_layers"] == l
+
+
+class _RunsCode:
+    """Unpickling this calls a function of our choosing: what a malicious checkpoint would do."""
+
+    def __reduce__(self):
+        return (Path.touch, (Path(_RunsCode.marker),))
+
+
+def test_a_checkpoint_that_would_run_code_is_refused(den_out, tmp_path):
+    import torch
+
+    from ffsr import artifacts as A
+    from ffsr.io import InputDataError
+    from ffsr.learn.den import DEN
+
+    _RunsCode.marker = str(tmp_path / "pwned")
+    ckpt = torch.load(den_out[0] / "model.ckpt", map_location="cpu", weights_only=True)
+    ckpt["hyper_parameters"]["payload"] = _RunsCode()
+    bad = tmp_path / "model.ckpt"
+    torch.save(ckpt, bad)
+    with pytest.raises(InputDataError, match="not a readable checkpoint"):
+        A.load_checkpoint(DEN, bad, "train_den")
+    assert not (tmp_path / "pwned").exists()
+    assert A.load_checkpoint(DEN, den_out[0] / "model.ckpt", "train_den") is not None   # an honest one loads

@@ -25,7 +25,7 @@ def test_simulate_writes_schema_and_summary(sim_out):
     assert np.allclose(np.linalg.norm(df[D.BASE_QUAT].to_numpy(), axis=1), 1.0)
     s = json.loads((sim_out / "sim" / "summary.json").read_text())
     assert s["max_linear_momentum_Ns"] < 1e-9 and s["max_angular_momentum_Nms"] < 1e-9
-    assert 0 < s["jacobian_floor_rmse_m"] < 1e-4 and s["wall_time_s"] > 0 and len(s["config_hash"]) == 16
+    assert 0 < s["jacobian_floor_rmse_m"] < 1e-4 and "wall_time_s" not in s and len(s["config_hash"]) == 16
     assert (sim_out / "robot" / "ffsr6.urdf").is_file()
     assert not [p for p in sim_out.rglob(".*tmp-*")]
 
@@ -57,6 +57,41 @@ def test_dataset_splits_by_trajectory(sim_out):
     assert sum(len(p) for p in parts.values()) == 4 * 120
     mean = stats["normalization"]["mean"]["theta2"]
     assert mean == pytest.approx(parts["train"].theta2.mean())
+
+
+def test_dataset_takes_a_users_parquet_and_names_missing_columns(sim_out, tmp_path):
+    raw = pd.read_parquet(sim_out / "sim" / "trajectories.parquet")
+    own = tmp_path / "robot_logs.parquet"
+    raw.to_parquet(own)
+    stats = dataset.run(compose_stage("dataset", tmp_path / "o", [f"dataset.source={own}"]))
+    assert sum(stats["rows"].values()) == len(raw)
+    raw.drop(columns=["u3", "ee_z"]).to_parquet(own)
+    code, err = run_stage("pipelines.dataset", f"out_dir={tmp_path / 'p'}", f"dataset.source={own}")
+    assert code == 2 and err.strip() == f"error: {own}: missing columns ['u3', 'ee_z'] (the schema: " \
+        "ffsr.data.TRAJECTORY_COLUMNS, docs/learning.md)"
+    code, err = run_stage("pipelines.dataset", f"out_dir={tmp_path / 'p'}", f"dataset.source={tmp_path}/nope.parquet")
+    assert code == 2 and err.strip() == f"error: dataset.source: no such file {tmp_path}/nope.parquet"
+    assert not (tmp_path / "p").exists()
+
+
+def test_window_split_keeps_windows_whole_and_apart(sim_out, tmp_path):
+    """split=window: every unit is one run of `window` consecutive steps of one trajectory, in one split;
+    the units partition the rows; the same trajectory feeds several splits (the point of the option)."""
+    import shutil
+
+    shutil.copytree(sim_out / "sim", tmp_path / "sim")
+    stats = dataset.run(compose_stage("dataset", tmp_path, ["dataset.split=window", "dataset.window=20"]))
+    raw = pd.read_parquet(sim_out / "sim" / "trajectories.parquet")
+    parts = {n: pd.read_parquet(tmp_path / "dataset" / f"{n}.parquet") for n in D.SPLITS}
+    assert sum(len(p) for p in parts.values()) == len(raw) and stats["split"] == "window"
+    units = {n: set(p.traj.unique()) for n, p in parts.items()}
+    assert units["train"].isdisjoint(units["test"]) and units["val"].isdisjoint(units["test"])
+    for unit, g in pd.concat(parts.values()).groupby("traj"):
+        steps = g.step.to_numpy()
+        assert len(steps) <= 20 and np.all(np.diff(steps) == 1) and steps[0] % 20 == 0, unit
+    assert len(units["test"]) == round(0.15 * len(set().union(*units.values())))
+    sources = {n: set(p.traj.to_numpy() // (raw.step.max() // 20 + 1)) for n, p in parts.items()}
+    assert sources["train"] & sources["test"]   # test windows come from training trajectories
 
 
 @pytest.mark.slow

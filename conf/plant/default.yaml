@@ -11,3 +11,4 @@ mismatch:                # plant = nominal robot x scale (the paper's 20 % case 
 disturbance:             # Delta_m(t) = amplitude (sin 20t + cos 10t - exp(-0.1 t)) on every joint
   enabled: false
   amplitude: 0.01        # [N m]
+  phase: 0.0             # time shift: the plant feels Delta_m(t + phase) [s]

@@ -6,7 +6,8 @@ x_d is held over the horizon: eq. 23 gives it at step k only. DK-MPC has c_i = 0
 has c_i = xi D^(alpha-1)[e(k+i-1)]^lambda, so that ||r_i - x_i|| = ||s(k+i|k)|| (eq. 25).
 
 A QP that fails or hits its iteration limit falls back to the previous plan shifted by one step; it is
-counted in ``qp_failures`` and never stops the run.
+counted in ``qp_failures`` and never stops the run. Non-finite QP data (a NaN from a network or the
+fractional term) is a :class:`NumericalFault`: it stops the episode.
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import numpy as np
 from ffsr.config import ControllerSettings
 from ffsr.control.joint_reference import DENReference
 from ffsr.control.qp import CondensedMPC, QPResult, make_backend
-from ffsr.episode import Measurement, ReferenceSample
+from ffsr.episode import Measurement, NumericalFault, ReferenceSample
 
 
 class KoopmanMPC:
@@ -41,7 +42,9 @@ class KoopmanMPC:
 
     def solve(self, z0: np.ndarray, r: np.ndarray) -> np.ndarray:
         f = self.mpc.linear_term(z0, r) if r.ndim == 1 else self.mpc.linear_term_stack(z0, r)
-        res = self.qp.solve(f) if np.all(np.isfinite(f)) else QPResult(self.plan, False, "non-finite QP data", 0, 0.0)
+        if not np.all(np.isfinite(f)):
+            raise NumericalFault("non-finite QP data (the lift, the DEN reference or the fractional term)")
+        res = self.qp.solve(f)
         self.last = res
         if res.ok:
             return res.U

@@ -15,21 +15,13 @@ import torch
 from torch.utils.data import DataLoader, IterableDataset
 
 from ffsr import data as D
+from ffsr.data import window_starts
 
 
 def control_period(df: pd.DataFrame) -> float:
     """dt [s] of the dataset, from the time column of one trajectory."""
     t = df.loc[df.traj == df.traj.iloc[0], "t"].to_numpy()
     return float(np.median(np.diff(t)))
-
-
-def window_starts(traj: np.ndarray, length: int) -> np.ndarray:
-    """Row indices s such that rows s .. s+length-1 are consecutive steps of one trajectory."""
-    n = len(traj)
-    if n < length:
-        return np.zeros(0, dtype=np.int64)
-    s = np.arange(n - length + 1)
-    return s[traj[s] == traj[s + length - 1]]
 
 
 class ShuffledBatches(IterableDataset):

@@ -10,10 +10,12 @@ The step count is stored beside the value as ``eval_steps`` (keys say ``multiste
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pinocchio as pin
 import torch
 
 from ffsr.learn.data import DENArrays, DKNWindows
+from ffsr.learn.linear import LinearModel
 from ffsr.metrics import rmse
 from ffsr.robot import generalized_jacobian
 
@@ -63,16 +65,14 @@ def dkn_metrics(dkn, windows: DKNWindows, x_std: np.ndarray) -> dict:
             "eval_steps": int(err.shape[1])}
 
 
-def dmdc_baseline(train: DKNWindows, test: DKNWindows, x_std: np.ndarray) -> dict:
-    """Reference for Table 4: x(k+1) = A x + B u fitted by least squares on x alone (no lifting, d = 12)."""
-    x, u = (a.double().numpy() for a in train.batch(torch.arange(len(train))))
-    Z = np.hstack([x[:, 0], u[:, 0]])
-    K = np.linalg.lstsq(Z, x[:, 1], rcond=None)[0]
-    A, B = K[:12].T, K[12:].T
+def dmdc_baseline(train: pd.DataFrame, test: DKNWindows, x_std: np.ndarray) -> dict:
+    """Reference for Table 4: x(k+1) = A x + B u fitted by least squares on x alone (no lifting, d = 12;
+    :class:`ffsr.learn.linear.LinearModel`, the same model the Monte Carlo ablation controls with)."""
+    model = LinearModel.fit(train)
     xt, ut = (a.double().numpy() for a in test.all())
     z, errs = xt[:, 0], []
     for i in range(ut.shape[1]):
-        z = z @ A.T + ut[:, i] @ B.T
+        z = z @ model.A.T + ut[:, i] @ model.B.T
         errs.append(z - xt[:, i + 1])
     err = np.stack(errs, 1)
     return {"test_rmse_multistep": rmse(err), "test_rmse_multistep_normalized": rmse(err / x_std),

@@ -64,7 +64,7 @@ def fit(module: L.LightningModule, datamodule: L.LightningDataModule, out: Path,
     t0 = time.perf_counter()
     trainer.fit(module, datamodule=datamodule)
     wall = time.perf_counter() - t0
-    best = type(module).load_from_checkpoint(ckpt.best_model_path, map_location="cpu")
+    best = type(module).load_from_checkpoint(ckpt.best_model_path, map_location="cpu", weights_only=True)
     best.eval()
     return FitResult(best, Path(ckpt.best_model_path), trainer.current_epoch, wall, history.rows)
 

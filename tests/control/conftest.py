@@ -4,10 +4,13 @@
   With less data than 3 x 15 s the fit is poor enough that the learned-model controllers diverge.
 """
 import numpy as np
+import pandas as pd
 import pytest
 
 from ffsr.config import CaseSettings, ControllerSettings, PlantSettings
-from ffsr.datagen import simulate_trajectories
+from ffsr import data as D
+from ffsr.datagen import simulate_trajectories, to_columns
+from ffsr.learn.linear import LinearModel
 from ffsr.robot import build_model, generalized_jacobian
 from tests.stage_utils import group
 
@@ -23,26 +26,13 @@ class JacobianDEN:
         return generalized_jacobian(self.model, self.data, np.concatenate([np.zeros(3), quat, theta]))
 
 
-class LinearModel:
-    """A DKN-shaped model with the identity lift: z = x, C = I."""
-
-    def __init__(self, A, B):
-        self.A, self.B, self.C = A, B, np.eye(12)
-
-    def lift(self, x):
-        return np.asarray(x, float).copy()
-
-
 @pytest.fixture(scope="session")
 def linear_dkn(robot, plant, datagen):
-    Z, Y = [], []
+    frames = []
     for traj in (0, 1, 2):  # one robot at a time: the simulator's fast path (same data as a batch)
         res = simulate_trajectories(robot, plant, datagen.replace(steps=1500), 3, [traj])
-        x = np.concatenate([res.theta, res.dtheta], axis=-1)[:, 0]
-        Z.append(np.concatenate([x[:-1], res.u[:-1, 0]], axis=-1))
-        Y.append(x[1:])
-    K = np.linalg.lstsq(np.vstack(Z), np.vstack(Y), rcond=None)[0]
-    return LinearModel(K[:12].T, K[12:].T)
+        frames.append(D.to_frame(to_columns(res, [traj])))
+    return LinearModel.fit(pd.concat(frames, ignore_index=True))
 
 
 @pytest.fixture(scope="session")

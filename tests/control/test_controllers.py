@@ -6,7 +6,7 @@ import pytest
 from ffsr.control.exp_ctfosmc import acceleration_map, computed_torque_terms
 from ffsr.control.factory import ControlModels, build_controller
 from ffsr.control.gl import FractionalMemory, signed_power
-from ffsr.episode import run_episode
+from ffsr.episode import NumericalFault, run_episode
 from ffsr.references import EEPath
 from ffsr.robot import build_model, neutral
 from ffsr.sim import Simulator
@@ -92,11 +92,10 @@ def test_a_failed_qp_falls_back_to_the_shifted_plan(models, ctrl, plant, case1):
     assert c.qp_failures == len(res.t) and np.all(np.isfinite(res.u))  # never crashes the run
 
 
-def test_non_finite_qp_data_is_a_failure_not_a_crash(models, ctrl, plant, case1):
+def test_non_finite_qp_data_stops_the_episode_with_a_reason(models, ctrl, plant, case1):
     c = build_controller("dk_mpc", models, ctrl.replace(qp_solver="daqp"), plant)
-    c.plan = np.arange(c.layout.size, dtype=float)
-    U = c.solve(np.full(12, np.nan), np.zeros(12))
-    assert c.qp_failures == 1 and np.array_equal(U, c.layout.shifted(np.arange(c.layout.size, dtype=float)))
+    with pytest.raises(NumericalFault, match="non-finite QP data"):
+        c.solve(np.full(12, np.nan), np.zeros(12))
 
 
 def test_computed_torque_gives_the_asked_acceleration(robot):

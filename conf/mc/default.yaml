@@ -1,0 +1,30 @@
+# The Monte Carlo robustness study (docs/monte_carlo.md). Every controller of controller.methods runs
+# every episode's draw (paired); draws are seeded per [seed, episode].
+episodes: 100            # [-]
+duration: 20.0           # simulated time per episode, as case 1 [s]
+shard: -1                # -1: every episode, then merge; k: only episodes e with e % num_shards == k [-]
+num_shards: 4            # [-]
+workers: 0               # processes; 0 = one per core (shard=-1), one (a single shard) [-]
+success_tolerance: 0.01  # success: mean EE error over the last success_window below this [m]
+success_window: 1.0      # [s]
+confidence: 0.95         # level of the bootstrap and Wilson intervals [-]
+bootstrap_resamples: 2000   # [-]
+record: true             # rerun recordings of TFO-MPC's best, median and worst episode by RMSE
+draws:
+  mass_spread: 0.2       # each body's mass x U(0.8, 1.2), independently [-]
+  inertia_spread: 0.2    # each body's inertia x U(0.8, 1.2), independently [-]
+  disturbance_amplitude: [0.005, 0.02]        # Delta_m amplitude ~ U (the paper's 0.01 inside) [N m]
+  disturbance_phase: [0.0, 0.6283185307179586]  # time shift ~ U(0, 2 pi / 10), a period of cos 10t [s]
+  theta0_spread: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]  # start = sim.theta0 + U(-s, s), inside the data's box [rad]
+targets:
+  fixed_fraction: 0.5    # half fixed points (odd episodes), half circles (even episodes) [-]
+  box_fraction: 0.5      # target configurations in half the data's box sim.excitation.theta_range [-]
+  sigma_min: 0.1         # sigma_min(J_g) above the 5th percentile of the training data's (0.097) [m/rad]
+  distance: [0.05, 0.25]   # p_ref(0) from the start EE (case 1: 0.17, case 2: 0.12) [m]
+  radius: [0.03, 0.08]   # circle radius (eq. 35: 0.071) [m]
+  omega: 0.15707963267948966   # circle rate, eq. 35's pi / 20 [rad/s]
+  max_tries: 1000        # rejection-sampling attempts per target [-]
+ablation:                # TFO-MPC with other lifted models on episodes 0 .. episodes-1 (15 fixed, 15 circles)
+  episodes: 30           # [-]
+  dkn_dims: [20, 50]     # models/dkn_d{d} [-]
+  no_lifting: true       # the least-squares x+ = A x + B u of Table 4's reference row

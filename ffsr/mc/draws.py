@@ -1,0 +1,146 @@
+"""What one Monte Carlo episode draws: the plant, the disturbance, the start and the EE reference.
+
+Each episode has its own generator, seeded by [seed, MC_STREAM, episode], so a draw never depends on
+which worker or shard runs it, nor on how many episodes there are. Every controller of the episode gets
+the same draw (a paired design).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ffsr.cases import arm_reach, shoulder_distance
+from ffsr.config import N_BODIES, ConfigError, MCSettings, PlantSettings, RobotParams
+from ffsr.references import EEPath
+from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
+
+MC_STREAM = 0x4D43   # "MC": keeps these streams apart from data generation's [seed, trajectory]
+KINDS = ("fixed", "circle")
+
+
+def is_fixed(episode: int, fixed_fraction: float) -> bool:
+    """Episode ``episode`` gets a fixed point: exactly round-down(n f) of episodes 0..n-1, spread evenly."""
+    return int(np.floor((episode + 1) * fixed_fraction + 1e-9)) > int(np.floor(episode * fixed_fraction + 1e-9))
+
+
+@dataclass(frozen=True)
+class EpisodeDraw:
+    """Per-body scales (7,) base first; Delta_m's amplitude [N m] and time shift [s]; the start
+    configuration [rad]; the reference p_ref(t) = target + axis_a cos(omega t) + axis_b sin(omega t) [m]
+    and the configuration it was placed from (target_theta [rad], its sigma_min(J_g) [m/rad]); the
+    distance of p_ref(0) from the start EE [m]."""
+
+    episode: int
+    mass_scales: np.ndarray
+    inertia_scales: np.ndarray
+    disturbance_amplitude: float
+    disturbance_phase: float
+    theta0: np.ndarray
+    kind: str
+    target: np.ndarray
+    axis_a: np.ndarray
+    axis_b: np.ndarray
+    omega: float
+    target_theta: np.ndarray
+    sigma_min: float
+    distance: float
+
+    @property
+    def body_scales(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.mass_scales, self.inertia_scales
+
+    def path(self) -> EEPath:
+        return EEPath(self.target, self.axis_a, self.axis_b, self.omega)
+
+    def plant(self, base: PlantSettings) -> PlantSettings:
+        """``base`` with this episode's disturbance (switched on)."""
+        return base.replace(**{"disturbance.enabled": True, "disturbance.amplitude": self.disturbance_amplitude,
+                               "disturbance.phase": self.disturbance_phase})
+
+    def total_mass_scale(self, robot: RobotParams) -> float:
+        masses = np.concatenate([[robot.base.mass], robot.links.mass])
+        return float(self.mass_scales @ masses / masses.sum())
+
+    def columns(self, robot: RobotParams) -> dict:
+        """Flat columns for episodes.parquet."""
+        cols = {"episode": self.episode, "kind": self.kind, "total_mass_scale": self.total_mass_scale(robot),
+                "disturbance_amplitude": self.disturbance_amplitude, "disturbance_phase": self.disturbance_phase,
+                "target_distance": self.distance, "target_sigma_min": self.sigma_min,
+                "radius": float(np.linalg.norm(self.axis_a)), "omega": self.omega}
+        cols |= {f"mass_scale_{i}": float(v) for i, v in enumerate(self.mass_scales)}
+        cols |= {f"inertia_scale_{i}": float(v) for i, v in enumerate(self.inertia_scales)}
+        cols |= {f"theta0_{i + 1}": float(v) for i, v in enumerate(self.theta0)}
+        cols |= {f"target_{a}": float(v) for a, v in zip("xyz", self.target)}
+        return cols
+
+
+class TargetSampler:
+    """Rejection sampling of reference placements in the workspace the models were trained on: a
+    configuration drawn in a box around ``sim.theta0`` (``box_fraction`` of the data's box), kept when
+    sigma_min(J_g) there is above ``mc.targets.sigma_min`` and the reference starts at a distance in
+    ``mc.targets.distance`` of the start EE and stays inside the arm's reach."""
+
+    def __init__(self, robot: RobotParams, plant: PlantSettings, theta_range: np.ndarray, mc: MCSettings):
+        self.robot, self.centre, self.mc = robot, plant.theta0, mc
+        self.half_width = mc.targets.box_fraction * np.asarray(theta_range)
+        self.model = build_model(robot)
+        self.data = self.model.createData()
+        self.reach = arm_reach(robot)
+
+    def ee(self, theta: np.ndarray) -> np.ndarray:
+        return ee_position(self.model, self.data, neutral(self.model, theta))
+
+    def sigma_min(self, theta: np.ndarray) -> float:
+        J = generalized_jacobian(self.model, self.data, neutral(self.model, theta))
+        return float(np.linalg.svd(J, compute_uv=False)[-1])
+
+    def draw(self, rng: np.random.Generator, kind: str, theta0: np.ndarray) -> tuple:
+        t = self.mc.targets
+        start = self.ee(theta0)
+        for _ in range(t.max_tries):
+            theta = self.centre + rng.uniform(-1.0, 1.0, 6) * self.half_width
+            sigma = self.sigma_min(theta)
+            if sigma < t.sigma_min:
+                continue
+            centre = self.ee(theta)
+            a = b = np.zeros(3)
+            omega = 0.0
+            if kind == "circle":
+                a, b = _circle_axes(rng, rng.uniform(*t.radius))
+                omega = t.omega
+            p0 = centre + a
+            dist = float(np.linalg.norm(p0 - start))
+            if not t.distance[0] <= dist <= t.distance[1]:
+                continue
+            ring = centre + np.outer(np.cos(np.linspace(0, 2 * np.pi, 64)), a) + np.outer(
+                np.sin(np.linspace(0, 2 * np.pi, 64)), b)
+            if shoulder_distance(self.robot, theta0, ring)[0] > self.reach:
+                continue
+            return centre, a, b, omega, theta, sigma, dist
+        raise ConfigError(f"mc.targets: no {kind} reference in {t.max_tries} tries had sigma_min(J_g) >= "
+                          f"{t.sigma_min:g} m/rad and a start distance in [{t.distance[0]:g}, {t.distance[1]:g}] m "
+                          f"(loosen mc.targets.sigma_min or mc.targets.distance, or raise mc.targets.max_tries)")
+
+
+def _circle_axes(rng: np.random.Generator, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Two orthogonal vectors of length ``radius`` spanning a uniformly random plane."""
+    n = rng.normal(size=3)
+    n /= np.linalg.norm(n)
+    a = np.cross(n, rng.normal(size=3))
+    a /= np.linalg.norm(a)
+    return radius * a, radius * np.cross(n, a)
+
+
+def draw_episode(sampler: TargetSampler, plant: PlantSettings, mc: MCSettings, seed: int, episode: int) -> EpisodeDraw:
+    """Episode ``episode``'s draw from its own generator [seed, MC_STREAM, episode]."""
+    rng = np.random.default_rng([seed, MC_STREAM, episode])
+    d = mc.draws
+    mass = rng.uniform(1.0 - d.mass_spread, 1.0 + d.mass_spread, N_BODIES)
+    inertia = rng.uniform(1.0 - d.inertia_spread, 1.0 + d.inertia_spread, N_BODIES)
+    amplitude = float(rng.uniform(*d.disturbance_amplitude))
+    phase = float(rng.uniform(*d.disturbance_phase))
+    theta0 = plant.theta0 + rng.uniform(-1.0, 1.0, 6) * d.theta0_spread
+    kind = "fixed" if is_fixed(episode, mc.targets.fixed_fraction) else "circle"
+    centre, a, b, omega, theta_t, sigma, dist = sampler.draw(rng, kind, theta0)
+    return EpisodeDraw(episode, mass, inertia, amplitude, phase, theta0, kind, centre, a, b, omega, theta_t, sigma, dist)

@@ -1,0 +1,115 @@
+"""One Monte Carlo episode: every variant (controller x lifted model) on the same draw, one row each.
+
+A variant that raises (a solver error, or :class:`ffsr.episode.NumericalFault`: a NaN or Inf in the
+plant state, a network output, the QP data or the torque) is a row with ``failed`` set and its
+``reason``; its metrics are NaN and it counts as no success. It never stops the study.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ffsr.cases import CaseRun, run_controller
+from ffsr.config import ControllerSettings, MCSettings, PlantSettings, RobotParams
+from ffsr.control.factory import ControlModels
+from ffsr.mc.draws import EpisodeDraw, TargetSampler, draw_episode
+
+log = logging.getLogger(__name__)
+METRICS = ("rmse", "itse", "itse_seconds", "isci", "isci_first_second", "attitude_disturbance", "initial_error",
+           "final_error", "settling_time", "solve_ms_mean", "solve_ms_p99", "solve_ms_max")
+NO_LIFTING = "no_lifting"
+
+
+@dataclass(frozen=True)
+class Variant:
+    """``name`` = the controller, or ``tfo_mpc@<model>`` in the model ablation."""
+
+    name: str
+    method: str
+    model: str
+
+
+def main_variants(mc: MCSettings, ctrl: ControllerSettings) -> list[Variant]:
+    return [Variant(m, m, f"dkn_d{ctrl.dkn_d}") for m in ctrl.methods]
+
+
+def ablation_variants(mc: MCSettings) -> list[Variant]:
+    models = [f"dkn_d{d}" for d in mc.ablation.dkn_dims] + ([NO_LIFTING] if mc.ablation.no_lifting else [])
+    return [Variant(f"tfo_mpc@{m}", "tfo_mpc", m) for m in models]
+
+
+def episode_variants(episode: int, mc: MCSettings, ctrl: ControllerSettings) -> list[Variant]:
+    return main_variants(mc, ctrl) + (ablation_variants(mc) if episode < mc.ablation.episodes else [])
+
+
+@dataclass
+class MCContext:
+    """Everything an episode needs; picklable, handed to each worker once. ``lifted`` maps a model
+    name (dkn_d{d}, no_lifting) to its export."""
+
+    robot: RobotParams
+    plant: PlantSettings
+    ctrl: ControllerSettings
+    mc: MCSettings
+    theta_range: np.ndarray
+    seed: int
+    models: ControlModels
+    lifted: dict = field(default_factory=dict)
+    store: Path | None = None   # where finished episodes go (ffsr.mc.store)
+    _sampler: TargetSampler | None = field(default=None, repr=False)
+
+    @property
+    def sampler(self) -> TargetSampler:
+        if self._sampler is None:
+            self._sampler = TargetSampler(self.robot, self.plant, self.theta_range, self.mc)
+        return self._sampler
+
+    def draw(self, episode: int) -> EpisodeDraw:
+        return draw_episode(self.sampler, self.plant, self.mc, self.seed, episode)
+
+    def models_for(self, v: Variant) -> ControlModels:
+        if v.model == f"dkn_d{self.ctrl.dkn_d}":
+            return self.models
+        return ControlModels(self.models.nominal, self.models.den, self.lifted[v.model])
+
+    def run(self, draw: EpisodeDraw, v: Variant) -> CaseRun:
+        return run_controller(self.robot, draw.plant(self.plant), draw.path(), draw.theta0, self.mc.duration,
+                              self.ctrl, self.models_for(v), v.method, draw.body_scales, self.mc.success_window)
+
+
+def non_finite(run: CaseRun) -> str:
+    """Why a finished run is unusable ("" when it is fine)."""
+    r = run.result
+    for name, a in (("joint state", r.theta), ("joint rates", r.dtheta), ("EE position", r.ee), ("torque", r.u)):
+        bad = ~np.isfinite(a).all(axis=tuple(range(1, a.ndim)))
+        if bad.any():
+            return f"non-finite {name} from t = {r.t[np.argmax(bad)]:.2f} s"
+    return ""
+
+
+def run_episode_rows(ctx: MCContext, episode: int) -> list[dict]:
+    """The rows of every variant of episode ``episode``."""
+    draw = ctx.draw(episode)
+    cols = draw.columns(ctx.robot)
+    rows = []
+    for v in episode_variants(episode, ctx.mc, ctx.ctrl):
+        row = {**cols, "variant": v.name, "method": v.method, "model": v.model}
+        reason, metrics, qp_failures, wall = "", {}, 0, float("nan")
+        try:
+            with np.errstate(all="ignore"):
+                run = ctx.run(draw, v)
+            reason, metrics, wall = non_finite(run), run.metrics, run.wall_time_s
+            qp_failures = run.metrics["qp_failures"]
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError, RuntimeError) as e:
+            reason = f"{type(e).__name__}: {e}"
+        if reason:
+            log.warning("episode %d %s failed: %s", episode, v.name, reason)
+            metrics = {}
+        row |= {m: float(metrics.get(m, np.nan)) for m in METRICS}
+        row |= {"success": bool(not reason and metrics["final_error"] <= ctx.mc.success_tolerance),
+                "qp_failures": int(qp_failures), "failed": bool(reason), "reason": reason, "wall_s": wall}
+        rows.append(row)
+    return rows

@@ -1,0 +1,82 @@
+"""The Monte Carlo summary: means with bootstrap intervals, success rates with Wilson intervals, and
+paired Wilcoxon signed-rank tests of TFO-MPC against each other variant (docs/monte_carlo.md).
+
+Failed runs (``failed``) count as failures in the success rate and are left out of every mean, so a
+NaN never reaches a mean; ``n_failed`` says how many were left out.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+SUMMARY_METRICS = ("rmse", "itse", "isci", "attitude_disturbance", "final_error")
+REFERENCE = "tfo_mpc"
+
+
+def bootstrap_mean(x: np.ndarray, confidence: float, resamples: int, seed: int) -> tuple[float, float, float]:
+    """Mean and its percentile-bootstrap interval; NaN when fewer than two values."""
+    x = np.asarray(x, float)
+    if len(x) == 0:
+        return (np.nan, np.nan, np.nan)
+    if len(x) < 2 or np.ptp(x) == 0:
+        return (float(x.mean()), float(x.mean()), float(x.mean()))
+    res = stats.bootstrap((x,), np.mean, confidence_level=confidence, n_resamples=resamples,
+                          method="percentile", random_state=np.random.default_rng(seed))
+    ci = res.confidence_interval
+    return float(x.mean()), float(ci.low), float(ci.high)
+
+
+def wilson(successes: int, n: int, confidence: float) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion."""
+    if n == 0:
+        return (np.nan, np.nan)
+    z = stats.norm.ppf(0.5 + confidence / 2)
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return float(centre - half), float(centre + half)
+
+
+def paired_wilcoxon(a: np.ndarray, b: np.ndarray) -> float:
+    """Two-sided Wilcoxon signed-rank p-value of paired samples; NaN with too few non-zero pairs."""
+    d = np.asarray(a, float) - np.asarray(b, float)
+    d = d[np.isfinite(d)]
+    if np.count_nonzero(d) < 2:
+        return float("nan")
+    return float(stats.wilcoxon(d).pvalue)
+
+
+def subsets(frame: pd.DataFrame, ablation_episodes: int) -> dict[str, pd.DataFrame]:
+    """all, fixed, circle, and (with a model ablation) ablation: episodes 0 .. ablation_episodes - 1."""
+    out = {"all": frame, "fixed": frame[frame.kind == "fixed"], "circle": frame[frame.kind == "circle"]}
+    if ablation_episodes:
+        out["ablation"] = frame[frame.episode < ablation_episodes]
+    return out
+
+
+def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int,
+              ablation_episodes: int = 0) -> pd.DataFrame:
+    """One row per (targets, variant), targets in :func:`subsets`; Wilcoxon p-values pair each variant
+    with TFO-MPC on the episodes both ran and neither failed."""
+    rows = []
+    for targets, part in subsets(frame, ablation_episodes).items():
+        ref = part[part.variant == REFERENCE].set_index("episode")
+        for variant, g in part.groupby("variant", sort=False):
+            ok = g[~g.failed]
+            row = {"targets": targets, "variant": variant, "method": g.method.iloc[0], "model": g.model.iloc[0],
+                   "episodes": len(g), "n_failed": int(g.failed.sum()), "qp_failures": int(g.qp_failures.sum())}
+            for m in SUMMARY_METRICS:
+                row[f"{m}_mean"], row[f"{m}_ci_low"], row[f"{m}_ci_high"] = bootstrap_mean(
+                    ok[m].to_numpy(), confidence, resamples, seed)
+            k = int(g.success.sum())
+            row["success_rate"] = k / len(g) if len(g) else np.nan
+            row["success_ci_low"], row["success_ci_high"] = wilson(k, len(g), confidence)
+            g_idx = g.set_index("episode")
+            both = g_idx.index.intersection(ref.index)
+            usable = both[~g_idx.loc[both, "failed"].to_numpy() & ~ref.loc[both, "failed"].to_numpy()]
+            for m in SUMMARY_METRICS:
+                row[f"p_{m}_vs_{REFERENCE}"] = (np.nan if variant == REFERENCE else
+                                                paired_wilcoxon(ref.loc[usable, m], g_idx.loc[usable, m]))
+            rows.append(row)
+    return pd.DataFrame(rows)

@@ -1,0 +1,106 @@
+"""The monte_carlo stage end to end on the tiny models: outputs, workers, resume, shards through Hydra's
+launchers (submitit_local for real), one-line errors."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from ffsr import artifacts as A
+from ffsr.record import verify
+from pipelines import monte_carlo
+from tests.conftest import TINY_MC
+from tests.stage_utils import compose_stage, inputs_only, run_cli, run_stage, tree_digest
+
+CLOCK = ["wall_s", "solve_ms_mean", "solve_ms_p99", "solve_ms_max"]   # wall-clock columns
+
+
+def numbers(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame.drop(columns=CLOCK).sort_values(["episode", "variant"]).reset_index(drop=True)
+
+
+def store_of(out):
+    (store,) = (out / ".cache" / "monte_carlo").iterdir()
+    return store
+
+
+def test_outputs(mc_out):
+    out, res = mc_out
+    d = A.monte_carlo_dir(out)
+    ep = pd.read_parquet(d / "episodes.parquet")
+    assert len(ep) == 4 * 4 + 2 and set(ep.variant) == {"tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc",
+                                                         "tfo_mpc@no_lifting"}
+    for col in ("episode", "kind", "mass_scale_0", "inertia_scale_6", "disturbance_amplitude", "disturbance_phase",
+                "theta0_1", "target_x", "target_distance", "rmse", "itse", "isci", "attitude_disturbance",
+                "final_error", "success", "qp_failures", "failed", "reason", "wall_s"):
+        assert col in ep.columns, col
+    assert list(ep.groupby("episode").kind.first()) == ["circle", "fixed", "circle", "fixed"]
+    per_ep = ep.groupby("episode")[["target_x", "mass_scale_2", "disturbance_phase"]].nunique()
+    assert (per_ep == 1).all().all()   # paired: one draw per episode
+    s = pd.read_csv(d / "summary.csv")
+    assert set(s.targets) == {"all", "fixed", "circle", "ablation"}
+    row = s[(s.targets == "all") & (s.variant == "tfo_mpc")].iloc[0]
+    ok = ep[(ep.variant == "tfo_mpc") & ~ep.failed]
+    assert row.rmse_mean == pytest.approx(ok.rmse.mean(), rel=1e-5) and row.rmse_ci_low <= row.rmse_mean <= row.rmse_ci_high
+    assert 0 <= row.success_ci_low <= row.success_rate <= row.success_ci_high <= 1
+    for f in ("distributions.png", "success_vs_draw.png", "ablation.png"):
+        assert (d / f).stat().st_size > 1000, f
+    q = pd.read_csv(d / "quantiles.csv")
+    assert q.tfo_mpc.is_monotonic_increasing and len(q) == 21
+    for which in ("best", "median", "worst"):
+        verify(A.recordings_dir(out, "monte_carlo") / f"tfo_mpc_{which}.rrd")
+
+
+def test_workers_and_resume_give_the_same_numbers(mc_out, tmp_path):
+    out, first = mc_out
+    work = inputs_only(out, tmp_path / "out")
+    two = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "mc.workers=2", "record.enabled=false"]))
+    assert two["computed"] == 4
+    pd.testing.assert_frame_equal(numbers(two["frame"]), numbers(first["frame"]))
+    store = store_of(work)
+    store.joinpath("episode_00002.parquet").unlink()                # as if killed during episode 2
+    again = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "record.enabled=false"]))
+    assert again["computed"] == 1
+    pd.testing.assert_frame_equal(numbers(again["frame"]), numbers(first["frame"]))
+
+
+def test_a_shard_runs_only_its_episodes(mc_out, tmp_path):
+    out, _ = mc_out
+    work = inputs_only(out, tmp_path / "out")
+    code, err = run_stage("pipelines.monte_carlo", f"out_dir={work}", *TINY_MC, "mc.shard=1", "mc.num_shards=2")
+    assert code == 0, err
+    assert (work / "timings" / "monte_carlo@1.json").is_file()
+    assert sorted(p.name for p in store_of(work).glob("*.parquet")) == [
+        "episode_00001.parquet", "episode_00003.parquet"]
+    assert not A.monte_carlo_dir(work).exists()   # a shard does not merge
+
+
+@pytest.mark.slow
+def test_submitit_local_shards_then_merge_recomputes_nothing(mc_out, tmp_path):
+    out, first = mc_out
+    work = inputs_only(out, tmp_path / "out")
+    res = run_cli("pipelines.monte_carlo", "-m", f"out_dir={work}", *TINY_MC, "record.enabled=false",
+                  "mc.shard=0,1", "mc.num_shards=2", "hydra/launcher=submitit_local")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert len(list(store_of(work).glob("episode_*.parquet"))) == 4
+    merged = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "record.enabled=false"]))
+    assert merged["computed"] == 0
+    pd.testing.assert_frame_equal(numbers(merged["frame"]), numbers(first["frame"]))
+
+
+@pytest.mark.parametrize("args, start", [
+    (["mc.shard=4"], "error: mc.shard: must lie in [-1, 3]"),
+    (["mc.episodes=0"], "error: mc.episodes: must lie in [1, inf)"),
+    (["mc.duration=-1"], "error: mc.duration: must lie in (0, inf) [s]"),
+    (["mc.ablation.episodes=9"], "error: mc.ablation.episodes: must lie in [0, 4]"),
+    (["mc.draws.mass_spread=1.5"], "error: mc.draws.mass_spread: must lie in [0, 1)"),
+    (["mc.targets.sigma_min=9"], "error: mc.targets: no "),
+    (["controller=dk_mpc"], "error: mc.ablation.episodes: the model ablation runs TFO-MPC"),
+    (["controller.dkn_d=40"], "error: missing input"),
+    (["mc.ablation.dkn_dims=[20]"], "error: missing input"),
+], ids=["shard", "episodes", "duration", "ablation", "spread", "targets", "no-tfo", "model", "ablation-model"])
+def test_bad_input_one_line_nothing_written(mc_out, args, start):
+    out, _ = mc_out
+    before = tree_digest(out)
+    code, err = run_stage("pipelines.monte_carlo", f"out_dir={out}", *TINY_MC, *args)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(start), err
+    assert tree_digest(out) == before

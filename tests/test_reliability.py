@@ -1,0 +1,251 @@
+"""Reliability guarantees (README, "Guarantees"): bad input anywhere is one line that names the key and
+leaves every output byte as it was; the physics guards hold over random configurations and scalings."""
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
+from ffsr.sim import Simulator, plant_robot
+from tests.conftest import TINY_DEN, TINY_DKN, TINY_MC
+from tests.stage_utils import inputs_only, run_stage, tree_digest
+
+TINY_CASE = ["controller.den_layers=3", "controller.dkn_d=16", "case.duration=0.5"]
+# (stage, overrides, how the one line starts); "{tmp}" is a scratch folder outside out_dir
+BAD_INPUTS = [
+    ("simulate", ["sim.dt=0"], "error: sim.dt: must lie in (0, inf) [s]"),
+    ("simulate", ["sim.dt=-0.01"], "error: sim.dt: must lie in (0, inf) [s]"),
+    ("simulate", ["sim.substeps=0"], "error: sim.substeps: must lie in [1, inf)"),
+    ("simulate", ["sim.steps=1"], "error: sim.steps: must lie in [2, inf)"),
+    ("simulate", ["sim.num_trajectories=0"], "error: sim.num_trajectories: must lie in [1, inf)"),
+    ("simulate", ["sim.torque_limit=0"], "error: sim.torque_limit: must lie in (0, inf) [N m]"),
+    ("simulate", ["sim.theta0=[0,0]"], "error: sim.theta0: expected shape (6,)"),
+    ("simulate", ["sim.excitation.redraw_interval=0"], "error: sim.excitation.redraw_interval: must lie in (0, inf)"),
+    ("simulate", ["robot.base.mass=-40"], "error: robot.base.mass: must lie in (0, inf) [kg]"),
+    ("simulate", ["robot.base.mass=inf"], "error: robot.base.mass: must be finite"),
+    ("simulate", ["robot.links.mass=[1,1,1,1,1,nan]"], "error: robot.links.mass: must be finite"),
+    ("simulate", ["robot.links.mass=[1,1,1]"], "error: robot.links.mass: expected shape (6,)"),
+    ("simulate", ["robot.base.inertia=[1,1,5,0,0,0]"], "error: robot.base.inertia: principal moments"),
+    ("simulate", ["seed=abc"], "error: seed: expected an integer in [0, inf), got 'abc'"),
+    ("simulate", ["seed=1.5"], "error: seed: expected an integer in [0, inf), got 1.5"),
+    ("simulate", ["seed=-1"], "error: seed: must lie in [0, inf)"),
+    ("simulate", ["sim.disturbance.amplitude=-0.01"], "error: sim.disturbance.amplitude: must lie in [0, inf) [N m]"),
+    ("dataset", ["dataset.val_fraction=1.2"], "error: dataset.val_fraction: must lie in [0, 1)"),
+    ("dataset", ["dataset.split=random"], "error: dataset.split: must be one of trajectory, window"),
+    ("dataset", ["dataset.window=1"], "error: dataset.window: must lie in [2, inf)"),
+    ("dataset", ["dataset.source={tmp}/none.parquet"], "error: dataset.source: no such file"),
+    ("dataset", ["dataset.source={tmp}/empty.parquet"], "error: {tmp}/empty.parquet: no rows"),
+    ("dataset", ["dataset.source={tmp}/schema.parquet"], "error: {tmp}/schema.parquet: missing columns ['u3']"),
+    ("train_den", [*TINY_DEN, "den.hidden_layers=0"], "error: den.hidden_layers: must lie in [1, inf)"),
+    ("train_den", [*TINY_DEN, "den.lr=0"], "error: den.lr: must lie in (0, inf)"),
+    ("train_den", [*TINY_DEN, "den.batch_size=0"], "error: den.batch_size: must lie in [1, inf)"),
+    ("train_den", [*TINY_DEN, "den.max_epochs=-3"], "error: den.max_epochs: must lie in [1, inf)"),
+    ("train_dkn", [*TINY_DKN, "dkn.d=12"], "error: dkn.d: must lie in [13, inf)"),
+    ("train_dkn", [*TINY_DKN, "dkn.horizon=0"], "error: dkn.horizon: must lie in [1, inf)"),
+    ("train_dkn", [*TINY_DKN, "dkn.alpha1=-1"], "error: dkn.alpha1: must lie in [0, inf)"),
+    ("train_dkn", ["dkn.d=16", "mode=evaluate", "out_dir={tmp}/truncated"], "error: {tmp}/truncated/models/dkn_d16/model.ckpt: not a readable checkpoint"),
+    ("control_case1", [*TINY_CASE, "controller.alpha=0"], "error: controller.alpha: must lie in (0, inf)"),
+    ("control_case1", [*TINY_CASE, "controller.lam=1"], "error: controller.lam: must lie in (0, 1)"),
+    ("control_case1", [*TINY_CASE, "controller.lam=0"], "error: controller.lam: must lie in (0, 1)"),
+    ("control_case1", [*TINY_CASE, "controller.horizon=0"], "error: controller.horizon: must lie in [1, inf)"),
+    ("control_case1", [*TINY_CASE, "controller.R=[0,0,0,0,0,0]"], "error: controller.R: must lie in (0, inf)"),
+    ("control_case1", [*TINY_CASE, "controller.Qz=[1,2]"], "error: controller.Qz: expected shape (12,)"),
+    ("control_case1", [*TINY_CASE, "controller.qp_solver=cvx"], "error: controller.qp_solver: must be one of osqp, daqp"),
+    ("control_case1", [*TINY_CASE, "controller=foo"], "error: controller: unknown option 'foo'"),
+    ("control_case1", [*TINY_CASE, "case=case9"], "error: case: unknown option 'case9'"),
+    ("control_case1", [*TINY_CASE, "case.target=[1,2]"], "error: case.target: expected shape (3,)"),
+    ("control_case1", [*TINY_CASE, "case.target=[3.0,0.0,0.5]"], "error: case.target: the reference comes"),
+    ("control_case1", [*TINY_CASE, "case.duration=0"], "error: case.duration: must lie in (0, inf) [s]"),
+    ("control_case1", [*TINY_CASE, "controller.dkn_d=99"], "error: missing input"),
+    ("monte_carlo", [*TINY_MC, "mc.shard=7"], "error: mc.shard: must lie in [-1, 3]"),
+    ("monte_carlo", [*TINY_MC, "mc.episodes=0"], "error: mc.episodes: must lie in [1, inf)"),
+    ("monte_carlo", [*TINY_MC, "mc.draws.mass_spread=1"], "error: mc.draws.mass_spread: must lie in [0, 1)"),
+    ("monte_carlo", [*TINY_MC, "mc.confidence=1"], "error: mc.confidence: must lie in (0, 1)"),
+    ("monte_carlo", [*TINY_MC, "hydra/launcher=nope"], "error: hydra.launcher: unknown option 'nope'"),
+    ("tables", ["tables.cases=[3]"], "error: tables.cases: the paper has cases 1 and 2"),
+    ("tables", ["tables.den_layers=[7]", "+tables.paper_table3.7=1e-4"], "error: missing input"),
+    ("dataset", ["out_dir={tmp}/empty_out"], "error: missing input {tmp}/empty_out/sim/trajectories.parquet (run the `simulate` stage first)"),
+]
+
+
+
+@pytest.fixture(scope="module")
+def scratch(tmp_path_factory, data_out, dkn_out):
+    tmp = tmp_path_factory.mktemp("bad")
+    raw = pd.read_parquet(data_out / "sim" / "trajectories.parquet")
+    raw.iloc[:0].to_parquet(tmp / "empty.parquet")
+    raw.drop(columns=["u3"]).to_parquet(tmp / "schema.parquet")
+    (tmp / "empty_out").mkdir()
+    shutil.copytree(data_out / "dataset", tmp / "truncated" / "dataset")
+    ckpt = tmp / "truncated" / "models" / "dkn_d16" / "model.ckpt"
+    ckpt.parent.mkdir(parents=True)
+    ckpt.write_bytes((dkn_out[0] / "model.ckpt").read_bytes()[:5000])
+    return tmp
+
+
+def test_the_bad_input_table_is_large_and_covers_every_stage():
+    assert len(BAD_INPUTS) >= 40
+    assert {s for s, _, _ in BAD_INPUTS} == {"simulate", "dataset", "train_den", "train_dkn", "control_case1",
+                                            "monte_carlo", "tables"}
+
+
+@pytest.mark.parametrize("stage, args, start", BAD_INPUTS, ids=[f"{s}:{a[-1]}" for s, a, _ in BAD_INPUTS])
+def test_bad_input_is_one_line_and_changes_nothing(mc_out, scratch, stage, args, start):
+    out = mc_out[0]
+    args = [a.replace("{tmp}", str(scratch)) for a in args]
+    start = start.replace("{tmp}", str(scratch))
+    before = tree_digest(out), tree_digest(scratch)
+    code, err = run_stage(f"pipelines.{stage}", f"out_dir={out}", *args)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(start), err
+    assert "Traceback" not in err
+    assert (tree_digest(out), tree_digest(scratch)) == before
+
+
+# -- physics guards over random configurations and parameter scalings (hypothesis) -----------------
+
+scales = st.lists(st.floats(0.8, 1.2), min_size=7, max_size=7).map(np.array)
+angles = st.lists(st.floats(-0.5, 0.5), min_size=6, max_size=6).map(np.array)
+rates = st.lists(st.floats(-0.5, 0.5), min_size=6, max_size=6).map(np.array)
+PHYSICS = settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+@PHYSICS
+@given(ms=scales, js=scales, dtheta0=angles, rate=rates, torque=rates)
+def test_momentum_stays_zero_under_any_torque(robot, plant, ms, js, dtheta0, rate, torque):
+    sim = Simulator(robot, plant.replace(**{"disturbance.enabled": True}), body_scales=(ms, js))
+    sim.reset(plant.theta0 + dtheta0, rate)
+    for k in range(20):
+        sim.step(torque[None, :] * np.cos(0.3 * k))
+    p = sim.momentum()[0]
+    assert np.abs(p[:3]).max() < 1e-9 and np.abs(p[3:]).max() < 1e-9
+
+
+@PHYSICS
+@given(ms=scales, js=scales, dtheta0=angles, rate=rates)
+def test_energy_is_conserved_without_torque(robot, plant, ms, js, dtheta0, rate):
+    sim = Simulator(robot, plant, body_scales=(ms, js))
+    sim.reset(plant.theta0 + dtheta0, rate)
+    e0 = sim.kinetic_energy()[0]
+    for _ in range(20):
+        sim.step(np.zeros((1, 6)))
+    assert sim.kinetic_energy()[0] == pytest.approx(e0, rel=1e-8)
+
+
+@PHYSICS
+@given(ms=scales, js=scales, dtheta0=angles, rate=rates)
+def test_generalized_jacobian_predicts_the_ee_velocity(robot, plant, ms, js, dtheta0, rate):
+    """J_g(q) dtheta against a central finite difference of the simulated EE path (zero momentum)."""
+    h = 1e-4
+    fine = plant.replace(dt=h, substeps=1)
+    theta = plant.theta0 + dtheta0
+    fwd, back = Simulator(robot, fine, body_scales=(ms, js)), Simulator(robot, fine, body_scales=(ms, js))
+    fwd.reset(theta, rate)
+    back.reset(theta, -rate)              # time reversal: at rest torque-free, x(-h) is x(h) of -rate
+    fwd.step(np.zeros((1, 6)))
+    back.step(np.zeros((1, 6)))
+    v_fd = (fwd.measure().ee[0] - back.measure().ee[0]) / (2 * h)
+    model = build_model(plant_robot(robot, plant, (ms, js)))
+    data = model.createData()
+    v = generalized_jacobian(model, data, neutral(model, theta)) @ rate
+    assert np.linalg.norm(v_fd - v) < 1e-6 + 1e-5 * np.linalg.norm(v)
+    assert np.allclose(ee_position(model, data, neutral(model, theta)), fwd.measure().ee[0], atol=1e-3)
+
+
+# -- interruption: SIGINT and SIGKILL mid-run, then the rerun equals an uninterrupted run -----------
+
+def _kill_after_start(module, args, sig, wait_for):
+    """Start `python -m module args`; send ``sig`` once ``wait_for(output lines so far)`` is true."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    from tests.stage_utils import ROOT
+
+    env = dict(os.environ, RERUN_ANALYTICS="off", HYDRA_FULL_ERROR="0")
+    proc = subprocess.Popen([sys.executable, "-m", module, *args], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(proc.stdout.readline, "")), daemon=True)
+    reader.start()
+    t0 = time.monotonic()
+    while proc.poll() is None and not wait_for(lines) and time.monotonic() - t0 < 120:
+        time.sleep(0.01)
+    proc.send_signal({"INT": signal.SIGINT, "KILL": signal.SIGKILL}[sig])
+    proc.wait(timeout=60)
+    reader.join(timeout=10)
+    return proc.returncode, "".join(lines)
+
+
+CLOCK = ("wall_s", "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "controller_time_s")   # wall-clock columns
+
+
+def _numbers(d):
+    """The numbers-bearing files under ``d`` (logs aside), loaded; wall-clock columns dropped."""
+    out = {}
+    for p in sorted(d.rglob("*")):
+        if not p.is_file() or "logs" in p.parts:
+            continue
+        name = p.relative_to(d).as_posix()
+        if p.suffix in (".parquet", ".csv"):
+            t = pd.read_parquet(p) if p.suffix == ".parquet" else pd.read_csv(p)
+            out[name] = t.drop(columns=[c for c in t.columns if c in CLOCK])
+        elif p.suffix in (".npz", ".json"):
+            out[name] = p.read_bytes()
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", ["KILL"])
+def test_an_interrupted_monte_carlo_resumes_without_redoing_episodes(mc_out, tmp_path, sig):
+    from pipelines import monte_carlo
+    from tests.stage_utils import compose_stage
+
+    out, _ = mc_out
+    args = [*TINY_MC, "mc.duration=2", "record.enabled=false"]
+    work, ref = inputs_only(out, tmp_path / "out"), inputs_only(out, tmp_path / "ref")
+    store = lambda: list((work / ".cache" / "monte_carlo").glob("*/episode_*.parquet"))  # noqa: E731
+    code, _ = _kill_after_start("pipelines.monte_carlo", [f"out_dir={work}", *args], sig, lambda _: len(store()) >= 1)
+    done = len(store())
+    assert code != 0 and 1 <= done < 4 and not (work / "monte_carlo").exists()   # no half-written merge
+    assert sig == "KILL" or not list(work.glob(".cache/monte_carlo/*/.episode_*"))   # SIGINT cleans up
+    again = monte_carlo.run(compose_stage("monte_carlo", work, args))
+    assert again["computed"] == 4 - done
+    whole = monte_carlo.run(compose_stage("monte_carlo", ref, args))
+    drop = lambda f: f.drop(columns=[c for c in f.columns if c in CLOCK])  # noqa: E731
+    pd.testing.assert_frame_equal(drop(again["frame"]), drop(whole["frame"]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("stage, args, sig, target, started", [
+    ("simulate", ["sim.num_trajectories=4", "sim.steps=1000", "sim.excitation.workers=1", "record.enabled=false"],
+     "INT", "sim", "simulating"),
+    ("train_den", [*TINY_DEN, "den.max_epochs=12"], "KILL", "models/den_l3", "epoch 1/"),
+    ("control_case1", [*TINY_CASE, "case.duration=2", "record.enabled=false"], "KILL", "control/case1",
+     "case 1 tfo_mpc"),
+], ids=["simulate-SIGINT", "train_den-SIGKILL", "control_case1-SIGKILL"])
+def test_an_interrupted_stage_leaves_no_partial_output_and_reruns_to_the_same(data_out, den_out, dkn_out, tmp_path,
+                                                                              stage, args, sig, target, started):
+    work = inputs_only(data_out, tmp_path / "out", ("sim", "dataset", "models"))
+    shutil.rmtree(work / target, ignore_errors=True)
+    code, log = _kill_after_start(f"pipelines.{stage}", [f"out_dir={work}", *args], sig,
+                                  lambda lines: any(started in line for line in lines))   # inside the work
+    assert code != 0 and started in log and not (work / target).exists(), log[-2000:]   # nothing half-written
+    ok, err = run_stage(f"pipelines.{stage}", f"out_dir={work}", *args)
+    assert ok == 0, err
+    ref = inputs_only(data_out, tmp_path / "ref", ("sim", "dataset", "models"))
+    shutil.rmtree(ref / target, ignore_errors=True)
+    assert run_stage(f"pipelines.{stage}", f"out_dir={ref}", *args)[0] == 0
+    got, want = _numbers(work / target), _numbers(ref / target)
+    assert got.keys() == want.keys() and got, target
+    for name, value in got.items():
+        if isinstance(value, pd.DataFrame):
+            pd.testing.assert_frame_equal(value, want[name], obj=name)
+        else:
+            assert value == want[name], name
