@@ -186,6 +186,7 @@ stages:
       - controller
     outs:
       - ${out_dir}/control/case1/error.csv
+      - ${out_dir}/control/case1/timing.csv
       - ${out_dir}/control/case1/timeseries_tfo_mpc.parquet
       - ${out_dir}/control/case1/timeseries_dk_mpc.parquet
       - ${out_dir}/control/case1/timeseries_dk_fosmc.parquet
@@ -250,6 +251,7 @@ stages:
       - controller
     outs:
       - ${out_dir}/control/case2/error.csv
+      - ${out_dir}/control/case2/timing.csv
       - ${out_dir}/control/case2/timeseries_tfo_mpc.parquet
       - ${out_dir}/control/case2/timeseries_dk_mpc.parquet
       - ${out_dir}/control/case2/timeseries_dk_fosmc.parquet

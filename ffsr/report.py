@@ -111,12 +111,12 @@ def case_table(metrics: pd.DataFrame, paper) -> pd.DataFrame:
     """Our case metrics (metrics.csv) beside the paper's RMSE, ITSE and ISCI, with ours / paper."""
     rows = []
     for _, m in metrics.iterrows():
-        row = {"method": m["method"]}
+        row = {"method": m["method"], "failed": bool(m.get("failed", False))}
         i = PAPER_ORDER.index(m["method"])
         for k in ("rmse", "itse", "isci"):
             ref = float(getattr(paper, k)[i])
             row.update({f"{k}_ours": m[k], f"{k}_paper": ref, f"{k}_ratio": m[k] / ref})
-        for k in ("initial_error", "final_error", "settling_time", "attitude_disturbance", "isci_first_second", "solve_ms_mean",
+        for k in ("initial_error", "final_error", "settling_time", "attitude_disturbance", "isci_first_second",
                   "qp_failures"):
             row[k] = m[k]
         rows.append(row)
@@ -144,6 +144,10 @@ def claims_report(tables: dict[int, pd.DataFrame]) -> list[str]:
         lines.append("")
         if not full:
             lines += ["Not all four controllers ran; claims need all four.", ""]
+            continue
+        if t.failed.any():
+            lines += [f"Not all four controllers finished ({', '.join(t.method[t.failed])} failed: see metrics.csv); "
+                      "claims need all four.", ""]
             continue
         v = {m: t.set_index("method").loc[m] for m in PAPER_ORDER}
         tfo, dk, fo, ex = (v[m] for m in PAPER_ORDER)

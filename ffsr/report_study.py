@@ -111,12 +111,15 @@ def ablation_report(summary: pd.DataFrame, dkn_d: int) -> tuple[pd.DataFrame, li
                      f"{ref.itse_mean:.3g} (p = {_p(r, 'itse'):.2g}); success {r.success_rate:.0%} vs {ref.success_rate:.0%}.")
     if "tfo_mpc@no_lifting" in s.index:
         nl = s.loc["tfo_mpc@no_lifting"]
-        matters = _significantly_lower(ref, nl, "rmse") and _significantly_lower(ref, nl, "itse")
-        lines.append(f"- The Koopman lifting matters for control (the paper implies so): {_verdict(matters)}: "
-                     + ("the lifted model tracks significantly better." if matters else
-                        f"the no-lifting least-squares model does {'as well' if nl.rmse_mean <= ref.rmse_mean * 1.05 else 'worse, but not significantly'}"
-                        " in closed loop; the prediction error TFO-MPC corrects with the measured state "
-                        "each step (and with the fractional term) is the same order for both (Table 4)."))
+        gain = 1 - ref.rmse_mean / nl.rmse_mean
+        significant = _significantly_lower(ref, nl, "rmse") and _significantly_lower(ref, nl, "itse")
+        matters = significant and gain > NEGLIGIBLE
+        why = ("the lifted model tracks significantly and markedly better" if matters else
+               f"the difference is {'statistically significant but' if significant else 'not significant and'} "
+               f"{gain:+.1%} in RMSE, below the {NEGLIGIBLE:.0%} that would matter: TFO-MPC re-lifts the measured "
+               "state every step and corrects with the fractional term, and the lifted and the no-lifting "
+               "models predict equally well (Table 4)")
+        lines.append(f"- The Koopman lifting matters for control (the paper implies so): {_verdict(matters)}: {why}.")
     return table, lines
 
 

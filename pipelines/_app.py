@@ -96,6 +96,16 @@ def write_timing(out_dir: str, name: str, seconds: float) -> None:
                       json.dumps({"stage": name, "wall_time_s": round(seconds, 3)}) + "\n")
 
 
+def stage_name(run: Callable) -> str:
+    """The stage's name: Hydra's job name (the script, e.g. control_case1) or, composed in-process, the
+    module of ``run``."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if HydraConfig.initialized():
+        return HydraConfig.get().job.name
+    return run.__module__.rsplit(".", 1)[-1]
+
+
 def stage_main(run: Callable[[DictConfig], Any], cfg: DictConfig) -> Any:
     """Check the keys every stage takes, call ``run(cfg)``, record its wall time; expected failures
     become one line on stderr and exit status 2."""
@@ -104,7 +114,7 @@ def stage_main(run: Callable[[DictConfig], Any], cfg: DictConfig) -> Any:
         t0 = time.perf_counter()
         result = run(cfg)
         if OmegaConf.select(cfg, "mode") != "evaluate":   # evaluate mode writes nothing
-            write_timing(stage.out_dir, timing_name(run.__module__.rsplit(".", 1)[-1], cfg), time.perf_counter() - t0)
+            write_timing(stage.out_dir, timing_name(stage_name(run), cfg), time.perf_counter() - t0)
         return result
     except (ConfigError, MissingInputError, InputDataError) as e:
         print(f"error: {e}", file=sys.stderr)

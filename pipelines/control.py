@@ -3,7 +3,8 @@
 Reads out_dir/models/den_l{l}/den.npz and out_dir/models/dkn_d{d}/dkn.npz (``controller.den_layers``,
 ``controller.dkn_d``); runs every controller of ``controller.methods`` (``controller=<name>`` picks one) on
 the plant of ``sim.*`` (20 % heavier, disturbed: conf/plant/uncertain.yaml) and writes
-out_dir/control/case{id}/ (metrics.csv, error.csv, timeseries_<method>.parquet, the figures) and
+out_dir/control/case{id}/ (metrics.csv with a failed flag and reason per controller, timing.csv (wall clock),
+error.csv, timeseries_<method>.parquet, the figures) and
 out_dir/recordings/control/case{id}/<method>.rrd.
 """
 from __future__ import annotations
@@ -21,6 +22,7 @@ from ffsr.cases import check_reachable, run_case
 from ffsr.config import (CaseSettings, ControllerSettings, PlantSettings, RecordSettings, RobotParams,
                          StageSettings)
 from ffsr.control.factory import LABELS, ControlModels
+from ffsr.episode import NumericalFault
 from ffsr.io import atomic_dirs
 from ffsr.learn.export import load_den, load_dkn
 from ffsr.metrics import ee_error
@@ -30,9 +32,10 @@ from pipelines._app import settings
 
 log = logging.getLogger(__name__)
 ERROR_CURVE_PERIOD = 0.05   # [s] between the rows of error.csv
-METRIC_COLUMNS = ["method", "rmse", "itse", "itse_seconds", "isci", "isci_first_second", "attitude_disturbance",
-                  "initial_error", "final_error", "settling_time", "solve_ms_mean", "solve_ms_p99", "solve_ms_max",
-                  "qp_failures"]
+METRIC_COLUMNS = ["method", "failed", "reason", "rmse", "itse", "itse_seconds", "isci", "isci_first_second",
+                  "attitude_disturbance", "initial_error", "final_error", "settling_time", "qp_failures"]
+# wall-clock numbers: timing.csv, which no stage reads (metrics.csv feeds the tables and stays reproducible)
+TIMING_COLUMNS = ["method", "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "wall_s_per_simulated_s"]
 
 
 def figures(d: Path, runs: dict, case: CaseSettings, torque_limit: float) -> None:
@@ -60,15 +63,25 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     out = Path(stage.out_dir)
     check_reachable(robot, case)
     models = ControlModels(robot, load_den(out, ctrl.den_layers), load_dkn(out, ctrl.dkn_d))
-    runs = {m: run_case(robot, plant, case, ctrl, models, m) for m in ctrl.methods}
-    table = pd.DataFrame([{"method": m, **r.metrics} for m, r in runs.items()])[METRIC_COLUMNS]
+    runs, rows = {}, []
+    for m in ctrl.methods:
+        try:
+            runs[m] = run_case(robot, plant, case, ctrl, models, m)
+            rows.append({"method": m, "failed": False, "reason": "", **runs[m].metrics})
+        except NumericalFault as e:   # a NaN or Inf stops this controller's run; the others go on
+            log.warning("case %d %s failed: %s", case.id, m, e)
+            rows.append({"method": m, "failed": True, "reason": str(e)})
+    table = pd.DataFrame(rows).reindex(columns=METRIC_COLUMNS)
+    timing = pd.DataFrame(rows).reindex(columns=TIMING_COLUMNS)
     with atomic_dirs(A.control_dir(out, case.id), A.recordings_dir(out, "control", f"case{case.id}")) as (d, rec_dir):
         table.to_csv(d / "metrics.csv", index=False, float_format="%.6g")
-        error_curves(runs, max(1, int(round(ERROR_CURVE_PERIOD / plant.dt)))).to_csv(
-            d / "error.csv", index=False, float_format="%.6g")
+        timing.to_csv(d / "timing.csv", index=False, float_format="%.6g")
         for m, r in runs.items():
             r.result.to_frame().to_parquet(d / f"timeseries_{m}.parquet", index=False, compression="zstd")
-        figures(d, runs, case, plant.torque_limit)
+        if runs:
+            error_curves(runs, max(1, int(round(ERROR_CURVE_PERIOD / plant.dt)))).to_csv(
+                d / "error.csv", index=False, float_format="%.6g")
+            figures(d, runs, case, plant.torque_limit)
         if rec.enabled:
             with tempfile.TemporaryDirectory() as tmp:
                 urdf = Path(tmp) / f"{robot.name}.urdf"

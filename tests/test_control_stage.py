@@ -25,10 +25,13 @@ def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
     d = A.control_dir(out, 1)
     m = pd.read_csv(d / "metrics.csv")
     assert list(m.method) == ["tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc"]
-    for col in ("rmse", "itse", "itse_seconds", "isci", "attitude_disturbance", "final_error", "settling_time",
-                "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "qp_failures"):
+    for col in ("failed", "reason", "rmse", "itse", "itse_seconds", "isci", "attitude_disturbance", "final_error",
+                "settling_time", "qp_failures"):
         assert col in m.columns
-    assert np.all(m.isci > 0) and np.all(m.solve_ms_mean > 0) and np.all(np.isfinite(m.rmse))
+    assert not any("solve_ms" in c for c in m.columns)   # wall clock: timing.csv, which no stage reads
+    timing = pd.read_csv(d / "timing.csv")
+    assert list(timing.method) == list(m.method) and np.all(timing.solve_ms_mean > 0)
+    assert np.all(m.isci > 0) and np.all(np.isfinite(m.rmse)) and not m.failed.any()
     ts = pd.read_parquet(d / "timeseries_tfo_mpc.parquet")
     assert len(ts) == 100 and np.allclose(ts[["p_ref_x", "p_ref_y", "p_ref_z"]].to_numpy(), [0.5, 0.0, 0.5])
     err = np.linalg.norm(ts[["ee_x", "ee_y", "ee_z"]].to_numpy() - [0.5, 0.0, 0.5], axis=1)
@@ -102,6 +105,25 @@ def test_bad_input_one_line_nothing_written(cases_out, args, start):
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and lines[0].startswith(start), err
     assert tree_digest(out) == before
+
+
+def test_a_network_fault_marks_those_controllers_failed_and_the_rest_run(cases_out, tmp_path):
+    """A NaN in the DKN's lift stops the two MPCs with a reason; DK-FOSMC and Exp-CTFOSMC still run."""
+    import shutil
+
+    out = cases_out[0]
+    shutil.copytree(out / "models", tmp_path / "models")
+    path = tmp_path / "models" / "dkn_d16" / "dkn.npz"
+    z = dict(np.load(path))
+    z["w_out"] = np.full_like(z["w_out"], np.nan)
+    np.savez(path, **z)
+    code, err = run_stage("pipelines.control_case1", f"out_dir={tmp_path}", *TINY_CASE, "record.enabled=false")
+    assert code == 0, err
+    m = pd.read_csv(A.control_dir(tmp_path, 1) / "metrics.csv").set_index("method")
+    assert list(m.failed) == [True, True, False, False]
+    assert m.reason["tfo_mpc"].startswith("non-finite QP data") and m.rmse.isna().tolist() == [True, True, False, False]
+    assert not (A.control_dir(tmp_path, 1) / "timeseries_tfo_mpc.parquet").exists()
+    assert (A.control_dir(tmp_path, 1) / "timeseries_dk_fosmc.parquet").exists()
 
 
 def test_corrupt_model_export_is_one_line(cases_out, tmp_path):

@@ -81,6 +81,7 @@ def test_submitit_local_shards_then_merge_recomputes_nothing(mc_out, tmp_path):
                   "mc.shard=0,1", "mc.num_shards=2", "hydra/launcher=submitit_local")
     assert res.returncode == 0, res.stderr[-2000:]
     assert len(list(store_of(work).glob("episode_*.parquet"))) == 4
+    assert {p.name for p in (work / "timings").iterdir()} == {"monte_carlo@0.json", "monte_carlo@1.json"}
     merged = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "record.enabled=false"]))
     assert merged["computed"] == 0
     pd.testing.assert_frame_equal(numbers(merged["frame"]), numbers(first["frame"]))

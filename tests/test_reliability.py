@@ -1,6 +1,9 @@
 """Reliability guarantees (README, "Guarantees"): bad input anywhere is one line that names the key and
 leaves every output byte as it was; the physics guards hold over random configurations and scalings."""
+import json
 import shutil
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -249,3 +252,44 @@ def test_an_interrupted_stage_leaves_no_partial_output_and_reruns_to_the_same(da
             pd.testing.assert_frame_equal(value, want[name], obj=name)
         else:
             assert value == want[name], name
+
+
+# -- determinism -----------------------------------------------------------------------------------
+
+def test_same_seed_gives_identical_bytes_across_runs_and_worker_counts(tmp_path):
+    """simulate -> dataset -> train_dkn twice, with 1 and with 2 simulation processes: the trajectories,
+    the splits, the export and the metrics are byte-identical (training is deterministic=True)."""
+    from tests.stage_utils import TINY_SIM
+
+    files = ["sim/trajectories.parquet", "dataset/train.parquet", "dataset/test.parquet", "dataset/stats.json",
+             "models/dkn_d16/dkn.npz", "models/dkn_d16/metrics.json"]
+    got = {}
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        for module, args in (("simulate", [*TINY_SIM, "sim.steps=200", "record.enabled=false",
+                                           f"sim.excitation.workers={workers}"]),
+                             ("dataset", []), ("train_dkn", [*TINY_DKN, "dkn.max_epochs=2"])):
+            code, err = run_stage(f"pipelines.{module}", f"out_dir={out}", *args)
+            assert code == 0, err
+        got[workers] = {f: (out / f).read_bytes() for f in files}
+    assert json.loads(got[2]["models/dkn_d16/metrics.json"])["test_rmse_multistep"] > 0
+    for f in files:
+        assert got[1][f] == got[2][f], f
+
+
+def test_config_interpolation_has_no_resolver_that_runs_commands():
+    """What OmegaConf/Hydra may evaluate in a config: reading values and environment variables, never a shell."""
+    from omegaconf import OmegaConf
+    from omegaconf.basecontainer import BaseContainer
+
+    import pipelines.monte_carlo  # noqa: F401  (imports every registration a stage makes)
+    from tests.stage_utils import compose_config
+
+    compose_config("monte_carlo")   # Hydra registers its own (hydra, now) while composing
+    allowed = {"oc.env", "oc.create", "oc.deprecated", "oc.decode", "oc.select", "oc.dict.keys", "oc.dict.values",
+               "hydra", "now", "python_version"}
+    resolvers = set(BaseContainer._resolvers)
+    assert resolvers and resolvers <= allowed, resolvers - allowed
+    marker = Path(tempfile.gettempdir()) / "ffsr_interpolation_marker"
+    cfg = OmegaConf.create({"x": f"$(touch {marker})", "y": f"`touch {marker}`"})
+    assert cfg.x.startswith("$(touch") and cfg.y.startswith("`touch") and not marker.exists()   # text, not run

@@ -45,8 +45,10 @@ def test_ablation_verdict_needs_a_significant_gain():
                                 success=(0.9, 0.5, 0.7, 0.6, 0.8), extra=("tfo_mpc@no_lifting",))
     table, lines = R.ablation_report(abl(0.001, 0.02), 30)
     assert "tfo_mpc@dkn_d30" in set(table.variant) and "**holds**" in lines[-1]
-    assert "**fails**" in R.ablation_report(abl(0.4, 0.02), 30)[1][-1]
+    assert "**fails**: the difference is not significant" in R.ablation_report(abl(0.4, 0.02), 30)[1][-1]
     assert "**fails**" in R.ablation_report(abl(0.001, 0.009), 30)[1][-1]
+    tiny = R.ablation_report(abl(0.001, 0.01006), 30)[1][-1]   # significant, 0.6 % better
+    assert "**fails**: the difference is statistically significant but +0.6%" in tiny
 
 
 def test_table_mc_pairs_each_kind_with_its_paper_case():
