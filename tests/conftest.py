@@ -26,6 +26,7 @@ def datagen() -> DataGenSettings:
 
 # -- a tiny trained pipeline (simulate -> dataset -> DEN l=3 -> DKN d=16), shared by the stage tests --
 
+TINY_DATA = ["sim.steps=200", "record.enabled=false"]   # the session's data (with TINY_SIM)
 TINY_DEN = ["den.width=32", "den.max_epochs=6", "den.batch_size=64", "den.patience=50"]
 TINY_DKN = ["dkn.width=32", "dkn.max_epochs=4", "dkn.batch_size=32", "dkn.patience=50", "dkn.d=16"]
 
@@ -35,7 +36,7 @@ def data_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("learn")
     from pipelines import dataset, simulate
 
-    simulate.run(compose_stage("simulate", out, [*TINY_SIM, "sim.steps=200", "record.enabled=false"]))
+    simulate.run(compose_stage("simulate", out, [*TINY_SIM, *TINY_DATA]))
     dataset.run(compose_stage("dataset", out))
     return out
 
@@ -66,3 +67,17 @@ def mc_out(data_out, den_out, dkn_out):
     from pipelines import monte_carlo
 
     return data_out, monte_carlo.run(compose_stage("monte_carlo", data_out, TINY_MC))
+
+
+TINY_CASE = ["controller.den_layers=3", "controller.dkn_d=16", "case.duration=1.0", "record.every=20"]
+
+
+@pytest.fixture(scope="session")
+def cases_out(data_out, den_out, dkn_out):
+    """Case 1 with all four controllers, case 2 with DK-FOSMC only, on the tiny models (1 s each)."""
+    from pipelines import control_case1, control_case2
+
+    t1 = control_case1.run(compose_stage("control_case1", data_out, TINY_CASE))
+    t2 = control_case2.run(compose_stage("control_case2", data_out, [*TINY_CASE, "controller=dk_fosmc",
+                                                                     "record.enabled=false"]))
+    return data_out, t1, t2

@@ -6,18 +6,9 @@ import pytest
 
 from ffsr import artifacts as A
 from ffsr.record import entity_paths, verify
-from pipelines import control_case1, control_case2, tables
+from pipelines import tables
+from tests.conftest import TINY_CASE
 from tests.stage_utils import compose_stage, run_cli, run_stage, tree_digest
-
-TINY_CASE = ["controller.den_layers=3", "controller.dkn_d=16", "case.duration=1.0", "record.every=20"]
-
-
-@pytest.fixture(scope="module")
-def cases_out(data_out, den_out, dkn_out):
-    t1 = control_case1.run(compose_stage("control_case1", data_out, TINY_CASE))
-    t2 = control_case2.run(compose_stage("control_case2", data_out, [*TINY_CASE, "controller=dk_fosmc",
-                                                                     "record.enabled=false"]))
-    return data_out, t1, t2
 
 
 def test_case1_writes_metrics_series_figures_and_recordings(cases_out):

@@ -15,7 +15,6 @@ from omegaconf import OmegaConf
 from ffsr import artifacts as A
 from ffsr.config import ControllerSettings
 from tests.stage_utils import compose_config, group
-from tests.test_control_stage import cases_out  # noqa: F401  (the case stages' tiny run)
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = "${out_dir}"
@@ -168,7 +167,7 @@ def test_file_outputs_list_everything_the_stage_writes(mc_out):
         assert declared == written_files(folder), name
 
 
-def test_case_stage_outputs_list_every_file(cases_out):  # noqa: F811
+def test_case_stage_outputs_list_every_file(cases_out):
     out = cases_out[0]
     st = STAGES["control_case1"]
     declared = {Path(p).name for p in st["outs"] + st["metrics"] if "/control/case1/" in p}

@@ -13,10 +13,9 @@ from hypothesis import strategies as st
 
 from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
 from ffsr.sim import Simulator, plant_robot
-from tests.conftest import TINY_DEN, TINY_DKN, TINY_MC
+from tests.conftest import TINY_CASE, TINY_DEN, TINY_DKN, TINY_MC
 from tests.stage_utils import inputs_only, run_stage, tree_digest
 
-TINY_CASE = ["controller.den_layers=3", "controller.dkn_d=16", "case.duration=0.5"]
 # (stage, overrides, how the one line starts); "{tmp}" is a scratch folder outside out_dir
 BAD_INPUTS = [
     ("simulate", ["sim.dt=0"], "error: sim.dt: must lie in (0, inf) [s]"),
@@ -186,14 +185,14 @@ def _kill_after_start(module, args, sig, wait_for):
     return proc.returncode, "".join(lines)
 
 
-CLOCK = ("wall_s", "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "controller_time_s")   # wall-clock columns
+CLOCK = ("wall_s", "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "controller_time_s", "wall_s_per_simulated_s")   # wall-clock columns
 
 
 def _numbers(d):
     """The numbers-bearing files under ``d`` (logs aside), loaded; wall-clock columns dropped."""
     out = {}
     for p in sorted(d.rglob("*")):
-        if not p.is_file() or "logs" in p.parts:
+        if not p.is_file() or "logs" in p.parts or p.name == "timing.csv":   # wall clock by design
             continue
         name = p.relative_to(d).as_posix()
         if p.suffix in (".parquet", ".csv"):
@@ -210,9 +209,9 @@ def test_an_interrupted_monte_carlo_resumes_without_redoing_episodes(mc_out, tmp
     from pipelines import monte_carlo
     from tests.stage_utils import compose_stage
 
-    out, _ = mc_out
-    args = [*TINY_MC, "mc.duration=2", "record.enabled=false"]
-    work, ref = inputs_only(out, tmp_path / "out"), inputs_only(out, tmp_path / "ref")
+    out, first = mc_out
+    args = [*TINY_MC, "record.enabled=false"]
+    work = inputs_only(out, tmp_path / "out")
     store = lambda: list((work / ".cache" / "monte_carlo").glob("*/episode_*.parquet"))  # noqa: E731
     code, _ = _kill_after_start("pipelines.monte_carlo", [f"out_dir={work}", *args], sig, lambda _: len(store()) >= 1)
     done = len(store())
@@ -220,21 +219,22 @@ def test_an_interrupted_monte_carlo_resumes_without_redoing_episodes(mc_out, tmp
     assert sig == "KILL" or not list(work.glob(".cache/monte_carlo/*/.episode_*"))   # SIGINT cleans up
     again = monte_carlo.run(compose_stage("monte_carlo", work, args))
     assert again["computed"] == 4 - done
-    whole = monte_carlo.run(compose_stage("monte_carlo", ref, args))
     drop = lambda f: f.drop(columns=[c for c in f.columns if c in CLOCK])  # noqa: E731
-    pd.testing.assert_frame_equal(drop(again["frame"]), drop(whole["frame"]))
+    pd.testing.assert_frame_equal(drop(again["frame"]), drop(first["frame"]))   # the session's uninterrupted run
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("stage, args, sig, target, started", [
-    ("simulate", ["sim.num_trajectories=4", "sim.steps=1000", "sim.excitation.workers=1", "record.enabled=false"],
+    ("simulate", ["sim.num_trajectories=4", "sim.steps=600", "sim.excitation.workers=1", "record.enabled=false"],
      "INT", "sim", "simulating"),
-    ("train_den", [*TINY_DEN, "den.max_epochs=12"], "KILL", "models/den_l3", "epoch 1/"),
-    ("control_case1", [*TINY_CASE, "case.duration=2", "record.enabled=false"], "KILL", "control/case1",
-     "case 1 tfo_mpc"),
+    ("train_den", TINY_DEN, "KILL", "models/den_l3", "epoch 1/"),
+    ("control_case1", [*TINY_CASE, "record.enabled=false"], "KILL", "control/case1", "case 1 tfo_mpc"),
 ], ids=["simulate-SIGINT", "train_den-SIGKILL", "control_case1-SIGKILL"])
-def test_an_interrupted_stage_leaves_no_partial_output_and_reruns_to_the_same(data_out, den_out, dkn_out, tmp_path,
-                                                                              stage, args, sig, target, started):
+def test_an_interrupted_stage_leaves_no_partial_output_and_reruns_to_the_same(cases_out, tmp_path, stage, args, sig,
+                                                                              target, started):
+    """The reference is the session's uninterrupted run with the same settings (the tiny models and case 1);
+    simulate's is run here."""
+    data_out = cases_out[0]
     work = inputs_only(data_out, tmp_path / "out", ("sim", "dataset", "models"))
     shutil.rmtree(work / target, ignore_errors=True)
     code, log = _kill_after_start(f"pipelines.{stage}", [f"out_dir={work}", *args], sig,
@@ -242,9 +242,10 @@ def test_an_interrupted_stage_leaves_no_partial_output_and_reruns_to_the_same(da
     assert code != 0 and started in log and not (work / target).exists(), log[-2000:]   # nothing half-written
     ok, err = run_stage(f"pipelines.{stage}", f"out_dir={work}", *args)
     assert ok == 0, err
-    ref = inputs_only(data_out, tmp_path / "ref", ("sim", "dataset", "models"))
-    shutil.rmtree(ref / target, ignore_errors=True)
-    assert run_stage(f"pipelines.{stage}", f"out_dir={ref}", *args)[0] == 0
+    ref = data_out
+    if stage == "simulate":
+        ref = tmp_path / "ref"
+        assert run_stage(f"pipelines.{stage}", f"out_dir={ref}", *args)[0] == 0
     got, want = _numbers(work / target), _numbers(ref / target)
     assert got.keys() == want.keys() and got, target
     for name, value in got.items():
@@ -256,25 +257,23 @@ def test_an_interrupted_stage_leaves_no_partial_output_and_reruns_to_the_same(da
 
 # -- determinism -----------------------------------------------------------------------------------
 
-def test_same_seed_gives_identical_bytes_across_runs_and_worker_counts(tmp_path):
-    """simulate -> dataset -> train_dkn twice, with 1 and with 2 simulation processes: the trajectories,
-    the splits, the export and the metrics are byte-identical (training is deterministic=True)."""
+def test_same_seed_gives_identical_bytes_across_runs_and_worker_counts(data_out, dkn_out, tmp_path):
+    """simulate -> dataset -> train_dkn again with 2 simulation processes (the session's run used 1): the
+    trajectories, the splits, the export and the metrics are byte-identical (training is deterministic=True)."""
+    from tests.conftest import TINY_DATA
     from tests.stage_utils import TINY_SIM
 
     files = ["sim/trajectories.parquet", "dataset/train.parquet", "dataset/test.parquet", "dataset/stats.json",
              "models/dkn_d16/dkn.npz", "models/dkn_d16/metrics.json"]
-    got = {}
-    for workers in (1, 2):
-        out = tmp_path / f"w{workers}"
-        for module, args in (("simulate", [*TINY_SIM, "sim.steps=200", "record.enabled=false",
-                                           f"sim.excitation.workers={workers}"]),
-                             ("dataset", []), ("train_dkn", [*TINY_DKN, "dkn.max_epochs=2"])):
-            code, err = run_stage(f"pipelines.{module}", f"out_dir={out}", *args)
-            assert code == 0, err
-        got[workers] = {f: (out / f).read_bytes() for f in files}
-    assert json.loads(got[2]["models/dkn_d16/metrics.json"])["test_rmse_multistep"] > 0
+    out = tmp_path / "w2"
+    assert "sim.excitation.workers=1" in TINY_SIM
+    for module, args in (("simulate", [*TINY_SIM, *TINY_DATA, "sim.excitation.workers=2"]), ("dataset", []),
+                         ("train_dkn", TINY_DKN)):
+        code, err = run_stage(f"pipelines.{module}", f"out_dir={out}", *args)
+        assert code == 0, err
+    assert json.loads((out / "models/dkn_d16/metrics.json").read_text())["test_rmse_multistep"] > 0
     for f in files:
-        assert got[1][f] == got[2][f], f
+        assert (out / f).read_bytes() == (data_out / f).read_bytes(), f
 
 
 def test_config_interpolation_has_no_resolver_that_runs_commands():
