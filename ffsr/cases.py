@@ -28,21 +28,19 @@ def arm_reach(robot: RobotParams) -> float:
     return float(np.sum(np.abs(robot.dh.a)) + np.sum(np.abs(robot.dh.d)))
 
 
-def shoulder_distance(robot: RobotParams, theta0: np.ndarray, points: np.ndarray) -> tuple[float, np.ndarray]:
-    """Largest distance [m] of ``points`` (n, 3) [m, world] from joint 1 with the robot at rest at ``theta0``
-    (base at the origin), and joint 1's position."""
-    model = build_model(robot)
-    data = model.createData()
+def shoulder_position(model: pin.Model, data: pin.Data, theta0: np.ndarray) -> np.ndarray:
+    """Joint 1's position [m, world] with the robot at rest at ``theta0`` (base at the origin)."""
     pin.forwardKinematics(model, data, neutral(model, theta0))
-    shoulder = data.oMi[model.getJointId("joint1")].translation.copy()
-    return float(np.max(np.linalg.norm(np.atleast_2d(points) - shoulder, axis=1))), shoulder
+    return data.oMi[model.getJointId("joint1")].translation.copy()
 
 
 def check_reachable(robot: RobotParams, case: CaseSettings, steps: int = 400) -> None:
     """ConfigError (naming case.target) when the reference leaves the sphere the stretched arm spans
     around joint 1 at the start. The base drifts a few cm at most, so this is a loose necessary test."""
     path = EEPath.from_case(case).at(np.linspace(0.0, case.duration, steps))
-    far, shoulder = shoulder_distance(robot, case.theta0, path)
+    model = build_model(robot)
+    shoulder = shoulder_position(model, model.createData(), case.theta0)
+    far = float(np.max(np.linalg.norm(path - shoulder, axis=1)))
     reach = arm_reach(robot)
     if far > reach:
         raise ConfigError(f"{case.key('target')}: the reference comes {far:.2f} m from joint 1, beyond the "

@@ -176,7 +176,8 @@ def timings_report(timings_dir: Path) -> list[str]:
     t = {}
     for f in files:
         try:
-            t[json.loads(f.read_text())["stage"]] = float(json.loads(f.read_text())["wall_time_s"])
+            rec = json.loads(f.read_text())
+            t[rec["stage"]] = float(rec["wall_time_s"])
         except (ValueError, KeyError):
             continue
     rows = [(k, v) for s in CHAIN for k, v in sorted(t.items()) if k == s or k.startswith(s + "@")]

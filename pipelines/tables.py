@@ -87,13 +87,12 @@ def monte_carlo_inputs(out: Path) -> tuple[pd.DataFrame, dict]:
 
 def split_study() -> pd.DataFrame | None:
     """docs/split_study.csv (tracked in git; `python -m pipelines.split_study` writes it), if collected."""
-    path = SPLIT_STUDY
-    if not path.is_file():
+    if not SPLIT_STUDY.is_file():
         return None
     try:
-        return pd.read_csv(path)
+        return pd.read_csv(SPLIT_STUDY)
     except Exception as e:
-        raise InputDataError(f"{path}: {e}") from None
+        raise InputDataError(f"{SPLIT_STUDY}: {e}") from None
 
 
 def full_report(t3, t4, cases, shape_lines, claim_lines, t_mc, mc_summary, prov, abl_lines, t_abl, split, out: Path) -> str:

@@ -14,6 +14,8 @@ from ffsr.config import load
 
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
+# wall-clock columns: they differ between runs by design and are left out of every equality check
+CLOCK = ("wall_s", "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "controller_time_s", "wall_s_per_simulated_s")
 TINY_SIM = ["sim.num_trajectories=4", "sim.steps=120", "sim.excitation.batch=2",
             "sim.excitation.workers=1", "record.every=10"]
 

@@ -8,13 +8,12 @@ from ffsr import artifacts as A
 from ffsr.record import verify
 from pipelines import monte_carlo
 from tests.conftest import TINY_MC
-from tests.stage_utils import compose_stage, inputs_only, run_cli, run_stage, tree_digest
+from tests.stage_utils import CLOCK, compose_stage, inputs_only, run_cli, run_stage, tree_digest
 
-CLOCK = ["wall_s", "solve_ms_mean", "solve_ms_p99", "solve_ms_max"]   # wall-clock columns
 
 
 def numbers(frame: pd.DataFrame) -> pd.DataFrame:
-    return frame.drop(columns=CLOCK).sort_values(["episode", "variant"]).reset_index(drop=True)
+    return frame.drop(columns=[c for c in CLOCK if c in frame]).sort_values(["episode", "variant"]).reset_index(drop=True)
 
 
 def store_of(out):

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
 from ffsr.sim import Simulator, plant_robot
 from tests.conftest import TINY_CASE, TINY_DEN, TINY_DKN, TINY_MC
-from tests.stage_utils import inputs_only, run_stage, tree_digest
+from tests.stage_utils import CLOCK, inputs_only, run_stage, tree_digest
 
 # (stage, overrides, how the one line starts); "{tmp}" is a scratch folder outside out_dir
 BAD_INPUTS = [
@@ -185,7 +185,6 @@ def _kill_after_start(module, args, sig, wait_for):
     return proc.returncode, "".join(lines)
 
 
-CLOCK = ("wall_s", "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "controller_time_s", "wall_s_per_simulated_s")   # wall-clock columns
 
 
 def _numbers(d):

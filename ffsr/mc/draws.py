@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ffsr.cases import arm_reach, shoulder_distance
+from ffsr.cases import arm_reach, shoulder_position
 from ffsr.config import N_BODIES, ConfigError, MCSettings, PlantSettings, RobotParams
 from ffsr.references import EEPath
 from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
@@ -98,6 +98,7 @@ class TargetSampler:
     def draw(self, rng: np.random.Generator, kind: str, theta0: np.ndarray) -> tuple:
         t = self.mc.targets
         start = self.ee(theta0)
+        shoulder = shoulder_position(self.model, self.data, theta0)
         for _ in range(t.max_tries):
             theta = self.centre + rng.uniform(-1.0, 1.0, 6) * self.half_width
             sigma = self.sigma_min(theta)
@@ -115,7 +116,7 @@ class TargetSampler:
                 continue
             ring = centre + np.outer(np.cos(np.linspace(0, 2 * np.pi, 64)), a) + np.outer(
                 np.sin(np.linspace(0, 2 * np.pi, 64)), b)
-            if shoulder_distance(self.robot, theta0, ring)[0] > self.reach:
+            if np.max(np.linalg.norm(ring - shoulder, axis=1)) > self.reach:
                 continue
             return centre, a, b, omega, theta, sigma, dist
         raise ConfigError(f"mc.targets: no {kind} reference in {t.max_tries} tries had sigma_min(J_g) >= "

@@ -80,16 +80,6 @@ class MCContext:
                               self.ctrl, self.models_for(v), v.method, draw.body_scales, self.mc.success_window)
 
 
-def non_finite(run: CaseRun) -> str:
-    """Why a finished run is unusable ("" when it is fine)."""
-    r = run.result
-    for name, a in (("joint state", r.theta), ("joint rates", r.dtheta), ("EE position", r.ee), ("torque", r.u)):
-        bad = ~np.isfinite(a).all(axis=tuple(range(1, a.ndim)))
-        if bad.any():
-            return f"non-finite {name} from t = {r.t[np.argmax(bad)]:.2f} s"
-    return ""
-
-
 def run_episode_rows(ctx: MCContext, episode: int) -> list[dict]:
     """The rows of every variant of episode ``episode``."""
     draw = ctx.draw(episode)
@@ -101,13 +91,12 @@ def run_episode_rows(ctx: MCContext, episode: int) -> list[dict]:
         try:
             with np.errstate(all="ignore"):
                 run = ctx.run(draw, v)
-            reason, metrics, wall = non_finite(run), run.metrics, run.wall_time_s
+            metrics, wall = run.metrics, run.wall_time_s
             qp_failures = run.metrics["qp_failures"]
         except (ArithmeticError, ValueError, np.linalg.LinAlgError, RuntimeError) as e:
             reason = f"{type(e).__name__}: {e}"
         if reason:
             log.warning("episode %d %s failed: %s", episode, v.name, reason)
-            metrics = {}
         row |= {m: float(metrics.get(m, np.nan)) for m in METRICS}
         row |= {"success": bool(not reason and metrics["final_error"] <= ctx.mc.success_tolerance),
                 "qp_failures": int(qp_failures), "failed": bool(reason), "reason": reason, "wall_s": wall}

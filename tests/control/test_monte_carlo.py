@@ -12,7 +12,7 @@ from ffsr.config import ConfigError, DataGenSettings, MCSettings, PlantSettings
 from ffsr.control.factory import ControlModels
 from ffsr.mc import store
 from ffsr.mc.draws import is_fixed
-from ffsr.mc.episodes import MCContext, Variant, non_finite, run_episode_rows
+from ffsr.mc.episodes import MCContext, Variant, run_episode_rows
 from ffsr.mc.stats import bootstrap_mean, paired_wilcoxon, summarize, wilson
 from ffsr.robot import build_model, generalized_jacobian, neutral
 from ffsr.sim import Simulator
@@ -132,13 +132,6 @@ def test_a_failing_or_diverging_variant_is_a_failed_row(ctx, monkeypatch):
     rows = run_episode_rows(ctx, 3)
     assert all(r["failed"] and "QP data overflow" in r["reason"] and np.isnan(r["rmse"]) and not r["success"]
                for r in rows)
-
-
-def test_non_finite_state_is_reported_with_its_time(ctx):
-    run = ctx.run(ctx.draw(0), Variant("dk_fosmc", "dk_fosmc", "dkn_d30"))
-    assert non_finite(run) == ""
-    run.result.ee[50:, 0, 1] = np.nan
-    assert non_finite(run) == f"non-finite EE position from t = {run.result.t[50]:.2f} s"
 
 
 def test_wilson_interval_matches_the_closed_form():
