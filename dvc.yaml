@@ -15,6 +15,7 @@ stages:
       - ffsr/data.py
       - ffsr/datagen.py
       - ffsr/episode.py
+      - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/lie.py
       - ffsr/record.py
@@ -143,8 +144,10 @@ stages:
       controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
       controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
     deps:
       - pipelines/_app.py
+      - pipelines/_plugins.py
       - pipelines/control.py
       - pipelines/control_case1.py
       - ffsr/artifacts.py
@@ -153,19 +156,23 @@ stages:
       - ffsr/control/dk_fosmc.py
       - ffsr/control/dk_mpc.py
       - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/factory.py
       - ffsr/control/gl.py
       - ffsr/control/joint_reference.py
       - ffsr/control/mpc.py
       - ffsr/control/qp.py
+      - ffsr/control/registry.py
       - ffsr/control/tfo_mpc.py
       - ffsr/data.py
       - ffsr/episode.py
+      - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
       - ffsr/plots.py
+      - ffsr/plugins.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
@@ -176,15 +183,19 @@ stages:
       - conf/controller/paper.yaml
       - conf/plant/default.yaml
       - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
       - controller
     outs:
+      - ${out_dir}/control/case1/metrics.csv
+      - ${out_dir}/control/case1/provenance.json
       - ${out_dir}/control/case1/error.csv
       - ${out_dir}/control/case1/timing.csv
       - ${out_dir}/control/case1/timeseries_tfo_mpc.parquet
@@ -199,7 +210,7 @@ stages:
       - ${out_dir}/control/case1/tfo_vs_dk_mpc.png
       - ${out_dir}/recordings/control/case1
     metrics:
-      - ${out_dir}/control/case1/metrics.csv
+      - ${out_dir}/control/case1/metrics.json
 
   control_case2:
     cmd: >-
@@ -208,8 +219,10 @@ stages:
       controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
       controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
     deps:
       - pipelines/_app.py
+      - pipelines/_plugins.py
       - pipelines/control.py
       - pipelines/control_case2.py
       - ffsr/artifacts.py
@@ -218,19 +231,23 @@ stages:
       - ffsr/control/dk_fosmc.py
       - ffsr/control/dk_mpc.py
       - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/factory.py
       - ffsr/control/gl.py
       - ffsr/control/joint_reference.py
       - ffsr/control/mpc.py
       - ffsr/control/qp.py
+      - ffsr/control/registry.py
       - ffsr/control/tfo_mpc.py
       - ffsr/data.py
       - ffsr/episode.py
+      - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
       - ffsr/plots.py
+      - ffsr/plugins.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
@@ -241,15 +258,19 @@ stages:
       - conf/controller/paper.yaml
       - conf/plant/default.yaml
       - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
       - controller
     outs:
+      - ${out_dir}/control/case2/metrics.csv
+      - ${out_dir}/control/case2/provenance.json
       - ${out_dir}/control/case2/error.csv
       - ${out_dir}/control/case2/timing.csv
       - ${out_dir}/control/case2/timeseries_tfo_mpc.parquet
@@ -264,7 +285,7 @@ stages:
       - ${out_dir}/control/case2/tfo_vs_dk_mpc.png
       - ${out_dir}/recordings/control/case2
     metrics:
-      - ${out_dir}/control/case2/metrics.csv
+      - ${out_dir}/control/case2/metrics.json
 
   monte_carlo:
     # finished episodes persist in ${out_dir}/.cache/monte_carlo/<input hash>/ (not an output): an
@@ -275,9 +296,11 @@ stages:
       controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
       controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
       mc.episodes=${mc.episodes} mc.duration=${mc.duration} mc.ablation.episodes=${mc.ablation.episodes}
     deps:
       - pipelines/_app.py
+      - pipelines/_plugins.py
       - pipelines/monte_carlo.py
       - ffsr/artifacts.py
       - ffsr/cases.py
@@ -285,24 +308,29 @@ stages:
       - ffsr/control/dk_fosmc.py
       - ffsr/control/dk_mpc.py
       - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/factory.py
       - ffsr/control/gl.py
       - ffsr/control/joint_reference.py
       - ffsr/control/mpc.py
       - ffsr/control/qp.py
+      - ffsr/control/registry.py
       - ffsr/control/tfo_mpc.py
       - ffsr/data.py
       - ffsr/episode.py
+      - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/mc/draws.py
       - ffsr/mc/episodes.py
       - ffsr/mc/stats.py
       - ffsr/mc/store.py
+      - ffsr/mc/study.py
       - ffsr/metrics.py
       - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
@@ -312,6 +340,7 @@ stages:
       - conf/mc/default.yaml
       - conf/monte_carlo.yaml
       - conf/plant/default.yaml
+      - conf/plugins/none.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/sim/default.yaml
@@ -350,10 +379,15 @@ stages:
       - ffsr/learn/data.py
       - ffsr/learn/evaluate.py
       - ffsr/learn/linear.py
+      - ffsr/mc/stats.py
       - ffsr/metrics.py
       - ffsr/plots.py
-      - ffsr/report.py
-      - ffsr/report_study.py
+      - ffsr/report/claims.py
+      - ffsr/report/closed_loop.py
+      - ffsr/report/document.py
+      - ffsr/report/learning.py
+      - ffsr/report/study.py
+      - ffsr/report/tables.py
       - ffsr/robot.py
       - conf/dkn/default.yaml
       - conf/stage.yaml
@@ -369,10 +403,13 @@ stages:
       - ${out_dir}/models/dkn_d40/metrics.json
       - ${out_dir}/models/dkn_d50/metrics.json
       - ${out_dir}/control/case1/metrics.csv
+      - ${out_dir}/control/case1/provenance.json
       - ${out_dir}/control/case2/metrics.csv
+      - ${out_dir}/control/case2/provenance.json
       - ${out_dir}/monte_carlo/summary.csv
       - ${out_dir}/monte_carlo/provenance.json
       - docs/split_study.csv
+      - docs/choices.md
     outs:
       - ${out_dir}/tables
       - ${out_dir}/report.md

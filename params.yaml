@@ -16,6 +16,8 @@ ablation:                # Tables 3-4: one DVC matrix stage per value
   den_layers: [1, 2, 3, 4]
   dkn_dims: [20, 30, 40, 50]
 controller:              # the scalar controller knobs of conf/controller/paper.yaml
+  model: dkn_d30         # the lifted model (ffsr/learn/registry.py): dkn_d<d>, linear, a plug-in
+  jacobian: den_l3       # the Jacobian model of eq. 22
   kp: 1.0
   horizon: 9
   alpha: 0.5

@@ -7,6 +7,7 @@ defaults:
   - dkn: default
   - case: case1
   - controller: all
+  - plugins: none
   - override hydra/job_logging: stdout
   - _self_
 what: sim                # which benchmark: sim | learn | train | control

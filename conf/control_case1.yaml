@@ -4,6 +4,7 @@ defaults:
   - plant: uncertain
   - case: case1
   - controller: all
+  - plugins: none
   - record: default
   - override hydra/job_logging: stdout
   - _self_

@@ -7,6 +7,7 @@ defaults:
   - plant: default         # nominal plant; each episode scales every body and draws Delta_m
   - sim: default           # sim.excitation.theta_range: the box the models were trained on
   - controller: all
+  - plugins: none
   - mc: default
   - record: default
   - override hydra/job_logging: stdout

@@ -1,37 +1,33 @@
 """The paper's tracking experiments: one plant, one EE reference, each controller in turn.
 
 Every controller starts from the same state (``case.theta0`` at rest, zero momentum) on a fresh plant
-and sees only the measurements, the nominal robot and the learned exports.
+and sees only the measurements, the nominal robot and the learned models. :class:`ControlSetup` is what
+every closed-loop stage builds its controllers from: the registry's specs of ``controller.methods`` (with
+the run's plug-ins), the Jacobian model and the lifted models, loaded once.
 """
 from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 from ffsr.config import CaseSettings, ConfigError, ControllerSettings, PlantSettings, RobotParams
-from ffsr.control.factory import ControlModels, build_controller
+from ffsr.control import registry as controllers
+from ffsr.control.registry import ControlContext, ControllerSpec
 from ffsr.episode import EpisodeResult, run_episode
+from ffsr.interfaces import Controller, JacobianModel, LiftedModel
+from ffsr.learn import registry as models
+from ffsr.learn.registry import ModelSpec
 from ffsr.metrics import control_metrics
+from ffsr.plugins import Plugins
 from ffsr.references import EEPath
-from ffsr.robot import build_model, neutral
+from ffsr.robot import arm_reach, build_model, shoulder_position
 from ffsr.sim import Simulator
 
 log = logging.getLogger(__name__)
-
-
-def arm_reach(robot: RobotParams) -> float:
-    """Upper bound of the EE's distance from joint 1 [m]: every DH offset stretched in a line."""
-    return float(np.sum(np.abs(robot.dh.a)) + np.sum(np.abs(robot.dh.d)))
-
-
-def shoulder_position(model: pin.Model, data: pin.Data, theta0: np.ndarray) -> np.ndarray:
-    """Joint 1's position [m, world] with the robot at rest at ``theta0`` (base at the origin)."""
-    pin.forwardKinematics(model, data, neutral(model, theta0))
-    return data.oMi[model.getJointId("joint1")].translation.copy()
 
 
 def check_reachable(robot: RobotParams, case: CaseSettings, steps: int = 400) -> None:
@@ -48,6 +44,55 @@ def check_reachable(robot: RobotParams, case: CaseSettings, steps: int = 400) ->
                           f"{np.round(shoulder, 3).tolist()})")
 
 
+@dataclass(frozen=True)
+class ControlSetup:
+    """The controllers of a run and everything they are built from. ``lifted`` maps a model name to the
+    loaded model, ``settings.model`` first; ``model_specs`` their declarations."""
+
+    nominal: RobotParams
+    settings: ControllerSettings
+    specs: dict[str, ControllerSpec]
+    jacobian: JacobianModel
+    lifted: dict[str, LiftedModel]
+    model_specs: dict[str, ModelSpec] = field(default_factory=dict)
+
+    def context(self, plant: PlantSettings, model: str | None = None) -> ControlContext:
+        return ControlContext.of(self.nominal, self.jacobian, self.lifted[model or self.settings.model],
+                                 self.settings, plant)
+
+    def with_settings(self, settings: ControllerSettings) -> "ControlSetup":
+        """The same controllers and models under other hyperparameters (``settings.replace(...)``)."""
+        return replace(self, settings=settings)
+
+    def build(self, method: str, plant: PlantSettings, model: str | None = None) -> Controller:
+        """A fresh controller ``method`` for one robot, on ``model`` (default ``controller.model``)."""
+        return self.specs[method].build(self.context(plant, model))
+
+    def inputs(self, out: Path) -> list[Path]:
+        """The files under ``out`` that the models are made from."""
+        jac = self.model_specs[self.settings.jacobian]
+        return [*jac.inputs(out), *(p for name in self.lifted for p in self.model_specs[name].inputs(out))]
+
+    def describe(self) -> dict:
+        """Labels and paper columns of the controllers, kinds and labels of the models (kept with the outputs)."""
+        return {"controllers": {n: s.describe() for n, s in self.specs.items()},
+                "models": {n: s.describe() for n, s in self.model_specs.items()}}
+
+
+def load_setup(out: Path, robot: RobotParams, ctrl: ControllerSettings, plugins: Plugins,
+               methods=None, extra_models=(), methods_key: str = "controller.methods",
+               models_key: str = "mc.ablation.models") -> ControlSetup:
+    """Resolve ``methods`` (default ``controller.methods``) and load ``controller.jacobian``,
+    ``controller.model`` and ``extra_models`` from ``out``; one-line errors naming the key at fault."""
+    specs = controllers.resolve(ctrl.methods if methods is None else methods, plugins.controllers, methods_key)
+    jac = models.resolve(ctrl.jacobian, "jacobian", plugins.models, "controller.jacobian")
+    wanted = {ctrl.model: models.resolve(ctrl.model, "lifted", plugins.models, "controller.model")}
+    for name in extra_models:
+        wanted.setdefault(name, models.resolve(name, "lifted", plugins.models, models_key))
+    lifted = {name: spec.load(out) for name, spec in wanted.items()}
+    return ControlSetup(robot, ctrl, specs, jac.load(out), lifted, {jac.name: jac, **wanted})
+
+
 @dataclass
 class CaseRun:
     """One controller on one case: the time series, the metrics (``ffsr.metrics``) and the wall time [s]."""
@@ -57,15 +102,16 @@ class CaseRun:
     wall_time_s: float
 
 
-def run_controller(robot: RobotParams, plant: PlantSettings, path: EEPath, theta0: np.ndarray, duration: float,
-                   ctrl: ControllerSettings, models: ControlModels, method: str,
-                   body_scales: tuple[np.ndarray, np.ndarray] | None = None, final_window: float = 1.0) -> CaseRun:
-    """One controller from rest at ``theta0`` [rad] tracking ``path`` for ``duration`` [s] on a fresh plant
-    (``sim.*``, times per-body scales when given); metrics with their final window [s]."""
+def run_controller(setup: ControlSetup, plant: PlantSettings, path: EEPath, theta0: np.ndarray, duration: float,
+                   method: str, model: str | None = None, body_scales: tuple[np.ndarray, np.ndarray] | None = None,
+                   final_window: float = 1.0) -> CaseRun:
+    """Controller ``method`` (on lifted ``model``, default ``controller.model``) from rest at ``theta0`` [rad]
+    tracking ``path`` for ``duration`` [s] on a fresh plant (``sim.*``, times per-body scales when given);
+    metrics with their final window [s]."""
     steps = int(round(duration / plant.dt))
-    sim = Simulator(robot, plant, body_scales=body_scales)
+    sim = Simulator(setup.nominal, plant, body_scales=body_scales)
     sim.reset(theta0)
-    controller = build_controller(method, models, ctrl, plant)
+    controller = setup.build(method, plant, model)
     t0 = time.perf_counter()
     res = run_episode(sim, controller, path, steps)
     wall = time.perf_counter() - t0
@@ -75,9 +121,8 @@ def run_controller(robot: RobotParams, plant: PlantSettings, path: EEPath, theta
     return CaseRun(res, metrics, wall)
 
 
-def run_case(robot: RobotParams, plant: PlantSettings, case: CaseSettings, ctrl: ControllerSettings,
-             models: ControlModels, method: str) -> CaseRun:
-    run = run_controller(robot, plant, EEPath.from_case(case), case.theta0, case.duration, ctrl, models, method)
+def run_case(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, method: str) -> CaseRun:
+    run = run_controller(setup, plant, EEPath.from_case(case), case.theta0, case.duration, method)
     m = run.metrics
     log.info("case %d %s: RMSE %.4g m, ITSE %.4g, ISCI %.4g, final %.2e m, %.1f s wall", case.id, method,
              m["rmse"], m["itse"], m["isci"], m["final_error"], run.wall_time_s)

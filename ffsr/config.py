@@ -21,6 +21,8 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
+from ffsr.robot import inertia_problem
+
 
 class ConfigError(ValueError):
     """A configuration value is missing, malformed or out of range. The message names the key."""
@@ -28,11 +30,15 @@ class ConfigError(ValueError):
 
 def param(unit: str = "-", *, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
           hi_open: bool = False, shape: tuple[int, ...] | None = None,
-          choices: tuple[str, ...] | None = None, doc: str = "") -> Any:
+          choices: tuple[str, ...] | None = None, doc: str = "", flat: bool = False) -> Any:
     """A settings field: its unit, allowed range [lo, hi] (open ends with lo_open / hi_open), array
-    shape or string choices, and a one-line meaning. No default: defaults live in conf/."""
+    shape or string choices, and a one-line meaning. No default: defaults live in conf/.
+
+    ``flat=True`` on a field that is itself a settings group means its keys sit in the parent's node
+    (``controller.lam``, not ``controller.fractional.lam``): a sub-group that one constructor receives
+    whole, while the user's keys stay where they were."""
     return field(metadata={"unit": unit, "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open,
-                           "shape": shape, "choices": choices, "doc": doc})
+                           "shape": shape, "choices": choices, "doc": doc, "flat": flat})
 
 
 def allowed_range(meta: Mapping[str, Any]) -> str:
@@ -140,6 +146,12 @@ def _to_str(key: str, raw, meta) -> str:
     return raw
 
 
+def _to_mapping(key: str, raw, meta) -> dict:
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f"{key}: expected a mapping, got {raw!r}")
+    return dict(raw)
+
+
 def _to_bool(key: str, raw, meta) -> bool:
     if not isinstance(raw, (bool, np.bool_)):
         raise ConfigError(f"{key}: expected true or false, got {raw!r}")
@@ -147,7 +159,8 @@ def _to_bool(key: str, raw, meta) -> bool:
 
 
 _COERCE = {float: _to_float, int: _to_int, bool: _to_bool, str: _to_str, np.ndarray: _to_array,
-           tuple[int, ...]: _to_int_tuple, tuple[str, ...]: _to_str_tuple, dict[int, float]: _to_float_map}
+           tuple[int, ...]: _to_int_tuple, tuple[str, ...]: _to_str_tuple, dict[int, float]: _to_float_map,
+           dict[str, Any]: _to_mapping}
 
 
 _PATH: contextvars.ContextVar[str | None] = contextvars.ContextVar("settings_path", default=None)
@@ -200,12 +213,18 @@ class Settings:
     def replace(self: SettingsT, **changes: Any) -> SettingsT:
         """A copy with fields changed, validated again; nested fields by dotted names passed as a mapping,
         e.g. ``plant.replace(substeps=64, **{"mismatch.mass_scale": 1.2})``."""
-        direct = {k: v for k, v in changes.items() if "." not in k}
+        own = field_names(type(self))
+        flat = _flat_owner(type(self))
+        direct = {k: v for k, v in changes.items() if "." not in k and k in own}
         nested: dict[str, dict] = {}
         for k, v in changes.items():
             if "." in k:
                 head, rest = k.split(".", 1)
                 nested.setdefault(head, {})[rest] = v
+            elif k not in own:
+                if k not in flat:
+                    raise TypeError(f"{type(self).__name__} has no field {k!r}")
+                nested.setdefault(flat[k], {})[k] = v
         for head, sub in nested.items():
             direct[head] = getattr(self, head).replace(**sub)
         with _at(self.path):
@@ -216,6 +235,9 @@ class Settings:
         out = {}
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
+            if f.metadata.get("flat"):
+                out |= v.to_dict()
+                continue
             out[f.name] = (v.to_dict() if isinstance(v, Settings) else v.tolist() if isinstance(v, np.ndarray)
                            else list(v) if isinstance(v, tuple) else v)
         return out
@@ -238,6 +260,25 @@ def field_names(cls: type[Settings]) -> set[str]:
     return {f.name for f in dataclasses.fields(cls)}
 
 
+def _flat_fields(cls: type[Settings]) -> list[dataclasses.Field]:
+    return [f for f in dataclasses.fields(cls) if f.metadata.get("flat")]
+
+
+def node_keys(cls: type[Settings]) -> set[str]:
+    """The keys of ``cls``'s node: its own fields, with each flat sub-group replaced by that group's keys."""
+    hints = _hints(cls)
+    keys = field_names(cls) - {f.name for f in _flat_fields(cls)}
+    for f in _flat_fields(cls):
+        keys |= node_keys(hints[f.name])
+    return keys
+
+
+def _flat_owner(cls: type[Settings]) -> dict[str, str]:
+    """key -> the flat sub-group field of ``cls`` that owns it."""
+    hints = _hints(cls)
+    return {k: f.name for f in _flat_fields(cls) for k in node_keys(hints[f.name])}
+
+
 SettingsT = typing.TypeVar("SettingsT", bound=Settings)
 
 
@@ -248,33 +289,21 @@ def load(cls: type[SettingsT], raw: Mapping[str, Any] | None, path: str | None =
     path = cls.KEY if path is None else path
     if not isinstance(raw, Mapping):
         raise ConfigError(f"{path or 'config'}: expected a group of keys, got {raw!r}")
-    names = field_names(cls)
+    hints = _hints(cls)
+    flat = {f.name for f in _flat_fields(cls)}
+    names = field_names(cls) - flat
     missing = sorted(names - set(raw))
     if missing:
         raise ConfigError(f"{_join(path, missing[0])}: missing")
-    unknown = sorted(set(raw) - names)
+    allowed = node_keys(cls)
+    unknown = sorted(set(raw) - allowed)
     if unknown and not cls.SHARES_NODE:
-        raise ConfigError(f"{_join(path, str(unknown[0]))}: unknown key (allowed: {', '.join(sorted(names))})")
+        raise ConfigError(f"{_join(path, str(unknown[0]))}: unknown key (allowed: {', '.join(sorted(allowed))})")
+    values = {n: raw[n] for n in names}
+    for n in flat:   # built from the same node, on its own keys
+        values[n] = load(hints[n], {k: raw[k] for k in node_keys(hints[n]) if k in raw}, path)
     with _at(path):
-        return cls(**{n: raw[n] for n in names})
-
-
-def describe(cls: type[Settings], path: str | None = None) -> list[tuple[str, str, str, str]]:
-    """(key, unit, allowed range or shape, meaning) of every leaf field, for docs and errors."""
-    path = cls.KEY if path is None else path
-    rows = []
-    hints = _hints(cls)
-    for f in dataclasses.fields(cls):
-        typ = hints[f.name]
-        if isinstance(typ, type) and issubclass(typ, Settings):
-            rows += describe(typ, _join(path, f.name))
-            continue
-        m = f.metadata
-        allowed = (f"one of {', '.join(m['choices'])}" if m["choices"] else
-                   f"shape {m['shape']}, in {allowed_range(m)}" if m["shape"] else
-                   "true/false" if typ is bool else "" if typ is str else allowed_range(m))
-        rows.append((_join(path, f.name), m["unit"], allowed, m["doc"]))
-    return rows
+        return cls(**values)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -315,19 +344,10 @@ class BenchmarkSettings(Settings):
 # robot (conf/robot/ffsr6.yaml): Table 2
 # ----------------------------------------------------------------------------------------------
 
-def inertia_matrix(I6) -> np.ndarray:
-    """3x3 inertia tensor [kg m^2] from [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]."""
-    ixx, iyy, izz, ixy, ixz, iyz = (float(x) for x in I6)
-    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-
-
 def _check_inertia(key: str, I6: np.ndarray) -> None:
-    """Raise unless [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] is a physical (positive-definite) inertia."""
-    eig = np.linalg.eigvalsh(inertia_matrix(I6))
-    if eig.min() <= 0:
-        raise ConfigError(f"{key}: inertia must be positive definite, eigenvalues {eig}")
-    if eig.max() > eig.sum() - eig.max() + 1e-12:  # triangle inequality of principal moments
-        raise ConfigError(f"{key}: principal moments {eig} violate the triangle inequality")
+    problem = inertia_problem(I6)
+    if problem:
+        raise ConfigError(f"{key}: {problem}")
 
 
 @dataclass(frozen=True)
@@ -362,32 +382,15 @@ class DHParams(Settings):
     theta_offset: np.ndarray = param("rad", shape=(6,))
 
 
-N_BODIES = 7   # the base and six links
-
-
 @dataclass(frozen=True)
 class RobotParams(Settings):
-    """Table 2 of the paper, SI units (docs/robot.md)."""
+    """Table 2 of the paper, SI units (docs/robot.md). Its physics (masses, scalings, reach) is ffsr/robot.py."""
 
     KEY: ClassVar[str] = "robot"
     name: str = param()
     base: BaseParams = param()
     links: LinkParams = param()
     dh: DHParams = param()
-
-    @property
-    def total_mass(self) -> float:
-        return float(self.base.mass + self.links.mass.sum())
-
-    def scaled(self, mass_scale, inertia_scale) -> "RobotParams":
-        """The same robot with its masses and inertias scaled: one scale for every body (the paper's
-        parameter uncertainty), or one per body (7,), base first, then links 1-6 (the Monte Carlo plants)."""
-        ms = np.broadcast_to(np.asarray(mass_scale, float), (N_BODIES,))
-        js = np.broadcast_to(np.asarray(inertia_scale, float), (N_BODIES,))
-        base = dataclasses.replace(self.base, mass=self.base.mass * ms[0], inertia=self.base.inertia * js[0])
-        links = dataclasses.replace(self.links, mass=self.links.mass * ms[1:],
-                                    inertia=self.links.inertia * js[1:, None])
-        return dataclasses.replace(self, base=base, links=links)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -532,12 +535,10 @@ class DKNSettings(TrainSettings):
 # tables (conf/tables/default.yaml)
 # ----------------------------------------------------------------------------------------------
 
-CONTROLLERS = ("tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc")
-
-
 @dataclass(frozen=True)
 class PaperCaseTable(Settings):
-    """A closed-loop table of the paper (Tables 5, 6), one value per controller in CONTROLLERS order."""
+    """A closed-loop table of the paper (Tables 5, 6), one value per paper column: TFO-MPC, DK-MPC, DK-FOSMC,
+    Exp-CTFOSMC (a controller's ``paper_column`` in ffsr/control/registry.py indexes these)."""
 
     rmse: np.ndarray = param("m", shape=(4,), lo=0, lo_open=True)
     itse: np.ndarray = param(shape=(4,), lo=0, lo_open=True)
@@ -571,38 +572,96 @@ class TablesSettings(Settings):
 # control (conf/controller/, conf/case/): paper sections 4.3, 6.3, 6.4
 # ----------------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class ControllerSettings(Settings):
-    """The four controllers of the paper. Shared keys are shared, as the paper's "all other
-    hyperparameters remaining identical to those in the proposed method". Diagonal weights are given
-    per component of x = [theta (6), dtheta (6)] or of u (6)."""
+class _ControllerGroup(Settings):
+    """A sub-group of the controller node: its keys sit flat in ``controller`` (the keys users script),
+    and each constructor receives the sub-groups it reads, whole."""
 
     KEY: ClassVar[str] = "controller"
-    methods: tuple[str, ...] = param(choices=CONTROLLERS, doc="which controllers a case stage runs")
-    den_layers: int = param(lo=1, doc="DEN model models/den_l{l}")
-    dkn_d: int = param(lo=13, doc="DKN model models/dkn_d{d}")
+    SHARES_NODE: ClassVar[bool] = True
+
+
+@dataclass(frozen=True)
+class JointReferenceSettings(_ControllerGroup):
+    """The reference layer of eqs. 22-23, shared by the four controllers."""
+
     kp: float = param("1/s", lo=0, lo_open=True, doc="k_p of eq. 22")
+
+
+@dataclass(frozen=True)
+class MPCSettings(_ControllerGroup):
+    """The lifted-linear MPC of eqs. 26-28 and 30 (TFO-MPC and DK-MPC). Diagonal weights per component of
+    x = [theta (6), dtheta (6)] or of u (6)."""
+
     horizon: int = param(lo=1, doc="N_p, prediction steps")
-    alpha: float = param(lo=0, lo_open=True, doc="order alpha of D^(alpha-1) in eq. 25")
-    lam: float = param(lo=0, hi=1, lo_open=True, hi_open=True, doc="lambda of [e]^lambda in eq. 25")
-    xi: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of xi (eq. 25)")
     Qz: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of the stage weight Q_z (eq. 26)")
     terminal_scale: float = param(lo=0, doc="Q_N = terminal_scale Q_z (eq. 27)")
     R: np.ndarray = param(shape=(6,), lo=0, lo_open=True, doc="diagonal of the input weight R")
-    K: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of K of DK-FOSMC (eq. 31) and Exp-CTFOSMC")
-    Kv: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of K_v of Exp-CTFOSMC (eq. 32)")
-    gl_memory: int = param("steps", lo=1, doc="L of eq. 9, samples of the fractional memory")
-    fractional_horizon: str = param(choices=("frozen", "fixed_point"),
-                                    doc="TFO-MPC: fractional term over the horizon frozen at its known value, "
-                                        "or re-evaluated on the previous plan's predicted errors")
-    fixed_point_iterations: int = param(lo=1, doc="QP solves per step with fractional_horizon=fixed_point")
-    qp_solver: str = param(choices=("osqp", "daqp"), doc="QP backend of the two MPCs")
+    qp_solver: str = param(choices=("osqp", "daqp"), doc="QP backend")
     osqp_eps: float = param(lo=0, hi=1e-3, lo_open=True, doc="OSQP absolute and relative tolerance")
     qp_max_iter: int = param(lo=1, doc="iteration limit of the QP backend")
+
+
+@dataclass(frozen=True)
+class FractionalSettings(_ControllerGroup):
+    """The TFO variable's fractional term xi D^(alpha-1)[e]^lambda (eqs. 25, 31, 32), shared by TFO-MPC and
+    the two sliding-mode laws ("all other hyperparameters identical")."""
+
+    alpha: float = param(lo=0, lo_open=True, doc="order alpha of D^(alpha-1) in eq. 25")
+    lam: float = param(lo=0, hi=1, lo_open=True, hi_open=True, doc="lambda of [e]^lambda in eq. 25")
+    xi: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of xi (eq. 25)")
+    gl_memory: int = param("steps", lo=1, doc="L of eq. 9, samples of the fractional memory")
+
+
+@dataclass(frozen=True)
+class SlidingSettings(_ControllerGroup):
+    """The reaching law s(k+1) = (I - K) s(k) of DK-FOSMC (eq. 31), shared by Exp-CTFOSMC (eq. 32)."""
+
+    K: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of K")
+
+
+@dataclass(frozen=True)
+class TFOMPCSettings(_ControllerGroup):
+    """TFO-MPC's own: how the fractional term enters the QP over the horizon (docs/control.md)."""
+
+    fractional_horizon: str = param(choices=("frozen", "fixed_point"),
+                                    doc="fractional term over the horizon frozen at its known value, or "
+                                        "re-evaluated on the previous plan's predicted errors")
+    fixed_point_iterations: int = param(lo=1, doc="QP solves per step with fractional_horizon=fixed_point")
+
+
+@dataclass(frozen=True)
+class ExpCTFOSMCSettings(_ControllerGroup):
+    """Exp-CTFOSMC's own (eqs. 32-33)."""
+
+    Kv: np.ndarray = param(shape=(12,), lo=0, doc="diagonal of K_v (eq. 32)")
     exp_form: str = param(choices=("discrete", "literal"),
-                          doc="Exp-CTFOSMC: eq. 32 with gains in continuous-time meaning, or read literally")
+                          doc="eq. 32 with gains in continuous-time meaning, or read literally")
     exp_reference: str = param(choices=("jacobian", "den"),
-                               doc="Exp-CTFOSMC's eq. 22: the explicit nominal J_g, or the learned DEN")
+                               doc="its eq. 22: the explicit nominal J_g, or the learned Jacobian model")
+
+
+@dataclass(frozen=True)
+class ControllerSettings(Settings):
+    """Which controllers run, on which learned models, with which hyperparameters. The paper's "all other
+    hyperparameters remaining identical to those in the proposed method" is kept by sub-groups that
+    several constructors share (reference, mpc, fractional, sliding); a controller's own keys are its own
+    sub-group. All keys are flat in ``controller`` (conf/controller/paper.yaml)."""
+
+    KEY: ClassVar[str] = "controller"
+    methods: tuple[str, ...] = param(doc="controllers to run: names of ffsr/control/registry.py or of a plug-in")
+    model: str = param(doc="the lifted model of the learned-model controllers: dkn_d<d>, linear, or a "
+                           "plug-in (ffsr/learn/registry.py)")
+    jacobian: str = param(doc="the Jacobian model of the reference layer: den_l<l> (ffsr/learn/registry.py)")
+    reference: JointReferenceSettings = param(flat=True)
+    mpc: MPCSettings = param(flat=True)
+    fractional: FractionalSettings = param(flat=True)
+    sliding: SlidingSettings = param(flat=True)
+    tfo_mpc: TFOMPCSettings = param(flat=True)
+    exp_ctfosmc: ExpCTFOSMCSettings = param(flat=True)
+
+    def validate(self) -> None:
+        if not self.methods:
+            raise ConfigError(f"{self.key('methods')}: need at least one controller")
 
 
 @dataclass(frozen=True)
@@ -669,12 +728,12 @@ class MCTargetSettings(Settings):
 
 @dataclass(frozen=True)
 class MCAblationSettings(Settings):
-    """Closed-loop model ablation: TFO-MPC with other lifted models, on the first ``episodes`` draws."""
+    """Closed-loop model ablation: controllers run with other lifted models on the first ``episodes`` draws."""
 
     KEY: ClassVar[str] = "mc.ablation"
-    episodes: int = param(lo=0, doc="episodes 0 .. n-1 also run the ablation models (0 = none)")
-    dkn_dims: tuple[int, ...] = param(lo=13, doc="other DKN models models/dkn_d{d}")
-    no_lifting: bool = param(doc="also the least-squares x+ = A x + B u of Table 4's reference row (d = 12)")
+    episodes: int = param(lo=0, doc="episodes 0 .. n-1 also run the ablation variants (0 = none)")
+    controllers: tuple[str, ...] = param(doc="controllers that run every ablation model (variant <controller>@<model>)")
+    models: tuple[str, ...] = param(doc="lifted models (ffsr/learn/registry.py): dkn_d<d>, linear, or a plug-in")
 
 
 @dataclass(frozen=True)
@@ -689,7 +748,9 @@ class MCSettings(Settings):
     success_window: float = param("s", lo=0, lo_open=True, doc="the final window of success and final_error")
     confidence: float = param(lo=0, hi=1, lo_open=True, hi_open=True, doc="level of every interval")
     bootstrap_resamples: int = param(lo=100, doc="resamples of each bootstrap interval")
-    record: bool = param(doc="rerun recordings of TFO-MPC's best, median and worst episode (by RMSE)")
+    record: bool = param(doc="rerun recordings of the reference controller's best, median and worst episode "
+                             "(by RMSE), and of every controller on the median one")
+    reference: str = param(doc="the controller every other variant is paired against (Wilcoxon tests)")
     draws: MCDrawSettings = param()
     targets: MCTargetSettings = param()
     ablation: MCAblationSettings = param()

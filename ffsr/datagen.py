@@ -40,8 +40,9 @@ def simulate_trajectories(robot: RobotParams, plant: PlantSettings, gen: DataGen
     """Trajectories ``trajs`` integrated together as one batch: robot b draws from ``[seed, trajs[b]]``."""
     sim = Simulator(robot, plant, batch=len(trajs))
     sim.reset()
-    reference = RandomRates(gen.excitation, plant.theta0, plant.dt, [np.random.default_rng([seed, t]) for t in trajs])
-    return run_episode(sim, VelocityLoop(robot, gen.velocity_loop, plant.dt), reference, gen.steps)
+    references = [RandomRates(gen.excitation, plant.theta0, plant.dt, np.random.default_rng([seed, t])) for t in trajs]
+    loop = VelocityLoop(robot, gen.velocity_loop, plant.dt)   # stateless: one serves every robot
+    return run_episode(sim, [loop] * len(trajs), references, gen.steps)
 
 
 def to_columns(result: EpisodeResult, trajs: list[int]) -> dict[str, np.ndarray]:

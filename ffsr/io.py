@@ -25,7 +25,8 @@ _FILE_MODE = 0o666 & ~_umask()
 @contextlib.contextmanager
 def atomic_dirs(*targets: str | os.PathLike) -> Iterator[list[Path]]:
     """Yield one empty staging folder per target; on success each replaces its target whole, on any
-    error all are removed and the targets are left as they were."""
+    error (in the body, or during the renames that commit them) all are removed and every target is left
+    as it was. A target is renamed aside, never deleted, until every new one is in place."""
     targets = [Path(t) for t in targets]
     stages = []
     try:
@@ -38,12 +39,25 @@ def atomic_dirs(*targets: str | os.PathLike) -> Iterator[list[Path]]:
         for stage in stages:
             shutil.rmtree(stage, ignore_errors=True)
         raise
-    for target, stage in zip(targets, stages):
-        old = None
-        if target.exists():
-            old = target.parent / f".{target.name}.old-{os.getpid()}"
-            os.replace(target, old)
-        os.replace(stage, target)
+    moved: list[tuple[Path, Path | None, bool]] = []   # (target, its old version aside, new one in place)
+    try:
+        for target, stage in zip(targets, stages):
+            old = target.parent / f".{target.name}.old-{os.getpid()}" if target.exists() else None
+            if old is not None:
+                os.replace(target, old)
+            moved.append((target, old, False))
+            os.replace(stage, target)
+            moved[-1] = (target, old, True)
+    except BaseException:
+        for target, old, placed in reversed(moved):   # put every old version back
+            if placed:
+                shutil.rmtree(target, ignore_errors=True)
+            if old is not None:
+                os.replace(old, target)
+        for stage in stages:
+            shutil.rmtree(stage, ignore_errors=True)
+        raise
+    for _, old, _ in moved:
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
 

@@ -43,7 +43,7 @@ def control_metrics(result, dt: float, b: int = 0, settle_band: float = 0.01, fi
         settling = float("inf")
     n_final = max(1, int(round(final_window / dt)))
     n_first = max(1, int(round(1.0 / dt)))
-    ms = 1e3 * result.controller_time
+    ms = 1e3 * result.controller_time[:, b]
     return {"rmse": rmse(e[:, None]), "itse": float(np.sum(k * e ** 2)),
             "itse_seconds": float(np.sum(t * e ** 2) * dt),
             "isci": float(np.sum(result.u[:, b] ** 2)),

@@ -1,4 +1,4 @@
-"""References: what a closed loop tracks (``ffsr.episode.Reference``).
+"""References: what one robot tracks (``ffsr.interfaces.Reference``).
 
 RandomRates is the excitation of paper section 4: desired joint rates drawn uniformly, re-drawn every
 ``redraw_interval`` and blended from the previous draw with a half-cosine over that interval, so they
@@ -11,29 +11,28 @@ from __future__ import annotations
 import numpy as np
 
 from ffsr.config import ExcitationSettings
-from ffsr.episode import Measurement, ReferenceSample
+from ffsr.interfaces import Measurement, ReferenceSample
 
 
 class RandomRates:
-    """Joint-rate reference for B robots, robot b drawing from ``rngs[b]``.
+    """Joint-rate reference of one robot, drawing from ``rng``.
 
     centre (6,) [rad]: the middle of the workspace box; dt [s]: the control period (one sample per step).
     """
 
-    def __init__(self, settings: ExcitationSettings, centre: np.ndarray, dt: float,
-                 rngs: list[np.random.Generator]):
-        self.s, self.centre, self.rngs = settings, np.asarray(centre, float), rngs
+    def __init__(self, settings: ExcitationSettings, centre: np.ndarray, dt: float, rng: np.random.Generator):
+        self.s, self.centre, self.rng = settings, np.asarray(centre, float), rng
         self.dt = dt
         self.n_redraw = max(1, int(round(settings.redraw_interval / dt)))
         self.reset(None)
 
     def reset(self, measurement: Measurement | None) -> None:
         self.k = 0
-        self.v_prev = np.zeros((len(self.rngs), 6))
-        self.v_next = np.zeros((len(self.rngs), 6))
+        self.v_prev = np.zeros(6)
+        self.v_next = np.zeros(6)
 
     def _draw(self) -> np.ndarray:
-        return np.stack([r.uniform(-self.s.dtheta_max, self.s.dtheta_max) for r in self.rngs])
+        return self.rng.uniform(-self.s.dtheta_max, self.s.dtheta_max)
 
     def sample(self, measurement: Measurement) -> ReferenceSample:
         k, n = self.k, self.n_redraw
@@ -74,4 +73,4 @@ class EEPath:
         pass
 
     def sample(self, measurement: Measurement) -> ReferenceSample:
-        return ReferenceSample(p=self.at(measurement.t)[None, :])
+        return ReferenceSample(p=self.at(measurement.t))

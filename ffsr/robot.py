@@ -7,15 +7,64 @@ the origin of DH frame 6. The world (inertial) frame is the initial base frame. 
 """
 from __future__ import annotations
 
+import dataclasses
+from typing import TYPE_CHECKING
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pinocchio as pin
 
-from ffsr.config import RobotParams, inertia_matrix
+if TYPE_CHECKING:
+    from ffsr.config import RobotParams
 
 N_JOINTS = 6
+N_BODIES = 7   # the base and six links
 EE_FRAME = "ee"
+
+
+# ----------------------------------------------------------------------------------------------
+# the parameters' physics: inertias, masses, scalings, reach
+# ----------------------------------------------------------------------------------------------
+
+def inertia_matrix(I6) -> np.ndarray:
+    """3x3 inertia tensor [kg m^2] from [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]."""
+    ixx, iyy, izz, ixy, ixz, iyz = (float(x) for x in I6)
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def inertia_problem(I6) -> str | None:
+    """Why [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] is not a physical inertia about a CM, or None when it is one:
+    positive definite, and principal moments obeying the triangle inequality (a real mass distribution)."""
+    eig = np.linalg.eigvalsh(inertia_matrix(I6))
+    if eig.min() <= 0:
+        return f"inertia must be positive definite, eigenvalues {eig}"
+    if eig.max() > eig.sum() - eig.max() + 1e-12:
+        return f"principal moments {eig} violate the triangle inequality"
+    return None
+
+
+def body_masses(p: RobotParams) -> np.ndarray:
+    """(7,) masses [kg], base first, then links 1-6."""
+    return np.concatenate([[p.base.mass], p.links.mass])
+
+
+def total_mass(p: RobotParams) -> float:
+    return float(body_masses(p).sum())
+
+
+def scaled(p: RobotParams, mass_scale, inertia_scale) -> RobotParams:
+    """The same robot with its masses and inertias scaled: one scale for every body (the paper's parameter
+    uncertainty), or one per body (7,), base first, then links 1-6 (the Monte Carlo plants)."""
+    ms = np.broadcast_to(np.asarray(mass_scale, float), (N_BODIES,))
+    js = np.broadcast_to(np.asarray(inertia_scale, float), (N_BODIES,))
+    base = dataclasses.replace(p.base, mass=p.base.mass * ms[0], inertia=p.base.inertia * js[0])
+    links = dataclasses.replace(p.links, mass=p.links.mass * ms[1:], inertia=p.links.inertia * js[1:, None])
+    return dataclasses.replace(p, base=base, links=links)
+
+
+def arm_reach(p: RobotParams) -> float:
+    """Upper bound of the EE's distance from joint 1 [m]: every DH offset stretched in a line."""
+    return float(np.sum(np.abs(p.dh.a)) + np.sum(np.abs(p.dh.d)))
 
 
 def _rot_x(a: float) -> np.ndarray:
@@ -73,6 +122,12 @@ def neutral(model: pin.Model, theta: np.ndarray | None = None) -> np.ndarray:
     if theta is not None:
         q[7:] = theta
     return q
+
+
+def shoulder_position(model: pin.Model, data: pin.Data, theta: np.ndarray) -> np.ndarray:
+    """Joint 1's position [m, world] with the base at the origin and the joint angles theta [rad]."""
+    pin.forwardKinematics(model, data, neutral(model, theta))
+    return data.oMi[model.getJointId("joint1")].translation.copy()
 
 
 def mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:

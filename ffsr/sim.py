@@ -8,7 +8,8 @@ method of order 4 on SO(3) x R^3 x R^6 (no re-normalisation needed; the quaterni
 The joint disturbance Delta_m(t) is evaluated at every RK stage time.
 
 The plant's (possibly perturbed) model is private: a closed loop sees the robot only through
-:meth:`Simulator.measure`, and controllers build their own nominal model.
+:meth:`Simulator.measure` (and, for the records, :meth:`Simulator.diagnostics`); controllers build their
+own nominal model. It implements ``ffsr.interfaces.Plant``.
 """
 from __future__ import annotations
 
@@ -18,9 +19,9 @@ import numpy as np
 import pinocchio as pin
 
 from ffsr.config import PlantSettings, RobotParams
-from ffsr.episode import Measurement
+from ffsr.interfaces import Measurement, PlantDiagnostics
 from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate, quat_rotate_array
-from ffsr.robot import N_JOINTS, build_model, ee_position, momentum, zero_momentum_base_twist
+from ffsr.robot import N_JOINTS, build_model, ee_position, momentum, scaled, zero_momentum_base_twist
 
 NQ, NV = 7 + N_JOINTS, 6 + N_JOINTS
 
@@ -37,7 +38,7 @@ def plant_robot(robot: RobotParams, settings: PlantSettings,
     """The true robot: nominal x ``settings.mismatch`` (x per-body scales, base first, when given)."""
     mm = settings.mismatch
     ms, js = (1.0, 1.0) if body_scales is None else body_scales
-    return robot.scaled(mm.mass_scale * np.asarray(ms), mm.inertia_scale * np.asarray(js))
+    return scaled(robot, mm.mass_scale * np.asarray(ms), mm.inertia_scale * np.asarray(js))
 
 
 @dataclass
@@ -205,6 +206,11 @@ class Simulator:
         ee = np.stack([ee_position(self._model, self._data, st.q[b]) for b in range(self.batch)])
         return Measurement(t=st.t, theta=st.theta.copy(), dtheta=st.dtheta.copy(), base_position=st.q[:, :3].copy(),
                            base_quat=st.base_quat.copy(), base_velocity=v_world, base_omega=w_world, ee=ee)
+
+    def diagnostics(self) -> PlantDiagnostics:
+        """Momentum and the joint disturbance now (ground truth for the records, never for a controller)."""
+        d = np.broadcast_to(self.disturbance(self._require_state().t), (self.batch, N_JOINTS))
+        return PlantDiagnostics(self.momentum(), d)
 
     def momentum(self) -> np.ndarray:
         """Total momentum (B, 6): linear [N s], angular about the CM [N m s], world frame."""

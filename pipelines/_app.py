@@ -29,6 +29,15 @@ def settings(cfg: DictConfig, *classes: type[Settings]):
     return out[0] if len(out) == 1 else out
 
 
+# keys that moved: an override of the old key ends in one line naming the new one
+RENAMED = {
+    "controller.dkn_d": "controller.model (e.g. controller.model=dkn_d30)",
+    "controller.den_layers": "controller.jacobian (e.g. controller.jacobian=den_l3)",
+    "mc.ablation.dkn_dims": "mc.ablation.models (e.g. mc.ablation.models=[dkn_d20,linear])",
+    "mc.ablation.no_lifting": "mc.ablation.models (the no-lifting model is named linear)",
+}
+
+
 def hydra_error_line(e: Exception) -> str:
     """One line for what Hydra's composition rejects (it would print several and exit 1)."""
     from hydra.errors import ConfigCompositionException, MissingConfigException
@@ -39,6 +48,8 @@ def hydra_error_line(e: Exception) -> str:
         return f"{group.replace('/', '.')}: unknown option {option!r} (choose: {', '.join(e.options or [])})"
     if isinstance(e, ConfigCompositionException) and text.startswith("Could not override '"):
         key = text.split("'")[1]
+        if key in RENAMED:
+            return f"{key}: renamed; use {RENAMED[key]}"
         return f"{key}: unknown key for this stage (see conf/ and docs/architecture.md)"
     return text.splitlines()[0]
 
@@ -93,7 +104,8 @@ def write_timing(out_dir: str, name: str, seconds: float) -> None:
     from ffsr.io import atomic_write_text
 
     atomic_write_text(Path(out_dir) / "timings" / f"{name}.json",
-                      json.dumps({"stage": name, "wall_time_s": round(seconds, 3)}) + "\n")
+                      json.dumps({"stage": name, "wall_time_s": round(seconds, 3),
+                                  "finished_unix": round(time.time(), 3)}) + "\n")
 
 
 def stage_name(run: Callable) -> str:

@@ -1,11 +1,13 @@
 """The case stages' app: paper cases 1 and 2 (`control_case1`, `control_case2` preset `case=`).
 
-Reads out_dir/models/den_l{l}/den.npz and out_dir/models/dkn_d{d}/dkn.npz (``controller.den_layers``,
-``controller.dkn_d``); runs every controller of ``controller.methods`` (``controller=<name>`` picks one) on
-the plant of ``sim.*`` (20 % heavier, disturbed: conf/plant/uncertain.yaml) and writes
-out_dir/control/case{id}/ (metrics.csv with a failed flag and reason per controller, timing.csv (wall clock),
-error.csv, timeseries_<method>.parquet, the figures) and
-out_dir/recordings/control/case{id}/<method>.rrd.
+Reads the models ``controller.jacobian`` (default out_dir/models/den_l3/den.npz) and ``controller.model``
+(default out_dir/models/dkn_d30/dkn.npz); runs every controller of ``controller.methods`` (built-ins and the
+run's plug-ins; ``controller=<name>`` picks one) on the plant of ``sim.*`` (20 % heavier, disturbed:
+conf/plant/uncertain.yaml) and writes out_dir/control/case{id}/ (metrics.json per controller for `dvc
+metrics`, metrics.csv with a failed flag and reason per controller, timing.csv (wall clock), error.csv,
+provenance.json (the set-up and every controller's label and paper column, for the report),
+timeseries_<method>.parquet, the figures) and out_dir/recordings/control/case{id}/ (<method>.rrd and
+comparison.rrd, every controller in one file).
 """
 from __future__ import annotations
 
@@ -13,22 +15,22 @@ import logging
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import plots
-from ffsr.cases import check_reachable, run_case
+from ffsr.cases import ControlSetup, check_reachable, load_setup, run_case
 from ffsr.config import (CaseSettings, ControllerSettings, PlantSettings, RecordSettings, RobotParams,
                          StageSettings)
-from ffsr.control.factory import LABELS, ControlModels
-from ffsr.episode import NumericalFault
-from ffsr.io import atomic_dirs
-from ffsr.learn.export import load_den, load_dkn
+from ffsr.interfaces import NumericalFault
+from ffsr.io import atomic_dirs, write_json
 from ffsr.metrics import ee_error
-from ffsr.record import Recorder
+from ffsr.record import PALETTE, Recorder, comparison_blueprint, episode_blueprint
 from ffsr.robot import urdf_text
-from pipelines._app import settings
+from pipelines._app import plain, settings
+from pipelines._plugins import run_plugins
 
 log = logging.getLogger(__name__)
 ERROR_CURVE_PERIOD = 0.05   # [s] between the rows of error.csv
@@ -38,8 +40,8 @@ METRIC_COLUMNS = ["method", "failed", "reason", "rmse", "itse", "itse_seconds", 
 TIMING_COLUMNS = ["method", "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "wall_s_per_simulated_s"]
 
 
-def figures(d: Path, runs: dict, case: CaseSettings, torque_limit: float) -> None:
-    labelled = {LABELS[m]: r.result for m, r in runs.items()}
+def figures(d: Path, runs: dict, setup: ControlSetup, case: CaseSettings, torque_limit: float) -> None:
+    labelled = {setup.specs[m].label: r.result for m, r in runs.items()}
     name = f"case {case.id}"
     plots.case_trajectories(d / "trajectory_3d.png", labelled, f"EE paths, {name}")
     plots.case_errors(d / "error.png", labelled, f"EE error, {name}")
@@ -57,37 +59,67 @@ def error_curves(runs: dict, every: int) -> pd.DataFrame:
     return pd.DataFrame({"t": first.t[::every], **{m: ee_error(r.result)[::every] for m, r in runs.items()}})
 
 
+DVC_METRICS = ("rmse", "itse", "isci", "attitude_disturbance", "final_error", "settling_time", "qp_failures")
+
+
+def dvc_metrics(table: pd.DataFrame) -> dict:
+    """metrics.json: per controller, what `dvc metrics diff` and `dvc exp show` compare (null where it failed)."""
+    out = {}
+    for r in table.to_dict("records"):
+        vals = {k: None if pd.isna(r.get(k)) or not np.isfinite(float(r[k])) else float(r[k]) for k in DVC_METRICS}
+        out[r["method"]] = {**vals, "failed": bool(r["failed"])}
+    return out
+
+
+def record(rec_dir: Path, robot: RobotParams, runs: dict, setup: ControlSetup, case: CaseSettings,
+           every: int, torque_limit: float) -> None:
+    """One recording per controller, and one comparison file with every controller side by side."""
+    with tempfile.TemporaryDirectory() as tmp:
+        urdf = Path(tmp) / f"{robot.name}.urdf"
+        urdf.write_text(urdf_text(robot))
+        for m, r in runs.items():
+            title = f"{setup.specs[m].label}, case {case.id}"
+            with Recorder(rec_dir / f"{m}.rrd", f"ffsr_control_case{case.id}_{m}", episode_blueprint(title)) as rec:
+                rec.log_episode(urdf, r.result, every, torque_limit)
+        if runs:
+            names = {m: setup.specs[m].label for m in runs}
+            with Recorder(rec_dir / "comparison.rrd", f"ffsr_control_case{case.id}_comparison",
+                          comparison_blueprint(names)) as rec:
+                for i, (m, r) in enumerate(runs.items()):
+                    rec.log_episode(urdf, r.result, every, torque_limit, prefix=m, label=names[m],
+                                    color=PALETTE[i % len(PALETTE)])
+
+
 def run(cfg: DictConfig) -> pd.DataFrame:
     stage, robot, plant, case, ctrl, rec = settings(cfg, StageSettings, RobotParams, PlantSettings, CaseSettings,
                                                     ControllerSettings, RecordSettings)
     out = Path(stage.out_dir)
     check_reachable(robot, case)
-    models = ControlModels(robot, load_den(out, ctrl.den_layers), load_dkn(out, ctrl.dkn_d))
+    setup = load_setup(out, robot, ctrl, run_plugins(cfg))
     runs, rows = {}, []
-    for m in ctrl.methods:
+    for m in setup.specs:
         try:
-            runs[m] = run_case(robot, plant, case, ctrl, models, m)
+            runs[m] = run_case(setup, plant, case, m)
             rows.append({"method": m, "failed": False, "reason": "", **runs[m].metrics})
         except NumericalFault as e:   # a NaN or Inf stops this controller's run; the others go on
             log.warning("case %d %s failed: %s", case.id, m, e)
             rows.append({"method": m, "failed": True, "reason": str(e)})
     table = pd.DataFrame(rows).reindex(columns=METRIC_COLUMNS)
     timing = pd.DataFrame(rows).reindex(columns=TIMING_COLUMNS)
+    provenance = {"case": plain(cfg, "case"), "sim": plain(cfg, "sim"), "controller": plain(cfg, "controller"),
+                  **setup.describe()}
     with atomic_dirs(A.control_dir(out, case.id), A.recordings_dir(out, "control", f"case{case.id}")) as (d, rec_dir):
         table.to_csv(d / "metrics.csv", index=False, float_format="%.6g")
+        write_json(d / "metrics.json", dvc_metrics(table))
+        write_json(d / "provenance.json", provenance)
         timing.to_csv(d / "timing.csv", index=False, float_format="%.6g")
         for m, r in runs.items():
             r.result.to_frame().to_parquet(d / f"timeseries_{m}.parquet", index=False, compression="zstd")
         if runs:
             error_curves(runs, max(1, int(round(ERROR_CURVE_PERIOD / plant.dt)))).to_csv(
                 d / "error.csv", index=False, float_format="%.6g")
-            figures(d, runs, case, plant.torque_limit)
+            figures(d, runs, setup, case, plant.torque_limit)
         if rec.enabled:
-            with tempfile.TemporaryDirectory() as tmp:
-                urdf = Path(tmp) / f"{robot.name}.urdf"
-                urdf.write_text(urdf_text(robot))
-                for m, r in runs.items():
-                    with Recorder(rec_dir / f"{m}.rrd", f"ffsr_control_case{case.id}_{m}") as recorder:
-                        recorder.log_episode(urdf, r.result, rec.every)
+            record(rec_dir, robot, runs, setup, case, rec.every, plant.torque_limit)
     print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     return table

@@ -19,18 +19,18 @@ from ffsr.config import (ConfigError, DataGenSettings, PlantSettings, RecordSett
                          StageSettings)
 from ffsr.datagen import generate
 from ffsr.io import atomic_dirs, atomic_write_text, config_hash, write_json
-from ffsr.record import Recorder
+from ffsr.record import Recorder, simulate_blueprint
 from ffsr.robot import urdf_text
 from pipelines._app import preflight, plain, settings, stage_main
 
 log = logging.getLogger(__name__)
 
 
-def record_trajectory(path: Path, urdf: Path, df, momentum: np.ndarray, every: int) -> None:
+def record_trajectory(path: Path, urdf: Path, df, momentum: np.ndarray, every: int, traj: int) -> None:
     """One trajectory: robot in 3-D every `every` steps, EE path, joint, torque and momentum series."""
     t = df["t"].to_numpy()
     q = df[D.BASE_POS + D.BASE_QUAT + D.THETA].to_numpy()
-    with Recorder(path, "ffsr_simulate") as r:
+    with Recorder(path, "ffsr_simulate", simulate_blueprint(f"random-motion trajectory {traj}")) as r:
         r.log_robot(urdf, t[::every], q[::every])
         r.log_path("ee_path", t[::every], df[D.EE].to_numpy()[::every], (230, 120, 20))
         r.log_series("theta", t, df[D.THETA].to_numpy(), D.THETA)
@@ -66,7 +66,7 @@ def run(cfg: DictConfig) -> dict:
             for traj in rec.trajectories:
                 rows = (result.frame.traj == traj).to_numpy()
                 record_trajectory(rec_dir / f"traj{traj:03d}.rrd", urdf, result.frame[rows], result.momentum[rows],
-                                  rec.every)
+                                  rec.every, traj)
         write_json(sim_dir / "summary.json", summary)
     log.info("momentum drift: linear %.2e N s, angular %.2e N m s; Jacobian floor %.2e m; %.1f s",
              summary["max_linear_momentum_Ns"], summary["max_angular_momentum_Nms"],

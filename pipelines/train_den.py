@@ -27,7 +27,7 @@ from ffsr.learn.export import ExportedDEN
 from ffsr.learn.fit import fit, seed_everything
 from ffsr.metrics import rmse
 from ffsr.plots import den_prediction
-from ffsr.record import Recorder
+from ffsr.record import Recorder, training_blueprint
 from ffsr.robot import build_model
 from pipelines._app import preflight, settings, stage_main
 from pipelines._train import concurrent_jobs
@@ -83,7 +83,7 @@ def run(cfg: DictConfig) -> dict:
         ExportedDEN.from_module(res.module).save(stage_dir / "den.npz")
         plot_prediction(stage_dir / "prediction.png", res.module, data, robot_model,
                         f"DEN l={s.hidden_layers}: one-step EE prediction, test trajectory")
-        with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}") as rec:
+        with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}", training_blueprint(res.history)) as rec:
             rec.log_history(res.history)
         write_json(stage_dir / "metrics.json", metrics)
     log.info("%s: test RMSE %.3g m (analytic floor %.3g m), |Psi - J_g|/|J_g| %.3g, %d epochs, %.0f s", name,

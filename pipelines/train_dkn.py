@@ -1,7 +1,7 @@
 """Stage `train_dkn`: the deep Koopman network of eqs. 17-19 (Table 4 ablation over dkn.d).
 
 Reads out_dir/dataset/; writes out_dir/models/dkn_d{d}/ (model.ckpt, dkn.npz, metrics.json, logs/,
-rollout.png) and out_dir/recordings/train/dkn_d{d}/train.rrd. ``mode=evaluate`` recomputes the test
+rollout.png) and out_dir/recordings/train/dkn_d{d}/{train.rrd (loss curves), rollout.rrd (test predictions)}. ``mode=evaluate`` recomputes the test
 metrics from an existing checkpoint and prints them, writing nothing.
 """
 from __future__ import annotations
@@ -25,7 +25,7 @@ from ffsr.learn.evaluate import dkn_metrics
 from ffsr.learn.export import ExportedDKN
 from ffsr.learn.fit import fit, seed_everything
 from ffsr.plots import dkn_rollout
-from ffsr.record import Recorder
+from ffsr.record import Recorder, rollout_blueprint, training_blueprint
 from pipelines._app import preflight, settings, stage_main
 from pipelines._train import concurrent_jobs
 
@@ -84,12 +84,11 @@ def run(cfg: DictConfig) -> dict:
         t, x_true, x_ahead, x_open = rollout_traces(res.module, splits["test"], s.eval_steps)
         dkn_rollout(stage_dir / "rollout.png", t, x_true, x_ahead, x_open, s.eval_steps,
                     f"DKN d={s.d}: {s.eval_steps}-step-ahead and open-loop prediction, test trajectory")
-        with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}") as rec:
+        with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}", training_blueprint(res.history)) as rec:
             rec.log_history(res.history)
-            ahead = f"{s.eval_steps}_step"
-            for label, arr in (("true", x_true), (ahead, x_ahead), ("open_loop", x_open)):
-                rec.log_series(f"rollout/theta_{label}", t, arr[:, :6], [f"{c}_{label}" for c in D.THETA])
-                rec.log_series(f"rollout/dtheta_{label}", t, arr[:, 6:], [f"{c}_{label}" for c in D.DTHETA])
+        titles = {c: f"{c} [{'rad' if c in D.THETA else 'rad/s'}]" for c in X_COLS}
+        with Recorder(rec_dir / "rollout.rrd", f"ffsr_rollout_{name}", rollout_blueprint(titles, s.eval_steps)) as rec:
+            rec.log_rollout(t, X_COLS, x_true, x_ahead, x_open, s.eval_steps)
         write_json(stage_dir / "metrics.json", metrics)
     log.info("%s: test %d-step RMSE %.3g (physical), %.3g (normalised); %d epochs, %.0f s", name, s.eval_steps,
              metrics["test_rmse_multistep"], metrics["test_rmse_multistep_normalized"], metrics["epochs"],

@@ -1,9 +1,22 @@
-"""Shared fixtures: the real default settings from conf/, composed once per test session."""
+"""Shared fixtures: the real default settings from conf/, composed once per test session; stand-ins for the
+learned models, so the control laws are tested without training:
+- the DEN's Psi replaced by the exact generalized Jacobian of the nominal robot;
+- the DKN replaced by a least-squares linear model x+ = A x + B u (no lifting) fitted on random motion.
+  With less data than 3 x 15 s the fit is poor enough that the learned-model controllers diverge.
+And a tiny trained pipeline (simulate -> dataset -> DEN l=3 -> DKN d=16), shared by the stage tests."""
 import os
 
+import numpy as np
+import pandas as pd
 import pytest
 
-from ffsr.config import DataGenSettings, PlantSettings, RobotParams
+from ffsr import data as D
+from ffsr.cases import ControlSetup
+from ffsr.config import CaseSettings, ControllerSettings, DataGenSettings, PlantSettings, RobotParams
+from ffsr.control import registry
+from ffsr.datagen import simulate_trajectories, to_columns
+from ffsr.learn.linear import LinearModel
+from ffsr.robot import build_model, generalized_jacobian
 from tests.stage_utils import TINY_SIM, compose_stage, group
 
 os.environ.setdefault("RERUN_ANALYTICS", "off")
@@ -22,6 +35,53 @@ def plant() -> PlantSettings:
 @pytest.fixture(scope="session")
 def datagen() -> DataGenSettings:
     return group(DataGenSettings)
+
+
+class JacobianDEN:
+    """psi(quat, theta) = J_g of the nominal robot (base at the origin; J_g does not depend on it)."""
+
+    def __init__(self, robot):
+        self.model = build_model(robot)
+        self.data = self.model.createData()
+
+    def psi(self, quat, theta):
+        return generalized_jacobian(self.model, self.data, np.concatenate([np.zeros(3), quat, theta]))
+
+
+@pytest.fixture(scope="session")
+def linear_dkn(robot, plant, datagen):
+    frames = []
+    for traj in (0, 1, 2):  # one robot at a time: the simulator's fast path (same data as a batch)
+        res = simulate_trajectories(robot, plant, datagen.replace(steps=1500), 3, [traj])
+        frames.append(D.to_frame(to_columns(res, [traj])))
+    return LinearModel.fit(pd.concat(frames, ignore_index=True))
+
+
+@pytest.fixture(scope="session")
+def jacobian_den(robot):
+    return JacobianDEN(robot)
+
+
+@pytest.fixture(scope="session")
+def ctrl():
+    return group(ControllerSettings, "control_case1")
+
+
+@pytest.fixture(scope="session")
+def setup(robot, ctrl, jacobian_den, linear_dkn):
+    """The four controllers on the stand-in models (``controller.model`` and ``linear`` both the linear fit)."""
+    return ControlSetup(robot, ctrl, registry.resolve(ctrl.methods), jacobian_den,
+                        {ctrl.model: linear_dkn, "linear": linear_dkn})
+
+
+@pytest.fixture(scope="session")
+def uncertain_plant():
+    return group(PlantSettings, "control_case1")
+
+
+@pytest.fixture(scope="session")
+def case1():
+    return group(CaseSettings, "control_case1")
 
 
 # -- a tiny trained pipeline (simulate -> dataset -> DEN l=3 -> DKN d=16), shared by the stage tests --
@@ -57,8 +117,9 @@ def dkn_out(data_out):
     return data_out / "models" / "dkn_d16", metrics
 
 
-TINY_MC = ["controller.dkn_d=16", "mc.episodes=4", "mc.duration=0.5", "mc.success_window=0.2", "mc.ablation.episodes=2",
-           "mc.ablation.dkn_dims=[]", "mc.workers=1", "mc.bootstrap_resamples=200", "record.every=10"]
+TINY_MC = ["controller.model=dkn_d16", "mc.episodes=4", "mc.duration=0.5", "mc.success_window=0.2",
+           "mc.ablation.episodes=2", "mc.ablation.models=[linear]", "mc.workers=1", "mc.bootstrap_resamples=200",
+           "record.every=10"]
 
 
 @pytest.fixture(scope="session")
@@ -69,7 +130,7 @@ def mc_out(data_out, den_out, dkn_out):
     return data_out, monte_carlo.run(compose_stage("monte_carlo", data_out, TINY_MC))
 
 
-TINY_CASE = ["controller.den_layers=3", "controller.dkn_d=16", "case.duration=1.0", "record.every=20"]
+TINY_CASE = ["controller.jacobian=den_l3", "controller.model=dkn_d16", "case.duration=1.0", "record.every=20"]
 
 
 @pytest.fixture(scope="session")

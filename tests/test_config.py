@@ -1,8 +1,8 @@
-"""One schema: each yaml group has exactly its dataclass's keys, every field carries a unit and a range,
-bad values name their key and the allowed range, in code as on the command line."""
+"""One schema: each yaml group has exactly its dataclass's keys, every key with a unit says it in conf/,
+bad values fail in code as on the command line (the command-line table is tests/test_reliability.py)."""
 import dataclasses
+import re
 import typing
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,16 +10,20 @@ import yaml
 
 from ffsr import config as C
 from ffsr.config import ConfigError
-from tests.stage_utils import CONF, compose_config, group, run_cli
+from ffsr.control.registry import BUILTIN
+from tests.stage_utils import CONF, group
 
-# every yaml file of a group -> the settings class it must match exactly
+BUILTIN_NAMES = tuple(s.name for s in BUILTIN)
+# every yaml file of a group -> the settings class it must match exactly (plugins: a mapping ffsr/plugins.py checks)
 GROUP_FILES = {
     "robot/ffsr6.yaml": C.RobotParams, "plant/default.yaml": C.PlantSettings, "plant/uncertain.yaml": C.PlantSettings,
     "sim/default.yaml": C.DataGenSettings, "dataset/default.yaml": C.DatasetSettings,
     "record/default.yaml": C.RecordSettings, "den/default.yaml": C.DENSettings, "dkn/default.yaml": C.DKNSettings,
-    "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings, "case/case2.yaml": C.CaseSettings,
-    **{f"controller/{n}.yaml": C.ControllerSettings for n in ("paper", "all", *C.CONTROLLERS)},
+    "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings,
+    "case/case2.yaml": C.CaseSettings,
+    **{f"controller/{n}.yaml": C.ControllerSettings for n in ("paper", "all", *BUILTIN_NAMES)},
 }
+FREE_FORM = {"plugins/none.yaml"}
 
 
 def resolved(path: str) -> dict:
@@ -27,22 +31,39 @@ def resolved(path: str) -> dict:
     from omegaconf import OmegaConf
 
     raw = yaml.safe_load((CONF / path).read_text())
-    group = path.split("/")[0]
+    group_dir = path.split("/")[0]
     merged = OmegaConf.create({})
     for entry in raw.pop("defaults", []):
         if entry != "_self_":
-            merged = OmegaConf.merge(merged, resolved(f"{group}/{entry}.yaml"))
+            merged = OmegaConf.merge(merged, resolved(f"{group_dir}/{entry}.yaml"))
     return OmegaConf.to_container(OmegaConf.merge(merged, raw), resolve=False)
 
 
-def settings_classes():
-    return [c for c in vars(C).values() if isinstance(c, type) and issubclass(c, C.Settings) and c is not C.Settings]
-
-
 def key_tree(cls) -> dict:
+    """The yaml key tree a settings class expects: flat sub-groups' keys in their parent's node."""
     hints = typing.get_type_hints(cls)
-    return {f.name: key_tree(hints[f.name]) if isinstance(hints[f.name], type) and issubclass(hints[f.name], C.Settings)
-            else None for f in dataclasses.fields(cls)}
+    out = {}
+    for f in dataclasses.fields(cls):
+        t = hints[f.name]
+        if isinstance(t, type) and issubclass(t, C.Settings):
+            if f.metadata.get("flat"):
+                out |= key_tree(t)
+            else:
+                out[f.name] = key_tree(t)
+        else:
+            out[f.name] = None
+    return out
+
+
+def leaves(cls, prefix: str = ""):
+    """(dotted key, field) of every leaf."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        t = hints[f.name]
+        if isinstance(t, type) and issubclass(t, C.Settings):
+            yield from leaves(t, prefix if f.metadata.get("flat") else f"{prefix}{f.name}.")
+        else:
+            yield prefix + f.name, f
 
 
 def yaml_tree(d) -> dict:
@@ -52,7 +73,7 @@ def yaml_tree(d) -> dict:
 
 def test_every_group_file_has_a_schema():
     files = {str(p.relative_to(CONF)) for p in CONF.glob("*/*.yaml")}
-    assert files == set(GROUP_FILES), files ^ set(GROUP_FILES)
+    assert files == set(GROUP_FILES) | FREE_FORM, files ^ (set(GROUP_FILES) | FREE_FORM)
 
 
 @pytest.mark.parametrize("path", sorted(GROUP_FILES))
@@ -63,16 +84,29 @@ def test_yaml_group_is_shaped_exactly_like_its_dataclass(path):
         C.load(GROUP_FILES[path], raw)  # and it validates
 
 
-@pytest.mark.parametrize("cls", settings_classes(), ids=lambda c: c.__name__)
-def test_fields_carry_units_and_no_defaults(cls):
+@pytest.mark.parametrize("path", sorted(p for p in GROUP_FILES if not p.startswith("controller/")
+                                        or p == "controller/paper.yaml"))
+def test_every_key_with_a_unit_says_it_in_its_yaml(path):
+    """The README's promise: a key whose field has a unit carries ``[unit]`` in its yaml comment (the robot
+    file, a transcription of Table 2, states its units once in its header)."""
+    text = (CONF / path).read_text()
+    header = "\n".join(line for line in text.splitlines() if line.startswith("#"))
+    for key, f in leaves(GROUP_FILES[path]):
+        unit = f.metadata["unit"]
+        lines = [line for line in text.splitlines() if re.match(rf"\s*{re.escape(key.split('.')[-1])}:", line)]
+        if unit == "-" or not lines:   # no unit, or the key comes from another file of the group
+            continue
+        if path == "robot/ffsr6.yaml":
+            assert unit.split(" ")[0] in header, (key, unit)
+        else:
+            assert any(f"[{unit}]" in line for line in lines), (path, key, unit, lines)
+
+
+@pytest.mark.parametrize("cls", [c for c in vars(C).values() if isinstance(c, type) and issubclass(c, C.Settings)
+                                 and c is not C.Settings], ids=lambda c: c.__name__)
+def test_defaults_live_only_in_conf(cls):
     for f in dataclasses.fields(cls):
-        assert "unit" in f.metadata, (cls.__name__, f.name)
         assert f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING, (cls.__name__, f.name)
-
-
-def test_defaults_live_only_in_conf():
-    with pytest.raises(TypeError):
-        C.DatasetSettings()
 
 
 def test_bad_settings_fail_in_code_too(plant):
@@ -91,13 +125,14 @@ def test_arrays_are_read_only(plant):
         plant.theta0[0] = 1.0
 
 
-def test_round_trip(plant, robot):
+def test_round_trip(plant, robot, ctrl):
     assert C.load(C.PlantSettings, plant.to_dict()).to_dict() == plant.to_dict()
-    again = C.load(C.RobotParams, robot.to_dict())
-    assert again.total_mass == robot.total_mass and np.array_equal(again.links.com, robot.links.com)
+    assert C.load(C.RobotParams, robot.to_dict()).to_dict() == robot.to_dict()
+    again = C.load(C.ControllerSettings, ctrl.to_dict())   # flat sub-groups come back from one flat node
+    assert again.to_dict() == ctrl.to_dict() and "lam" in ctrl.to_dict() and again.fractional.lam == ctrl.fractional.lam
 
 
-def test_unknown_and_missing_keys_named(robot):
+def test_unknown_and_missing_keys_named(robot, ctrl):
     raw = robot.to_dict()
     raw["base"]["colour"] = "red"
     with pytest.raises(ConfigError, match=r"^robot\.base\.colour: unknown key"):
@@ -105,42 +140,29 @@ def test_unknown_and_missing_keys_named(robot):
     del raw["base"]["colour"], raw["base"]["mass"]
     with pytest.raises(ConfigError, match=r"^robot\.base\.mass: missing"):
         C.load(C.RobotParams, raw)
+    raw = ctrl.to_dict()
+    del raw["lam"]
+    with pytest.raises(ConfigError, match=r"^controller\.lam: missing"):   # a flat sub-group's key, named at its node
+        C.load(C.ControllerSettings, raw)
+    with pytest.raises(ConfigError, match=r"^controller\.gain: unknown key"):
+        C.load(C.ControllerSettings, {**ctrl.to_dict(), "gain": 1.0})
 
 
-@pytest.mark.parametrize("override, key", [
-    ("sim.dt=0", "sim.dt"), ("sim.dt=-0.01", "sim.dt"), ("sim.substeps=0", "sim.substeps"),
-    ("sim.num_trajectories=0", "sim.num_trajectories"), ("sim.steps=1", "sim.steps"),
-    ("sim.torque_limit=nan", "sim.torque_limit"), ("sim.substeps=2.5", "sim.substeps"),
-    ("sim.mismatch.mass_scale=-1", "sim.mismatch.mass_scale"), ("seed=abc", "seed"), ("seed=-1", "seed"),
-    ("sim.disturbance.enabled=3", "sim.disturbance.enabled"), ("record.trajectories=[0,-1]", r"record.trajectories\[1\]"),
-    ("sim.excitation.theta_range=[1,1,1]", "sim.excitation.theta_range"),
-])
-def test_bad_override_is_named_with_its_range(override, key):
-    cfg = compose_config("simulate", [override])
-    from pipelines import simulate
-    with pytest.raises(ConfigError, match="^" + key.replace(".", r"\.")):
-        simulate.run(cfg)
+def test_each_constructor_gets_only_its_sub_groups(ctrl):
+    """The paper's shared hyperparameters live once, in sub-groups the constructors share (not one bag)."""
+    assert set(ctrl.fractional.to_dict()) == {"alpha", "lam", "xi", "gl_memory"}
+    assert set(ctrl.mpc.to_dict()) == {"horizon", "Qz", "terminal_scale", "R", "qp_solver", "osqp_eps", "qp_max_iter"}
+    changed = ctrl.replace(lam=0.7, qp_solver="daqp")   # replace routes a flat key to its sub-group
+    assert changed.fractional.lam == 0.7 and changed.mpc.qp_solver == "daqp" and changed.mpc.horizon == ctrl.mpc.horizon
+    with pytest.raises(ConfigError, match=r"^controller\.lam: must lie in \(0, 1\)"):
+        ctrl.replace(lam=1.5)
 
 
 @pytest.mark.parametrize("stage", ["control_case1", "control_case2", "benchmark"])
 def test_control_stages_compose_and_validate(stage):
     case = group(C.CaseSettings, stage)
     assert np.array_equal(case.theta0, group(C.PlantSettings, stage).theta0)  # ${sim.theta0}
-    assert group(C.ControllerSettings, stage).methods == C.CONTROLLERS
-
-
-@pytest.mark.parametrize("override, key", [
-    ("controller.alpha=0", "controller.alpha"), ("controller.lam=1", "controller.lam"),
-    ("controller.lam=0", "controller.lam"), ("controller.horizon=0", "controller.horizon"),
-    ("controller.Qz=[1,1,1,1,1,1,1,1,1,1,1,-1]", "controller.Qz"), ("controller.R=[1,1,1,1,1,0]", "controller.R"),
-    ("controller.qp_solver=cvxopt", "controller.qp_solver"), ("controller.gl_memory=0", "controller.gl_memory"),
-    ("controller.methods=[tfo_mpc,pid]", r"controller.methods\[1\]"), ("case.duration=-1", "case.duration"),
-    ("case.target=[1,2]", "case.target"), ("controller.xi=[1]", "controller.xi"),
-])
-def test_bad_controller_and_case_values_are_named(override, key):
-    cls = C.CaseSettings if override.startswith("case") else C.ControllerSettings
-    with pytest.raises(ConfigError, match="^" + key.replace(".", r"\.")):
-        group(cls, "control_case1", [override])
+    assert group(C.ControllerSettings, stage).methods == BUILTIN_NAMES
 
 
 def test_one_settings_class_at_two_paths_names_each_path():
@@ -159,16 +181,3 @@ def test_velocity_loop_refuses_an_unstable_time_constant(robot, plant, datagen):
     from ffsr.control.velocity_loop import VelocityLoop
     with pytest.raises(ConfigError, match=r"^sim\.velocity_loop\.time_constant: must be >= 2 sim\.dt"):
         VelocityLoop(robot, datagen.velocity_loop.replace(time_constant=0.015), plant.dt)
-
-
-@pytest.mark.slow
-def test_cli_non_integer_seed_is_one_line():
-    res = run_cli("pipelines.simulate", "seed=abc", "out_dir=/nonexistent/never")
-    assert res.returncode == 2 and res.stderr.strip() == "error: seed: expected an integer in [0, inf), got 'abc'"
-
-
-def test_describe_lists_every_leaf_with_unit():
-    rows = C.describe(C.PlantSettings)
-    keys = [r[0] for r in rows]
-    assert "sim.mismatch.mass_scale" in keys and "sim.dt" in keys
-    assert dict((r[0], r[1]) for r in rows)["sim.dt"] == "s"

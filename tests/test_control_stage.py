@@ -1,11 +1,12 @@
 """The case stages end to end on tiny trained models: outputs, one-controller runs, Tables 5-6, bad input."""
+import json
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from ffsr import artifacts as A
-from ffsr.record import entity_paths, verify
+from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import tables
 from tests.conftest import TINY_CASE
 from tests.stage_utils import compose_stage, run_cli, run_stage, tree_digest
@@ -22,6 +23,11 @@ def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
     assert not any("solve_ms" in c for c in m.columns)   # wall clock: timing.csv, which no stage reads
     timing = pd.read_csv(d / "timing.csv")
     assert list(timing.method) == list(m.method) and np.all(timing.solve_ms_mean > 0)
+    dvc = json.loads((d / "metrics.json").read_text())   # per controller, numbers only: what dvc metrics reads
+    assert set(dvc) == set(m.method) and dvc["tfo_mpc"]["rmse"] == pytest.approx(m.rmse.iloc[0], rel=1e-5)
+    prov = json.loads((d / "provenance.json").read_text())
+    assert prov["controllers"]["dk_mpc"] == {"label": "DK-MPC", "paper_column": 1}
+    assert prov["sim"]["mismatch"]["mass_scale"] == 1.2 and prov["models"]["dkn_d16"]["kind"] == "lifted"
     assert np.all(m.isci > 0) and np.all(np.isfinite(m.rmse)) and not m.failed.any()
     ts = pd.read_parquet(d / "timeseries_tfo_mpc.parquet")
     assert len(ts) == 100 and np.allclose(ts[["p_ref_x", "p_ref_y", "p_ref_z"]].to_numpy(), [0.5, 0.0, 0.5])
@@ -32,8 +38,27 @@ def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
         assert (d / f).stat().st_size > 1000, f
     rec = A.recordings_dir(out, "control", "case1") / "tfo_mpc.rrd"
     verify(rec)
-    assert {"/world/ee_path", "/world/ee_reference", "/signals/torque", "/signals/ee_error",
-            "/signals/base_quat", "/signals/controller_ms", "/transforms"} <= entity_paths(rec)
+    assert {"/world/ee_path", "/world/ee_reference", "/world/target", "/signals/torque/applied",
+            "/signals/torque/limit", "/signals/ee_error", "/signals/base_quat", "/signals/controller_ms",
+            "/transforms"} <= entity_paths(rec)
+    views = blueprint_views(rec)   # the layout the viewer opens with
+    assert ("3D", "TFO-MPC, case 1", "/") in views and ("TimeSeries", "EE error [m]", "/signals/ee_error") in views
+    assert {origin for kind, _, origin in views if kind == "TimeSeries"} == {
+        "/signals/ee_error", "/signals/torque", "/signals/base_quat", "/signals/base_omega", "/signals/controller_ms"}
+
+
+def test_case1_comparison_recording_holds_every_controller(cases_out):
+    """One file, one 3-D view per controller with its target, their EE errors overlaid in one plot."""
+    rec = A.recordings_dir(cases_out[0], "control", "case1") / "comparison.rrd"
+    verify(rec)
+    views = blueprint_views(rec)
+    names = {"tfo_mpc": "TFO-MPC", "dk_mpc": "DK-MPC", "dk_fosmc": "DK-FOSMC", "exp_ctfosmc": "Exp-CTFOSMC"}
+    assert {(o, n) for k, n, o in views if k == "3D"} == {(f"/{m}", label) for m, label in names.items()}
+    assert [o for k, _, o in views if k == "TimeSeries"] == ["/signals/ee_error"]
+    paths = entity_paths(rec)
+    for m in names:
+        assert {f"/{m}/transforms", f"/{m}/world/target", f"/signals/ee_error/{m}"} <= paths, m
+        assert any(p.startswith(f"/{m}/ffsr6/visual_geometries/link6") for p in paths)
 
 
 def test_controller_override_runs_only_that_one(cases_out):
@@ -58,7 +83,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out):
     assert t6.isci_paper.iloc[0] == 877.0
     text = (A.tables_dir(out) / "report.md").read_text()
     assert "TFO-MPC has the lowest ITSE: **" in text and "## Table 5 (case 1)" in text
-    assert "Not all four controllers ran" in text  # case 2 had one
+    assert "not all four of the paper's controllers ran" in text  # case 2 had one
     mc = pd.read_csv(A.tables_dir(out) / "table_mc.csv")
     assert list(mc.paper_table) == [5] * 4 + [6] * 4 and list(mc.rmse_paper[:4]) == [0.124, 0.168, 0.122, 0.127]
     assert np.allclose(mc.rmse_ratio, mc.rmse_mc_mean / mc.rmse_paper)
@@ -66,7 +91,8 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out):
     for section in ("## Set-up", "## Choices the paper left open", "## Tables 3-4", "## Table 5: case 1",
                     "## Monte Carlo study", "## Closed-loop model ablation", "## The split study", "## Stage wall times"):
         assert section in full, section
-    assert "tfo_mpc@no_lifting" in full and "![distributions](monte_carlo/distributions.png)" in full
+    assert "tfo_mpc@linear" in full and "![distributions](monte_carlo/distributions.png)" in full
+    assert "- Case 1: fixed reference, 1 s, 10 RK4 substeps; plant: masses x 1.2, inertias x 1.2" in full
 
 
 
@@ -78,23 +104,6 @@ def test_cli_unknown_controller_is_one_line(cases_out):
     res = run_cli("pipelines.control_case1", f"out_dir={out}", "controller=foo")
     assert res.returncode == 2 and res.stderr.strip() == ("error: controller: unknown option 'foo' (choose: all, "
                                                           "dk_fosmc, dk_mpc, exp_ctfosmc, paper, tfo_mpc)")
-    assert tree_digest(out) == before
-
-
-@pytest.mark.parametrize("args, start", [
-    (["case=case7"], "error: case: unknown option 'case7'"),
-    (["case.target=[1,2]"], "error: case.target: expected shape (3,)"),
-    (["case.target=[0.5,nan,0.5]"], "error: case.target: must be finite"),
-    (["case.target=[3.0,0.0,0.5]"], "error: case.target: the reference comes"),
-    (["case.duration=0"], "error: case.duration: must lie in (0, inf) [s]"),
-    (["controller.dkn_d=40"], "error: missing input"),
-], ids=["case", "target-length", "target-nan", "target-reach", "duration", "missing-model"])
-def test_bad_input_one_line_nothing_written(cases_out, args, start):
-    out = cases_out[0]
-    before = tree_digest(out)
-    code, err = run_stage("pipelines.control_case1", f"out_dir={out}", *TINY_CASE, *args)
-    lines = err.strip().splitlines()
-    assert code == 2 and len(lines) == 1 and lines[0].startswith(start), err
     assert tree_digest(out) == before
 
 

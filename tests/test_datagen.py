@@ -4,7 +4,8 @@ import pytest
 
 from ffsr.control.velocity_loop import VelocityLoop
 from ffsr.datagen import diagnostics, generate, simulate_trajectories, to_columns
-from ffsr.episode import ReferenceSample, run_episode
+from ffsr.episode import run_episode
+from ffsr.interfaces import ReferenceSample
 from ffsr.robot import build_model, free_floating_inertia, neutral
 from ffsr.sim import Simulator
 from tests.stage_utils import TINY_SIM, compose_stage
@@ -61,7 +62,7 @@ class ConstantRates:
         pass
 
     def sample(self, measurement):
-        return ReferenceSample(dtheta=self.dtheta[None])
+        return ReferenceSample(dtheta=self.dtheta)
 
 
 def test_the_loop_uses_the_nominal_model(robot, plant, datagen):

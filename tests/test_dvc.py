@@ -13,50 +13,22 @@ import yaml
 from omegaconf import OmegaConf
 
 from ffsr import artifacts as A
-from ffsr.config import ControllerSettings
+from ffsr import provenance
+from ffsr.config import ControllerSettings, MCSettings
+from ffsr.learn import registry as models
 from tests.stage_utils import compose_config, group
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = "${out_dir}"
 STAGES = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
-DATA_FILES = {"docs/split_study.csv"}   # tracked data a stage reads (the split study's collected results)
+DATA_FILES = {"docs/split_study.csv", "docs/choices.md"}   # tracked data a stage reads
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
 
 
-def module_file(module: str) -> Path | None:
-    base = ROOT / module.replace(".", "/")
-    for p in (base.with_suffix(".py"), base / "__init__.py"):
-        if p.is_file():
-            return p
-    return None
-
-
-def has_code(path: Path) -> bool:
-    body = ast.parse(path.read_text()).body
-    return any(not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)) for n in body)
-
-
-def imported_files(path: Path, seen: set[Path] | None = None) -> set[Path]:
-    """Files of ffsr/ and pipelines/ that ``path`` imports, transitively (imports inside functions count)."""
-    seen = set() if seen is None else seen
-    if path in seen:
-        return seen
-    seen.add(path)
-    for node in ast.walk(ast.parse(path.read_text())):
-        names = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-        for name in names:
-            if name.split(".")[0] not in ("ffsr", "pipelines"):
-                continue
-            parts = name.split(".")
-            for i in range(1, len(parts) + 1):  # a package's __init__ runs on import
-                f = module_file(".".join(parts[:i]))
-                if f is not None and (f.name != "__init__.py" or has_code(f)):
-                    imported_files(f, seen)
-    return seen
+def imported_files(path: Path) -> set[Path]:
+    """Files of ffsr/ and pipelines/ that ``path`` imports, transitively (ffsr.provenance, which the Monte Carlo
+    store's key uses too)."""
+    return provenance.import_closure([path], ("ffsr", "pipelines"))
 
 
 def config_name(module_path: Path) -> str:
@@ -89,7 +61,7 @@ def composed_files(name: str, choices: dict[str, str]) -> set[Path]:
 
 def stage_dependencies(cmd: str) -> set[str]:
     module = cmd.split("-m ")[1].split()[0]
-    path = module_file(module)
+    path = provenance.module_file(module)
     choices = dict(m.groups() for m in re.finditer(r"(?:^|\s)([a-z_]+)=([a-z0-9_]+)(?=\s|$)", cmd)
                    if (ROOT / "conf" / m.group(1)).is_dir())
     files = imported_files(path) | composed_files(config_name(path), choices)
@@ -119,7 +91,7 @@ def test_code_and_config_dependencies_are_complete_and_current(name):
 def test_the_derivation_sees_lazy_and_package_imports():
     files = stage_dependencies("python -m pipelines.benchmark")
     assert "ffsr/learn/den.py" in files  # imported inside a function
-    assert "ffsr/learn/__init__.py" not in files or has_code(ROOT / "ffsr/learn/__init__.py")
+    assert "ffsr/learn/__init__.py" not in files   # a docstring-only package file
     assert "conf/plant/default.yaml" in stage_dependencies("python -m pipelines.simulate")
     case1 = stage_dependencies("python -m pipelines.control_case1")
     assert {"conf/controller/paper.yaml", "conf/plant/default.yaml", "ffsr/control/tfo_mpc.py"} <= case1
@@ -133,14 +105,21 @@ def test_matrix_matches_tables_config_and_artifact_paths():
     assert {str(A.den_dir(OUT, l) / "metrics.json") for l in tables["den_layers"]} <= deps
     assert {str(A.dkn_dir(OUT, d) / "metrics.json") for d in tables["dkn_dims"]} <= deps
     assert str(A.dataset_dir(OUT)) in deps
-    assert {str(A.control_dir(OUT, c) / "metrics.csv") for c in tables["cases"]} <= deps
+    assert {str(A.control_dir(OUT, c) / f) for c in tables["cases"] for f in ("metrics.csv", "provenance.json")} <= deps
     for c in (1, 2):
         st = STAGES[f"control_case{c}"]
         ctrl = group(ControllerSettings, f"control_case{c}")  # the models the stage reads by default
-        assert {str(A.den_dir(OUT, ctrl.den_layers) / "den.npz"),
-                str(A.dkn_dir(OUT, ctrl.dkn_d) / "dkn.npz")} <= set(st["deps"])
+        wanted = {str(f) for name, kind in ((ctrl.jacobian, "jacobian"), (ctrl.model, "lifted"))
+                  for f in models.resolve(name, kind).inputs(OUT)}
+        assert wanted <= set(st["deps"]) | {d + "/train.parquet" for d in st["deps"]}
         assert str(A.recordings_dir(OUT, "control", f"case{c}")) in st["outs"]
-        assert st["metrics"] == [str(A.control_dir(OUT, c) / "metrics.csv")]
+        assert st["metrics"] == [str(A.control_dir(OUT, c) / "metrics.json")]   # JSON: dvc metrics reads it
+    mc_deps = set(STAGES["monte_carlo"]["deps"])
+    mc = group(MCSettings, "monte_carlo")
+    ctrl = group(ControllerSettings, "monte_carlo")
+    for name, kind in ((ctrl.jacobian, "jacobian"), (ctrl.model, "lifted"), *((m, "lifted") for m in mc.ablation.models)):
+        for f in models.resolve(name, kind).inputs(OUT):
+            assert any(covers(d, str(f)) for d in mc_deps), (name, f)
     outs = {o for st in STAGES.values() for o in st["outs"]}
     assert {str(A.sim_dir(OUT)), str(A.dataset_dir(OUT)), str(A.tables_dir(OUT)), str(A.report_path(OUT)),
             str(A.den_dir(OUT, "${item.l}") / "den.npz"), str(A.dkn_dir(OUT, "${item.d}") / "dkn.npz")} <= outs

@@ -2,7 +2,9 @@
 import numpy as np
 import pytest
 
-from ffsr.episode import ReferenceSample, run_episode
+from ffsr.episode import run_episode
+from ffsr.interfaces import Measurement, ReferenceSample
+from ffsr.metrics import control_metrics
 from ffsr.sim import Simulator
 
 
@@ -19,7 +21,7 @@ class FixedPoint:
 
 
 class Scripted:
-    """Commands a torque that exceeds the limit on joint 1 and logs what it was shown."""
+    """Commands a torque that exceeds the limit on joint 1 and logs what it was shown (one robot)."""
 
     def __init__(self):
         self.calls = []
@@ -28,17 +30,17 @@ class Scripted:
         self.calls.append(("reset", measurement.t))
 
     def step(self, measurement, reference):
-        self.calls.append(("step", measurement.t))
+        self.calls.append(("step", measurement.t, measurement.theta.shape))
         self.seen_p = reference.p
-        return np.array([[9.0, 0.1, 0, 0, 0, 0]] * measurement.batch)
+        return np.array([9.0, 0.1, 0, 0, 0, 0])
 
 
 @pytest.fixture(scope="module")
 def episode(robot, plant):
     sim = Simulator(robot, plant, batch=2)
     sim.reset()
-    ctrl, ref = Scripted(), FixedPoint([0.5, 0.0, 0.5])
-    return run_episode(sim, ctrl, ref, 7), ctrl, ref, plant
+    ctrls, refs = [Scripted(), Scripted()], [FixedPoint([0.5, 0.0, 0.5]), FixedPoint([0.4, 0.0, 0.5])]
+    return run_episode(sim, ctrls, refs, 7), ctrls, refs, plant
 
 
 def test_time_major_arrays(episode):
@@ -48,27 +50,64 @@ def test_time_major_arrays(episode):
                     ("base_omega", 3), ("ee", 3), ("p_ref", 3), ("u_cmd", 6), ("u", 6), ("momentum", 6),
                     ("disturbance", 6), ("dtheta_ref", 6)):
         assert getattr(res, name).shape == (7, 2, n), name
-    assert res.controller_time.shape == (7,) and np.all(res.controller_time > 0)
+    assert res.controller_time.shape == (7, 2) and np.all(res.controller_time > 0)
     assert res.robot(1).theta.shape == (7, 1, 6) and res.q.shape == (7, 2, 13)
 
 
-def test_reset_once_then_one_step_per_period(episode):
-    _, ctrl, ref, _ = episode
-    assert ctrl.calls[0] == ("reset", 0.0) and [c[0] for c in ctrl.calls[1:]] == ["step"] * 7
-    assert ref.resets == 1
+def test_each_robot_gets_its_own_controller_reference_and_measurement(episode):
+    res, ctrls, refs, _ = episode
+    for c in ctrls:
+        assert c.calls[0] == ("reset", 0.0) and [x[0] for x in c.calls[1:]] == ["step"] * 7
+        assert all(x[2] == (6,) for x in c.calls[1:])   # one robot's arrays, no batch axis
+    assert [r.resets for r in refs] == [1, 1]
+    assert np.allclose(res.p_ref[:, 0], [0.5, 0.0, 0.5]) and np.allclose(res.p_ref[:, 1], [0.4, 0.0, 0.5])
 
 
 def test_commanded_and_applied_torque_and_reference_logged(episode):
-    res, ctrl, _, plant = episode
+    res, ctrls, _, plant = episode
     assert np.all(res.u_cmd[..., 0] == 9.0) and np.all(res.u[..., 0] == plant.torque_limit)
     assert np.all(res.u[..., 1] == 0.1)
-    assert np.allclose(res.p_ref, [0.5, 0.0, 0.5]) and np.all(np.isnan(res.dtheta_ref))
-    assert np.allclose(ctrl.seen_p, [0.5, 0.0, 0.5])
+    assert np.all(np.isnan(res.dtheta_ref)) and np.allclose(ctrls[0].seen_p, [0.5, 0.0, 0.5])
     assert res.theta[-1, 0, 0] > res.theta[0, 0, 0]  # the torque moved joint 1
 
 
-def test_steps_must_be_positive(robot, plant):
-    sim = Simulator(robot, plant)
+def test_isci_counts_the_applied_torque_of_a_saturated_episode(episode):
+    """9 N m commanded on joint 1 against the 5 N m box: ISCI = sum ||u_applied||^2 = T (5^2 + 0.1^2)."""
+    res, _, _, plant = episode
+    m = control_metrics(res, plant.dt, b=1)
+    assert m["isci"] == pytest.approx(7 * (plant.torque_limit ** 2 + 0.1 ** 2), rel=1e-12)
+    assert m["isci"] < 7 * (9.0 ** 2)   # not the commanded one
+
+
+class DoubleIntegrator:
+    """A plant that is not the simulator: six unit-inertia joints, no base, no diagnostics."""
+
+    dt, batch = 0.01, 1
+
+    def __init__(self):
+        self.t, self.theta, self.dtheta = 0.0, np.zeros((1, 6)), np.zeros((1, 6))
+
+    def measure(self):
+        z3 = np.zeros((1, 3))
+        return Measurement(self.t, self.theta.copy(), self.dtheta.copy(), z3, np.array([[0, 0, 0, 1.0]]), z3, z3,
+                           self.theta[:, :3].copy())
+
+    def step(self, u):
+        self.dtheta = self.dtheta + self.dt * u
+        self.theta = self.theta + self.dt * self.dtheta
+        self.t += self.dt
+        return u
+
+
+def test_the_loop_drives_any_plant_and_leaves_missing_diagnostics_nan():
+    res = run_episode(DoubleIntegrator(), Scripted(), FixedPoint([0.0, 0.0, 0.0]), 5)
+    assert np.allclose(res.dtheta[-1, 0, 0], 4 * 0.01 * 9.0) and np.all(np.isnan(res.momentum))
+
+
+def test_steps_must_be_positive_and_one_controller_per_robot(robot, plant):
+    sim = Simulator(robot, plant, batch=2)
     sim.reset()
-    with pytest.raises(ValueError):
-        run_episode(sim, Scripted(), FixedPoint([0, 0, 0]), 0)
+    with pytest.raises(ValueError, match="steps must be >= 1"):
+        run_episode(sim, [Scripted()] * 2, [FixedPoint([0, 0, 0])] * 2, 0)
+    with pytest.raises(ValueError, match="1 controllers for a plant of 2 robots"):
+        run_episode(sim, Scripted(), [FixedPoint([0, 0, 0])] * 2, 3)

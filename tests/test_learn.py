@@ -7,12 +7,13 @@ import pandas as pd
 import pytest
 import torch
 
+from ffsr import data as D
 from ffsr.config import ConfigError
 from ffsr.learn.data import DKNWindows, ShuffledBatches, window_starts
 from ffsr.learn.den import DEN
 from ffsr.learn.dkn import DKN
 from ffsr.learn.export import ExportedDEN, ExportedDKN
-from ffsr.record import entity_paths, verify
+from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import tables, train_den, train_dkn
 from tests.conftest import TINY_DEN, TINY_DKN
 from tests.stage_utils import compose_stage, run_cli, run_stage
@@ -108,8 +109,11 @@ def test_recordings_have_loss_curves(den_out, dkn_out, data_out):
     verify(rec / "den_l3" / "train.rrd")
     verify(rec / "dkn_d16" / "train.rrd")
     assert "/signals/train_loss" in entity_paths(rec / "den_l3" / "train.rrd")
-    paths = entity_paths(rec / "dkn_d16" / "train.rrd")
-    assert {"/signals/val_loss", "/signals/rollout/theta_true", "/signals/rollout/theta_10_step"} <= paths
+    assert {"/signals/val_loss", "/signals/train_state"} <= entity_paths(rec / "dkn_d16" / "train.rrd")
+    assert ("TimeSeries", "loss (train, val) per epoch", "/signals") in blueprint_views(rec / "dkn_d16" / "train.rrd")
+    verify(rec / "dkn_d16" / "rollout.rrd")   # the test trajectory, one plot per state
+    views = blueprint_views(rec / "dkn_d16" / "rollout.rrd")
+    assert {o for _, _, o in views} == {f"/signals/rollout/{c}" for c in D.THETA + D.DTHETA}
 
 
 def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out):

@@ -15,7 +15,7 @@ def fake_episode(err: np.ndarray, dt: float, u: float = 0.0, omega: float = 0.0)
     return EpisodeResult(t=np.arange(T) * dt, theta=z(6), dtheta=z(6), base_position=z(3), base_quat=z(4),
                          base_velocity=z(3), base_omega=np.full((T, 1, 3), omega), ee=ee, p_ref=z(3),
                          dtheta_ref=z(6), u_cmd=np.full((T, 1, 6), u), u=np.full((T, 1, 6), u), disturbance=z(6),
-                         momentum=z(6), controller_time=np.full(T, 2e-4))
+                         momentum=z(6), controller_time=np.full((T, 1), 2e-4))
 
 
 def test_exponential_decay():

@@ -1,14 +1,16 @@
 """The monte_carlo stage end to end on the tiny models: outputs, workers, resume, shards through Hydra's
 launchers (submitit_local for real), one-line errors."""
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
 
 from ffsr import artifacts as A
-from ffsr.record import verify
+from ffsr.record import blueprint_views, verify
 from pipelines import monte_carlo
 from tests.conftest import TINY_MC
-from tests.stage_utils import CLOCK, compose_stage, inputs_only, run_cli, run_stage, tree_digest
+from tests.stage_utils import CLOCK, compose_stage, inputs_only, run_cli, run_stage
 
 
 
@@ -26,7 +28,7 @@ def test_outputs(mc_out):
     d = A.monte_carlo_dir(out)
     ep = pd.read_parquet(d / "episodes.parquet")
     assert len(ep) == 4 * 4 + 2 and set(ep.variant) == {"tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc",
-                                                         "tfo_mpc@no_lifting"}
+                                                         "tfo_mpc@linear"}
     for col in ("episode", "kind", "mass_scale_0", "inertia_scale_6", "disturbance_amplitude", "disturbance_phase",
                 "theta0_1", "target_x", "target_distance", "rmse", "itse", "isci", "attitude_disturbance",
                 "final_error", "success", "qp_failures", "failed", "reason", "wall_s"):
@@ -46,6 +48,11 @@ def test_outputs(mc_out):
     assert q.tfo_mpc.is_monotonic_increasing and len(q) == 21
     for which in ("best", "median", "worst"):
         verify(A.recordings_dir(out, "monte_carlo") / f"tfo_mpc_{which}.rrd")
+    comparison = A.recordings_dir(out, "monte_carlo") / "comparison_median.rrd"
+    assert sum(kind == "3D" for kind, _, _ in blueprint_views(comparison)) == 4
+    prov = json.loads((d / "provenance.json").read_text())
+    assert prov["controllers"]["tfo_mpc"]["paper_column"] == 0 and prov["mc"]["reference"] == "tfo_mpc"
+    assert prov["models"]["linear"]["kind"] == "lifted"
 
 
 def test_workers_and_resume_give_the_same_numbers(mc_out, tmp_path):
@@ -86,21 +93,43 @@ def test_submitit_local_shards_then_merge_recomputes_nothing(mc_out, tmp_path):
     pd.testing.assert_frame_equal(numbers(merged["frame"]), numbers(first["frame"]))
 
 
-@pytest.mark.parametrize("args, start", [
-    (["mc.shard=4"], "error: mc.shard: must lie in [-1, 3]"),
-    (["mc.episodes=0"], "error: mc.episodes: must lie in [1, inf)"),
-    (["mc.duration=-1"], "error: mc.duration: must lie in (0, inf) [s]"),
-    (["mc.ablation.episodes=9"], "error: mc.ablation.episodes: must lie in [0, 4]"),
-    (["mc.draws.mass_spread=1.5"], "error: mc.draws.mass_spread: must lie in [0, 1)"),
-    (["mc.targets.sigma_min=9"], "error: mc.targets: no "),
-    (["controller=dk_mpc"], "error: mc.ablation.episodes: the model ablation runs TFO-MPC"),
-    (["controller.dkn_d=40"], "error: missing input"),
-    (["mc.ablation.dkn_dims=[20]"], "error: missing input"),
-], ids=["shard", "episodes", "duration", "ablation", "spread", "targets", "no-tfo", "model", "ablation-model"])
-def test_bad_input_one_line_nothing_written(mc_out, args, start):
+def test_the_store_key_covers_the_episode_code_and_nothing_else():
+    """What an episode runs is hashed; the report, the plots, the recordings and the statistics are not."""
+    from ffsr.mc.store import episode_code
+    from tests.stage_utils import ROOT
+
+    files = {p.relative_to(ROOT).as_posix() for p in episode_code()}
+    assert {"ffsr/sim.py", "ffsr/episode.py", "ffsr/metrics.py", "ffsr/control/tfo_mpc.py", "ffsr/control/qp.py",
+            "ffsr/control/exp_ctfosmc.py", "ffsr/learn/export.py", "ffsr/mc/draws.py", "ffsr/mc/episodes.py"} <= files
+    assert not {f for f in files if f.startswith("ffsr/report/")} | (files & {
+        "ffsr/plots.py", "ffsr/record.py", "ffsr/mc/stats.py", "ffsr/mc/store.py", "ffsr/mc/study.py"})
+
+
+@pytest.mark.slow
+def test_a_report_edit_reruns_no_episode_and_a_controller_edit_reruns_all(mc_out, tmp_path):
+    """On a copy of the code: a sentence of the report changed, the study reuses the session's stored episodes;
+    a comment added to TFO-MPC's module, it starts a new store."""
+    import shutil
+
+    from tests.stage_utils import ROOT
+
     out, _ = mc_out
-    before = tree_digest(out)
-    code, err = run_stage("pipelines.monte_carlo", f"out_dir={out}", *TINY_MC, *args)
-    lines = err.strip().splitlines()
-    assert code == 2 and len(lines) == 1 and lines[0].startswith(start), err
-    assert tree_digest(out) == before
+    work = inputs_only(out, tmp_path / "out")
+    shutil.copytree(out / ".cache", work / ".cache")
+    code = tmp_path / "code"
+    for part in ("ffsr", "pipelines", "conf", "docs"):
+        shutil.copytree(ROOT / part, code / part, ignore=shutil.ignore_patterns("__pycache__"))
+    args = [f"out_dir={work}", *TINY_MC, "record.enabled=false"]
+
+    def computed() -> int:
+        res = run_cli("pipelines.monte_carlo", *args, cwd=code)
+        assert res.returncode == 0, res.stderr[-2000:]
+        line = next(l for l in (res.stdout + res.stderr).splitlines() if " to run on " in l)
+        return int(line.split(" stored, ")[1].split()[0])   # "... 4 episodes, 4 stored, 0 to run on ..."
+
+    doc = code / "ffsr" / "report" / "document.py"
+    doc.write_text(doc.read_text().replace("the whole reproduction on one page", "the reproduction, one page"))
+    assert computed() == 0
+    tfo = code / "ffsr" / "control" / "tfo_mpc.py"
+    tfo.write_text(tfo.read_text() + "\n# an edit of the controller\n")
+    assert computed() == 4

@@ -16,16 +16,26 @@ from ffsr.sim import Simulator, plant_robot
 from tests.conftest import TINY_CASE, TINY_DEN, TINY_DKN, TINY_MC
 from tests.stage_utils import CLOCK, inputs_only, run_stage, tree_digest
 
-# (stage, overrides, how the one line starts); "{tmp}" is a scratch folder outside out_dir
+# Every bad input, once, per stage: (stage, overrides, how the one line starts). "{tmp}" is a scratch folder
+# outside out_dir; "{plugins}" the example plug-ins' search path (hydra.searchpath=[file://examples/conf]).
 BAD_INPUTS = [
+    # simulate: ranges, shapes, types, non-finite numbers, seeds, the robot's physics
     ("simulate", ["sim.dt=0"], "error: sim.dt: must lie in (0, inf) [s]"),
     ("simulate", ["sim.dt=-0.01"], "error: sim.dt: must lie in (0, inf) [s]"),
     ("simulate", ["sim.substeps=0"], "error: sim.substeps: must lie in [1, inf)"),
+    ("simulate", ["sim.substeps=2.5"], "error: sim.substeps: expected an integer in [1, inf), got 2.5"),
     ("simulate", ["sim.steps=1"], "error: sim.steps: must lie in [2, inf)"),
     ("simulate", ["sim.num_trajectories=0"], "error: sim.num_trajectories: must lie in [1, inf)"),
     ("simulate", ["sim.torque_limit=0"], "error: sim.torque_limit: must lie in (0, inf) [N m]"),
+    ("simulate", ["sim.torque_limit=nan"], "error: sim.torque_limit: must be finite"),
     ("simulate", ["sim.theta0=[0,0]"], "error: sim.theta0: expected shape (6,)"),
+    ("simulate", ["sim.excitation.theta_range=[1,1,1]"], "error: sim.excitation.theta_range: expected shape (6,)"),
     ("simulate", ["sim.excitation.redraw_interval=0"], "error: sim.excitation.redraw_interval: must lie in (0, inf)"),
+    ("simulate", ["sim.mismatch.mass_scale=-1"], "error: sim.mismatch.mass_scale: must lie in (0, inf)"),
+    ("simulate", ["sim.disturbance.enabled=3"], "error: sim.disturbance.enabled: expected true or false"),
+    ("simulate", ["sim.disturbance.amplitude=-0.01"], "error: sim.disturbance.amplitude: must lie in [0, inf) [N m]"),
+    ("simulate", ["record.trajectories=[0,-1]"], "error: record.trajectories[1]: must lie in [0, inf)"),
+    ("simulate", ["record.trajectories=[30]"], "error: record.trajectories: [30] not below sim.num_trajectories"),
     ("simulate", ["robot.base.mass=-40"], "error: robot.base.mass: must lie in (0, inf) [kg]"),
     ("simulate", ["robot.base.mass=inf"], "error: robot.base.mass: must be finite"),
     ("simulate", ["robot.links.mass=[1,1,1,1,1,nan]"], "error: robot.links.mass: must be finite"),
@@ -34,13 +44,18 @@ BAD_INPUTS = [
     ("simulate", ["seed=abc"], "error: seed: expected an integer in [0, inf), got 'abc'"),
     ("simulate", ["seed=1.5"], "error: seed: expected an integer in [0, inf), got 1.5"),
     ("simulate", ["seed=-1"], "error: seed: must lie in [0, inf)"),
-    ("simulate", ["sim.disturbance.amplitude=-0.01"], "error: sim.disturbance.amplitude: must lie in [0, inf) [N m]"),
+    ("simulate", ["sim.excitation.workers=1", "sim.velocity_loop.time_constant=0.015"], "error: sim.velocity_loop.time_constant: must be >= 2 sim.dt"),
+    # dataset: the split, a user's parquet, a missing or corrupt upstream
     ("dataset", ["dataset.val_fraction=1.2"], "error: dataset.val_fraction: must lie in [0, 1)"),
+    ("dataset", ["dataset.val_fraction=0.5", "dataset.test_fraction=0.5"], "error: dataset.val_fraction + dataset.test_fraction"),
     ("dataset", ["dataset.split=random"], "error: dataset.split: must be one of trajectory, window"),
     ("dataset", ["dataset.window=1"], "error: dataset.window: must lie in [2, inf)"),
     ("dataset", ["dataset.source={tmp}/none.parquet"], "error: dataset.source: no such file"),
     ("dataset", ["dataset.source={tmp}/empty.parquet"], "error: {tmp}/empty.parquet: no rows"),
     ("dataset", ["dataset.source={tmp}/schema.parquet"], "error: {tmp}/schema.parquet: missing columns ['u3']"),
+    ("dataset", ["out_dir={tmp}/empty_out"], "error: missing input {tmp}/empty_out/sim/trajectories.parquet (run the `simulate` stage first)"),
+    ("dataset", ["out_dir={tmp}/corrupt"], "error: {tmp}/corrupt/sim/trajectories.parquet: "),
+    # training
     ("train_den", [*TINY_DEN, "den.hidden_layers=0"], "error: den.hidden_layers: must lie in [1, inf)"),
     ("train_den", [*TINY_DEN, "den.lr=0"], "error: den.lr: must lie in (0, inf)"),
     ("train_den", [*TINY_DEN, "den.batch_size=0"], "error: den.batch_size: must lie in [1, inf)"),
@@ -49,29 +64,59 @@ BAD_INPUTS = [
     ("train_dkn", [*TINY_DKN, "dkn.horizon=0"], "error: dkn.horizon: must lie in [1, inf)"),
     ("train_dkn", [*TINY_DKN, "dkn.alpha1=-1"], "error: dkn.alpha1: must lie in [0, inf)"),
     ("train_dkn", ["dkn.d=16", "mode=evaluate", "out_dir={tmp}/truncated"], "error: {tmp}/truncated/models/dkn_d16/model.ckpt: not a readable checkpoint"),
+    # the case stages: controller values, the case, the models, the plug-ins, renamed keys
     ("control_case1", [*TINY_CASE, "controller.alpha=0"], "error: controller.alpha: must lie in (0, inf)"),
     ("control_case1", [*TINY_CASE, "controller.lam=1"], "error: controller.lam: must lie in (0, 1)"),
     ("control_case1", [*TINY_CASE, "controller.lam=0"], "error: controller.lam: must lie in (0, 1)"),
     ("control_case1", [*TINY_CASE, "controller.horizon=0"], "error: controller.horizon: must lie in [1, inf)"),
+    ("control_case1", [*TINY_CASE, "controller.gl_memory=0"], "error: controller.gl_memory: must lie in [1, inf)"),
     ("control_case1", [*TINY_CASE, "controller.R=[0,0,0,0,0,0]"], "error: controller.R: must lie in (0, inf)"),
     ("control_case1", [*TINY_CASE, "controller.Qz=[1,2]"], "error: controller.Qz: expected shape (12,)"),
+    ("control_case1", [*TINY_CASE, "controller.Qz=[1,1,1,1,1,1,1,1,1,1,1,-1]"], "error: controller.Qz: must lie in [0, inf)"),
     ("control_case1", [*TINY_CASE, "controller.qp_solver=cvx"], "error: controller.qp_solver: must be one of osqp, daqp"),
+    ("control_case1", [*TINY_CASE, "controller.methods=[tfo_mpc,pid]"], "error: controller.methods[1]: unknown controller 'pid' (choose: tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc)"),
+    ("control_case1", [*TINY_CASE, "controller.methods=[]"], "error: controller.methods: need at least one controller"),
     ("control_case1", [*TINY_CASE, "controller=foo"], "error: controller: unknown option 'foo'"),
+    ("control_case1", [*TINY_CASE, "controller.model=dkn_x"], "error: controller.model: unknown model 'dkn_x' (choose: dkn_d<d>, den_l<l>, linear)"),
+    ("control_case1", [*TINY_CASE, "controller.model=den_l3"], "error: controller.model: den_l3 is a jacobian model; a lifted model is needed here"),
+    ("control_case1", [*TINY_CASE, "controller.model=dkn_d99"], "error: missing input {out}/models/dkn_d99/dkn.npz (run the `train_dkn dkn.d=99` stage first)"),
+    ("control_case1", [*TINY_CASE, "controller.jacobian=den_l7"], "error: missing input {out}/models/den_l7/den.npz (run the `train_den den.hidden_layers=7` stage first)"),
+    ("control_case1", [*TINY_CASE, "controller.dkn_d=16"], "error: controller.dkn_d: renamed; use controller.model (e.g. controller.model=dkn_d30)"),
+    ("control_case1", [*TINY_CASE, "controller.den_layers=3"], "error: controller.den_layers: renamed; use controller.jacobian"),
+    ("control_case1", [*TINY_CASE, "controller.gain=3"], "error: controller.gain: unknown key for this stage"),
+    ("control_case1", [*TINY_CASE, "plugins=nope"], "error: plugins: unknown option 'nope'"),
+    ("control_case1", [*TINY_CASE, "+plugins.x._target_=nowhere.spec"], "error: plugins.x._target_: cannot import 'nowhere.spec'"),
+    ("control_case1", [*TINY_CASE, "+plugins.tfo_mpc._target_=examples.lqr.spec"], "error: plugins.tfo_mpc: a built-in controller or model has that name"),
+    ("control_case1", [*TINY_CASE, "+plugins.x._target_=ffsr.robot.total_mass"], "error: plugins.x: "),
+    ("control_case1", [*TINY_CASE, "{plugins}", "plugins.lqr.r=0"], "error: plugins.lqr: need horizon >= 1, q >= 0, r > 0"),
+    ("control_case1", [*TINY_CASE, "{plugins}", "+plugins.lqr.gain=2"], "error: plugins.lqr: spec() got an unexpected keyword argument 'gain'"),
     ("control_case1", [*TINY_CASE, "case=case9"], "error: case: unknown option 'case9'"),
     ("control_case1", [*TINY_CASE, "case.target=[1,2]"], "error: case.target: expected shape (3,)"),
+    ("control_case1", [*TINY_CASE, "case.target=[0.5,nan,0.5]"], "error: case.target: must be finite"),
     ("control_case1", [*TINY_CASE, "case.target=[3.0,0.0,0.5]"], "error: case.target: the reference comes"),
     ("control_case1", [*TINY_CASE, "case.duration=0"], "error: case.duration: must lie in (0, inf) [s]"),
-    ("control_case1", [*TINY_CASE, "controller.dkn_d=99"], "error: missing input"),
+    # the Monte Carlo study
     ("monte_carlo", [*TINY_MC, "mc.shard=7"], "error: mc.shard: must lie in [-1, 3]"),
     ("monte_carlo", [*TINY_MC, "mc.episodes=0"], "error: mc.episodes: must lie in [1, inf)"),
+    ("monte_carlo", [*TINY_MC, "mc.duration=-1"], "error: mc.duration: must lie in (0, inf) [s]"),
+    ("monte_carlo", [*TINY_MC, "mc.success_window=5"], "error: mc.success_window: must lie in (0, 0.5] [s] (mc.duration)"),
+    ("monte_carlo", [*TINY_MC, "mc.ablation.episodes=9"], "error: mc.ablation.episodes: must lie in [0, 4]"),
     ("monte_carlo", [*TINY_MC, "mc.draws.mass_spread=1"], "error: mc.draws.mass_spread: must lie in [0, 1)"),
+    ("monte_carlo", [*TINY_MC, "mc.draws.disturbance_amplitude=[0.02,0.01]"], "error: mc.draws.disturbance_amplitude: expected [low, high]"),
+    ("monte_carlo", [*TINY_MC, "mc.targets.sigma_min=9"], "error: mc.targets: no "),
     ("monte_carlo", [*TINY_MC, "mc.confidence=1"], "error: mc.confidence: must lie in (0, 1)"),
+    ("monte_carlo", [*TINY_MC, "controller=dk_mpc"], "error: mc.reference: 'tfo_mpc' is not among controller.methods"),
+    ("monte_carlo", [*TINY_MC, "controller.methods=[dk_mpc,tfo_mpc]", "mc.ablation.controllers=[dk_fosmc]"], "error: mc.ablation.controllers: ['dk_fosmc'] not among controller.methods"),
+    ("monte_carlo", [*TINY_MC, "mc.ablation.models=[dkn_d20]"], "error: missing input {out}/models/dkn_d20/dkn.npz"),
+    ("monte_carlo", [*TINY_MC, "mc.ablation.models=[den_l3]"], "error: mc.ablation.models: den_l3 is a jacobian model"),
+    ("monte_carlo", [*TINY_MC, "mc.ablation.no_lifting=false"], "error: mc.ablation.no_lifting: renamed; use mc.ablation.models"),
     ("monte_carlo", [*TINY_MC, "hydra/launcher=nope"], "error: hydra.launcher: unknown option 'nope'"),
+    # tables
     ("tables", ["tables.cases=[3]"], "error: tables.cases: the paper has cases 1 and 2"),
     ("tables", ["tables.den_layers=[7]", "+tables.paper_table3.7=1e-4"], "error: missing input"),
-    ("dataset", ["out_dir={tmp}/empty_out"], "error: missing input {tmp}/empty_out/sim/trajectories.parquet (run the `simulate` stage first)"),
+    ("tables", ["tables.den_layers=[5]"], "error: tables.paper_table3: no paper value for [5]"),
 ]
-
+PLUGINS = ["hydra.searchpath=[file://examples/conf]", "plugins=examples"]
 
 
 @pytest.fixture(scope="module")
@@ -81,6 +126,8 @@ def scratch(tmp_path_factory, data_out, dkn_out):
     raw.iloc[:0].to_parquet(tmp / "empty.parquet")
     raw.drop(columns=["u3"]).to_parquet(tmp / "schema.parquet")
     (tmp / "empty_out").mkdir()
+    (tmp / "corrupt" / "sim").mkdir(parents=True)
+    (tmp / "corrupt" / "sim" / "trajectories.parquet").write_text("not parquet")
     shutil.copytree(data_out / "dataset", tmp / "truncated" / "dataset")
     ckpt = tmp / "truncated" / "models" / "dkn_d16" / "model.ckpt"
     ckpt.parent.mkdir(parents=True)
@@ -88,23 +135,27 @@ def scratch(tmp_path_factory, data_out, dkn_out):
     return tmp
 
 
-def test_the_bad_input_table_is_large_and_covers_every_stage():
-    assert len(BAD_INPUTS) >= 40
-    assert {s for s, _, _ in BAD_INPUTS} == {"simulate", "dataset", "train_den", "train_dkn", "control_case1",
-                                            "monte_carlo", "tables"}
-
-
 @pytest.mark.parametrize("stage, args, start", BAD_INPUTS, ids=[f"{s}:{a[-1]}" for s, a, _ in BAD_INPUTS])
 def test_bad_input_is_one_line_and_changes_nothing(mc_out, scratch, stage, args, start):
     out = mc_out[0]
-    args = [a.replace("{tmp}", str(scratch)) for a in args]
-    start = start.replace("{tmp}", str(scratch))
+    args = [b for a in args for b in (PLUGINS if a == "{plugins}" else [a.replace("{tmp}", str(scratch))])]
+    start = start.replace("{tmp}", str(scratch)).replace("{out}", str(out))
     before = tree_digest(out), tree_digest(scratch)
     code, err = run_stage(f"pipelines.{stage}", f"out_dir={out}", *args)
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and lines[0].startswith(start), err
     assert "Traceback" not in err
     assert (tree_digest(out), tree_digest(scratch)) == before
+
+
+@pytest.mark.slow
+def test_cli_config_error_is_one_line(tmp_path):
+    """The same table's code path through the real command line (the other CLI cases: tests/test_stages.py,
+    tests/test_control_stage.py)."""
+    from tests.stage_utils import run_cli
+    res = run_cli("pipelines.simulate", "seed=abc", f"out_dir={tmp_path / 'never'}")
+    assert res.returncode == 2 and res.stderr.strip() == "error: seed: expected an integer in [0, inf), got 'abc'"
+    assert not (tmp_path / "never").exists()
 
 
 # -- physics guards over random configurations and parameter scalings (hypothesis) -----------------

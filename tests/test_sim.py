@@ -30,8 +30,8 @@ def random_motion(robot, plant, datagen, steps, seed, batch=2):
     """The data-generation closed loop, through the public episode runner."""
     sim = Simulator(robot, plant, batch=batch)
     sim.reset()
-    ref = RandomRates(datagen.excitation, plant.theta0, plant.dt, [np.random.default_rng([seed, b]) for b in range(batch)])
-    return run_episode(sim, VelocityLoop(robot, datagen.velocity_loop, plant.dt), ref, steps)
+    refs = [RandomRates(datagen.excitation, plant.theta0, plant.dt, np.random.default_rng([seed, b])) for b in range(batch)]
+    return run_episode(sim, [VelocityLoop(robot, datagen.velocity_loop, plant.dt)] * batch, refs, steps)
 
 
 def test_reset_has_zero_momentum_and_world_at_base(robot, plant):
@@ -52,8 +52,11 @@ def test_momentum_drift_over_50s_of_random_motion(robot, plant, datagen):
     assert norms.max() <= 1e-6
 
 
-def test_rk4_order(robot, plant):
-    """Halving the substep cuts the 1 s error ~16x (order 4), against a 64-substep reference."""
+@pytest.mark.parametrize("disturbance", [0.0, 0.5], ids=["no-disturbance", "disturbance"])
+def test_rk4_order(robot, plant, disturbance):
+    """Halving the substep cuts the 1 s error ~16x (order 4), against a 64-substep reference; with Delta_m(t)
+    on (0.5 N m, fast enough to matter at these steps) too, which needs its clock to advance at every RK stage."""
+    plant = plant.replace(**{"disturbance.enabled": disturbance > 0, "disturbance.amplitude": disturbance})
     ref = run(robot, plant.replace(substeps=64), 100)[1]
     errs = []
     for n in (2, 4, 8):

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from ffsr import data as D
-from ffsr.record import entity_paths, verify
+from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import dataset, simulate
 from tests.stage_utils import TINY_SIM, compose_stage, run_cli, run_stage
 
@@ -46,6 +46,10 @@ def test_recording_verifies_and_has_entities(sim_out):
               "/signals/momentum"):
         assert e in paths
     assert any(p.startswith("/ffsr6/visual_geometries/link6") for p in paths)
+    views = blueprint_views(path)
+    assert ("3D", "random-motion trajectory 0", "/") in views
+    assert {o for k, _, o in views if k == "TimeSeries"} == {"/signals/theta", "/signals/dtheta", "/signals/torque",
+                                                            "/signals/momentum"}
 
 
 def test_dataset_splits_by_trajectory(sim_out):
@@ -95,34 +99,7 @@ def test_window_split_keeps_windows_whole_and_apart(sim_out, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("args, key", [
-    (["sim.dt=0"], "sim.dt"), (["sim.substeps=0"], "sim.substeps"),
-    (["sim.num_trajectories=0"], "sim.num_trajectories"),
-    (["robot.base.mass=-40"], "robot.base.mass"), (["robot.links.mass=[1,1,1,1,1,.nan]"], "robot.links.mass"),
-])
-def test_cli_bad_input_one_line_no_output(tmp_path, args, key):
-    """sim.dt through the real command line, the others in-process (same code path, no start-up)."""
-    if key == "sim.dt" and args == ["sim.dt=0"]:
-        res = run_cli("pipelines.simulate", f"out_dir={tmp_path / 'o'}", *args)
-        code, err = res.returncode, res.stderr
-    else:
-        code, err = run_stage("pipelines.simulate", f"out_dir={tmp_path / 'o'}", *args)
-    lines = err.strip().splitlines()
-    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {key}") and "Traceback" not in err
-    assert not (tmp_path / "o").exists()
-
-
-@pytest.mark.slow
 def test_cli_missing_upstream(tmp_path):
     res = run_cli("pipelines.dataset", f"out_dir={tmp_path}")
     assert res.returncode == 2 and "run the `simulate` stage first" in res.stderr
     assert "Traceback" not in res.stderr and not (tmp_path / "dataset").exists()
-
-
-@pytest.mark.slow
-def test_cli_corrupt_upstream(tmp_path):
-    (tmp_path / "sim").mkdir()
-    (tmp_path / "sim" / "trajectories.parquet").write_text("not parquet")
-    res = run_cli("pipelines.dataset", f"out_dir={tmp_path}")
-    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
-    assert not (tmp_path / "dataset").exists()

@@ -9,7 +9,9 @@ success_tolerance: 0.01  # success: mean EE error over the last success_window b
 success_window: 1.0      # [s]
 confidence: 0.95         # level of the bootstrap and Wilson intervals [-]
 bootstrap_resamples: 2000   # [-]
-record: true             # rerun recordings of TFO-MPC's best, median and worst episode by RMSE
+record: true             # rerun recordings of mc.reference's best, median and worst episode by RMSE, and of
+                         # every controller on the median one (one comparison file)
+reference: tfo_mpc       # the controller every other variant is paired against (Wilcoxon tests)
 draws:
   mass_spread: 0.2       # each body's mass x U(0.8, 1.2), independently [-]
   inertia_spread: 0.2    # each body's inertia x U(0.8, 1.2), independently [-]
@@ -24,7 +26,7 @@ targets:
   radius: [0.03, 0.08]   # circle radius (eq. 35: 0.071) [m]
   omega: 0.15707963267948966   # circle rate, eq. 35's pi / 20 [rad/s]
   max_tries: 1000        # rejection-sampling attempts per target [-]
-ablation:                # TFO-MPC with other lifted models on episodes 0 .. episodes-1 (15 fixed, 15 circles)
+ablation:                # other lifted models on episodes 0 .. episodes-1 (15 fixed, 15 circles)
   episodes: 30           # [-]
-  dkn_dims: [20, 50]     # models/dkn_d{d} [-]
-  no_lifting: true       # the least-squares x+ = A x + B u of Table 4's reference row
+  controllers: [tfo_mpc] # each runs every model below: variant <controller>@<model>
+  models: [dkn_d20, dkn_d50, linear]   # ffsr/learn/registry.py; linear: Table 4's no-lifting x+ = A x + B u

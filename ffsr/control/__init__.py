@@ -1,1 +1,1 @@
-"""Controllers: one module each, all implementing :class:`ffsr.episode.Controller`."""
+"""Controllers: one module each, all implementing :class:`ffsr.interfaces.Controller`; declared in registry.py."""

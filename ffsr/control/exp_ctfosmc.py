@@ -18,10 +18,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ffsr.config import ControllerSettings, RobotParams
+from ffsr.config import ExpCTFOSMCSettings, FractionalSettings, RobotParams, SlidingSettings
 from ffsr.control.gl import TFOTerms
-from ffsr.control.joint_reference import DENReference
-from ffsr.episode import Measurement, ReferenceSample
+from ffsr.control.joint_reference import LearnedJacobianReference
+from ffsr.interfaces import Measurement, ReferenceSample
 from ffsr.lie import quat_rotate_array
 from ffsr.robot import build_model, mass_matrix
 
@@ -46,12 +46,13 @@ def computed_torque_terms(model: pin.Model, data: pin.Data, q: np.ndarray, v: np
 
 
 class ExpCTFOSMC:
-    def __init__(self, reference: DENReference, nominal: RobotParams, s: ControllerSettings, dt: float):
+    def __init__(self, reference: LearnedJacobianReference, nominal: RobotParams, fractional: FractionalSettings,
+                 sliding: SlidingSettings, own: ExpCTFOSMCSettings, dt: float):
         self.reference, self.dt = reference, dt
-        self.G_pinv = acceleration_map(dt, s.exp_form)
-        self.drift = np.vstack([(dt if s.exp_form == "literal" else 1.0) * np.eye(N), np.zeros((N, N))])
-        self.Kv, self.I_minus_K = s.Kv, 1.0 - s.K
-        self.tfo = TFOTerms(s.xi, s.alpha, s.lam, s.gl_memory, dt)
+        self.G_pinv = acceleration_map(dt, own.exp_form)
+        self.drift = np.vstack([(dt if own.exp_form == "literal" else 1.0) * np.eye(N), np.zeros((N, N))])
+        self.Kv, self.I_minus_K = own.Kv, 1.0 - sliding.K
+        self.tfo = TFOTerms(fractional, dt)
         self._model = build_model(nominal)
         self._data = self._model.createData()
 
@@ -60,13 +61,12 @@ class ExpCTFOSMC:
 
     def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
         m = measurement
-        x = m.x[0]
-        e = self.reference.desired(m, np.atleast_2d(reference.p)[0]) - x
+        e = self.reference.desired(m, reference.p) - m.x
         self.tfo.push(e)
-        bracket = self.Kv * e - self.drift @ m.dtheta[0] + self.tfo.current() - self.I_minus_K * self.tfo.delayed()
+        bracket = self.Kv * e - self.drift @ m.dtheta + self.tfo.current() - self.I_minus_K * self.tfo.delayed()
         v_dot = self.G_pinv @ bracket
-        quat_inv = m.base_quat[0] * np.array([-1.0, -1.0, -1.0, 1.0])  # world -> base
-        v = np.concatenate([quat_rotate_array(quat_inv, m.base_velocity[0]),
-                            quat_rotate_array(quat_inv, m.base_omega[0]), m.dtheta[0]])
-        H, c = computed_torque_terms(self._model, self._data, m.q[0], v)
-        return (H @ v_dot + c)[None, :]
+        quat_inv = m.base_quat * np.array([-1.0, -1.0, -1.0, 1.0])  # world -> base
+        v = np.concatenate([quat_rotate_array(quat_inv, m.base_velocity),
+                            quat_rotate_array(quat_inv, m.base_omega), m.dtheta])
+        H, c = computed_torque_terms(self._model, self._data, m.q, v)
+        return H @ v_dot + c

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ffsr.config import FractionalSettings
+
 
 def gl_weights(r: float, memory: int) -> np.ndarray:
     """w_0 .. w_L (memory + 1 values) of the GL difference of order r, without the dT^(-r) factor."""
@@ -71,9 +73,9 @@ class TFOTerms:
     xi D^(alpha-1)[e(k)]^lambda and ``delayed()`` is xi D^(alpha-1)[e(k-1)]^lambda.
     """
 
-    def __init__(self, xi: np.ndarray, alpha: float, lam: float, memory: int, dt: float):
-        self.xi, self.lam = np.asarray(xi, float), lam
-        self.memory = FractionalMemory(alpha - 1.0, memory, dt, len(self.xi))
+    def __init__(self, s: FractionalSettings, dt: float):
+        self.xi, self.lam = np.asarray(s.xi, float), s.lam
+        self.memory = FractionalMemory(s.alpha - 1.0, s.gl_memory, dt, len(self.xi))
 
     def reset(self) -> None:
         self.memory.reset()

@@ -2,17 +2,18 @@
 
 theta_dot_d = k_p J^+ (p_ref - p_e),   x_d = [theta + theta_dot_d dT; theta_dot_d]
 
-J is the DEN's learned Psi(Q, theta) (the paper's method and its learned baselines) or the explicit
-generalized Jacobian J_g of the *nominal* model (the explicit baseline). J^+ is the Moore-Penrose
-pseudo-inverse (minimum-norm joint rates). Assumption 2 (J has full row rank in the workspace used)
-makes it J' (J J')^-1, applied here as one 3x3 solve: 6 us against 16 us for an SVD-based pinv.
+J is a learned Jacobian model's Psi(Q, theta) (the DEN: the paper's method and its learned baselines) or
+the explicit generalized Jacobian J_g of the *nominal* model (the explicit baseline). J^+ is the
+Moore-Penrose pseudo-inverse (minimum-norm joint rates). Assumption 2 (J has full row rank in the
+workspace used) makes it J' (J J')^-1, applied here as one 3x3 solve: 6 us against 16 us for an
+SVD-based pinv.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ffsr.config import RobotParams
-from ffsr.episode import Measurement
+from ffsr.config import JointReferenceSettings, RobotParams
+from ffsr.interfaces import JacobianModel, Measurement
 from ffsr.robot import build_model, generalized_jacobian
 
 
@@ -23,26 +24,26 @@ def desired_state(theta: np.ndarray, J: np.ndarray, p_err: np.ndarray, kp: float
     return np.concatenate([theta + dtheta_d * dt, dtheta_d])
 
 
-class DENReference:
-    """x_d from the learned Psi of the DEN export (batch of one robot)."""
+class LearnedJacobianReference:
+    """x_d from a learned Jacobian model's Psi (the DEN export), for one robot."""
 
-    def __init__(self, den, kp: float, dt: float):
-        self.den, self.kp, self.dt = den, kp, dt
+    def __init__(self, model: JacobianModel, s: JointReferenceSettings, dt: float):
+        self.model, self.kp, self.dt = model, s.kp, dt
 
     def jacobian(self, m: Measurement) -> np.ndarray:
-        return self.den.psi(m.base_quat[0], m.theta[0])
+        return self.model.psi(m.base_quat, m.theta)
 
     def desired(self, m: Measurement, p_ref: np.ndarray) -> np.ndarray:
-        return desired_state(m.theta[0], self.jacobian(m), p_ref - m.ee[0], self.kp, self.dt)
+        return desired_state(m.theta, self.jacobian(m), p_ref - m.ee, self.kp, self.dt)
 
 
-class JacobianReference(DENReference):
+class ExplicitJacobianReference(LearnedJacobianReference):
     """x_d from the explicit generalized Jacobian of the nominal robot."""
 
-    def __init__(self, nominal: RobotParams, kp: float, dt: float):
-        super().__init__(None, kp, dt)
+    def __init__(self, nominal: RobotParams, s: JointReferenceSettings, dt: float):
+        super().__init__(None, s, dt)
         self._model = build_model(nominal)
         self._data = self._model.createData()
 
     def jacobian(self, m: Measurement) -> np.ndarray:
-        return generalized_jacobian(self._model, self._data, m.q[0])
+        return generalized_jacobian(self._model, self._data, m.q)

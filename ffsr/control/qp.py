@@ -137,7 +137,7 @@ _LIBC = ctypes.CDLL(None)
 _DEVNULL = os.open(os.devnull, os.O_WRONLY)
 
 
-def _silenced(fn):
+def stdout_silenced(fn):
     """Call fn with the process's stdout (fd 1) sent to /dev/null. OSQP 1.x prints "Polishing not
     needed" on every solve without an active constraint, verbose or not (osqp/osqp#785)."""
     saved = os.dup(1)
@@ -173,7 +173,7 @@ class OSQPBackend:
     def solve(self, f: np.ndarray) -> QPResult:
         t0 = time.perf_counter()
         self._prob.update(q=f)
-        res = _silenced(lambda: self._prob.solve(raise_error=False))
+        res = stdout_silenced(lambda: self._prob.solve(raise_error=False))
         dt = time.perf_counter() - t0
         status = res.info.status_val
         ok = status == self._osqp.SolverStatus.OSQP_SOLVED and res.x is not None and np.all(np.isfinite(res.x))
@@ -183,7 +183,7 @@ class OSQPBackend:
 
 def make_backend(name: str, mpc: CondensedMPC, s):
     """The QP backend ``name`` (osqp or daqp) on the MPC's Hessian and box, with the tolerance and
-    iteration limit of the controller settings ``s``."""
+    iteration limit of the MPC settings ``s`` (``ffsr.config.MPCSettings``)."""
     if name == "osqp":
         return OSQPBackend(mpc.H, mpc.lb, mpc.ub, eps=s.osqp_eps, max_iter=s.qp_max_iter)
     if name == "daqp":

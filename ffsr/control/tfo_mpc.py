@@ -13,14 +13,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from ffsr.config import FractionalSettings, MPCSettings, TFOMPCSettings
 from ffsr.control.gl import TFOTerms
 from ffsr.control.mpc import KoopmanMPC
 
 
 class TFOMPC(KoopmanMPC):
-    def __init__(self, reference, dkn, s, dt: float, u_max: float):
-        self.tfo = TFOTerms(s.xi, s.alpha, s.lam, s.gl_memory, dt)
-        super().__init__(reference, dkn, s, dt, u_max)
+    def __init__(self, reference, model, mpc: MPCSettings, fractional: FractionalSettings, own: TFOMPCSettings,
+                 dt: float, u_max: float):
+        self.tfo = TFOTerms(fractional, dt)
+        self.own = own
+        super().__init__(reference, model, mpc, dt, u_max)
 
     def reset(self, measurement, reference) -> None:
         super().reset(measurement, reference)
@@ -33,12 +36,12 @@ class TFOMPC(KoopmanMPC):
 
     def targets(self, x_d: np.ndarray, e: np.ndarray, z0: np.ndarray) -> np.ndarray:
         self.tfo.push(e)
-        if self.s.fractional_horizon == "frozen":
+        if self.own.fractional_horizon == "frozen":
             return x_d + self.tfo.current()
         return x_d + self.offsets(x_d, z0, self.layout.shifted(self.plan))
 
     def refine(self, z0: np.ndarray, x_d: np.ndarray) -> np.ndarray:
-        if self.s.fractional_horizon == "fixed_point":
-            for _ in range(self.s.fixed_point_iterations - 1):
+        if self.own.fractional_horizon == "fixed_point":
+            for _ in range(self.own.fixed_point_iterations - 1):
                 self.plan = self.solve(z0, x_d + self.offsets(x_d, z0, self.plan))
         return self.plan

@@ -10,12 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from ffsr.config import ConfigError, RobotParams, VelocityLoopSettings
-from ffsr.episode import Measurement, ReferenceSample
+from ffsr.interfaces import Measurement, ReferenceSample
 from ffsr.robot import build_model, free_floating_inertia
 
 
 class VelocityLoop:
-    """Tracks the joint-rate reference ``reference.dtheta`` (B, 6) [rad/s]; stateless."""
+    """Tracks the joint-rate reference ``reference.dtheta`` (6,) [rad/s] of one robot; stateless."""
 
     def __init__(self, nominal: RobotParams, settings: VelocityLoopSettings, dt: float):
         if settings.time_constant < 2 * dt:
@@ -29,9 +29,5 @@ class VelocityLoop:
         pass
 
     def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
-        q, dtheta = measurement.q, measurement.dtheta
-        u = np.empty_like(dtheta)
-        for b in range(measurement.batch):
-            H = free_floating_inertia(self._model, self._data, q[b])
-            u[b] = H @ (reference.dtheta[b] - dtheta[b]) / self.time_constant
-        return u
+        H = free_floating_inertia(self._model, self._data, measurement.q)
+        return H @ (reference.dtheta - measurement.dtheta) / self.time_constant

@@ -68,7 +68,10 @@ class ExportedDEN:
 
 @dataclass
 class ExportedDKN:
-    """Lift z = [x; Phi(x)] (d,) of x = [theta, dtheta] (rad, rad/s) and the physical A, B, C."""
+    """Lift z = [x; Phi(x)] (d,) of x = [theta, dtheta] (rad, rad/s) and the physical A, B, C
+    (a constant-input ``ffsr.interfaces.LiftedModel``)."""
+
+    state_dependent_input = False
 
     w_in: np.ndarray
     b_in: np.ndarray
@@ -111,6 +114,9 @@ class ExportedDKN:
     def lift(self, x: np.ndarray) -> np.ndarray:
         """z (d,) float64 in physical units: x itself, then Phi(x)."""
         return np.concatenate([x, self.phi(x).astype(np.float64)])
+
+    def input_matrix(self, z: np.ndarray) -> np.ndarray:
+        return self.B
 
     def save(self, path: Path) -> None:
         np.savez(path, w_in=self.w_in, b_in=self.b_in, w_out=self.w_out, x_mean=self.x_mean,

@@ -1,8 +1,8 @@
 """The no-lifting model x(k+1) = A x(k) + B u(k), fitted by least squares on the training split.
 
-It is Table 4's reference row (d = 12: no Koopman lifting) and the Monte Carlo study's closed-loop model
-ablation. It has the lifted models' interface (``lift``, physical A, B, C, ``d``), so every MPC takes it.
-numpy only.
+It is Table 4's reference row (d = 12: no Koopman lifting) and the model ``linear`` of the registry (the
+Monte Carlo study's closed-loop model ablation). It is a ``ffsr.interfaces.LiftedModel`` whose lift is the
+identity, so every controller takes it. numpy only.
 """
 from __future__ import annotations
 
@@ -20,6 +20,10 @@ class LinearModel:
 
     A: np.ndarray
     B: np.ndarray
+    state_dependent_input = False
+
+    def input_matrix(self, z: np.ndarray) -> np.ndarray:
+        return self.B
 
     @property
     def C(self) -> np.ndarray:

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ffsr.cases import arm_reach, shoulder_position
-from ffsr.config import N_BODIES, ConfigError, MCSettings, PlantSettings, RobotParams
+from ffsr.config import ConfigError, MCSettings, PlantSettings, RobotParams
 from ffsr.references import EEPath
-from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
+from ffsr.robot import (N_BODIES, arm_reach, body_masses, build_model, ee_position, generalized_jacobian, neutral,
+                        shoulder_position)
 
 MC_STREAM = 0x4D43   # "MC": keeps these streams apart from data generation's [seed, trajectory]
 KINDS = ("fixed", "circle")
@@ -59,7 +59,7 @@ class EpisodeDraw:
                                "disturbance.phase": self.disturbance_phase})
 
     def total_mass_scale(self, robot: RobotParams) -> float:
-        masses = np.concatenate([[robot.base.mass], robot.links.mass])
+        masses = body_masses(robot)
         return float(self.mass_scales @ masses / masses.sum())
 
     def columns(self, robot: RobotParams) -> dict:

@@ -1,6 +1,10 @@
 """One Monte Carlo episode: every variant (controller x lifted model) on the same draw, one row each.
 
-A variant that raises (a solver error, or :class:`ffsr.episode.NumericalFault`: a NaN or Inf in the
+Variants: every controller of ``controller.methods`` on ``controller.model`` (named after the controller),
+then, on the first ``mc.ablation.episodes`` draws, every controller of ``mc.ablation.controllers`` on every
+model of ``mc.ablation.models`` (named ``<controller>@<model>``).
+
+A variant that raises (a solver error, or :class:`ffsr.interfaces.NumericalFault`: a NaN or Inf in the
 plant state, a network output, the QP data or the torque) is a row with ``failed`` set and its
 ``reason``; its metrics are NaN and it counts as no success. It never stops the study.
 """
@@ -12,52 +16,46 @@ from pathlib import Path
 
 import numpy as np
 
-from ffsr.cases import CaseRun, run_controller
-from ffsr.config import ControllerSettings, MCSettings, PlantSettings, RobotParams
-from ffsr.control.factory import ControlModels
+from ffsr.cases import CaseRun, ControlSetup, run_controller
+from ffsr.config import MCSettings, PlantSettings, RobotParams
 from ffsr.mc.draws import EpisodeDraw, TargetSampler, draw_episode
 
 log = logging.getLogger(__name__)
 METRICS = ("rmse", "itse", "itse_seconds", "isci", "isci_first_second", "attitude_disturbance", "initial_error",
            "final_error", "settling_time", "solve_ms_mean", "solve_ms_p99", "solve_ms_max")
-NO_LIFTING = "no_lifting"
 
 
 @dataclass(frozen=True)
 class Variant:
-    """``name`` = the controller, or ``tfo_mpc@<model>`` in the model ablation."""
+    """``name`` = the controller, or ``<controller>@<model>`` in the model ablation."""
 
     name: str
     method: str
     model: str
 
 
-def main_variants(mc: MCSettings, ctrl: ControllerSettings) -> list[Variant]:
-    return [Variant(m, m, f"dkn_d{ctrl.dkn_d}") for m in ctrl.methods]
+def main_variants(setup: ControlSetup) -> list[Variant]:
+    return [Variant(m, m, setup.settings.model) for m in setup.specs]
 
 
 def ablation_variants(mc: MCSettings) -> list[Variant]:
-    models = [f"dkn_d{d}" for d in mc.ablation.dkn_dims] + ([NO_LIFTING] if mc.ablation.no_lifting else [])
-    return [Variant(f"tfo_mpc@{m}", "tfo_mpc", m) for m in models]
+    return [Variant(f"{c}@{m}", c, m) for c in mc.ablation.controllers for m in mc.ablation.models]
 
 
-def episode_variants(episode: int, mc: MCSettings, ctrl: ControllerSettings) -> list[Variant]:
-    return main_variants(mc, ctrl) + (ablation_variants(mc) if episode < mc.ablation.episodes else [])
+def episode_variants(episode: int, mc: MCSettings, setup: ControlSetup) -> list[Variant]:
+    return main_variants(setup) + (ablation_variants(mc) if episode < mc.ablation.episodes else [])
 
 
 @dataclass
 class MCContext:
-    """Everything an episode needs; picklable, handed to each worker once. ``lifted`` maps a model
-    name (dkn_d{d}, no_lifting) to its export."""
+    """Everything an episode needs; picklable, handed to each worker once."""
 
     robot: RobotParams
     plant: PlantSettings
-    ctrl: ControllerSettings
     mc: MCSettings
     theta_range: np.ndarray
     seed: int
-    models: ControlModels
-    lifted: dict = field(default_factory=dict)
+    setup: ControlSetup
     store: Path | None = None   # where finished episodes go (ffsr.mc.store)
     _sampler: TargetSampler | None = field(default=None, repr=False)
 
@@ -70,14 +68,9 @@ class MCContext:
     def draw(self, episode: int) -> EpisodeDraw:
         return draw_episode(self.sampler, self.plant, self.mc, self.seed, episode)
 
-    def models_for(self, v: Variant) -> ControlModels:
-        if v.model == f"dkn_d{self.ctrl.dkn_d}":
-            return self.models
-        return ControlModels(self.models.nominal, self.models.den, self.lifted[v.model])
-
     def run(self, draw: EpisodeDraw, v: Variant) -> CaseRun:
-        return run_controller(self.robot, draw.plant(self.plant), draw.path(), draw.theta0, self.mc.duration,
-                              self.ctrl, self.models_for(v), v.method, draw.body_scales, self.mc.success_window)
+        return run_controller(self.setup, draw.plant(self.plant), draw.path(), draw.theta0, self.mc.duration,
+                              v.method, v.model, draw.body_scales, self.mc.success_window)
 
 
 def run_episode_rows(ctx: MCContext, episode: int) -> list[dict]:
@@ -85,7 +78,7 @@ def run_episode_rows(ctx: MCContext, episode: int) -> list[dict]:
     draw = ctx.draw(episode)
     cols = draw.columns(ctx.robot)
     rows = []
-    for v in episode_variants(episode, ctx.mc, ctx.ctrl):
+    for v in episode_variants(episode, ctx.mc, ctx.setup):
         row = {**cols, "variant": v.name, "method": v.method, "model": v.model}
         reason, metrics, qp_failures, wall = "", {}, 0, float("nan")
         try:

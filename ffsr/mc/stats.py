@@ -1,5 +1,6 @@
 """The Monte Carlo summary: means with bootstrap intervals, success rates with Wilson intervals, and
-paired Wilcoxon signed-rank tests of TFO-MPC against each other variant (docs/monte_carlo.md).
+paired Wilcoxon signed-rank tests of the reference variant (``mc.reference``, TFO-MPC by default) against
+each other variant (docs/monte_carlo.md).
 
 Failed runs (``failed``) count as failures in the success rate and are left out of every mean, so a
 NaN never reaches a mean; ``n_failed`` says how many were left out.
@@ -11,7 +12,6 @@ import pandas as pd
 from scipy import stats
 
 SUMMARY_METRICS = ("rmse", "itse", "isci", "attitude_disturbance", "final_error")
-REFERENCE = "tfo_mpc"
 
 
 def bootstrap_mean(x: np.ndarray, confidence: float, resamples: int, seed: int) -> tuple[float, float, float]:
@@ -55,13 +55,18 @@ def subsets(frame: pd.DataFrame, ablation_episodes: int) -> dict[str, pd.DataFra
     return out
 
 
-def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int,
+def p_column(metric: str, reference: str) -> str:
+    """The summary column of the paired test of ``metric`` against variant ``reference``."""
+    return f"p_{metric}_vs_{reference}"
+
+
+def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int, reference: str,
               ablation_episodes: int = 0) -> pd.DataFrame:
     """One row per (targets, variant), targets in :func:`subsets`; Wilcoxon p-values pair each variant
-    with TFO-MPC on the episodes both ran and neither failed."""
+    with ``reference`` on the episodes both ran and neither failed."""
     rows = []
     for targets, part in subsets(frame, ablation_episodes).items():
-        ref = part[part.variant == REFERENCE].set_index("episode")
+        ref = part[part.variant == reference].set_index("episode")
         for variant, g in part.groupby("variant", sort=False):
             ok = g[~g.failed]
             row = {"targets": targets, "variant": variant, "method": g.method.iloc[0], "model": g.model.iloc[0],
@@ -76,7 +81,7 @@ def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int,
             both = g_idx.index.intersection(ref.index)
             usable = both[~g_idx.loc[both, "failed"].to_numpy() & ~ref.loc[both, "failed"].to_numpy()]
             for m in SUMMARY_METRICS:
-                row[f"p_{m}_vs_{REFERENCE}"] = (np.nan if variant == REFERENCE else
-                                                paired_wilcoxon(ref.loc[usable, m], g_idx.loc[usable, m]))
+                row[p_column(m, reference)] = (np.nan if variant == reference else
+                                               paired_wilcoxon(ref.loc[usable, m], g_idx.loc[usable, m]))
             rows.append(row)
     return pd.DataFrame(rows)

@@ -1,5 +1,7 @@
 """Where Monte Carlo episodes live while the study runs: one parquet file per episode under a folder
-named by the hash of everything that decides its numbers (the settings, the model files, the code).
+named by the hash of everything that decides its numbers (the settings, the model files, and exactly the
+source files an episode runs: the import closure of ffsr/mc/episodes.py and of the run's plug-ins, so
+editing the report or a plot reruns nothing).
 
 So a shard (episodes e with e % num_shards == shard) that finished, or an episode that finished
 before an interruption, is never recomputed, whoever ran it (a joblib or submitit job, a dvc repro),
@@ -18,22 +20,27 @@ from typing import Callable, Iterable
 import pandas as pd
 from tqdm import tqdm
 
-import ffsr
+from ffsr import provenance
 
-PACKAGE_DIR = Path(ffsr.__file__).resolve().parent
+EPISODE_CODE = Path(__file__).resolve().parent / "episodes.py"
 
 
 def file_digest(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def code_digest() -> str:
-    """Hash of every ffsr/ source file: a code change invalidates stored episodes."""
-    h = hashlib.sha256()
-    for f in sorted(PACKAGE_DIR.rglob("*.py")):
-        h.update(f.relative_to(PACKAGE_DIR).as_posix().encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()
+def episode_code(plugin_sources: Iterable[Path] = ()) -> set[Path]:
+    """The source files one episode runs: every module ffsr/mc/episodes.py imports (the loop, the plant, the
+    registered controllers and models, the metrics), and the plug-in modules with what they import."""
+    files = provenance.import_closure([EPISODE_CODE], ("ffsr",))
+    for src in plugin_sources:
+        files |= provenance.import_closure([src], ("ffsr", provenance.top_package(src) or "ffsr"))
+    return files
+
+
+def code_digest(plugin_sources: Iterable[Path] = ()) -> str:
+    """Hash of :func:`episode_code`: a change of what an episode runs invalidates stored episodes."""
+    return provenance.digest(episode_code(plugin_sources))
 
 
 def shard_episodes(episodes: int, shard: int, num_shards: int) -> list[int]:

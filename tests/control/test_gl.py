@@ -63,10 +63,10 @@ def test_ahead_continues_the_same_sum():
     assert np.allclose(ahead, expect)
 
 
-def test_signed_power_and_tfo_terms():
+def test_signed_power_and_tfo_terms(ctrl):
     assert np.allclose(signed_power(np.array([-8.0, 0.0, 8.0]), 1 / 3), [-2.0, 0.0, 2.0])
     xi = np.r_[np.full(6, 5.0), np.full(6, 0.05)]
-    t = TFOTerms(xi, 0.5, 0.6, 10, 0.01)
+    t = TFOTerms(ctrl.fractional.replace(xi=xi, alpha=0.5, lam=0.6, gl_memory=10), 0.01)
     e = np.linspace(-1, 1, 12)
     t.push(e)
     assert np.allclose(t.current(), xi * 0.1 * signed_power(e, 0.6)) and np.allclose(t.delayed(), 0.0)

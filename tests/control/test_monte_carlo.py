@@ -9,7 +9,6 @@ import pytest
 from scipy import stats
 
 from ffsr.config import ConfigError, DataGenSettings, MCSettings, PlantSettings
-from ffsr.control.factory import ControlModels
 from ffsr.mc import store
 from ffsr.mc.draws import is_fixed
 from ffsr.mc.episodes import MCContext, Variant, run_episode_rows
@@ -18,7 +17,7 @@ from ffsr.robot import build_model, generalized_jacobian, neutral
 from ffsr.sim import Simulator
 from tests.stage_utils import group
 
-SHORT = {"duration": 2.0, "success_window": 0.5, "ablation.episodes": 2, "ablation.dkn_dims": ()}
+SHORT = {"duration": 2.0, "success_window": 0.5, "ablation.episodes": 2, "ablation.models": ("linear",)}
 
 
 @pytest.fixture(scope="module")
@@ -32,10 +31,9 @@ def mc_plant():
 
 
 @pytest.fixture(scope="module")
-def ctx(robot, mc_plant, ctrl, mc, jacobian_den, linear_dkn):
+def ctx(robot, mc_plant, mc, setup):
     theta_range = group(DataGenSettings, "monte_carlo").excitation.theta_range
-    return MCContext(robot, mc_plant, ctrl, mc, theta_range, 0, ControlModels(robot, jacobian_den, linear_dkn),
-                     {"no_lifting": linear_dkn})
+    return MCContext(robot, mc_plant, mc, theta_range, 0, setup)
 
 
 def test_draw_depends_only_on_seed_and_episode(ctx, mc):
@@ -108,7 +106,7 @@ def test_disturbance_phase_is_a_time_shift(robot, mc_plant):
 def test_two_substeps_give_the_metrics_of_ten(ctx, mc_plant):
     """The study's lighter integrator (conf/monte_carlo.yaml) against the plant's default 10 substeps."""
     draw = ctx.draw(1)
-    v = Variant("tfo_mpc", "tfo_mpc", "dkn_d30")
+    v = Variant("tfo_mpc", "tfo_mpc", ctx.setup.settings.model)
     fine = dataclasses.replace(ctx, plant=mc_plant.replace(substeps=10), _sampler=None)
     m2 = ctx.run(draw, v).metrics
     m10 = fine.run(draw, v).metrics
@@ -118,7 +116,7 @@ def test_two_substeps_give_the_metrics_of_ten(ctx, mc_plant):
 
 def test_episode_rows_pair_every_variant_with_the_same_draw(ctx):
     rows = run_episode_rows(ctx, 1)
-    assert [r["variant"] for r in rows] == ["tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc", "tfo_mpc@no_lifting"]
+    assert [r["variant"] for r in rows] == ["tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc", "tfo_mpc@linear"]
     assert len({(r["target_x"], r["mass_scale_3"], r["disturbance_phase"]) for r in rows}) == 1
     assert not any(r["failed"] for r in rows) and all(np.isfinite(r["rmse"]) for r in rows)
     assert all(r["success"] == (r["final_error"] <= 0.01) for r in rows)
@@ -168,7 +166,7 @@ def test_summary_leaves_failed_runs_out_of_means_but_counts_them_as_failures():
                          "model": "m", "failed": failed, "qp_failures": 0, "success": not failed and e < 3,
                          **{m: np.nan if failed else rmse for m in ("rmse", "itse", "isci", "attitude_disturbance",
                                                                      "final_error")}})
-    s = summarize(pd.DataFrame(rows), 0.95, 500, 0).set_index(["targets", "variant"])
+    s = summarize(pd.DataFrame(rows), 0.95, 500, 0, "tfo_mpc").set_index(["targets", "variant"])
     dk = s.loc[("all", "dk_mpc")]
     assert dk.n_failed == 1 and dk.rmse_mean == pytest.approx(np.mean([0.02, 0.04, 0.06, 0.08, 0.1]))
     assert dk.success_rate == pytest.approx(3 / 6)
@@ -230,14 +228,15 @@ class _NaNAfter:
     ("dkn", "lift", "non-finite QP data"),           # the Koopman lift feeds the QP
 ])
 def test_an_injected_network_fault_fails_the_episode_with_its_reason(ctx, where, method, reason):
-    models = ctx.models
-    bad = ControlModels(models.nominal, _NaNAfter(models.den, 30, "psi") if where == "den" else models.den,
-                        _NaNAfter(models.dkn, 30, "lift") if where == "dkn" else models.dkn)
-    rows = run_episode_rows(dataclasses.replace(ctx, models=bad, lifted={}, _sampler=None,
+    setup, model = ctx.setup, ctx.setup.settings.model
+    bad = dataclasses.replace(setup, jacobian=_NaNAfter(setup.jacobian, 30, "psi") if where == "den" else setup.jacobian,
+                              lifted={model: _NaNAfter(setup.lifted[model], 30, "lift") if where == "dkn"
+                                      else setup.lifted[model]})
+    rows = run_episode_rows(dataclasses.replace(ctx, setup=bad, _sampler=None,
                                                 mc=ctx.mc.replace(**{"ablation.episodes": 0})), 1)
     tfo = rows[0]
     assert tfo["failed"] and reason in tfo["reason"] and np.isnan(tfo["rmse"]) and not tfo["success"]
-    s = summarize(pd.DataFrame(rows), 0.95, 200, 0)
+    s = summarize(pd.DataFrame(rows), 0.95, 200, 0, "tfo_mpc")
     assert np.isnan(s.rmse_mean[(s.targets == "all") & (s.variant == "tfo_mpc")]).all()  # no NaN averaged in
 
 

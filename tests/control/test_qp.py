@@ -15,9 +15,14 @@ def exact_box_qp(H, f, lb, ub):
 
 
 @pytest.fixture(scope="module")
-def mpc(linear_dkn, ctrl, plant):
-    return CondensedMPC(linear_dkn.A, linear_dkn.B, linear_dkn.C, ctrl.horizon, ctrl.Qz,
-                        ctrl.terminal_scale * ctrl.Qz, ctrl.R, plant.torque_limit)
+def s(ctrl):
+    return ctrl.mpc
+
+
+@pytest.fixture(scope="module")
+def mpc(linear_dkn, s, plant):
+    return CondensedMPC(linear_dkn.A, linear_dkn.B, linear_dkn.C, s.horizon, s.Qz, s.terminal_scale * s.Qz, s.R,
+                        plant.torque_limit)
 
 
 def test_prediction_matrices_match_a_rollout():
@@ -34,18 +39,18 @@ def test_prediction_matrices_match_a_rollout():
     assert np.allclose(m.predict(z0, U), X, rtol=1e-12, atol=1e-12)
 
 
-def test_qp_objective_is_the_mpc_cost(mpc, ctrl):
+def test_qp_objective_is_the_mpc_cost(mpc, s):
     """1/2 U'HU + f'U equals sum_i ||r_i - x_i||^2_Qi + ||u_i||^2_R up to a U-independent constant."""
     rng = np.random.default_rng(1)
     z0, r = rng.normal(size=12), rng.normal(size=12)
-    q = np.vstack([np.tile(ctrl.Qz, (ctrl.horizon - 1, 1)), ctrl.terminal_scale * ctrl.Qz])
+    q = np.vstack([np.tile(s.Qz, (s.horizon - 1, 1)), s.terminal_scale * s.Qz])
 
     def direct(U):
         X = mpc.predict(z0, U)
-        return np.sum(q * (r - X) ** 2) + np.sum(ctrl.R * mpc.layout.plan(U) ** 2)
+        return np.sum(q * (r - X) ** 2) + np.sum(s.R * mpc.layout.plan(U) ** 2)
 
     f = mpc.linear_term(z0, r)
-    assert np.allclose(f, mpc.linear_term_stack(z0, np.tile(r, (ctrl.horizon, 1))))
+    assert np.allclose(f, mpc.linear_term_stack(z0, np.tile(r, (s.horizon, 1))))
     U1, U2 = rng.uniform(-5, 5, (2, mpc.layout.size))
     assert direct(U1) - direct(U2) == pytest.approx(mpc.cost(U1, f) - mpc.cost(U2, f), rel=1e-9)
 
@@ -59,9 +64,9 @@ def random_problems(mpc, n, seed):
 
 
 @pytest.mark.parametrize("backend", ["daqp", "osqp"])
-def test_backend_matches_the_exact_solution(mpc, ctrl, backend):
+def test_backend_matches_the_exact_solution(mpc, s, backend):
     """At the configured tolerance (controller.osqp_eps) and iteration limit."""
-    qp = make_backend(backend, mpc, ctrl)
+    qp = make_backend(backend, mpc, s)
     active = 0
     for f in random_problems(mpc, 60, 2):
         res = qp.solve(f)

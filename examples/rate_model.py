@@ -1,0 +1,63 @@
+"""An example plug-in model: the joints as rate integrators with a fitted input gain, no lifting.
+
+theta+ = theta + dT dtheta,  dtheta+ = dtheta + G u + g   (least squares for G (6, 6) and g (6,))
+
+A 42-parameter structured model of the arm, written as a ``ffsr.interfaces.LiftedModel`` of dimension 13
+(x and a constant 1, which carries the drift g), fitted on the training split when a stage loads it. It
+shows what a researcher writes to compare a model: this module and examples/conf/plugins/examples.yaml.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from ffsr import artifacts as A
+from ffsr import data as D
+from ffsr.learn.registry import ModelSpec
+
+
+@dataclass(frozen=True)
+class RateModel:
+    A: np.ndarray     # (13, 13)
+    B: np.ndarray     # (13, 6)
+    C: np.ndarray     # (12, 13)
+    state_dependent_input = False
+
+    @property
+    def d(self) -> int:
+        return self.A.shape[0]
+
+    def lift(self, x: np.ndarray) -> np.ndarray:
+        return np.concatenate([x, [1.0]])
+
+    def input_matrix(self, z: np.ndarray) -> np.ndarray:
+        return self.B
+
+
+def fit(out: Path, dt: float) -> RateModel:
+    train = A.load_dataset(out)[0]["train"]
+    s = D.window_starts(train.traj.to_numpy(), 2)
+    dth = train[D.DTHETA].to_numpy(float)
+    u = train[D.TORQUE].to_numpy(float)
+    X = np.hstack([u[s], np.ones((len(s), 1))])
+    coef = np.linalg.lstsq(X, dth[s + 1] - dth[s], rcond=None)[0]      # (7, 6): [G'; g']
+    Am = np.eye(13)
+    Am[:6, 6:12] = dt * np.eye(6)
+    Am[6:12, 12] = coef[6]
+    Bm = np.zeros((13, 6))
+    Bm[6:12] = coef[:6].T
+    return RateModel(Am, Bm, np.eye(12, 13))
+
+
+def train_split(out: Path) -> list[Path]:
+    return [A.dataset_dir(out) / "train.parquet"]
+
+
+def spec(name: str, dt: float = 0.01) -> ModelSpec:
+    """The plug-in's declaration (``_target_`` of its yaml); ``dt`` [s] the data's control period."""
+    if dt <= 0:
+        raise ValueError(f"dt must be > 0 [s], got {dt}")
+    return ModelSpec(name, "lifted", "rate integrators, fitted gain (plug-in)", partial(fit, dt=float(dt)), train_split)

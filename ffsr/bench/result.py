@@ -1,0 +1,64 @@
+"""What every benchmark returns: its rows (one dict per variant measured) and a printable table."""
+from __future__ import annotations
+
+import gc
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+
+@dataclass
+class BenchResult:
+    """``title``, rows of measurements (``first``: the column naming the variant), and further tables."""
+
+    title: str
+    rows: list[dict]
+    first: str
+    more: list["BenchResult"] = field(default_factory=list)
+
+    def text(self) -> str:
+        cols = list(dict.fromkeys(k for r in self.rows for k in r if k != self.first))
+        width = max([len(self.first)] + [len(str(r.get(self.first, ""))) for r in self.rows]) + 2
+        lines = [self.title, f"{self.first:<{width}}" + "".join(f"{c:>18}" for c in cols)]
+        for r in self.rows:
+            cells = "".join(f"{r[c]:>18.4g}" if isinstance(r.get(c), float) else f"{str(r.get(c, '')):>18}"
+                            for c in cols)
+            lines.append(f"{str(r[self.first]):<{width}}" + cells)
+        return "\n\n".join(["\n".join(lines)] + [m.text() for m in self.more])
+
+
+def best_of(fn: Callable[[], None], repeats: int = 3) -> float:
+    """Shortest of ``repeats`` wall times [s] of fn()."""
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def per_call_us(fn: Callable[[], object], n: int = 2000) -> float:
+    fn()
+    return best_of(lambda: [fn() for _ in range(n)]) / n * 1e6
+
+
+def stats_ms(seconds: np.ndarray) -> dict:
+    ms = 1e3 * np.asarray(seconds)
+    return {"mean_ms": float(ms.mean()), "p50_ms": float(np.percentile(ms, 50)),
+            "p99_ms": float(np.percentile(ms, 99)), "max_ms": float(ms.max()), "n": int(len(ms))}
+
+
+def timed(solve: Callable, items) -> tuple[list, np.ndarray]:
+    """solve(item) for each item with the garbage collector off: (results, wall times [s])."""
+    out, times = [], []
+    gc.disable()
+    try:
+        for x in items:
+            t0 = time.perf_counter()
+            out.append(solve(x))
+            times.append(time.perf_counter() - t0)
+    finally:
+        gc.enable()
+    return out, np.array(times)

@@ -1,0 +1,117 @@
+"""Every controller, declared once: its name, label, constructor and paper column.
+
+The case stages, the Monte Carlo study, the benchmark and the report iterate this registry (and the
+plug-ins a run declares, ``ffsr.plugins``); nothing else lists controllers. A constructor receives only
+what it reads: the :class:`ControlContext` (the nominal robot, the learned models, the control period and
+the torque box) hands each one its sub-groups of ``ffsr.config.ControllerSettings``.
+
+To add a controller: its module (``reset``/``step`` for one robot, ``ffsr.interfaces.Controller``), one
+:class:`ControllerSpec` below (or, from outside the package, a plug-in: docs/architecture.md), and a
+``conf/controller/<name>.yaml`` if ``controller=<name>`` should select it alone.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Mapping
+
+from ffsr.config import ConfigError, ControllerSettings, PlantSettings, RobotParams
+from ffsr.control.dk_fosmc import DKFOSMC
+from ffsr.control.dk_mpc import DKMPC
+from ffsr.control.exp_ctfosmc import ExpCTFOSMC
+from ffsr.control.joint_reference import ExplicitJacobianReference, LearnedJacobianReference
+from ffsr.control.tfo_mpc import TFOMPC
+from ffsr.interfaces import Controller, JacobianModel, LiftedModel
+
+
+@dataclass(frozen=True)
+class ControlContext:
+    """What a controller may know: the nominal robot, the learned models and its settings; never the plant.
+
+    ``model`` is the lifted model (``controller.model``, or the one an ablation variant swaps in);
+    ``jacobian`` the reference layer's Jacobian model (``controller.jacobian``).
+    """
+
+    nominal: RobotParams
+    jacobian: JacobianModel
+    model: LiftedModel
+    settings: ControllerSettings
+    dt: float              # control period [s]
+    u_max: float           # torque box per joint [N m]
+
+    @classmethod
+    def of(cls, nominal: RobotParams, jacobian: JacobianModel, model: LiftedModel, settings: ControllerSettings,
+           plant: PlantSettings) -> "ControlContext":
+        return cls(nominal, jacobian, model, settings, plant.dt, plant.torque_limit)
+
+    def learned_reference(self) -> LearnedJacobianReference:
+        """Eqs. 22-23 on the learned Jacobian model."""
+        return LearnedJacobianReference(self.jacobian, self.settings.reference, self.dt)
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller's declaration. ``build(context) -> Controller`` makes a fresh one for one robot;
+    ``paper_column`` indexes the paper's Tables 5-6 (``conf/tables``), None for a controller the paper
+    does not have (its paper columns print "-" and its claims are skipped); ``uses_model`` says whether it
+    runs on ``controller.model`` (the model ablation swaps that model only)."""
+
+    name: str
+    label: str
+    build: Callable[[ControlContext], Controller]
+    paper_column: int | None = None
+    uses_model: bool = True
+
+    def describe(self) -> dict:
+        """What the outputs keep of it, so that a report needs no registry (and no plug-in) to label a row."""
+        return {"label": self.label, "paper_column": self.paper_column}
+
+
+def _tfo_mpc(c: ControlContext) -> Controller:
+    s = c.settings
+    return TFOMPC(c.learned_reference(), c.model, s.mpc, s.fractional, s.tfo_mpc, c.dt, c.u_max)
+
+
+def _dk_mpc(c: ControlContext) -> Controller:
+    return DKMPC(c.learned_reference(), c.model, c.settings.mpc, c.dt, c.u_max)
+
+
+def _dk_fosmc(c: ControlContext) -> Controller:
+    s = c.settings
+    return DKFOSMC(c.learned_reference(), c.model, s.fractional, s.sliding, c.dt)
+
+
+def _exp_ctfosmc(c: ControlContext) -> Controller:
+    s = c.settings
+    ref = (ExplicitJacobianReference(c.nominal, s.reference, c.dt) if s.exp_ctfosmc.exp_reference == "jacobian"
+           else c.learned_reference())
+    return ExpCTFOSMC(ref, c.nominal, s.fractional, s.sliding, s.exp_ctfosmc, c.dt)
+
+
+BUILTIN: tuple[ControllerSpec, ...] = (
+    ControllerSpec("tfo_mpc", "TFO-MPC", _tfo_mpc, paper_column=0),
+    ControllerSpec("dk_mpc", "DK-MPC", _dk_mpc, paper_column=1),
+    ControllerSpec("dk_fosmc", "DK-FOSMC", _dk_fosmc, paper_column=2),
+    ControllerSpec("exp_ctfosmc", "Exp-CTFOSMC", _exp_ctfosmc, paper_column=3, uses_model=False),
+)
+
+
+def available(plugins: Mapping[str, ControllerSpec] | None = None) -> dict[str, ControllerSpec]:
+    """Every controller a run can name: the built-ins, then its plug-ins (a plug-in may not shadow one)."""
+    out = {s.name: s for s in BUILTIN}
+    for name, spec in (plugins or {}).items():
+        if name in out:
+            raise ConfigError(f"plugins.{name}: a built-in controller has that name; choose another")
+        out[name] = spec
+    return out
+
+
+def resolve(names, plugins: Mapping[str, ControllerSpec] | None = None,
+            key: str = "controller.methods") -> dict[str, ControllerSpec]:
+    """The specs of ``names``, in order; a ConfigError naming ``key[i]`` and the choices for an unknown one."""
+    known = available(plugins)
+    out = {}
+    for i, name in enumerate(names):
+        if name not in known:
+            raise ConfigError(f"{key}[{i}]: unknown controller {name!r} (choose: {', '.join(known)})")
+        out[name] = known[name]
+    return out

@@ -1,0 +1,114 @@
+"""Every learned model a controller can run on, declared once: its name, kind, label, and how it loads.
+
+Names: ``dkn_d<d>`` (the DKN of ``train_dkn dkn.d=<d>``), ``linear`` (the no-lifting least squares
+x+ = A x + B u on the training split, Table 4's reference row), ``den_l<l>`` (the DEN of ``train_den
+den.hidden_layers=<l>``), and the plug-ins a run declares (``ffsr.plugins``). ``controller.model`` names a
+``lifted`` model (``ffsr.interfaces.LiftedModel``), ``controller.jacobian`` a ``jacobian`` one
+(``ffsr.interfaces.JacobianModel``). The files each model is made from are named by ``ffsr.artifacts``;
+``inputs`` lists them (the Monte Carlo store hashes them).
+
+To add a built-in family: one :class:`Family` below. From outside the package: a plug-in returning a
+:class:`ModelSpec` (docs/architecture.md, examples/).
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+from typing import Callable, Mapping
+
+from ffsr import artifacts as A
+from ffsr.config import ConfigError
+
+KINDS = ("lifted", "jacobian")
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """A model's declaration: ``load(out_dir) -> model`` (one-line errors for missing or unreadable inputs),
+    ``inputs(out_dir)`` the files it is made from."""
+
+    name: str
+    kind: str
+    label: str
+    load: Callable[[Path], object]
+    inputs: Callable[[Path], list[Path]]
+
+    def describe(self) -> dict:
+        return {"label": self.label, "kind": self.kind}
+
+
+# loaders are module-level functions (partials of them), so a spec pickles into the Monte Carlo workers
+
+def _load_dkn(out: Path, d: int):
+    from ffsr.learn.export import load_dkn
+    return load_dkn(out, d)
+
+
+def _dkn_inputs(out: Path, d: int) -> list[Path]:
+    return [A.dkn_dir(out, d) / "dkn.npz"]
+
+
+def _load_den(out: Path, layers: int):
+    from ffsr.learn.export import load_den
+    return load_den(out, layers)
+
+
+def _den_inputs(out: Path, layers: int) -> list[Path]:
+    return [A.den_dir(out, layers) / "den.npz"]
+
+
+def _dkn(d: int) -> ModelSpec:
+    return ModelSpec(A.dkn_name(d), "lifted", f"DKN d={d}", partial(_load_dkn, d=d), partial(_dkn_inputs, d=d))
+
+
+def _den(layers: int) -> ModelSpec:
+    return ModelSpec(A.den_name(layers), "jacobian", f"DEN l={layers}", partial(_load_den, layers=layers),
+                     partial(_den_inputs, layers=layers))
+
+
+def _fit_linear(out: Path):
+    from ffsr.learn.linear import LinearModel
+    return LinearModel.fit(A.load_dataset(out)[0]["train"])
+
+
+def _train_split(out: Path) -> list[Path]:
+    return [A.dataset_dir(out) / "train.parquet"]
+
+
+LINEAR = ModelSpec("linear", "lifted", "no lifting (least squares)", _fit_linear, _train_split)
+
+
+@dataclass(frozen=True)
+class Family:
+    """Built-in names matching ``pattern`` (one integer group), e.g. ``dkn_d(\\d+)``; ``example`` for messages."""
+
+    pattern: str
+    example: str
+    make: Callable[[int], ModelSpec]
+
+
+FAMILIES: tuple[Family, ...] = (Family(r"dkn_d(\d+)", "dkn_d<d>", _dkn), Family(r"den_l(\d+)", "den_l<l>", _den))
+FIXED: tuple[ModelSpec, ...] = (LINEAR,)
+
+
+def choices(plugins: Mapping[str, ModelSpec] | None = None) -> list[str]:
+    return [f.example for f in FAMILIES] + [s.name for s in FIXED] + list(plugins or {})
+
+
+def resolve(name: str, kind: str, plugins: Mapping[str, ModelSpec] | None = None,
+            key: str = "controller.model") -> ModelSpec:
+    """The spec of model ``name``; a ConfigError naming ``key`` for an unknown name or a model of another kind."""
+    spec = (plugins or {}).get(name) or next((s for s in FIXED if s.name == name), None)
+    if spec is None:
+        for fam in FAMILIES:
+            m = re.fullmatch(fam.pattern, name)
+            if m:
+                spec = fam.make(int(m.group(1)))
+                break
+    if spec is None:
+        raise ConfigError(f"{key}: unknown model {name!r} (choose: {', '.join(choices(plugins))})")
+    if spec.kind != kind:
+        raise ConfigError(f"{key}: {name} is a {spec.kind} model; a {kind} model is needed here")
+    return spec
