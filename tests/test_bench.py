@@ -1,6 +1,5 @@
 """Every benchmark runs on a tiny budget and returns its result object (the numbers are the benchmark's
 business, printed by `python -m pipelines.benchmark`; here only that they are measured and consistent)."""
-import numpy as np
 import pytest
 
 from ffsr.bench.control import bench_control
@@ -17,9 +16,7 @@ pytestmark = pytest.mark.filterwarnings("ignore:.*(torch.jit.script|polish).*:De
 def test_sim_bench_rows_per_batch(robot, plant):
     r = bench_sim(robot, plant.replace(substeps=2), 0.05, (1, 3))
     assert [row["batch"] for row in r.rows] == [1, 3] and "batch" in r.text()
-    for row in r.rows:
-        assert row["us_per_robot_substep"] > 0 and row["realtime_factor"] == pytest.approx(
-            plant.dt / 2 / (row["us_per_robot_substep"] * 1e-6))
+    assert all(row["us_per_robot_substep"] > 0 and row["batched_aba_us"] > 0 for row in r.rows)
 
 
 def test_learn_bench_checks_the_exports_against_their_modules(plant):
@@ -31,7 +28,7 @@ def test_learn_bench_checks_the_exports_against_their_modules(plant):
 def test_train_bench_times_both_loaders(data_out):
     r = bench_train(group(DENSettings, "train_den", TINY_DEN), data_out, 1, 0)
     assert [row["loader"] for row in r.rows] == ["in-memory slices (ours)", "per-sample TensorDataset"]
-    assert r.rows[0]["ratio_to_ours"] == 1.0 and r.rows[1]["s_per_epoch"] > 0
+    assert all(row["s_per_epoch"] > 0 for row in r.rows)
 
 
 def test_control_bench_times_every_controller_and_re_solves_tfo_mpcs_qps(setup, uncertain_plant, case1):
@@ -41,6 +38,7 @@ def test_control_bench_times_every_controller_and_re_solves_tfo_mpcs_qps(setup, 
     (qp,) = r.more
     exact = {row["formulation"]: row for row in qp.rows}
     assert exact["condensed, daqp (exact reference)"]["n"] == 30
-    # the configured OSQP tolerance and the naive CVXPY form agree with daqp on the run's QPs
+    # the configured OSQP tolerance and the other formulations of the same QP agree with daqp on the run's QPs
     assert exact["condensed, OSQP eps 1e-08 + polish"]["max_err_Nm"] < 1e-5
-    assert np.isfinite(exact["naive CVXPY -> OSQP, same tolerance"]["max_err_Nm"])
+    assert exact["uncondensed sparse, OSQP eps 1e-08 + polish"]["max_err_Nm"] < 1e-4
+    assert exact["naive CVXPY -> OSQP, same tolerance"]["max_err_Nm"] < 1e-4

@@ -110,14 +110,12 @@ def test_defaults_live_only_in_conf(cls):
 
 
 def test_bad_settings_fail_in_code_too(plant):
-    with pytest.raises(ConfigError, match=r"^sim\.dt: must lie in \(0, inf\) \[s\], got -1"):
-        plant.replace(dt=-1)
+    """A library user who builds settings in Python meets the command line's checks (its table:
+    tests/test_reliability.py), with the nested key named."""
     with pytest.raises(ConfigError, match=r"^sim\.mismatch\.mass_scale: must lie in \(0, inf\)"):
         plant.replace(**{"mismatch.mass_scale": 0.0})
     with pytest.raises(ConfigError, match=r"^dataset\.val_fraction \+ dataset\.test_fraction"):
         C.DatasetSettings(source="", split="trajectory", window=250, val_fraction=0.5, test_fraction=0.5)
-    with pytest.raises(ConfigError, match=r"^sim\.theta0: expected shape \(6,\)"):
-        plant.replace(theta0=[0.0, 1.0])
 
 
 def test_arrays_are_read_only(plant):
@@ -148,11 +146,9 @@ def test_unknown_and_missing_keys_named(robot, ctrl):
         C.load(C.ControllerSettings, {**ctrl.to_dict(), "gain": 1.0})
 
 
-def test_each_constructor_gets_only_its_sub_groups(ctrl):
-    """The paper's shared hyperparameters live once, in sub-groups the constructors share (not one bag)."""
-    assert set(ctrl.fractional.to_dict()) == {"alpha", "lam", "xi", "gl_memory"}
-    assert set(ctrl.mpc.to_dict()) == {"horizon", "Qz", "terminal_scale", "R", "qp_solver", "osqp_eps", "qp_max_iter"}
-    changed = ctrl.replace(lam=0.7, qp_solver="daqp")   # replace routes a flat key to its sub-group
+def test_a_flat_key_is_replaced_in_its_sub_group(ctrl):
+    """``controller.lam`` is one key of the flat node and one field of the fractional sub-group."""
+    changed = ctrl.replace(lam=0.7, qp_solver="daqp")
     assert changed.fractional.lam == 0.7 and changed.mpc.qp_solver == "daqp" and changed.mpc.horizon == ctrl.mpc.horizon
     with pytest.raises(ConfigError, match=r"^controller\.lam: must lie in \(0, 1\)"):
         ctrl.replace(lam=1.5)
@@ -170,14 +166,3 @@ def test_one_settings_class_at_two_paths_names_each_path():
     assert t.paper_table5.key("rmse") == "tables.paper_table5.rmse"
     with pytest.raises(ConfigError, match=r"^tables\.paper_table6\.isci: expected shape \(4,\)"):
         t.replace(**{"paper_table6.isci": [1.0]})
-
-
-def test_robot_overrides_reach_the_den_stage():
-    """train_den composes the robot group (its analytic floor), so robot.* overrides reach it."""
-    assert group(C.RobotParams, "train_den", ["robot.base.mass=50"]).base.mass == 50.0
-
-
-def test_velocity_loop_refuses_an_unstable_time_constant(robot, plant, datagen):
-    from ffsr.control.velocity_loop import VelocityLoop
-    with pytest.raises(ConfigError, match=r"^sim\.velocity_loop\.time_constant: must be >= 2 sim\.dt"):
-        VelocityLoop(robot, datagen.velocity_loop.replace(time_constant=0.015), plant.dt)

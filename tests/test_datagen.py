@@ -6,7 +6,7 @@ from ffsr.control.velocity_loop import VelocityLoop
 from ffsr.datagen import diagnostics, generate, simulate_trajectories, to_columns
 from ffsr.episode import run_episode
 from ffsr.interfaces import ReferenceSample
-from ffsr.robot import build_model, free_floating_inertia, neutral
+from ffsr.robot import build_model
 from ffsr.sim import Simulator
 from tests.stage_utils import TINY_SIM, compose_stage
 
@@ -43,15 +43,6 @@ def test_rates_track_the_reference(episode):
 def test_jacobian_floor_is_small(diag):
     rmse = np.sqrt(diag.jacobian_sq_err / diag.jacobian_count)
     assert 1e-7 < rmse < 1e-4
-
-
-def test_uniform_gain_would_chatter(robot, plant, datagen):
-    """Why the gain is scaled: u = 10 (dtheta_d - dtheta) on joint 6 (0.01 kg m^2) flips sign every step."""
-    m = build_model(robot)
-    H = free_floating_inertia(m, m.createData(), neutral(m, plant.theta0))
-    pole = 1 - 10.0 * plant.dt / H[5, 5]
-    assert pole < -1  # discrete loop unstable at the hold
-    assert abs(1 - plant.dt / datagen.velocity_loop.time_constant) < 1  # ours: same stable pole on every joint
 
 
 class ConstantRates:
@@ -93,11 +84,21 @@ def test_columns_are_trajectory_major(episode):
     assert cols["theta2"][1000 + 4] == episode.theta[4, 1, 1] and cols["step"][1001] == 1
 
 
-# Column sums of the default simulate stage on TINY_SIM, as written by the code before the episode runner
-# existed (commit be2dfed). The parquet was byte-identical then; this keeps the behaviour from drifting.
-GOLDEN_SUMS = {"theta1": 1531.139169647297, "theta2": 326.28479500847675, "dtheta1": 63.97115487420457,
-               "u2": 0.4621030560117987, "u6": -0.15734227887717747, "ee_x": 282.3924124771944,
-               "base_wz": -24.138576617054483}
+# Sums of every column of the simulate stage on TINY_SIM, each row weighted by (1 + step)(1 + traj) so that a
+# reordered, mislabelled or shifted row changes them too. Recorded from the code whose output was byte-identical
+# to the pre-episode-runner code (commit be2dfed) and to the plug-in refactor (issue 13, full-size parquet
+# compared byte for byte); a change of the physics or of the data generation moves them.
+GOLDEN = {
+    "base_px": 199.20377285246013, "base_py": -3.1688838861920043, "base_pz": 176.4784345130771, "base_qx": 428.25069076989985,
+    "base_qy": -432.7688907697292, "base_qz": -1059.1128699483847, "base_qw": 72460.54558173238, "base_vx": 605.7939278734857,
+    "base_vy": 21.05224381005144, "base_vz": 551.0912050283663, "base_wx": 2554.515545700225, "base_wy": -1222.008826297733,
+    "base_wz": -5639.852284371055, "theta1": 233419.09007366464, "theta2": 53249.54262298927, "theta3": 37071.33554385041,
+    "theta4": -164716.4894053152, "theta5": -5622.703189946038, "theta6": 519.8499449145597, "dtheta1": 13108.450164634347,
+    "dtheta2": 11269.694885107803, "dtheta3": -3574.145454158649, "dtheta4": -6788.664334369874, "dtheta5": -13887.748680285884,
+    "dtheta6": 1538.3057070727245, "u1": 9173.69851680639, "u2": 8800.80022400428, "u3": 12333.573770100484,
+    "u4": -3190.925425362223, "u5": 161.0965917777163, "u6": -60.72453874563436, "ee_x": 42252.150415763084,
+    "ee_y": 6571.42106587077, "ee_z": 42435.42640155996,
+}
 
 
 def test_simulate_output_matches_the_pre_refactor_golden(tmp_path):
@@ -106,5 +107,8 @@ def test_simulate_output_matches_the_pre_refactor_golden(tmp_path):
     from pipelines import simulate
     simulate.run(compose_stage("simulate", tmp_path, [*TINY_SIM, "record.enabled=false"]))
     df = pd.read_parquet(tmp_path / "sim" / "trajectories.parquet")
-    for col, ref in GOLDEN_SUMS.items():
-        assert df[col].sum() == pytest.approx(ref, rel=1e-12, abs=1e-13), col
+    w = (1.0 + df.step.to_numpy()) * (1.0 + df.traj.to_numpy())
+    assert set(GOLDEN) == {c for c in df.columns if c not in ("traj", "step", "t") and not c.startswith("dist")}
+    assert not df[[c for c in df.columns if c.startswith("dist")]].to_numpy().any()   # no disturbance by default
+    for col, ref in GOLDEN.items():
+        assert np.sum(w * df[col].to_numpy(float)) == pytest.approx(ref, rel=1e-11, abs=1e-12), col

@@ -72,9 +72,22 @@ def covers(dep: str, f: str) -> bool:
     return f == dep or f.startswith(dep.rstrip("/") + "/")
 
 
-def test_stage_order():
-    assert list(STAGES) == ["simulate", "dataset", "train_den", "train_dkn", "control_case1", "control_case2",
-                            "monte_carlo", "tables"]
+def _outs(st: dict, item: dict) -> list[str]:
+    return [o.replace("${item.l}", str(item.get("l", ""))).replace("${item.d}", str(item.get("d", "")))
+            for o in st.get("outs", []) + st.get("metrics", [])]
+
+
+def test_every_data_dependency_is_an_earlier_stages_output():
+    """The stages are listed in an order DVC can run them top to bottom: an ${out_dir} input of a stage is
+    written by a stage above it (a matrix stage by one of its entries)."""
+    written: list[str] = []
+    for name, st in STAGES.items():
+        items = [{k: v for k, v in zip(st["matrix"], combo)} for combo in zip(*(
+            PARAMS["ablation"][{"l": "den_layers", "d": "dkn_dims"}[k]] for k in st["matrix"]))] if "matrix" in st else [{}]
+        for dep in (d for d in st["deps"] if d.startswith(OUT)):
+            assert any(covers(o, dep) or covers(dep, o) for o in written), (name, dep)
+        for item in items:
+            written += _outs(st, item)
 
 
 @pytest.mark.parametrize("name", list(STAGES))

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ffsr.episode import run_episode
-from ffsr.interfaces import Measurement, ReferenceSample
+from ffsr.interfaces import Measurement, NumericalFault, ReferenceSample
 from ffsr.metrics import control_metrics
 from ffsr.sim import Simulator
 
@@ -111,3 +111,21 @@ def test_steps_must_be_positive_and_one_controller_per_robot(robot, plant):
         run_episode(sim, [Scripted()] * 2, [FixedPoint([0, 0, 0])] * 2, 0)
     with pytest.raises(ValueError, match="1 controllers for a plant of 2 robots"):
         run_episode(sim, Scripted(), [FixedPoint([0, 0, 0])] * 2, 3)
+
+
+class NaNAfter(Scripted):
+    def __init__(self, steps):
+        super().__init__()
+        self.steps = steps
+
+    def step(self, measurement, reference):
+        u = super().step(measurement, reference)
+        return u * np.nan if len(self.calls) > self.steps + 1 else u
+
+
+def test_a_non_finite_torque_stops_the_loop_before_it_is_applied(robot, plant):
+    sim = Simulator(robot, plant)
+    sim.reset()
+    with pytest.raises(NumericalFault, match=r"^non-finite torque from the controller at t = 0.03 s"):
+        run_episode(sim, NaNAfter(3), FixedPoint([0.5, 0.0, 0.5]), 10)
+    assert np.isfinite(sim.state.v).all() and sim.state.t == pytest.approx(0.03)   # the NaN never reached the plant

@@ -3,11 +3,14 @@ import pytest
 from ffsr.io import atomic_dirs
 
 
-def test_atomic_dirs_commit_all(tmp_path):
+def test_atomic_dirs_commit_all_and_leave_nothing_beside(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "old").write_text("replaced")
     with atomic_dirs(tmp_path / "a", tmp_path / "b") as (a, b):
         (a / "x").write_text("1")
         (b / "y").write_text("2")
-    assert (tmp_path / "a" / "x").read_text() == "1" and (tmp_path / "b" / "y").read_text() == "2"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "b"]   # no staging or old folder left
+    assert [p.name for p in (tmp_path / "a").iterdir()] == ["x"] and (tmp_path / "b" / "y").read_text() == "2"
 
 
 def test_atomic_dirs_failure_leaves_previous_output(tmp_path):
@@ -50,16 +53,21 @@ def test_a_crash_during_the_commit_leaves_every_previous_output(tmp_path, monkey
     assert tree_digest(tmp_path) == before and sorted(p.name for p in tmp_path.iterdir()) == ["a", "b"]
 
 
-def test_rerun_cli_found_beside_the_interpreter_without_path(monkeypatch):
-    """A venv that is not activated: the CLI sits beside sys.executable, not on PATH."""
+def test_rerun_cli_found_beside_the_interpreter_then_on_path(monkeypatch, tmp_path):
+    """A venv that is not activated: the CLI sits beside sys.executable, not on PATH; else PATH; else none."""
     import sys
-    from pathlib import Path
 
     from ffsr.record import rerun_cli
 
-    beside = Path(sys.executable).parent / "rerun"
-    monkeypatch.setenv("PATH", "")
-    if beside.is_file():
-        assert rerun_cli() == str(beside)
-    else:
-        assert rerun_cli() is None
+    venv, elsewhere = tmp_path / "venv" / "bin", tmp_path / "elsewhere"
+    for d in (venv, elsewhere):
+        d.mkdir(parents=True)
+        (d / "rerun").write_text("#!/bin/sh\n")
+        (d / "rerun").chmod(0o755)
+    monkeypatch.setattr(sys, "executable", str(venv / "python"))
+    monkeypatch.setenv("PATH", str(elsewhere))
+    assert rerun_cli() == str(venv / "rerun")
+    (venv / "rerun").unlink()
+    assert rerun_cli() == str(elsewhere / "rerun")
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert rerun_cli() is None

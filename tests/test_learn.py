@@ -16,7 +16,7 @@ from ffsr.learn.export import ExportedDEN, ExportedDKN
 from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import tables, train_den, train_dkn
 from tests.conftest import TINY_DEN, TINY_DKN
-from tests.stage_utils import compose_stage, run_cli, run_stage
+from tests.stage_utils import compose_stage, run_cli
 
 
 def test_window_starts_stay_in_one_trajectory():
@@ -96,12 +96,24 @@ def test_dkn_export_is_the_same_linear_model_in_physical_units(dkn_out, data_out
 
 
 def test_training_is_deterministic(data_out, den_out, tmp_path):
+    """The README's promise: training reruns to identical exports (den.npz and metrics.json, byte for byte)."""
     import shutil
 
     shutil.copytree(data_out / "dataset", tmp_path / "dataset")
-    again = train_den.run(compose_stage("train_den", tmp_path, TINY_DEN))
-    saved = json.loads((den_out[0] / "metrics.json").read_text())
-    assert again["test_rmse_one_step"] == saved["test_rmse_one_step"]
+    train_den.run(compose_stage("train_den", tmp_path, TINY_DEN))
+    for f in ("den.npz", "metrics.json"):
+        assert (tmp_path / "models" / "den_l3" / f).read_bytes() == (den_out[0] / f).read_bytes(), f
+
+
+def test_the_robot_group_reaches_the_den_stages_analytic_floor(den_out, data_out):
+    """train_den composes `robot`, and its analytic J_g floor is computed on that robot: a heavier base
+    changes the floor (mode=evaluate recomputes the metrics and writes nothing)."""
+    import math
+
+    base = train_den.run(compose_stage("train_den", data_out, [*TINY_DEN, "mode=evaluate"]))
+    heavy = train_den.run(compose_stage("train_den", data_out, [*TINY_DEN, "mode=evaluate", "robot.base.mass=80"]))
+    assert base["test_rmse_one_step"] == heavy["test_rmse_one_step"]   # the DEN itself does not change
+    assert not math.isclose(base["analytic_rmse_one_step"], heavy["analytic_rmse_one_step"], rel_tol=1e-3)
 
 
 def test_recordings_have_loss_curves(den_out, dkn_out, data_out):
@@ -116,51 +128,31 @@ def test_recordings_have_loss_curves(den_out, dkn_out, data_out):
     assert {o for _, _, o in views} == {f"/signals/rollout/{c}" for c in D.THETA + D.DTHETA}
 
 
-def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out):
-    train_den.run(compose_stage("train_den", data_out, [*TINY_DEN, "den.hidden_layers=1"]))
-    res = tables.run(compose_stage("tables", data_out, [
+def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out, tmp_path):
+    from tests.stage_utils import inputs_only
+
+    work = inputs_only(data_out, tmp_path / "out", ("dataset", "models", "monte_carlo"))   # leave data_out as it is
+    train_den.run(compose_stage("train_den", work, [*TINY_DEN, "den.hidden_layers=1"]))
+    res = tables.run(compose_stage("tables", work, [
         "tables.den_layers=[1,3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1", "tables.cases=[]"]))
-    t3 = pd.read_csv(data_out / "tables" / "table3_den.csv")
-    t4 = pd.read_csv(data_out / "tables" / "table4_dkn.csv")
+    t3 = pd.read_csv(work / "tables" / "table3_den.csv")
+    t4 = pd.read_csv(work / "tables" / "table4_dkn.csv")
     assert list(t3.l) == [1, 3] and list(t3.rmse_paper_m) == [9.87e-5, 6.65e-5]
     assert t4.rmse_ours.iloc[0] == pytest.approx(res["table4"][0]["rmse_ours"])
     assert np.isfinite(t4.dmdc_rmse.iloc[0])
     assert list(t4.rmse_paper) == [0.1]
-    assert "Analytic generalized-Jacobian floor" in (data_out / "tables" / "report.md").read_text()
+    assert "Analytic generalized-Jacobian floor" in (work / "tables" / "report.md").read_text()
     with pytest.raises(ConfigError, match=r"^tables\.paper_table4: no paper value for \[16\]"):
-        tables.run(compose_stage("tables", data_out, ["tables.den_layers=[1,3]", "tables.dkn_dims=[16]",
+        tables.run(compose_stage("tables", work, ["tables.den_layers=[1,3]", "tables.dkn_dims=[16]",
                                                       "tables.cases=[]"]))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("module, args, key", [
-    ("pipelines.train_den", ["den.hidden_layers=0"], "den.hidden_layers"),
-    ("pipelines.train_dkn", ["dkn.d=12"], "dkn.d"),
-    ("pipelines.train_den", ["den.lr=-1"], "den.lr"),
-])
-def test_cli_bad_settings(data_out, module, args, key):
-    """The first through the real command line, the others in-process (same code path, no start-up)."""
-    if key == "den.hidden_layers":
-        res = run_cli(module, f"out_dir={data_out}", *args)
-        code, err = res.returncode, res.stderr
-    else:
-        code, err = run_stage(module, f"out_dir={data_out}", *args)
-    assert code == 2 and err.strip().splitlines()[-1].startswith(f"error: {key}") and "Traceback" not in err
-
-
-@pytest.mark.slow
-def test_cli_missing_dataset_and_corrupt_checkpoint(tmp_path, data_out):
+def test_cli_missing_dataset(tmp_path):
+    """Through the real command line of a training stage (the in-process table: tests/test_reliability.py)."""
     res = run_cli("pipelines.train_den", f"out_dir={tmp_path}")
     assert res.returncode == 2 and "run the `dataset` stage first" in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "models").exists()
-    import shutil
-
-    shutil.copytree(data_out / "dataset", tmp_path / "dataset")
-    (tmp_path / "models" / "dkn_d30").mkdir(parents=True)
-    (tmp_path / "models" / "dkn_d30" / "model.ckpt").write_bytes(b"garbage")
-    code, err = run_stage("pipelines.train_dkn", f"out_dir={tmp_path}", "mode=evaluate")
-    assert code == 2 and "not a readable checkpoint" in err
-    assert [p.name for p in (tmp_path / "models" / "dkn_d30").iterdir()] == ["model.ckpt"]
 
 
 @pytest.mark.slow
@@ -180,6 +172,21 @@ class _RunsCode:
 
     def __reduce__(self):
         return (Path.touch, (Path(_RunsCode.marker),))
+
+
+def test_an_export_holding_objects_is_refused(dkn_out, tmp_path):
+    """Exports load with allow_pickle=False: an .npz whose arrays hold Python objects is refused, one line."""
+    from ffsr.io import InputDataError
+    from ffsr.learn.export import load_dkn
+
+    _RunsCode.marker = str(tmp_path / "pwned")
+    z = dict(np.load(dkn_out[0] / "dkn.npz"))
+    z["A"] = np.array([_RunsCode()], dtype=object)
+    (tmp_path / "models" / "dkn_d16").mkdir(parents=True)
+    np.savez(tmp_path / "models" / "dkn_d16" / "dkn.npz", **z)
+    with pytest.raises(InputDataError, match="not a readable DKN export .*allow_pickle"):
+        load_dkn(tmp_path, 16)
+    assert not (tmp_path / "pwned").exists()
 
 
 def test_a_checkpoint_that_would_run_code_is_refused(den_out, tmp_path):

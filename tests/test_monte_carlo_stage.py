@@ -2,7 +2,6 @@
 launchers (submitit_local for real), one-line errors."""
 import json
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -61,6 +60,8 @@ def test_workers_and_resume_give_the_same_numbers(mc_out, tmp_path):
     two = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "mc.workers=2", "record.enabled=false"]))
     assert two["computed"] == 4
     pd.testing.assert_frame_equal(numbers(two["frame"]), numbers(first["frame"]))
+    for f in ("summary.csv", "metrics.json"):   # what `tables` and dvc read: no wall clock in them
+        assert (A.monte_carlo_dir(work) / f).read_bytes() == (A.monte_carlo_dir(out) / f).read_bytes(), f
     store = store_of(work)
     store.joinpath("episode_00002.parquet").unlink()                # as if killed during episode 2
     again = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "record.enabled=false"]))

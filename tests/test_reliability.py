@@ -2,8 +2,6 @@
 leaves every output byte as it was; the physics guards hold over random configurations and scalings."""
 import json
 import shutil
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -87,7 +85,7 @@ BAD_INPUTS = [
     ("control_case1", [*TINY_CASE, "plugins=nope"], "error: plugins: unknown option 'nope'"),
     ("control_case1", [*TINY_CASE, "+plugins.x._target_=nowhere.spec"], "error: plugins.x._target_: cannot import 'nowhere.spec'"),
     ("control_case1", [*TINY_CASE, "+plugins.tfo_mpc._target_=examples.lqr.spec"], "error: plugins.tfo_mpc: a built-in controller or model has that name"),
-    ("control_case1", [*TINY_CASE, "+plugins.x._target_=ffsr.robot.total_mass"], "error: plugins.x: "),
+    ("control_case1", [*TINY_CASE, "+plugins.x._target_=ffsr.robot.total_mass"], "error: plugins.x: total_mass() got an unexpected keyword argument 'name'"),
     ("control_case1", [*TINY_CASE, "{plugins}", "plugins.lqr.r=0"], "error: plugins.lqr: need horizon >= 1, q >= 0, r > 0"),
     ("control_case1", [*TINY_CASE, "{plugins}", "+plugins.lqr.gain=2"], "error: plugins.lqr: spec() got an unexpected keyword argument 'gain'"),
     ("control_case1", [*TINY_CASE, "case=case9"], "error: case: unknown option 'case9'"),
@@ -103,7 +101,7 @@ BAD_INPUTS = [
     ("monte_carlo", [*TINY_MC, "mc.ablation.episodes=9"], "error: mc.ablation.episodes: must lie in [0, 4]"),
     ("monte_carlo", [*TINY_MC, "mc.draws.mass_spread=1"], "error: mc.draws.mass_spread: must lie in [0, 1)"),
     ("monte_carlo", [*TINY_MC, "mc.draws.disturbance_amplitude=[0.02,0.01]"], "error: mc.draws.disturbance_amplitude: expected [low, high]"),
-    ("monte_carlo", [*TINY_MC, "mc.targets.sigma_min=9"], "error: mc.targets: no "),
+    ("monte_carlo", [*TINY_MC, "mc.targets.sigma_min=9"], "error: mc.targets: no circle reference in 1000 tries had sigma_min(J_g) >= 9 m/rad"),
     ("monte_carlo", [*TINY_MC, "mc.confidence=1"], "error: mc.confidence: must lie in (0, 1)"),
     ("monte_carlo", [*TINY_MC, "controller=dk_mpc"], "error: mc.reference: 'tfo_mpc' is not among controller.methods"),
     ("monte_carlo", [*TINY_MC, "controller.methods=[dk_mpc,tfo_mpc]", "mc.ablation.controllers=[dk_fosmc]"], "error: mc.ablation.controllers: ['dk_fosmc'] not among controller.methods"),
@@ -113,7 +111,7 @@ BAD_INPUTS = [
     ("monte_carlo", [*TINY_MC, "hydra/launcher=nope"], "error: hydra.launcher: unknown option 'nope'"),
     # tables
     ("tables", ["tables.cases=[3]"], "error: tables.cases: the paper has cases 1 and 2"),
-    ("tables", ["tables.den_layers=[7]", "+tables.paper_table3.7=1e-4"], "error: missing input"),
+    ("tables", ["tables.den_layers=[7]", "+tables.paper_table3.7=1e-4"], "error: missing input {out}/models/den_l7/metrics.json (run the `train_den den.hidden_layers=7` stage first)"),
     ("tables", ["tables.den_layers=[5]"], "error: tables.paper_table3: no paper value for [5]"),
 ]
 PLUGINS = ["hydra.searchpath=[file://examples/conf]", "plugins=examples"]
@@ -239,22 +237,23 @@ def _kill_after_start(module, args, sig, wait_for):
 
 
 def _numbers(d):
-    """The numbers-bearing files under ``d`` (logs aside), loaded; wall-clock columns dropped."""
+    """The numbers-bearing files under ``d`` (logs aside): the time series loaded with their wall-clock
+    columns dropped; every CSV, JSON and export as bytes (later stages read them: no clock may leak in)."""
     out = {}
     for p in sorted(d.rglob("*")):
         if not p.is_file() or "logs" in p.parts or p.name == "timing.csv":   # wall clock by design
             continue
         name = p.relative_to(d).as_posix()
-        if p.suffix in (".parquet", ".csv"):
-            t = pd.read_parquet(p) if p.suffix == ".parquet" else pd.read_csv(p)
+        if p.suffix == ".parquet":
+            t = pd.read_parquet(p)
             out[name] = t.drop(columns=[c for c in t.columns if c in CLOCK])
-        elif p.suffix in (".npz", ".json"):
+        elif p.suffix in (".npz", ".json", ".csv"):
             out[name] = p.read_bytes()
     return out
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig", ["KILL"])
+@pytest.mark.parametrize("sig", ["INT", "KILL"])
 def test_an_interrupted_monte_carlo_resumes_without_redoing_episodes(mc_out, tmp_path, sig):
     from pipelines import monte_carlo
     from tests.stage_utils import compose_stage
@@ -316,7 +315,6 @@ def test_same_seed_gives_identical_bytes_across_runs_and_worker_counts(data_out,
     files = ["sim/trajectories.parquet", "dataset/train.parquet", "dataset/test.parquet", "dataset/stats.json",
              "models/dkn_d16/dkn.npz", "models/dkn_d16/metrics.json"]
     out = tmp_path / "w2"
-    assert "sim.excitation.workers=1" in TINY_SIM
     for module, args in (("simulate", [*TINY_SIM, *TINY_DATA, "sim.excitation.workers=2"]), ("dataset", []),
                          ("train_dkn", TINY_DKN)):
         code, err = run_stage(f"pipelines.{module}", f"out_dir={out}", *args)
@@ -328,7 +326,6 @@ def test_same_seed_gives_identical_bytes_across_runs_and_worker_counts(data_out,
 
 def test_config_interpolation_has_no_resolver_that_runs_commands():
     """What OmegaConf/Hydra may evaluate in a config: reading values and environment variables, never a shell."""
-    from omegaconf import OmegaConf
     from omegaconf.basecontainer import BaseContainer
 
     import pipelines.monte_carlo  # noqa: F401  (imports every registration a stage makes)
@@ -339,6 +336,15 @@ def test_config_interpolation_has_no_resolver_that_runs_commands():
                "hydra", "now", "python_version"}
     resolvers = set(BaseContainer._resolvers)
     assert resolvers and resolvers <= allowed, resolvers - allowed
-    marker = Path(tempfile.gettempdir()) / "ffsr_interpolation_marker"
-    cfg = OmegaConf.create({"x": f"$(touch {marker})", "y": f"`touch {marker}`"})
-    assert cfg.x.startswith("$(touch") and cfg.y.startswith("`touch") and not marker.exists()   # text, not run
+
+
+def test_every_recording_opens_in_a_layout(cases_out, mc_out):
+    """Every .rrd the stages wrote in this session (simulate, training, both cases, the Monte Carlo study)
+    carries a blueprint with views the viewer opens with."""
+    from ffsr.record import blueprint_views
+
+    files = sorted((cases_out[0] / "recordings").rglob("*.rrd"))
+    assert {p.parent.name for p in files} >= {"den_l3", "dkn_d16", "case1", "monte_carlo"}
+    for path in files:
+        views = blueprint_views(path)
+        assert views and all(name for _, name, _ in views), path

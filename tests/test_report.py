@@ -4,7 +4,6 @@ import json
 
 import numpy as np
 import pandas as pd
-import pytest
 
 from ffsr.config import PaperCaseTable
 from ffsr.report import closed_loop as R

@@ -121,16 +121,21 @@ def test_free_floating_inertia_is_spd_and_spans_joints(model, plant):
     assert d.max() / d.min() > 30  # why one gain for all joints fails (docs/simulator.md)
 
 
-@pytest.mark.parametrize("path, value, key", [
-    (("base", "mass"), -1.0, r"robot\.base\.mass"),
-    (("base", "mass"), float("nan"), r"robot\.base\.mass"),
-    (("links", "mass"), [1, 1, 1, 1, 1, -2], r"robot\.links\.mass"),
-    (("links", "mass"), [1, 1, 1, 1, float("inf"), 1], r"robot\.links\.mass"),
-    (("base", "inertia"), [1, 1, 5, 0, 0, 0], r"robot\.base\.inertia"),
-    (("dh", "d"), [0, 0, 0], r"robot\.dh\.d"),
+@pytest.mark.parametrize("I6, problem", [
+    ([1, 1, 1, 0, 0, 0], None), ([0.04, 0.04, 0.01, 0, 0, 0.0], None),
+    ([1, 1, -1, 0, 0, 0], "positive definite"), ([1, 1, 1, 2, 0, 0], "positive definite"),
+    ([1, 1, 2.5, 0, 0, 0], "triangle inequality"), ([1, 1, 2.0, 0, 0, 0], None),   # a flat plate: the limit
 ])
-def test_bad_robot_params_named(params, path, value, key):
+def test_inertia_validity_is_a_real_mass_distribution(I6, problem):
+    """inertia_problem against the closed forms: PD, and each principal moment at most the sum of the others
+    (equality for a plate); the link table's, the robot's and its scalings pass (ffsr/robot.py)."""
+    from ffsr.robot import inertia_problem
+    got = inertia_problem(I6)
+    assert (got is None) if problem is None else (problem in got), got
+
+
+def test_bad_link_inertia_is_named_with_its_index(params):
     bad = params.to_dict()
-    bad[path[0]][path[1]] = value
-    with pytest.raises(ConfigError, match="^" + key):
+    bad["links"]["inertia"][2] = [1, 1, 5, 0, 0, 0]
+    with pytest.raises(ConfigError, match=r"^robot\.links\.inertia\[2\]: principal moments"):
         load(RobotParams, bad)

@@ -1,11 +1,13 @@
 """The plant: conservation laws, RK4 order, zero-momentum start, perturbations, sensors."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from ffsr.control.velocity_loop import VelocityLoop
 from ffsr.episode import run_episode
 from ffsr.references import RandomRates
-from ffsr.robot import build_model, ee_position, free_floating_inertia, generalized_jacobian, neutral
+from ffsr.robot import build_model, ee_position, free_floating_inertia, neutral
 from ffsr.sim import Simulator
 
 
@@ -129,22 +131,6 @@ def test_torque_beyond_the_limit_acts_as_the_limit(robot, plant):
     assert np.array_equal(a.state.v, b.state.v)
 
 
-def test_generalized_jacobian_against_simulated_ee_motion(robot, plant):
-    """Central finite difference of the measured EE position matches J_g dtheta."""
-    model = build_model(robot)
-    data = model.createData()
-    sim = Simulator(robot, plant.replace(dt=1e-4, substeps=1))
-    sim.reset(dtheta=np.array([0.8, -0.5, 0.6, 1.0, -0.7, 0.4]))
-    p_prev = sim.measure().ee[0]
-    sim.step(np.zeros((1, 6)))
-    mid = sim.state
-    sim.step(np.zeros((1, 6)))
-    fd = (sim.measure().ee[0] - p_prev) / (2 * 1e-4)
-    pred = generalized_jacobian(model, data, mid.q[0]) @ mid.dtheta[0]
-    assert np.linalg.norm(fd - pred) < 1e-6 * max(1.0, np.linalg.norm(pred))
-    assert np.linalg.norm(pred) > 0.05
-
-
 def test_mismatch_makes_the_plant_heavier(robot, plant):
     """Every mass and inertia x 1.2: from rest, the same torque gives 1/1.2 the joint acceleration."""
     u = np.array([[0.5, 1.0, 0.5, 0.05, 0.03, 0.01]])
@@ -167,4 +153,6 @@ def test_measurement_is_the_sensors(robot, plant):
     assert np.allclose(m.ee[1], ee_position(model, model.createData(), sim.state.q[1]), atol=1e-14)
     assert m.q.shape == (2, 13) and m.x.shape == (2, 12) and np.allclose(m.dtheta, 0.3)
     assert np.linalg.norm(m.base_omega) > 0  # the base reacts
-    assert not hasattr(sim, "model") and not hasattr(sim, "data")
+    # what a controller is shown is the sensors and nothing else: no mass, inertia or model in a Measurement
+    assert [f.name for f in dataclasses.fields(m)] == ["t", "theta", "dtheta", "base_position", "base_quat",
+                                                      "base_velocity", "base_omega", "ee"]

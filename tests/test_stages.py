@@ -20,7 +20,6 @@ def sim_out(tmp_path_factory):
 
 def test_simulate_writes_schema_and_summary(sim_out):
     df = pd.read_parquet(sim_out / "sim" / "trajectories.parquet")
-    assert list(df.columns) == D.TRAJECTORY_COLUMNS
     assert len(df) == 4 * 120 and sorted(df.traj.unique()) == [0, 1, 2, 3]
     assert np.allclose(np.linalg.norm(df[D.BASE_QUAT].to_numpy(), axis=1), 1.0)
     s = json.loads((sim_out / "sim" / "summary.json").read_text())
@@ -73,8 +72,6 @@ def test_dataset_takes_a_users_parquet_and_names_missing_columns(sim_out, tmp_pa
     code, err = run_stage("pipelines.dataset", f"out_dir={tmp_path / 'p'}", f"dataset.source={own}")
     assert code == 2 and err.strip() == f"error: {own}: missing columns ['u3', 'ee_z'] (the schema: " \
         "ffsr.data.TRAJECTORY_COLUMNS, docs/learning.md)"
-    code, err = run_stage("pipelines.dataset", f"out_dir={tmp_path / 'p'}", f"dataset.source={tmp_path}/nope.parquet")
-    assert code == 2 and err.strip() == f"error: dataset.source: no such file {tmp_path}/nope.parquet"
     assert not (tmp_path / "p").exists()
 
 

@@ -175,9 +175,9 @@ def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, mode
             r, m = s.loc[v], v.split("@")[1]
             d_rmse = r.rmse_mean / ref.rmse_mean - 1
             lines.append(f"- {models.get(m, {}).get('label', m)} ({m}): RMSE {_ci(r, 'rmse')} m against "
-                         f"{_ci(ref, 'rmse')} m with {model} ({d_rmse:+.1%}, {_paired(r, ref, base, reference, 'rmse')}); "
-                         f"ITSE {r.itse_mean:.3g} vs {ref.itse_mean:.3g}; success {r.success_rate:.0%} vs "
-                         f"{ref.success_rate:.0%}.")
+                         f"{_ci(ref, 'rmse')} m with {model} ({d_rmse:+.1%}, {_paired(r, base, reference, 'rmse')}); "
+                         f"ITSE {r.itse_mean:.3g} vs {ref.itse_mean:.3g} ({_paired(r, base, reference, 'itse')}); "
+                         f"success {r.success_rate:.0%} vs {ref.success_rate:.0%}.")
         if f"{base}@linear" in s.index and base == reference:
             nl = s.loc[f"{base}@linear"]
             gain = 1 - ref.rmse_mean / nl.rmse_mean
@@ -190,12 +190,13 @@ def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, mode
                    "the measured state every step, and the lifted and the no-lifting models predict about "
                    "equally well (Table 4)")
             lines.append(Claim(f"The Koopman lifting matters for {_label(controllers, base)} (the paper implies so)",
-                               matters, f"{model} against linear, RMSE {gain:+.1%}", why).line())
+                               matters, f"paired p = {_p(nl, 'rmse', reference):.2g} (RMSE), "
+                               f"{_p(nl, 'itse', reference):.2g} (ITSE)", why).line())
         lines.append("")
     return table, lines
 
 
-def _paired(r, ref, base: str, reference: str, m: str) -> str:
+def _paired(r, base: str, reference: str, m: str) -> str:
     """The paired p-value of variant r against its base, when the summary has it (tests pair with ``reference``)."""
     if base != reference:
         return f"p against {reference}: {_p(r, m, reference):.2g}"

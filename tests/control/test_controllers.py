@@ -124,18 +124,28 @@ def test_frozen_fractional_term_is_the_known_one_held(setup, ctrl, plant, case1)
 
 
 def test_fixed_point_uses_the_predicted_errors_of_the_plan(setup, ctrl, plant, case1):
+    """fixed_point: r_i = x_d + xi D^(a-1)[e(k+i-1)]^lam, the GL sum run on over the errors the shifted previous
+    plan predicts (its rollout through A, B, C written out here)."""
+    f, model = ctrl.fractional, setup.lifted[ctrl.model]
     sim, c, ref = start("tfo_mpc", setup, ctrl.replace(fractional_horizon="fixed_point"), plant, case1)
+    history = []
     for _ in range(3):
         m = sim.measure().robot(0)
+        history.append(c.reference.desired(m, ref.at(m.t)) - m.x)
         sim.step(c.step(m, ref.sample(m)))
     m = sim.measure().robot(0)
     x_d = c.reference.desired(m, ref.at(m.t))
-    z0, e = m.x, x_d - m.x
-    plan = c.layout.shifted(c.plan)
-    r = c.targets(x_d, e, z0)                          # pushes e(k)
-    expect = x_d + c.tfo.ahead(x_d - c.mpc.predict(z0, plan)[:-1])
-    assert r.shape == (ctrl.mpc.horizon, 12) and np.allclose(r, expect)
-    assert np.allclose(r[0], x_d + c.tfo.current())   # c_1 is exact in both readings
+    e = x_d - m.x
+    plan = c.layout.shifted(c.plan).reshape(-1, 6)
+    r = c.targets(x_d, e, m.x)                          # pushes e(k)
+    history.append(e)
+    z, predicted = model.lift(m.x), []
+    for u in plan[:-1]:
+        z = model.A @ z + model.B @ u
+        predicted.append(x_d - model.C @ z)              # e(k+1|k) .. e(k+Np-1|k)
+    expect = [x_d + f.xi * gl_sum(history + predicted[:i], f.alpha, f.lam, f.gl_memory, plant.dt, 0)
+              for i in range(ctrl.mpc.horizon)]
+    assert r.shape == (ctrl.mpc.horizon, 12) and np.allclose(r, expect, rtol=1e-10, atol=1e-12)
     assert not np.allclose(r[-1], r[0])
 
 

@@ -228,16 +228,29 @@ class _NaNAfter:
     ("dkn", "lift", "non-finite QP data"),           # the Koopman lift feeds the QP
 ])
 def test_an_injected_network_fault_fails_the_episode_with_its_reason(ctx, where, method, reason):
+    """Episode 1 with a network that turns NaN after 30 calls, episode 3 with a healthy one: the faulty run is
+    a failed row with its reason, and the summary's mean is the healthy episode's alone."""
     setup, model = ctx.setup, ctx.setup.settings.model
     bad = dataclasses.replace(setup, jacobian=_NaNAfter(setup.jacobian, 30, "psi") if where == "den" else setup.jacobian,
                               lifted={model: _NaNAfter(setup.lifted[model], 30, "lift") if where == "dkn"
                                       else setup.lifted[model]})
-    rows = run_episode_rows(dataclasses.replace(ctx, setup=bad, _sampler=None,
-                                                mc=ctx.mc.replace(**{"ablation.episodes": 0})), 1)
-    tfo = rows[0]
-    assert tfo["failed"] and reason in tfo["reason"] and np.isnan(tfo["rmse"]) and not tfo["success"]
-    s = summarize(pd.DataFrame(rows), 0.95, 200, 0, "tfo_mpc")
-    assert np.isnan(s.rmse_mean[(s.targets == "all") & (s.variant == "tfo_mpc")]).all()  # no NaN averaged in
+    plain = dataclasses.replace(ctx, mc=ctx.mc.replace(**{"ablation.episodes": 0}), _sampler=None)
+    faulty = run_episode_rows(dataclasses.replace(plain, setup=bad), 1)[0]
+    healthy = run_episode_rows(plain, 3)[0]
+    assert faulty["failed"] and reason in faulty["reason"] and np.isnan(faulty["rmse"]) and not faulty["success"]
+    assert not healthy["failed"] and np.isfinite(healthy["rmse"])
+    s = summarize(pd.DataFrame([faulty, healthy]), 0.95, 200, 0, "tfo_mpc")
+    row = s[(s.targets == "all") & (s.variant == "tfo_mpc")].iloc[0]
+    assert row.n_failed == 1 and row.rmse_mean == pytest.approx(healthy["rmse"]) and row.success_rate <= 0.5
+
+
+def test_a_programming_error_in_a_controller_is_not_swallowed(ctx, monkeypatch):
+    """Only numerical and solver failures become failed rows; a TypeError (a bug) stops the study."""
+    def broken(self, draw, v):
+        raise TypeError("unsupported operand")
+    monkeypatch.setattr(MCContext, "run", broken)
+    with pytest.raises(TypeError, match="unsupported operand"):
+        run_episode_rows(ctx, 3)
 
 
 def test_an_injected_plant_fault_stops_the_loop(ctx, monkeypatch):
