@@ -146,12 +146,6 @@ def _to_str(key: str, raw, meta) -> str:
     return raw
 
 
-def _to_mapping(key: str, raw, meta) -> dict:
-    if not isinstance(raw, Mapping):
-        raise ConfigError(f"{key}: expected a mapping, got {raw!r}")
-    return dict(raw)
-
-
 def _to_bool(key: str, raw, meta) -> bool:
     if not isinstance(raw, (bool, np.bool_)):
         raise ConfigError(f"{key}: expected true or false, got {raw!r}")
@@ -159,8 +153,7 @@ def _to_bool(key: str, raw, meta) -> bool:
 
 
 _COERCE = {float: _to_float, int: _to_int, bool: _to_bool, str: _to_str, np.ndarray: _to_array,
-           tuple[int, ...]: _to_int_tuple, tuple[str, ...]: _to_str_tuple, dict[int, float]: _to_float_map,
-           dict[str, Any]: _to_mapping}
+           tuple[int, ...]: _to_int_tuple, tuple[str, ...]: _to_str_tuple, dict[int, float]: _to_float_map}
 
 
 _PATH: contextvars.ContextVar[str | None] = contextvars.ContextVar("settings_path", default=None)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -48,15 +49,13 @@ def locate(dotted: str, key: str) -> Any:
 
 
 def _taken(name: str) -> bool:
-    import re
     return (name in {s.name for s in BUILTIN} or name in {s.name for s in FIXED}
             or any(re.fullmatch(f.pattern, name) for f in FAMILIES))
 
 
 def load(raw: Mapping[str, Any] | None, key: str = "plugins") -> Plugins:
     """Instantiate every plug-in of the ``plugins`` node; one-line ConfigErrors naming ``plugins.<name>``."""
-    out = Plugins()
-    sources = []
+    controllers, models, sources = {}, {}, []
     for name, node in (raw or {}).items():
         k = f"{key}.{name}"
         if not isinstance(node, Mapping) or "_target_" not in node:
@@ -72,9 +71,9 @@ def load(raw: Mapping[str, Any] | None, key: str = "plugins") -> Plugins:
         except ValueError as e:   # the plug-in's own check of its settings
             raise ConfigError(f"{k}: {e}") from None
         if isinstance(spec, ControllerSpec):
-            out.controllers[spec.name] = spec
+            controllers[spec.name] = spec
         elif isinstance(spec, ModelSpec):
-            out.models[spec.name] = spec
+            models[spec.name] = spec
         else:
             raise ConfigError(f"{k}._target_: returned {type(spec).__name__}, not a ControllerSpec or ModelSpec")
         if spec.name != name:
@@ -82,4 +81,4 @@ def load(raw: Mapping[str, Any] | None, key: str = "plugins") -> Plugins:
         src = inspect.getsourcefile(factory)
         if src:
             sources.append(Path(src).resolve())
-    return Plugins(out.controllers, out.models, tuple(sorted(set(sources))))
+    return Plugins(controllers, models, tuple(sorted(set(sources))))

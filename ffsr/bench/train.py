@@ -18,6 +18,9 @@ def bench_train(den_s: DENSettings, out: Path, epochs: int, seed: int) -> BenchR
     from ffsr import data as D
     from ffsr.learn.data import DENData, control_period
     from ffsr.learn.den import DEN
+    from ffsr.learn.fit import quiet_expected_warnings
+
+    quiet_expected_warnings()
     splits, norm = A.load_dataset(out)
     mean, std = norm.arrays(D.BASE_QUAT + D.THETA)
     ours = DENData(splits, den_s.batch_size, seed)

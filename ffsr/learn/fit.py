@@ -48,9 +48,7 @@ def fit(module: L.LightningModule, datamodule: L.LightningDataModule, out: Path,
         seed: int, name: str, concurrent_jobs: int = 1) -> FitResult:
     """Train with early stopping on val (relative ``min_delta`` via the log of the loss); reload the best."""
     torch.set_num_threads(s.threads or max(1, (os.cpu_count() or 1) // concurrent_jobs))
-    for msg in (".*IterableDataset.*has `__len__`", ".*smaller than the logging interval",
-                ".*isinstance\\(treespec, LeafSpec\\)", ".*Checkpoint directory .* exists and is not empty"):
-        warnings.filterwarnings("ignore", message=msg)  # expected with our in-memory batches / staging dir
+    quiet_expected_warnings()
     history = EpochHistory(name, s.max_epochs)
     ckpt = ModelCheckpoint(dirpath=out, filename="model", monitor="val/loss", mode="min", save_top_k=1,
                            enable_version_counter=False)
@@ -67,6 +65,13 @@ def fit(module: L.LightningModule, datamodule: L.LightningDataModule, out: Path,
     best = type(module).load_from_checkpoint(ckpt.best_model_path, map_location="cpu", weights_only=True)
     best.eval()
     return FitResult(best, Path(ckpt.best_model_path), trainer.current_epoch, wall, history.rows)
+
+
+def quiet_expected_warnings() -> None:
+    """Lightning's warnings that our in-memory batches and staging folders trigger by design."""
+    for msg in (".*IterableDataset.*has `__len__`", ".*smaller than the logging interval",
+                ".*isinstance\\(treespec, LeafSpec\\)", ".*Checkpoint directory .* exists and is not empty"):
+        warnings.filterwarnings("ignore", message=msg)
 
 
 def adam(params, lr: float, weight_decay: float) -> torch.optim.Optimizer:
