@@ -137,6 +137,188 @@ stages:
     metrics:
       - ${out_dir}/models/dkn_d${item.d}/metrics.json
 
+  train_dkn_multistep:
+    matrix:
+      d: ${ablation.dkn_dims}
+    cmd: >-
+      python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn=multistep dkn.d=${item.d}
+      dkn.objective=${dkn_multistep.objective} dkn.horizon=${dkn_multistep.horizon}
+      dkn.max_epochs=${dkn_multistep.max_epochs}
+    deps:
+      - pipelines/_app.py
+      - pipelines/_train.py
+      - pipelines/train_dkn.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/io.py
+      - ffsr/learn/data.py
+      - ffsr/learn/dkn.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/learn/linear.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/robot.py
+      - conf/dkn/default.yaml
+      - conf/dkn/multistep.yaml
+      - conf/stage.yaml
+      - conf/train_dkn.yaml
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - dkn_multistep
+    outs:
+      - ${out_dir}/models/dkn_d${item.d}_multistep/dkn.npz
+      - ${out_dir}/models/dkn_d${item.d}_multistep/model.ckpt
+      - ${out_dir}/models/dkn_d${item.d}_multistep/rollout.png
+      - ${out_dir}/models/dkn_d${item.d}_multistep/logs
+      - ${out_dir}/recordings/train/dkn_d${item.d}_multistep
+    metrics:
+      - ${out_dir}/models/dkn_d${item.d}_multistep/metrics.json
+
+  train_dkn_bz:
+    cmd: >-
+      python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn=input_network
+      dkn.objective=${dkn_bz.objective} dkn.horizon=${dkn_bz.horizon}
+      dkn.max_epochs=${dkn_bz.max_epochs}
+    deps:
+      - pipelines/_app.py
+      - pipelines/_train.py
+      - pipelines/train_dkn.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/io.py
+      - ffsr/learn/data.py
+      - ffsr/learn/dkn.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/learn/linear.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/robot.py
+      - conf/dkn/default.yaml
+      - conf/dkn/input_network.yaml
+      - conf/stage.yaml
+      - conf/train_dkn.yaml
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - dkn_bz
+    outs:
+      - ${out_dir}/models/dkn_d40_bz/dkn.npz
+      - ${out_dir}/models/dkn_d40_bz/model.ckpt
+      - ${out_dir}/models/dkn_d40_bz/rollout.png
+      - ${out_dir}/models/dkn_d40_bz/logs
+      - ${out_dir}/recordings/train/dkn_d40_bz
+    metrics:
+      - ${out_dir}/models/dkn_d40_bz/metrics.json
+
+  train_dkn_dmdc:
+    cmd: >-
+      python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn=dmdc_multistep
+    deps:
+      - pipelines/_app.py
+      - pipelines/_train.py
+      - pipelines/train_dkn.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/io.py
+      - ffsr/learn/data.py
+      - ffsr/learn/dkn.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/learn/linear.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/robot.py
+      - conf/dkn/default.yaml
+      - conf/dkn/dmdc_multistep.yaml
+      - conf/stage.yaml
+      - conf/train_dkn.yaml
+      - ${out_dir}/dataset
+    params:
+      - seed
+    outs:
+      - ${out_dir}/models/dkn_d12_multistep/dkn.npz
+      - ${out_dir}/models/dkn_d12_multistep/model.ckpt
+      - ${out_dir}/models/dkn_d12_multistep/rollout.png
+      - ${out_dir}/models/dkn_d12_multistep/logs
+      - ${out_dir}/recordings/train/dkn_d12_multistep
+    metrics:
+      - ${out_dir}/models/dkn_d12_multistep/metrics.json
+
+  prediction:
+    # every lifted model of conf/prediction/default.yaml against the horizon (Table 4 extended)
+    cmd: python -m pipelines.prediction out_dir=${out_dir} seed=${seed}
+    deps:
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/prediction.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/control/dk_fosmc.py
+      - ffsr/control/dk_mpc.py
+      - ffsr/control/exp_ctfosmc.py
+      - ffsr/control/gl.py
+      - ffsr/control/joint_reference.py
+      - ffsr/control/mpc.py
+      - ffsr/control/qp.py
+      - ffsr/control/registry.py
+      - ffsr/control/tfo_mpc.py
+      - ffsr/data.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/horizon.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/robot.py
+      - conf/plugins/none.yaml
+      - conf/prediction.yaml
+      - conf/prediction/default.yaml
+      - conf/stage.yaml
+      - ${out_dir}/dataset
+      - ${out_dir}/models/dkn_d12_multistep/dkn.npz
+      - ${out_dir}/models/dkn_d20/dkn.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/models/dkn_d40/dkn.npz
+      - ${out_dir}/models/dkn_d50/dkn.npz
+      - ${out_dir}/models/dkn_d20_multistep/dkn.npz
+      - ${out_dir}/models/dkn_d30_multistep/dkn.npz
+      - ${out_dir}/models/dkn_d40_multistep/dkn.npz
+      - ${out_dir}/models/dkn_d50_multistep/dkn.npz
+      - ${out_dir}/models/dkn_d40_bz/dkn.npz
+      - ${out_dir}/models/dkn_d12_multistep/metrics.json
+      - ${out_dir}/models/dkn_d20/metrics.json
+      - ${out_dir}/models/dkn_d30/metrics.json
+      - ${out_dir}/models/dkn_d40/metrics.json
+      - ${out_dir}/models/dkn_d50/metrics.json
+      - ${out_dir}/models/dkn_d20_multistep/metrics.json
+      - ${out_dir}/models/dkn_d30_multistep/metrics.json
+      - ${out_dir}/models/dkn_d40_multistep/metrics.json
+      - ${out_dir}/models/dkn_d50_multistep/metrics.json
+      - ${out_dir}/models/dkn_d40_bz/metrics.json
+    outs:
+      - ${out_dir}/prediction/horizon.csv
+      - ${out_dir}/prediction/curve.csv
+      - ${out_dir}/prediction/provenance.json
+      - ${out_dir}/prediction/horizon.png
+    metrics:
+      - ${out_dir}/prediction/metrics.json
+
   control_case1:
     cmd: >-
       python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed}
@@ -166,6 +348,7 @@ stages:
       - ffsr/episode.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
       - ffsr/learn/registry.py
@@ -241,6 +424,7 @@ stages:
       - ffsr/episode.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
       - ffsr/learn/registry.py
@@ -318,6 +502,7 @@ stages:
       - ffsr/episode.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
       - ffsr/learn/registry.py
@@ -347,8 +532,8 @@ stages:
       - conf/stage.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
-      - ${out_dir}/models/dkn_d20/dkn.npz
-      - ${out_dir}/models/dkn_d50/dkn.npz
+      - ${out_dir}/models/dkn_d30_multistep/dkn.npz
+      - ${out_dir}/models/dkn_d40_bz/dkn.npz
       - ${out_dir}/dataset
     params:
       - seed
@@ -386,6 +571,7 @@ stages:
       - ffsr/report/closed_loop.py
       - ffsr/report/document.py
       - ffsr/report/learning.py
+      - ffsr/report/models.py
       - ffsr/report/study.py
       - ffsr/report/tables.py
       - ffsr/robot.py
@@ -402,6 +588,12 @@ stages:
       - ${out_dir}/models/dkn_d30/metrics.json
       - ${out_dir}/models/dkn_d40/metrics.json
       - ${out_dir}/models/dkn_d50/metrics.json
+      - ${out_dir}/models/dkn_d20_multistep/metrics.json
+      - ${out_dir}/models/dkn_d30_multistep/metrics.json
+      - ${out_dir}/models/dkn_d40_multistep/metrics.json
+      - ${out_dir}/models/dkn_d50_multistep/metrics.json
+      - ${out_dir}/prediction/horizon.csv
+      - ${out_dir}/prediction/provenance.json
       - ${out_dir}/control/case1/metrics.csv
       - ${out_dir}/control/case1/provenance.json
       - ${out_dir}/control/case2/metrics.csv
@@ -435,4 +627,10 @@ plots:
       x: quantile
       y:
         outputs/monte_carlo/quantiles.csv: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+  - prediction_horizon:
+      template: linear
+      x: step
+      y:
+        outputs/prediction/curve.csv: [linear, edmdc_poly2, dkn_d30, dkn_d30_multistep, dkn_d40_bz]
   - outputs/monte_carlo/distributions.png
+  - outputs/prediction/horizon.png

@@ -12,6 +12,14 @@ den:
   max_epochs: 250
 dkn:
   max_epochs: 40
+dkn_multistep:           # Table 4's second column, models/dkn_d<d>_multistep (conf/dkn/multistep.yaml)
+  objective: state       # state | relative
+  horizon: 20            # prediction steps in the loss [-]
+  max_epochs: 20
+dkn_bz:                  # the state-dependent input matrix, models/dkn_d40_bz (conf/dkn/input_network.yaml)
+  objective: state
+  horizon: 10
+  max_epochs: 30
 ablation:                # Tables 3-4: one DVC matrix stage per value
   den_layers: [1, 2, 3, 4]
   dkn_dims: [20, 30, 40, 50]
@@ -30,4 +38,4 @@ mc:                      # conf/mc/default.yaml
   episodes: 100
   duration: 20.0
   ablation:
-    episodes: 30
+    episodes: 50

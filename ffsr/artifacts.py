@@ -49,12 +49,22 @@ def models_dir(out: PathLike) -> Path:
     return Path(out) / "models"
 
 
+def model_dir(out: PathLike, name: str) -> Path:
+    """Folder of the trained model ``name`` (a registry name: den_l3, dkn_d30, dkn_d40_state_bz, ...)."""
+    return models_dir(out) / name
+
+
 def den_dir(out: PathLike, layers: int) -> Path:
     return models_dir(out) / den_name(layers)
 
 
 def dkn_dir(out: PathLike, d: int) -> Path:
     return models_dir(out) / dkn_name(d)
+
+
+def prediction_dir(out: PathLike) -> Path:
+    """Every model's prediction error against horizon (stage `prediction`)."""
+    return Path(out) / "prediction"
 
 
 def tables_dir(out: PathLike) -> Path:

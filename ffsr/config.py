@@ -327,6 +327,8 @@ class BenchmarkSettings(Settings):
     batches: tuple[int, ...] = param(lo=1, doc="batch sizes to time")
     epochs: int = param(lo=1, doc="training epochs per data-loading variant")
     steps: int = param(lo=1, doc="control steps per controller (control)")
+    models: tuple[str, ...] = param(doc="lifted models timed per call (learn) and run by both MPCs beside "
+                                        "controller.model (control), from out_dir")
 
     def validate(self) -> None:
         if not self.batches:
@@ -512,16 +514,59 @@ class DENSettings(TrainSettings):
 
 @dataclass(frozen=True)
 class DKNSettings(TrainSettings):
-    """Deep Koopman network (eqs. 17-19): z = [x; Phi(x)] of dimension d, z+ = A z + B u, x = C z."""
+    """Deep Koopman network (eqs. 17-19): z = [x; Phi(x)] of dimension d, z+ = A z + B(z) u, x = C z
+    (ffsr/learn/dkn.py); the paper's model with the defaults, other objectives and an input network beside."""
 
     KEY: ClassVar[str] = "dkn"
-    d: int = param(lo=13, doc="lifted dimension, above the state size 12")
+    d: int = param(lo=12, doc="lifted dimension; 12 = no lifting (no encoder)")
     blocks: int = param(lo=1, doc="residual blocks of the encoder")
     width: int = param(lo=1, doc="neurons per layer")
+    activation: str = param(choices=("relu", "silu", "tanh"), doc="the encoder's activation (eq. 17: ReLU)")
     horizon: int = param(lo=1, doc="S, prediction steps in the loss")
+    objective: str = param(choices=("paper", "state", "relative"),
+                           doc="eq. 19 as printed, the predicted state only, or eq. 19 with a scale-free lifted term")
+    discount: float = param(lo=0, hi=1, lo_open=True, doc="state objective: weight gamma^(i-1) of predicted step i")
     alpha1: float = param(lo=0, doc="weight of the lifted-space term of eq. 19")
     alpha2: float = param(lo=0, doc="weight of the state term of eq. 19")
+    init: str = param(choices=("identity", "dmdc"), doc="x-block of A and B at the start: I and 0, or the DMDc fit")
+    input: str = param(choices=("constant", "network"), doc="input matrix: the paper's constant B, or B + G(theta)")
+    input_width: int = param(lo=1, doc="neurons per layer of G (input=network)")
+    schedule: str = param(choices=("constant", "cosine"), doc="learning rate over the epochs")
+    monitor: str = param(choices=("loss", "rmse"),
+                         doc="early stopping and the kept checkpoint: the validation loss, or the validation "
+                             "multi-step RMSE of x (Table 4's metric over the loss horizon)")
+    tag: str = param(doc="the variant's name: models/dkn_d<d>_<tag> ('' = the paper's models/dkn_d<d>)")
     eval_steps: int = param(lo=1, doc="prediction length of the test metric (Table 4: 10)")
+
+    @property
+    def name(self) -> str:
+        """The model's registry name and folder: dkn_d<d>, or dkn_d<d>_<tag> for a variant."""
+        return f"dkn_d{self.d}_{self.tag}" if self.tag else f"dkn_d{self.d}"
+
+    def validate(self) -> None:
+        if self.tag and not self.tag.replace("-", "").isalnum():
+            raise ConfigError(f"{self.key('tag')}: letters, digits and '-' only, got {self.tag!r}")
+        if not self.tag and (self.objective != "paper" or self.input != "constant" or self.init != "identity"):
+            raise ConfigError(f"{self.key('tag')}: a DKN other than the paper's needs a name, so that it does not "
+                              f"replace models/dkn_d{self.d} (e.g. dkn.tag=multistep; conf/dkn/*.yaml set one)")
+        if self.objective != "state" and self.d == 12:
+            raise ConfigError(f"{self.key('objective')}: d = 12 has no lifted term; use dkn.objective=state")
+
+
+@dataclass(frozen=True)
+class PredictionSettings(Settings):
+    """Every model's open-loop prediction error against the horizon (stage `prediction`)."""
+
+    KEY: ClassVar[str] = "prediction"
+    models: tuple[str, ...] = param(doc="lifted models (ffsr/learn/registry.py names, or plug-ins) to evaluate")
+    horizons: tuple[int, ...] = param(lo=1, doc="prediction lengths of the table; the longest also gives the curve")
+    split: str = param(choices=("test", "val"), doc="held-out trajectories to evaluate on")
+
+    def validate(self) -> None:
+        if not self.models:
+            raise ConfigError(f"{self.key('models')}: need at least one model")
+        if not self.horizons:
+            raise ConfigError(f"{self.key('horizons')}: need at least one horizon")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -545,6 +590,7 @@ class TablesSettings(Settings):
     dkn_dims: tuple[int, ...] = param(lo=13, doc="d of the DKN models to collect")
     paper_table3: dict[int, float] = param("m", lo=0, lo_open=True, doc="the paper's one-step RMSE of p_e")
     paper_table4: dict[int, float] = param(lo=0, lo_open=True, doc="the paper's ten-step RMSE of x")
+    dkn_second: str = param(doc="Table 4's second column: the DKN variants dkn_d<d>_<tag> of this tag ('' = none)")
     flat_tolerance: float = param(lo=0, lo_open=True, doc="relative change below which the DKN curve is flat")
     cases: tuple[int, ...] = param(lo=1, doc="which control cases get a table (Table 5 = case 1, 6 = case 2)")
     paper_table5: PaperCaseTable = param(doc="case 1, the fixed point")

@@ -84,6 +84,11 @@ def window_starts(traj: np.ndarray, length: int) -> np.ndarray:
     return s[traj[s] == traj[s + length - 1]]
 
 
+def longest_trajectory(frame: pd.DataFrame) -> int:
+    """Rows of the longest trajectory of ``frame``: windows of more rows have no start in it."""
+    return int(frame.groupby("traj").size().max()) if len(frame) else 0
+
+
 def split_units(traj: np.ndarray, step: np.ndarray, split: str, window: int) -> np.ndarray:
     """Per row, the unit that :func:`split_by_trajectory` shuffles: its trajectory (split="trajectory"),
     or the window of ``window`` consecutive steps of its trajectory it falls in (split="window"), numbered

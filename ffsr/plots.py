@@ -210,3 +210,19 @@ def mc_success(path: Path, frame, variants: list[str], labels: dict, draws: list
     ax[0, 0].legend(fontsize=7)
     fig.suptitle("Success (mean error over the last window below tolerance) against the draw", fontsize=10)
     _save(fig, path)
+
+
+# -- learned models ------------------------------------------------------------------------------
+
+def horizon_curves(path: Path, steps: np.ndarray, curves: dict, title: str) -> None:
+    """Open-loop prediction RMSE of x at each predicted step, one line per model (log scale)."""
+    fig, ax = plt.subplots(figsize=(8, 4.8))
+    for label, c in curves.items():
+        ax.plot(steps, c, lw=1.2, label=label)
+    ax.set_yscale("log")
+    ax.set_xlabel("predicted step [10 ms]")
+    ax.set_ylabel("RMSE of x at that step (rad, rad/s)")
+    ax.axvline(10, color="grey", lw=0.7, ls=":")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=6.5, ncol=2)
+    _save(fig, path)

@@ -2,11 +2,13 @@
 table. The measurements live in ffsr/bench/ (one module each, each returning a ``BenchResult``):
 
 sim: simulator cost per robot and RK4 substep beside the bare pinocchio calls and the batched aba.
-learn: batch-1 latency of Psi and lift from the numpy exports beside Lightning forward and TorchScript.
+learn: batch-1 latency of Psi and lift from the numpy exports beside Lightning forward and TorchScript;
+then lift and B(z) of every lifted model of benchmark.models under out_dir.
 train: DEN epoch time, our in-memory batches beside a per-sample loader.
-control: per-step latency of each controller (the MPCs per QP backend) over a case-1 run, then the QPs
-TFO-MPC met, re-solved by daqp (exact), OSQP at several tolerances, naive CVXPY and the uncondensed sparse
-OSQP problem. Reads the models of controller.jacobian / controller.model under out_dir.
+control: per-step latency of each controller (the MPCs per QP backend) over a case-1 run, the two MPCs on
+every model of benchmark.models, then the QPs TFO-MPC met, re-solved by daqp (exact), OSQP at several
+tolerances, naive CVXPY and the uncondensed sparse OSQP problem. Reads the models of controller.jacobian /
+controller.model and benchmark.models under out_dir.
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ from ffsr.bench.result import BenchResult
 from ffsr.config import (BenchmarkSettings, CaseSettings, ControllerSettings, DENSettings, DKNSettings,
                          PlantSettings, RobotParams, StageSettings)
 from pipelines._app import preflight, positional_to_override, settings, stage_main
+from pipelines._plugins import run_plugins
 
 
 def measure(cfg: DictConfig) -> BenchResult:
@@ -29,15 +32,17 @@ def measure(cfg: DictConfig) -> BenchResult:
         from ffsr.cases import load_setup
 
         robot, plant, case, ctrl = settings(cfg, RobotParams, PlantSettings, CaseSettings, ControllerSettings)
-        from pipelines._plugins import run_plugins
-        return bench_control(load_setup(out, robot, ctrl, run_plugins(cfg)), plant, case, b.steps)
+        setup = load_setup(out, robot, ctrl, run_plugins(cfg), extra_models=b.models, models_key="benchmark.models")
+        return bench_control(setup, plant, case, b.steps)
     if b.what == "train":
         from ffsr.bench.train import bench_train
         return bench_train(settings(cfg, DENSettings), out, b.epochs, stage.seed)
     robot, plant = settings(cfg, RobotParams, PlantSettings)
     if b.what == "learn":
-        from ffsr.bench.learn import bench_learn
-        return bench_learn(*settings(cfg, DENSettings, DKNSettings), plant.theta0)
+        from ffsr.bench.learn import bench_learn, bench_models
+        result = bench_learn(*settings(cfg, DENSettings, DKNSettings), plant.theta0)
+        result.more.append(bench_models(out, b.models, plant.theta0, run_plugins(cfg).models))
+        return result
     from ffsr.bench.sim import bench_sim
     return bench_sim(robot, plant, b.seconds, b.batches)
 

@@ -1,6 +1,9 @@
-"""Stage `train_dkn`: the deep Koopman network of eqs. 17-19 (Table 4 ablation over dkn.d).
+"""Stage `train_dkn`: the deep Koopman network of eqs. 17-19 (Table 4 ablation over dkn.d), and its
+variants: other objectives, the state-dependent input matrix, no lifting (``dkn=state|input_network|
+dmdc_multistep``, docs/learning.md).
 
-Reads out_dir/dataset/; writes out_dir/models/dkn_d{d}/ (model.ckpt, dkn.npz, metrics.json, logs/,
+Reads out_dir/dataset/; writes out_dir/models/<name>/ (``dkn.name``: dkn_d{d}[_<objective>][_bz][_<tag>];
+model.ckpt, dkn.npz, metrics.json with the lift's diagnostics, logs/,
 rollout.png) and out_dir/recordings/train/dkn_d{d}/{train.rrd (loss curves), rollout.rrd (test predictions)}. ``mode=evaluate`` recomputes the test
 metrics from an existing checkpoint and prints them, writing nothing.
 """
@@ -17,13 +20,14 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.config import DKNSettings, StageSettings, TrainModeSettings
+from ffsr.config import ConfigError, DKNSettings, StageSettings, TrainModeSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.learn.data import DKNData, DKNWindows
 from ffsr.learn.dkn import DKN
 from ffsr.learn.evaluate import dkn_metrics
 from ffsr.learn.export import ExportedDKN
 from ffsr.learn.fit import fit, seed_everything
+from ffsr.learn.linear import LinearModel
 from ffsr.plots import dkn_rollout
 from ffsr.record import Recorder, rollout_blueprint, training_blueprint
 from pipelines._app import preflight, settings, stage_main
@@ -34,11 +38,13 @@ X_COLS = D.THETA + D.DTHETA
 
 
 def evaluate(dkn: DKN, splits: dict, s: DKNSettings, x_std: np.ndarray) -> dict:
-    """Test metrics, plus the same RMSE on the training trajectories (the generalisation gap)."""
+    """Test metrics, plus the same RMSE on the training trajectories (the generalisation gap) and on the
+    validation ones (what a study selects on)."""
     m = dkn_metrics(dkn, DKNWindows.from_frame(splits["test"], s.eval_steps + 1), x_std)
-    train = dkn_metrics(dkn, DKNWindows.from_frame(splits["train"], s.eval_steps + 1), x_std)
-    m["train_rmse_multistep"] = train["test_rmse_multistep"]
-    m["train_rmse_multistep_normalized"] = train["test_rmse_multistep_normalized"]
+    for split in ("train", "val"):
+        other = dkn_metrics(dkn, DKNWindows.from_frame(splits[split], s.eval_steps + 1), x_std)
+        m[f"{split}_rmse_multistep"] = other["test_rmse_multistep"]
+        m[f"{split}_rmse_multistep_normalized"] = other["test_rmse_multistep_normalized"]
     return m
 
 
@@ -56,16 +62,27 @@ def rollout_traces(dkn: DKN, test, steps: int, n: int = 300):
     return traj.t.to_numpy(), x.double().numpy(), ahead, open_loop
 
 
+def check_windows(splits: dict, s: DKNSettings) -> None:
+    """One line when the loss horizon or the test metric's steps do not fit in a split's trajectories."""
+    for name, length, key in (("train", s.horizon + 1, "horizon"), ("val", s.horizon + 1, "horizon"),
+                              ("test", s.eval_steps + 1, "eval_steps")):
+        longest = D.longest_trajectory(splits[name])
+        if length > longest:
+            raise ConfigError(f"{s.key(key)}: {length - 1} steps do not fit in the {name} split's trajectories "
+                              f"(the longest has {longest} rows: at most {longest - 1})")
+
+
 def run(cfg: DictConfig) -> dict:
     stage, s, mode = settings(cfg, StageSettings, DKNSettings, TrainModeSettings)
     out, seed = Path(stage.out_dir), stage.seed
     splits, norm = A.load_dataset(out)
+    check_windows(splits, s)
     x_mean, x_std = norm.arrays(X_COLS)
     _, u_std = norm.arrays(D.TORQUE)
-    name = A.dkn_name(s.d)
-    target = A.dkn_dir(out, s.d)
+    name = s.name
+    target = A.model_dir(out, name)
     if mode.mode == "evaluate":
-        dkn = A.load_checkpoint(DKN, target / "model.ckpt", f"train_dkn dkn.d={s.d}")
+        dkn = A.load_checkpoint(DKN, target / "model.ckpt", f"train_dkn (the settings of {name})")
         metrics = evaluate(dkn, splits, s, x_std)
         print(json.dumps(metrics, indent=2, sort_keys=True))
         return metrics
@@ -73,17 +90,24 @@ def run(cfg: DictConfig) -> dict:
     seed_everything(seed)
     data = DKNData(splits, s.horizon, s.batch_size, seed)
     dkn = DKN(d=s.d, blocks=s.blocks, width=s.width, horizon=s.horizon, alpha1=s.alpha1, alpha2=s.alpha2, lr=s.lr,
-              x_mean=x_mean.tolist(), x_scale=x_std.tolist(), u_scale=u_std.tolist(), weight_decay=s.weight_decay)
+              x_mean=x_mean.tolist(), x_scale=x_std.tolist(), u_scale=u_std.tolist(), weight_decay=s.weight_decay,
+              objective=s.objective, discount=s.discount, activation=s.activation, input=s.input,
+              input_width=s.input_width, schedule=s.schedule, max_epochs=s.max_epochs)
+    if s.init == "dmdc":
+        linear = LinearModel.fit(splits["train"])
+        dkn.init_from(linear.A, linear.B)
     with atomic_dirs(target, A.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
-        res = fit(dkn, data, stage_dir, s, seed, name, concurrent_jobs())
+        res = fit(dkn, data, stage_dir, s, seed, name, concurrent_jobs(), monitor=s.monitor)
         metrics = evaluate(res.module, splits, s, x_std)
-        metrics.update(epochs=res.epochs, d=s.d, horizon=s.horizon,
+        test_x = torch.as_tensor(splits["test"][X_COLS].to_numpy().copy(), dtype=torch.float32)
+        metrics.update(epochs=res.epochs, d=s.d, horizon=s.horizon, objective=s.objective, input=s.input,
                        parameters=sum(p.numel() for p in res.module.parameters()),
-                       train_windows=len(data.windows["train"]), seed=seed)
+                       train_windows=len(data.windows["train"]), seed=seed,
+                       **res.module.lift_diagnostics(test_x))
         ExportedDKN.from_module(res.module).save(stage_dir / "dkn.npz")
         t, x_true, x_ahead, x_open = rollout_traces(res.module, splits["test"], s.eval_steps)
         dkn_rollout(stage_dir / "rollout.png", t, x_true, x_ahead, x_open, s.eval_steps,
-                    f"DKN d={s.d}: {s.eval_steps}-step-ahead and open-loop prediction, test trajectory")
+                    f"{name}: {s.eval_steps}-step-ahead and open-loop prediction, test trajectory")
         with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}", training_blueprint(res.history)) as rec:
             rec.log_history(res.history)
         titles = {c: f"{c} [{'rad' if c in D.THETA else 'rad/s'}]" for c in X_COLS}

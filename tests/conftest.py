@@ -117,6 +117,31 @@ def dkn_out(data_out):
     return data_out / "models" / "dkn_d16", metrics
 
 
+TINY_DKN_MULTISTEP = ["dkn=multistep", *TINY_DKN, "dkn.max_epochs=3"]   # Table 4's second column, tiny: dkn_d16_multistep
+
+
+@pytest.fixture(scope="session")
+def dkn_multistep_out(data_out):
+    from pipelines import train_dkn
+
+    metrics = train_dkn.run(compose_stage("train_dkn", data_out, TINY_DKN_MULTISTEP))
+    return data_out / "models" / "dkn_d16_multistep", metrics
+
+
+TINY_PREDICTION = ["prediction.models=[linear,edmdc_poly2,dkn_d16,dkn_d16_multistep]", "prediction.horizons=[1,10,30]"]
+
+
+@pytest.fixture(scope="session")
+def prediction_out(data_out, dkn_out, dkn_multistep_out):
+    from pipelines import prediction
+
+    return data_out, prediction.run(compose_stage("prediction", data_out, TINY_PREDICTION))
+
+
+# what `tables` collects from the tiny pipeline: DEN l=3, DKN d=16 and its multi-step variant
+TINY_TABLES = ["tables.den_layers=[3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1"]
+
+
 TINY_MC = ["controller.model=dkn_d16", "mc.episodes=4", "mc.duration=0.5", "mc.success_window=0.2",
            "mc.ablation.episodes=2", "mc.ablation.models=[linear]", "mc.workers=1", "mc.bootstrap_resamples=200",
            "record.every=10"]

@@ -25,6 +25,15 @@ def test_learn_bench_checks_the_exports_against_their_modules(plant):
     assert len(r.rows) == 2 and all(row["export_us"] > 0 and row["speedup"] > 0 for row in r.rows)
 
 
+def test_model_bench_times_each_made_model_and_names_the_stage_of_a_missing_one(data_out, dkn_out, plant):
+    from ffsr.bench.learn import bench_models
+    r = bench_models(data_out, ("linear", "dkn_d16", "dkn_d99_bz"), plant.theta0)
+    rows = {row["model"]: row for row in r.rows}
+    assert rows["linear"]["d"] == 12 and rows["dkn_d16"]["d"] == 16 and not rows["dkn_d16"]["state_dependent_B"]
+    assert rows["dkn_d16"]["per_step_us"] == rows["dkn_d16"]["lift_us"] + rows["dkn_d16"]["input_matrix_us"] > 0
+    assert rows["dkn_d99_bz"]["missing"] == "run the `train_dkn dkn=input_network dkn.d=99` stage first"
+
+
 def test_train_bench_times_both_loaders(data_out):
     r = bench_train(group(DENSettings, "train_den", TINY_DEN), data_out, 1, 0)
     assert [row["loader"] for row in r.rows] == ["in-memory slices (ours)", "per-sample TensorDataset"]
@@ -34,7 +43,8 @@ def test_train_bench_times_both_loaders(data_out):
 def test_control_bench_times_every_controller_and_re_solves_tfo_mpcs_qps(setup, uncertain_plant, case1):
     r = bench_control(setup, uncertain_plant, case1, steps=30, n_cvxpy=3)
     assert [row["variant"] for row in r.rows] == ["tfo_mpc / osqp", "tfo_mpc / daqp", "dk_mpc / osqp",
-                                                 "dk_mpc / daqp", "dk_fosmc", "exp_ctfosmc"]
+                                                 "dk_mpc / daqp", "dk_fosmc", "exp_ctfosmc",
+                                                 "tfo_mpc / daqp @ linear", "dk_mpc / daqp @ linear"]
     (qp,) = r.more
     exact = {row["formulation"]: row for row in qp.rows}
     assert exact["condensed, daqp (exact reference)"]["n"] == 30

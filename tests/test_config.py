@@ -18,12 +18,14 @@ BUILTIN_NAMES = tuple(s.name for s in BUILTIN)
 GROUP_FILES = {
     "robot/ffsr6.yaml": C.RobotParams, "plant/default.yaml": C.PlantSettings, "plant/uncertain.yaml": C.PlantSettings,
     "sim/default.yaml": C.DataGenSettings, "dataset/default.yaml": C.DatasetSettings,
-    "record/default.yaml": C.RecordSettings, "den/default.yaml": C.DENSettings, "dkn/default.yaml": C.DKNSettings,
+    "record/default.yaml": C.RecordSettings, "den/default.yaml": C.DENSettings,
+    **{f"dkn/{n}.yaml": C.DKNSettings for n in ("default", "multistep", "input_network", "dmdc_multistep")},
+    "prediction/default.yaml": C.PredictionSettings,
     "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings,
     "case/case2.yaml": C.CaseSettings,
     **{f"controller/{n}.yaml": C.ControllerSettings for n in ("paper", "all", *BUILTIN_NAMES)},
 }
-FREE_FORM = {"plugins/none.yaml"}
+FREE_FORM = {"plugins/none.yaml"} | {f"dkn_study/{p.name}" for p in (CONF / "dkn_study").glob("*.yaml")}
 
 
 def resolved(path: str) -> dict:
@@ -74,6 +76,16 @@ def yaml_tree(d) -> dict:
 def test_every_group_file_has_a_schema():
     files = {str(p.relative_to(CONF)) for p in CONF.glob("*/*.yaml")}
     assert files == set(GROUP_FILES) | FREE_FORM, files ^ (set(GROUP_FILES) | FREE_FORM)
+
+
+@pytest.mark.parametrize("path", sorted(p for p in FREE_FORM if p.startswith("dkn_study/")))
+def test_every_study_entry_changes_dkn_keys_only_and_names_its_model(path):
+    """A DKN study file (`+dkn_study=<name>`, package dkn) overrides keys of the dkn group and gives its model a
+    tag of its own, so no study run replaces another model."""
+    raw = yaml.safe_load((CONF / path).read_text())
+    assert set(raw) <= set(key_tree(C.DKNSettings)) and raw["tag"].startswith("study-"), raw
+    tags = [yaml.safe_load(p.read_text())["tag"] for p in (CONF / "dkn_study").glob("*.yaml")]
+    assert len(set(tags)) == len(tags)
 
 
 @pytest.mark.parametrize("path", sorted(GROUP_FILES))

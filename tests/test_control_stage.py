@@ -8,7 +8,7 @@ import pytest
 from ffsr import artifacts as A
 from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import tables
-from tests.conftest import TINY_CASE
+from tests.conftest import TINY_CASE, TINY_TABLES
 from tests.stage_utils import compose_stage, run_cli, run_stage, tree_digest
 
 
@@ -72,10 +72,9 @@ def test_controller_override_runs_only_that_one(cases_out):
     assert not A.recordings_dir(out, "control", "case2").joinpath("dk_fosmc.rrd").exists()
 
 
-def test_tables_5_6_beside_the_paper(cases_out, mc_out):
+def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out):
     out = cases_out[0]
-    tables.run(compose_stage("tables", out, ["tables.den_layers=[3]", "tables.dkn_dims=[16]",
-                                             "+tables.paper_table4.16=0.1"]))
+    tables.run(compose_stage("tables", out, TINY_TABLES))
     t5 = pd.read_csv(A.tables_dir(out) / "table5_case1.csv")
     t6 = pd.read_csv(A.tables_dir(out) / "table6_case2.csv")
     assert list(t5.rmse_paper) == [0.124, 0.168, 0.122, 0.127] and list(t6.method) == ["dk_fosmc"]

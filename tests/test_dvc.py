@@ -176,6 +176,10 @@ def test_params_equal_the_conf_defaults():
     assert OmegaConf.select(compose_config("dataset"), "dataset.split") == PARAMS["dataset"]["split"]
     assert OmegaConf.select(compose_config("train_den"), "den.max_epochs") == PARAMS["den"]["max_epochs"]
     assert OmegaConf.select(compose_config("train_dkn"), "dkn.max_epochs") == PARAMS["dkn"]["max_epochs"]
+    for section, group_ in (("dkn_multistep", "multistep"), ("dkn_bz", "input_network")):
+        cfg = compose_config("train_dkn", [f"dkn={group_}"])
+        for key, value in flat(PARAMS[section], "dkn"):
+            assert OmegaConf.select(cfg, key) == value, (section, key)
     sim = compose_config("simulate").sim
     assert (sim.num_trajectories, sim.steps) == (PARAMS["sim"]["num_trajectories"], PARAMS["sim"]["steps"])
 
@@ -191,10 +195,11 @@ def flat(d: dict, prefix: str):
 @pytest.mark.parametrize("name", list(STAGES))
 def test_every_param_a_stage_declares_reaches_its_command(name):
     """`dvc exp run -S key=value` must change what the stage computes: every scalar knob of a declared
-    params section is passed as key=${key}; and a stage passes no knob it does not declare."""
+    params section is passed on the command line (key=${key}, or for a model variant's section the dkn key it
+    sets, dkn.horizon=${dkn_multistep.horizon}); and a stage passes no knob it does not declare."""
     st = STAGES[name]
     declared = [p for p in st.get("params", []) if p != "seed"]
-    passed = set(re.findall(r"([a-z_.]+)=\$\{\1\}", st["cmd"]))
+    passed = set(re.findall(r"[a-z_.]+=\$\{([a-z_.]+)\}", st["cmd"]))
     wanted = {k for p in declared for k, _ in (flat(PARAMS[p], p) if isinstance(PARAMS.get(p), dict)
                                                 else [(p, None)])}
-    assert wanted == passed - {"out_dir", "seed"}, name
+    assert wanted == passed - {"out_dir", "seed", "item.l", "item.d"}, name

@@ -128,13 +128,14 @@ def test_recordings_have_loss_curves(den_out, dkn_out, data_out):
     assert {o for _, _, o in views} == {f"/signals/rollout/{c}" for c in D.THETA + D.DTHETA}
 
 
-def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out, tmp_path):
+def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out, prediction_out, tmp_path):
     from tests.stage_utils import inputs_only
 
-    work = inputs_only(data_out, tmp_path / "out", ("dataset", "models", "monte_carlo"))   # leave data_out as it is
+    work = inputs_only(data_out, tmp_path / "out", ("dataset", "models", "monte_carlo", "prediction"))
     train_den.run(compose_stage("train_den", work, [*TINY_DEN, "den.hidden_layers=1"]))
     res = tables.run(compose_stage("tables", work, [
-        "tables.den_layers=[1,3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1", "tables.cases=[]"]))
+        "tables.den_layers=[1,3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1", "tables.cases=[]",
+        "tables.dkn_second=multistep"]))
     t3 = pd.read_csv(work / "tables" / "table3_den.csv")
     t4 = pd.read_csv(work / "tables" / "table4_dkn.csv")
     assert list(t3.l) == [1, 3] and list(t3.rmse_paper_m) == [9.87e-5, 6.65e-5]

@@ -26,8 +26,8 @@ def test_outputs(mc_out):
     out, res = mc_out
     d = A.monte_carlo_dir(out)
     ep = pd.read_parquet(d / "episodes.parquet")
-    assert len(ep) == 4 * 4 + 2 and set(ep.variant) == {"tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc",
-                                                         "tfo_mpc@linear"}
+    assert len(ep) == 4 * 4 + 2 * 2 and set(ep.variant) == {"tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc",
+                                                             "tfo_mpc@linear", "dk_mpc@linear"}
     for col in ("episode", "kind", "mass_scale_0", "inertia_scale_6", "disturbance_amplitude", "disturbance_phase",
                 "theta0_1", "target_x", "target_distance", "rmse", "itse", "isci", "attitude_disturbance",
                 "final_error", "success", "qp_failures", "failed", "reason", "wall_s"):

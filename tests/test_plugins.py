@@ -8,7 +8,7 @@ import pytest
 
 from ffsr import artifacts as A
 from ffsr.plugins import load
-from tests.conftest import TINY_CASE, TINY_MC
+from tests.conftest import TINY_CASE, TINY_MC, TINY_TABLES
 from tests.stage_utils import ROOT, inputs_only, run_stage
 
 PLUGINS = ["hydra.searchpath=[file://examples/conf]", "plugins=examples"]   # the README's command
@@ -16,12 +16,12 @@ WITH_LQR = "controller.methods=[tfo_mpc,dk_mpc,dk_fosmc,exp_ctfosmc,lqr]"
 
 
 @pytest.fixture(scope="module")
-def plugin_run(data_out, den_out, dkn_out, tmp_path_factory):
-    work = inputs_only(data_out, tmp_path_factory.mktemp("plugins") / "out", ("dataset", "models"))
+def plugin_run(data_out, den_out, dkn_out, prediction_out, tmp_path_factory):
+    work = inputs_only(data_out, tmp_path_factory.mktemp("plugins") / "out", ("dataset", "models", "prediction"))
     for stage, args in (("control_case1", [*TINY_CASE, WITH_LQR]),
                         ("control_case2", [*TINY_CASE, "record.enabled=false"]),
                         ("monte_carlo", [*TINY_MC, WITH_LQR, "mc.ablation.models=[linear,rate_model]"]),
-                        ("tables", ["tables.den_layers=[3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1"])):
+                        ("tables", TINY_TABLES)):
         code, err = run_stage(f"pipelines.{stage}", f"out_dir={work}", *(PLUGINS if stage != "tables" else []), *args)
         assert code == 0, (stage, err)
     return work

@@ -58,10 +58,23 @@ BAD_INPUTS = [
     ("train_den", [*TINY_DEN, "den.lr=0"], "error: den.lr: must lie in (0, inf)"),
     ("train_den", [*TINY_DEN, "den.batch_size=0"], "error: den.batch_size: must lie in [1, inf)"),
     ("train_den", [*TINY_DEN, "den.max_epochs=-3"], "error: den.max_epochs: must lie in [1, inf)"),
-    ("train_dkn", [*TINY_DKN, "dkn.d=12"], "error: dkn.d: must lie in [13, inf)"),
+    ("train_dkn", [*TINY_DKN, "dkn.d=11"], "error: dkn.d: must lie in [12, inf)"),
+    ("train_dkn", [*TINY_DKN, "dkn.d=12"], "error: dkn.objective: d = 12 has no lifted term; use dkn.objective=state"),
     ("train_dkn", [*TINY_DKN, "dkn.horizon=0"], "error: dkn.horizon: must lie in [1, inf)"),
     ("train_dkn", [*TINY_DKN, "dkn.alpha1=-1"], "error: dkn.alpha1: must lie in [0, inf)"),
     ("train_dkn", ["dkn.d=16", "mode=evaluate", "out_dir={tmp}/truncated"], "error: {tmp}/truncated/models/dkn_d16/model.ckpt: not a readable checkpoint"),
+    ("train_dkn", [*TINY_DKN, "dkn.objective=foo"], "error: dkn.objective: must be one of paper, state, relative, got 'foo'"),
+    ("train_dkn", [*TINY_DKN, "dkn.activation=gelu"], "error: dkn.activation: must be one of relu, silu, tanh"),
+    ("train_dkn", [*TINY_DKN, "dkn.horizon=6000"], "error: dkn.horizon: 6000 steps do not fit in the train split's trajectories"),
+    ("train_dkn", [*TINY_DKN, "dkn=multistep", "dkn.tag=''"], "error: dkn.tag: a DKN other than the paper's needs a name"),
+    # the prediction stage: the models, the horizons, a model file of the wrong kind
+    ("prediction", ["prediction.models=[nope]"], "error: prediction.models[0]: unknown model 'nope'"),
+    ("prediction", ["prediction.models=[edmdc_poly0]"], "error: prediction.models[0]: unknown model 'edmdc_poly0'"),
+    ("prediction", ["prediction.models=[den_l3]"], "error: prediction.models[0]: den_l3 is a jacobian model"),
+    ("prediction", ["prediction.horizons=[0]"], "error: prediction.horizons[0]: must lie in [1, inf)"),
+    ("prediction", ["prediction.models=[linear]", "prediction.horizons=[10,5000]"], "error: prediction.horizons: 5000 steps do not fit in the test split's trajectories"),
+    ("prediction", ["prediction.split=train"], "error: prediction.split: must be one of test, val"),
+    ("prediction", ["prediction.models=[dkn_d16]", "out_dir={tmp}/wrong_kind"], "error: {tmp}/wrong_kind/models/dkn_d16/dkn.npz: a DEN export, not a DKN one"),
     # the case stages: controller values, the case, the models, the plug-ins, renamed keys
     ("control_case1", [*TINY_CASE, "controller.alpha=0"], "error: controller.alpha: must lie in (0, inf)"),
     ("control_case1", [*TINY_CASE, "controller.lam=1"], "error: controller.lam: must lie in (0, 1)"),
@@ -75,9 +88,10 @@ BAD_INPUTS = [
     ("control_case1", [*TINY_CASE, "controller.methods=[tfo_mpc,pid]"], "error: controller.methods[1]: unknown controller 'pid' (choose: tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc)"),
     ("control_case1", [*TINY_CASE, "controller.methods=[]"], "error: controller.methods: need at least one controller"),
     ("control_case1", [*TINY_CASE, "controller=foo"], "error: controller: unknown option 'foo'"),
-    ("control_case1", [*TINY_CASE, "controller.model=dkn_x"], "error: controller.model: unknown model 'dkn_x' (choose: dkn_d<d>, den_l<l>, linear)"),
+    ("control_case1", [*TINY_CASE, "controller.model=dkn_x"], "error: controller.model: unknown model 'dkn_x' (choose: dkn_d<d>[_<tag>], edmdc_poly<k>|edmdc_rbf<n>, den_l<l>, linear)"),
     ("control_case1", [*TINY_CASE, "controller.model=den_l3"], "error: controller.model: den_l3 is a jacobian model; a lifted model is needed here"),
     ("control_case1", [*TINY_CASE, "controller.model=dkn_d99"], "error: missing input {out}/models/dkn_d99/dkn.npz (run the `train_dkn dkn.d=99` stage first)"),
+    ("control_case1", [*TINY_CASE, "out_dir={tmp}/wrong_kind"], "error: {tmp}/wrong_kind/models/dkn_d16/dkn.npz: a DEN export, not a DKN one"),
     ("control_case1", [*TINY_CASE, "controller.jacobian=den_l7"], "error: missing input {out}/models/den_l7/den.npz (run the `train_den den.hidden_layers=7` stage first)"),
     ("control_case1", [*TINY_CASE, "controller.dkn_d=16"], "error: controller.dkn_d: renamed; use controller.model (e.g. controller.model=dkn_d30)"),
     ("control_case1", [*TINY_CASE, "controller.den_layers=3"], "error: controller.den_layers: renamed; use controller.jacobian"),
@@ -118,7 +132,7 @@ PLUGINS = ["hydra.searchpath=[file://examples/conf]", "plugins=examples"]
 
 
 @pytest.fixture(scope="module")
-def scratch(tmp_path_factory, data_out, dkn_out):
+def scratch(tmp_path_factory, data_out, den_out, dkn_out):
     tmp = tmp_path_factory.mktemp("bad")
     raw = pd.read_parquet(data_out / "sim" / "trajectories.parquet")
     raw.iloc[:0].to_parquet(tmp / "empty.parquet")
@@ -130,6 +144,11 @@ def scratch(tmp_path_factory, data_out, dkn_out):
     ckpt = tmp / "truncated" / "models" / "dkn_d16" / "model.ckpt"
     ckpt.parent.mkdir(parents=True)
     ckpt.write_bytes((dkn_out[0] / "model.ckpt").read_bytes()[:5000])
+    wrong = tmp / "wrong_kind"   # a DEN export where the DKN's belongs
+    shutil.copytree(data_out / "dataset", wrong / "dataset")
+    shutil.copytree(den_out[0], wrong / "models" / "den_l3")
+    (wrong / "models" / "dkn_d16").mkdir()
+    shutil.copy(den_out[0] / "den.npz", wrong / "models" / "dkn_d16" / "dkn.npz")
     return tmp
 
 

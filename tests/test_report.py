@@ -21,10 +21,10 @@ def summary(rmse, itse, isci, p=0.001, targets="all", success=(0.9, 0.5, 0.7, 0.
     for i, v in enumerate(VARIANTS + tuple(extra)):
         r = {"targets": targets, "variant": v, "method": v.split("@")[0], "model": "m", "episodes": 30,
              "n_failed": 0, "qp_failures": 0, "success_rate": success[i], "success_ci_low": 0.0, "success_ci_high": 1.0}
-        for m, vals in (("rmse", rmse), ("itse", itse), ("isci", isci), ("attitude_disturbance", (3, 1, 4, 2, 3)),
-                        ("final_error", (1, 2, 3, 4, 1))):
+        for m, vals in (("rmse", rmse), ("itse", itse), ("isci", isci), ("attitude_disturbance", (3, 1, 4, 2, 3, 3)),
+                        ("final_error", (1, 2, 3, 4, 1, 1))):
             r |= {f"{m}_mean": vals[i], f"{m}_ci_low": vals[i] * 0.9, f"{m}_ci_high": vals[i] * 1.1,
-                  f"p_{m}_vs_tfo_mpc": np.nan if v == "tfo_mpc" else p}
+                  f"p_{m}_vs_tfo_mpc": np.nan if v == "tfo_mpc" else p, f"p_{m}_vs_base": p if "@" in v else np.nan}
         rows.append(r)
     return pd.DataFrame(rows)
 
@@ -114,3 +114,65 @@ def test_timings_in_the_order_the_stages_finished_with_total(tmp_path):
     assert [l.split(" | ")[0][2:] for l in lines[2:-1]] == ["simulate", "train_den@1", "train_den@3", "tables"]
     assert "182.0" in lines[-1]
     assert "No stage times" in study.timings_report(tmp_path / "none")[0]
+
+
+def horizon(rmse10: dict, bz=("dkn_d40_bz",)) -> pd.DataFrame:
+    """prediction/horizon.csv rows: 10-step RMSE per model, 1- and 50-step errors at fixed ratios to it."""
+    rows = []
+    for m, v in rmse10.items():
+        rows.append({"model": m, "label": m.upper(), "d": 12 if m == "linear" else 30, "rmse_1": v / 10, "rmse_10": v,
+                     "rmse_50": v * 8, "rmse_10_normalized": v * 3, "state_dependent_input": m in bz,
+                     "phi_rms": 0.25, "coupling_norm": 0.1})
+    return pd.DataFrame(rows)
+
+
+def test_model_claims_flip_with_the_bars():
+    from ffsr.report.models import model_claims
+    ok = horizon({"linear": 0.05, "edmdc_poly2": 0.044, "dkn_d30_multistep": 0.043, "dkn_d40_bz": 0.024})
+    assert [c.holds for c in model_claims(ok)] == [True, True]
+    # the best is the state-dependent model; it must be <= half of the no-lifting error, and the constant-B
+    # DKN must be strictly below the best polynomial dictionary (the B(z) model does not count for that)
+    worse = horizon({"linear": 0.05, "edmdc_poly2": 0.043, "dkn_d30_multistep": 0.043, "dkn_d40_bz": 0.026})
+    assert [c.holds for c in model_claims(worse)] == [False, False]
+    assert "DKN_D30_MULTISTEP (dkn_d30_multistep) 0.043 against EDMDC_POLY2 0.043" in model_claims(worse)[1].line()
+
+
+def test_lifting_lines_say_where_lifting_helps():
+    from ffsr.report.models import lifting_lines
+    h = horizon({"linear": 0.05, "dkn_d30": 0.0502, "dkn_d40_bz": 0.025})
+    lines = lifting_lines(h, [1, 10, 50])
+    assert "lifting changes little" in lines[0] and "10 steps 1.00x" in lines[0]
+    assert "lifting helps" in lines[1] and "10 steps 0.50x" in lines[1]
+    assert "did not run" in lifting_lines(h[h.model != "linear"], [10])[0]
+
+
+def test_the_study_sentence_names_the_chosen_run_and_checks_table_4_trains_it():
+    from ffsr.report.models import study_lines
+    study = pd.DataFrame([
+        {"study": "a", "model": "m_a", "change": "paper", "val_rmse": 0.05, "test_rmse": 0.049, "train_rmse": 0.03,
+         "phi_rms": 0.14, "coupling_norm": 0.2},
+        {"study": "j", "model": "m_j", "change": "long: conf/dkn/multistep.yaml", "val_rmse": 0.048,
+         "test_rmse": 0.044, "train_rmse": 0.04, "phi_rms": 0.25, "coupling_norm": 0.1},
+        {"study": "baseline", "model": "edmdc_poly2", "change": "EDMDc", "val_rmse": 0.0506, "test_rmse": 0.0444,
+         "train_rmse": 0.042, "phi_rms": np.nan, "coupling_norm": np.nan}])
+    text = " ".join(study_lines(study))
+    assert "Chosen on the validation split: j" in text and "which is this study" in text
+    assert "validation 0.048 vs 0.0506, test 0.044 vs 0.0444" in text
+    study.loc[0, "val_rmse"] = 0.04   # the validation split now prefers a, which Table 4 does not train
+    assert "which is study j, not the chosen one" in " ".join(study_lines(study))
+    assert "not been collected" in study_lines(None)[0]
+
+
+def test_the_prediction_claim_pairs_the_best_predictor_with_the_main_model():
+    rows = summary(rmse=(0.02, 0.03, 0.02, 0.025, 0.015, 0.021), itse=(1,) * 6, isci=(100, 20, 300, 200, 90, 100),
+                   targets="ablation", success=(0.9, 0.5, 0.7, 0.6, 0.95, 0.9),
+                   extra=("tfo_mpc@dkn_d40_bz", "tfo_mpc@linear"), p=0.001)
+    pred = horizon({"linear": 0.05, "dkn_d30": 0.0504, "dkn_d40_bz": 0.025})
+    _, lines = R.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", "tfo_mpc", pred)
+    (claim,) = [l for l in lines if "Better prediction" in l]
+    assert "**holds**" in claim and "dkn_d40_bz predicts 2.02x better than dkn_d30" in claim and "RMSE -25.0%" in claim
+    # prediction ranks (dkn_d30, bz, linear) = (3, 1, 2), closed-loop RMSE ranks (2, 1, 3): Spearman 0.5
+    assert "over 3 models +0.50" in claim
+    rows.loc[rows.variant == "tfo_mpc@dkn_d40_bz", "rmse_mean"] = 0.021   # the better predictor no longer tracks better
+    _, lines = R.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", "tfo_mpc", pred)
+    assert "**fails**" in next(l for l in lines if "Better prediction" in l)

@@ -1,11 +1,21 @@
 # DKN (eqs. 17-19): ResNet encoder, z = [x; Phi(x)] in R^d, z+ = A z + B u. Paper: 3 blocks of 256, ReLU,
-# d = 30, S = 9, alpha1 = alpha2 = 1, Adam lr 1e-3.
-d: 30                    # lifted dimension (> 12) [-]
+# d = 30, S = 9, alpha1 = alpha2 = 1, Adam lr 1e-3. These defaults are the paper's model;
+# conf/dkn/{multistep,input_network,dmdc_multistep}.yaml are the other models (docs/learning.md).
+d: 30                    # lifted dimension (>= 12; 12 = no lifting) [-]
 blocks: 3                # residual blocks [-]
 width: 256               # neurons per layer [-]
+activation: relu         # relu | silu | tanh (eq. 17: ReLU)
 horizon: 9               # S, prediction steps in the loss [-]
+objective: paper         # paper (eq. 19) | state (predicted x only) | relative (eq. 19, scale-free lifted term)
+discount: 1.0            # state objective: weight gamma^(i-1) of predicted step i [-]
 alpha1: 1.0              # weight of the lifted-space term [-]
 alpha2: 1.0              # weight of the state term [-]
+init: identity           # identity | dmdc (x-block of A and B from the least-squares fit)
+input: constant          # constant (the paper's B) | network (B + G(theta), a state-dependent input matrix)
+input_width: 128         # neurons per layer of G [-]
+schedule: constant       # constant | cosine (learning rate over the epochs)
+monitor: loss            # loss | rmse: what early stopping and the kept checkpoint watch on the validation split
+tag: ''                  # appended to the model's folder name
 eval_steps: 10           # steps of the test metric (Table 4: ten-step prediction) [-]
 lr: 1.0e-3               # Adam learning rate [-]
 weight_decay: 0.0        # AdamW decoupled weight decay; 0 = plain Adam (paper) [-]

@@ -26,7 +26,9 @@ targets:
   radius: [0.03, 0.08]   # circle radius (eq. 35: 0.071) [m]
   omega: 0.15707963267948966   # circle rate, eq. 35's pi / 20 [rad/s]
   max_tries: 1000        # rejection-sampling attempts per target [-]
-ablation:                # other lifted models on episodes 0 .. episodes-1 (15 fixed, 15 circles)
-  episodes: 30           # [-]
-  controllers: [tfo_mpc] # each runs every model below: variant <controller>@<model>
-  models: [dkn_d20, dkn_d50, linear]   # ffsr/learn/registry.py; linear: Table 4's no-lifting x+ = A x + B u
+ablation:                # other lifted models on episodes 0 .. episodes-1 (25 fixed, 25 circles)
+  episodes: 50           # [-]
+  controllers: [tfo_mpc, dk_mpc]   # each runs every model below: variant <controller>@<model>
+  # ffsr/learn/registry.py: no lifting (Table 4's reference row), EDMDc, the DKN trained on the multi-step
+  # objective (Table 4's second column), the state-dependent input matrix; controller.model is the paper's DKN
+  models: [linear, edmdc_poly2, dkn_d30_multistep, dkn_d40_bz]

@@ -1,6 +1,7 @@
 # Tables 3-4: which ablation models to collect, and the paper's values printed beside ours.
 den_layers: [1, 2, 3, 4]         # l of the DEN models (outputs/models/den_l{l})
 dkn_dims: [20, 30, 40, 50]       # d of the DKN models (outputs/models/dkn_d{d})
+dkn_second: multistep            # Table 4's second column: models dkn_d{d}_<this tag> ('' = none)
 paper_table3:                    # one-step RMSE of p_e [m]
   1: 9.87e-5
   2: 8.45e-5

@@ -46,13 +46,13 @@ class QPLog:
 
 
 def controller_latency(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, variants, steps: int):
-    """Per variant (label, controller name, controller settings): latency stats; and per variant the
-    controller and its QPs."""
+    """Per variant (label, controller name, controller settings, lifted model or None for controller.model):
+    latency stats; and per variant the controller and its QPs."""
     rows, captured = [], {}
-    for label, name, ctrl in variants:
+    for label, name, ctrl, model in variants:
         sim = Simulator(setup.nominal, plant)
         sim.reset(case.theta0)
-        c = QPLog(setup.with_settings(ctrl or setup.settings).build(name, plant))
+        c = QPLog(setup.with_settings(ctrl or setup.settings).build(name, plant, model))
         gc.collect()
         gc.disable()
         try:
@@ -183,15 +183,23 @@ def qp_formulations(c, records: list[QPRecord], n_cvxpy: int) -> list[dict]:
     return rows
 
 
+MPCS = ("tfo_mpc", "dk_mpc")
+
+
 def bench_control(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, steps: int,
                   n_cvxpy: int = 300) -> BenchResult:
-    """Every controller of the setup (the two MPCs under each QP backend), then TFO-MPC's QPs re-solved."""
+    """Every controller of the setup (the two MPCs under each QP backend), the two MPCs with daqp on every
+    other lifted model of the setup (a state-dependent B(z) rebuilds the condensed QP each step), then
+    TFO-MPC's QPs re-solved."""
     variants = []
     for name in setup.specs:
-        if name in ("tfo_mpc", "dk_mpc"):
-            variants += [(f"{name} / {qp}", name, setup.settings.replace(qp_solver=qp)) for qp in ("osqp", "daqp")]
+        if name in MPCS:
+            variants += [(f"{name} / {qp}", name, setup.settings.replace(qp_solver=qp), None) for qp in ("osqp", "daqp")]
         else:
-            variants.append((name, name, None))
+            variants.append((name, name, None, None))
+    daqp = setup.settings.replace(qp_solver="daqp")
+    variants += [(f"{name} / daqp @ {model}", name, daqp, model) for model in setup.lifted
+                 if model != setup.settings.model for name in setup.specs if name in MPCS]
     rows, captured = controller_latency(setup, plant, case, variants, steps)
     result = BenchResult(f"controller step on case {case.id}, {steps} steps, gc off [ms per step; s per simulated s]",
                          rows, "variant")

@@ -42,3 +42,27 @@ def bench_learn(den_s: DENSettings, dkn_s: DKNSettings, theta0: np.ndarray) -> B
             rows.append({"what": name, "export_us": t_ours, "lightning_forward_us": t_eager,
                          "torchscript_us": t_script, "speedup": t_eager / t_ours})
     return BenchResult("batch-1 inference, one thread [us per call]", rows, "what")
+
+
+def bench_models(out, names: tuple[str, ...], theta0: np.ndarray, plugins=None) -> BenchResult:
+    """Batch-1 latency of what a controller asks of each lifted model every step, on the models the pipeline
+    made under ``out`` (loaded through the registry, as the controllers get them): z = lift(x), then B(z)
+    (the constant B, or the state-dependent input matrix). A model not yet made gets a row naming its stage."""
+    from ffsr.io import MissingInputError
+    from ffsr.learn import registry
+
+    x = np.concatenate([np.asarray(theta0, float), np.full(6, 0.1)])
+    rows = []
+    for name in names:
+        spec = registry.resolve(name, "lifted", plugins, "benchmark.models")
+        try:
+            model = spec.load(out)
+        except MissingInputError as e:
+            rows.append({"model": name, "missing": str(e).split("(", 1)[-1].rstrip(")")})
+            continue
+        z = model.lift(x)
+        t_lift = per_call_us(lambda: model.lift(x))
+        t_input = per_call_us(lambda: model.input_matrix(z))
+        rows.append({"model": name, "d": int(model.d), "state_dependent_B": bool(model.state_dependent_input),
+                     "lift_us": t_lift, "input_matrix_us": t_input, "per_step_us": t_lift + t_input})
+    return BenchResult("every lifted model's per-step inference, batch 1, one thread [us per call]", rows, "model")

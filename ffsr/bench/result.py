@@ -21,9 +21,10 @@ class BenchResult:
     def text(self) -> str:
         cols = list(dict.fromkeys(k for r in self.rows for k in r if k != self.first))
         width = max([len(self.first)] + [len(str(r.get(self.first, ""))) for r in self.rows]) + 2
-        lines = [self.title, f"{self.first:<{width}}" + "".join(f"{c:>18}" for c in cols)]
+        w = {c: max(12, len(c) + 2) for c in cols}
+        lines = [self.title, f"{self.first:<{width}}" + "".join(f"{c:>{w[c]}}" for c in cols)]
         for r in self.rows:
-            cells = "".join(f"{r[c]:>18.4g}" if isinstance(r.get(c), float) else f"{str(r.get(c, '')):>18}"
+            cells = "".join(f"{r[c]:>{w[c]}.4g}" if isinstance(r.get(c), float) else f"{str(r.get(c, '')):>{w[c]}}"
                             for c in cols)
             lines.append(f"{str(r[self.first]):<{width}}" + cells)
         return "\n\n".join(["\n".join(lines)] + [m.text() for m in self.more])

@@ -5,6 +5,9 @@ Each step: z(k) = lift(x) from the measured x, x_d(k) from the reference layer, 
 x_d is held over the horizon: eq. 23 gives it at step k only. DK-MPC has c_i = 0 (eq. 30); TFO-MPC
 has c_i = xi D^(alpha-1)[e(k+i-1)]^lambda, so that ||r_i - x_i|| = ||s(k+i|k)|| (eq. 25).
 
+A model whose input matrix depends on the state (``state_dependent_input``) has B frozen at z(k) over the
+horizon: the condensed maps and H are rebuilt from B(z(k)) each step, still one QP per step.
+
 A QP that fails or hits its iteration limit falls back to the previous plan shifted by one step; it is
 counted in ``qp_failures`` and never stops the run. Non-finite QP data (a NaN from a network or the
 fractional term) is a :class:`NumericalFault`: it stops the episode. The data of the last QP (z_0, the
@@ -39,8 +42,9 @@ class KoopmanMPC:
     def __init__(self, reference: LearnedJacobianReference, model: LiftedModel, s: MPCSettings, dt: float,
                  u_max: float):
         self.reference, self.model, self.s = reference, model, s
+        self.varying_input = bool(model.state_dependent_input)
         self.mpc = CondensedMPC(model.A, model.B, model.C, s.horizon, s.Qz, s.terminal_scale * s.Qz, s.R, u_max)
-        self.qp = make_backend(s.qp_solver, self.mpc, s)
+        self.qp = make_backend(s.qp_solver, self.mpc, s, varying_hessian=self.varying_input)
         self.layout = self.mpc.layout
         self.reset(None, None)
 
@@ -70,8 +74,18 @@ class KoopmanMPC:
         """A further pass on the plan once targets depend on it; none here."""
         return self.plan
 
+    def freeze_input(self, z0: np.ndarray) -> None:
+        """B(z(k)) for the whole horizon: the condensed maps and the QP's H rebuilt at this state."""
+        B = self.model.input_matrix(z0)
+        if not np.all(np.isfinite(B)):
+            raise NumericalFault("non-finite input matrix from the model")
+        self.mpc.set_input(B)
+        self.qp.update_hessian(self.mpc.H)
+
     def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
         z0 = self.model.lift(measurement.x)
+        if self.varying_input:
+            self.freeze_input(z0)
         x_d = self.reference.desired(measurement, reference.p)
         e = x_d - self.model.C @ z0
         self.plan = self.solve(z0, self.targets(x_d, e, z0))

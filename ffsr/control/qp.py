@@ -10,8 +10,10 @@ QN at i = Np (the i = 0 stage term does not depend on U). With Qbar, Rbar block-
     min_U  1/2 U' H U + f' U   s.t.  -u_max <= U <= u_max,
     H = 2 (Su' Qbar Su + Rbar),   f = 2 Su' Qbar (Sx z_0 - r),   r = [r_1; ...; r_Np].
 
-A and B are fixed, so H, Sx, Su and the maps into f are built once; per step only f changes. When the
-target is the same at every step (r_i = r_0), f = M [z_0; r_0] is one matrix-vector product.
+For a constant B, H, Sx, Su and the maps into f are built once; per step only f changes. When the target is
+the same at every step (r_i = r_0), f = M [z_0; r_0] is one matrix-vector product. A model whose input matrix
+depends on the state has B frozen at z(k) over the horizon: ``set_input`` rebuilds Su, H and the maps each
+step from the powers of A kept from the set-up (`python -m pipelines.benchmark control` times it).
 """
 from __future__ import annotations
 
@@ -60,38 +62,47 @@ class QPResult:
 
 
 class CondensedMPC:
-    """Prediction matrices and the QP data of the lifted-linear MPC, built once.
+    """Prediction matrices and the QP data of the lifted-linear MPC.
 
-    A (d, d), B (d, 6) [per N m], C (12, d): the physical-unit DKN model. Qz, QN (12,) and R (6,): the
-    diagonals of the weights. u_max [N m]: the torque box.
+    A (d, d), B (d, 6) [per N m], C (12, d): the physical-unit lifted model. Qz, QN (12,) and R (6,): the
+    diagonals of the weights. u_max [N m]: the torque box. What depends on A and C alone (the powers of A,
+    Sx) is built once; ``set_input(B)`` rebuilds what depends on B (Su, H and the maps into f): once for a
+    constant input matrix, every step for a model whose B depends on the state (B frozen at z(k) over the
+    horizon, so each step is still one QP).
     """
 
     def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: int, Qz: np.ndarray, QN: np.ndarray,
                  R: np.ndarray, u_max: float):
         d = A.shape[0]
-        self.A, self.B, self.C = A, B, C
+        self.A, self.C = A, C
         self.layout = QPLayout(horizon)
         Np = horizon
-        powers = [np.eye(d)]
+        self._powers = [np.eye(d)]
         for _ in range(Np):
-            powers.append(A @ powers[-1])
-        Phi = np.vstack(powers[1:])                            # (Np d, d): z_i = A^i z_0 + ...
-        Gamma = np.zeros((Np * d, Np * N_U))
-        for i in range(1, Np + 1):
-            for j in range(i):
-                Gamma[(i - 1) * d:i * d, j * N_U:(j + 1) * N_U] = powers[i - 1 - j] @ B
-        Cbar = np.kron(np.eye(Np), C)
-        self.Sx, self.Su = Cbar @ Phi, Cbar @ Gamma
-        q = np.concatenate([np.tile(Qz, Np - 1), QN])
-        SuQ = self.Su.T * q                                     # Su' Qbar
-        self.H = 2.0 * (SuQ @ self.Su + np.diag(np.tile(R, Np)))
+            self._powers.append(A @ self._powers[-1])
+        self.Sx = np.kron(np.eye(Np), C) @ np.vstack(self._powers[1:])   # (Np 12, d): x_i = C A^i z_0 + ...
+        self._CP = np.stack([C @ P for P in self._powers[:Np]])        # (Np, 12, d): C A^k
+        i, j = np.indices((Np, Np))
+        self._toeplitz = np.where(i >= j, i - j, Np)                     # block (i, j) of Su: C A^(i-j) B, or 0
+        self._q = np.concatenate([np.tile(Qz, Np - 1), QN])
+        self._R = np.diag(np.tile(R, Np))
+        self.lb = np.full(self.layout.size, -u_max)
+        self.ub = np.full(self.layout.size, u_max)
+        self.set_input(B)
+
+    def set_input(self, B: np.ndarray) -> None:
+        """The B-dependent QP data for input matrix B (d, 6): Su, H = 2 (Su' Qbar Su + Rbar), f's maps."""
+        Np = self.layout.horizon
+        self.B = B
+        T = np.concatenate([self._CP @ B, np.zeros((1, N_X, N_U))])   # C A^k B, k = 0 .. Np-1, then a zero block
+        self.Su = T[self._toeplitz].transpose(0, 2, 1, 3).reshape(Np * N_X, Np * N_U)
+        SuQ = self.Su.T * self._q                               # Su' Qbar
+        self.H = 2.0 * (SuQ @ self.Su + self._R)
         self.H = 0.5 * (self.H + self.H.T)
         self.F_z = 2.0 * SuQ @ self.Sx                          # f = F_z z_0 - F_r r
         self.F_r = 2.0 * SuQ
-        self.G = self.F_r @ np.tile(np.eye(N_X), (Np, 1))       # F_r applied to r_i = r_0 for all i
+        self.G = self.F_r.reshape(-1, Np, N_X).sum(1)           # F_r applied to r_i = r_0 for all i
         self.M = np.hstack([self.F_z, -self.G])
-        self.lb = np.full(self.layout.size, -u_max)
-        self.ub = np.full(self.layout.size, u_max)
 
     def linear_term(self, z0: np.ndarray, r0: np.ndarray) -> np.ndarray:
         """f for the same target r0 (12,) at every step: one matrix-vector product."""
@@ -123,6 +134,10 @@ class DAQPBackend:
         self._model.setup(np.ascontiguousarray(H), np.zeros(n), np.zeros((0, n)), ub.copy(), lb.copy(),
                           np.zeros(n, dtype=np.int32))
         self._model.settings = {"iter_limit": iter_limit}
+
+    def update_hessian(self, H: np.ndarray) -> None:
+        """A new H of the same size (a state-dependent input matrix); the next solve warm-starts from the last."""
+        self._model.update(H=np.ascontiguousarray(H))
 
     def solve(self, f: np.ndarray) -> QPResult:
         t0 = time.perf_counter()
@@ -160,15 +175,30 @@ class OSQPBackend:
     name = "osqp"
 
     def __init__(self, H: np.ndarray, lb: np.ndarray, ub: np.ndarray, eps: float, max_iter: int,
-                 polishing: bool = True):
+                 polishing: bool = True, dense_pattern: bool = False):
+        """``dense_pattern``: store every upper-triangle entry of H, zeros too, so that ``update_hessian`` can
+        change any of them (OSQP keeps the sparsity pattern of its setup)."""
         import osqp
 
         self._osqp = osqp
         self._prob = osqp.OSQP()
         n = len(lb)
-        self._prob.setup(sp.triu(sp.csc_matrix(H), format="csc"), np.zeros(n), sp.identity(n, format="csc"),
+        self._triu = np.triu_indices(n) if dense_pattern else None
+        self._prob.setup(self._upper(H), np.zeros(n), sp.identity(n, format="csc"),
                          lb.copy(), ub.copy(), eps_abs=eps, eps_rel=eps, polishing=polishing, warm_starting=True,
                          max_iter=max_iter, verbose=False)
+
+    def _upper(self, H: np.ndarray) -> sp.csc_matrix:
+        if self._triu is None:
+            return sp.triu(sp.csc_matrix(H), format="csc")
+        n = H.shape[0]
+        return sp.csc_matrix((H[self._triu], self._triu), shape=(n, n))
+
+    def update_hessian(self, H: np.ndarray) -> None:
+        """A new H of the same size; needs ``dense_pattern`` (the setup's pattern holds every upper entry)."""
+        if self._triu is None:
+            raise RuntimeError("OSQPBackend set up with H's sparsity pattern; pass dense_pattern=True to update H")
+        self._prob.update(Px=self._upper(H).data)
 
     def solve(self, f: np.ndarray) -> QPResult:
         t0 = time.perf_counter()
@@ -181,11 +211,12 @@ class OSQPBackend:
         return QPResult(x, bool(ok), f"osqp {res.info.status}", int(res.info.iter), dt)
 
 
-def make_backend(name: str, mpc: CondensedMPC, s):
+def make_backend(name: str, mpc: CondensedMPC, s, varying_hessian: bool = False):
     """The QP backend ``name`` (osqp or daqp) on the MPC's Hessian and box, with the tolerance and
-    iteration limit of the MPC settings ``s`` (``ffsr.config.MPCSettings``)."""
+    iteration limit of the MPC settings ``s`` (``ffsr.config.MPCSettings``); ``varying_hessian`` when H will be
+    updated between solves."""
     if name == "osqp":
-        return OSQPBackend(mpc.H, mpc.lb, mpc.ub, eps=s.osqp_eps, max_iter=s.qp_max_iter)
+        return OSQPBackend(mpc.H, mpc.lb, mpc.ub, eps=s.osqp_eps, max_iter=s.qp_max_iter, dense_pattern=varying_hessian)
     if name == "daqp":
         return DAQPBackend(mpc.H, mpc.lb, mpc.ub, iter_limit=s.qp_max_iter)
     raise ValueError(f"unknown QP backend {name!r}")

@@ -45,17 +45,18 @@ class FitResult:
 
 
 def fit(module: L.LightningModule, datamodule: L.LightningDataModule, out: Path, s: TrainSettings,
-        seed: int, name: str, concurrent_jobs: int = 1) -> FitResult:
-    """Train with early stopping on val (relative ``min_delta`` via the log of the loss); reload the best."""
+        seed: int, name: str, concurrent_jobs: int = 1, monitor: str = "loss") -> FitResult:
+    """Train with early stopping on a validation metric (``monitor``: ``val/loss``, or ``val/rmse``; relative
+    ``min_delta`` via its log); reload the best checkpoint by that metric."""
     torch.set_num_threads(s.threads or max(1, (os.cpu_count() or 1) // concurrent_jobs))
     quiet_expected_warnings()
     history = EpochHistory(name, s.max_epochs)
-    ckpt = ModelCheckpoint(dirpath=out, filename="model", monitor="val/loss", mode="min", save_top_k=1,
+    ckpt = ModelCheckpoint(dirpath=out, filename="model", monitor=f"val/{monitor}", mode="min", save_top_k=1,
                            enable_version_counter=False)
     trainer = L.Trainer(
         max_epochs=s.max_epochs, accelerator="cpu", devices=1, deterministic=True,
         logger=CSVLogger(out, name="logs", version=""),
-        callbacks=[EarlyStopping("val/log_loss", patience=s.patience, min_delta=s.min_delta, mode="min"),
+        callbacks=[EarlyStopping(f"val/log_{monitor}", patience=s.patience, min_delta=s.min_delta, mode="min"),
                    ckpt, history],
         enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0,
         log_every_n_steps=10**9)

@@ -1,8 +1,12 @@
 """Every learned model a controller can run on, declared once: its name, kind, label, and how it loads.
 
-Names: ``dkn_d<d>`` (the DKN of ``train_dkn dkn.d=<d>``), ``linear`` (the no-lifting least squares
-x+ = A x + B u on the training split, Table 4's reference row), ``den_l<l>`` (the DEN of ``train_den
-den.hidden_layers=<l>``), and the plug-ins a run declares (``ffsr.plugins``). ``controller.model`` names a
+Names: ``dkn_d<d>`` (the DKN of ``train_dkn dkn.d=<d>``) and its variants ``dkn_d<d>_<tag>``
+(``ffsr.config.DKNSettings.name``: ``_multistep`` trained on the multi-step state objective, ``_bz`` with a
+state-dependent input matrix, conf/dkn/); ``linear`` (the
+no-lifting least squares x+ = A x + B u on the training split, Table 4's reference row); ``edmdc_poly<k>``
+and ``edmdc_rbf<n>`` (EDMDc with a fixed dictionary, fitted on the training split when loaded,
+``ffsr.learn.edmd``); ``den_l<l>`` (the DEN of ``train_den den.hidden_layers=<l>``); and the plug-ins a run
+declares (``ffsr.plugins``). ``controller.model`` names a
 ``lifted`` model (``ffsr.interfaces.LiftedModel``), ``controller.jacobian`` a ``jacobian`` one
 (``ffsr.interfaces.JacobianModel``). The files each model is made from are named by ``ffsr.artifacts``;
 ``inputs`` lists them (the Monte Carlo store hashes them).
@@ -41,13 +45,13 @@ class ModelSpec:
 
 # loaders are module-level functions (partials of them), so a spec pickles into the Monte Carlo workers
 
-def _load_dkn(out: Path, d: int):
+def _load_dkn(out: Path, d: int, name: str, producer: str):
     from ffsr.learn.export import load_dkn
-    return load_dkn(out, d)
+    return load_dkn(out, d, name, producer)
 
 
-def _dkn_inputs(out: Path, d: int) -> list[Path]:
-    return [A.dkn_dir(out, d) / "dkn.npz"]
+def _dkn_inputs(out: Path, name: str) -> list[Path]:
+    return [A.model_dir(out, name) / "dkn.npz"]
 
 
 def _load_den(out: Path, layers: int):
@@ -59,11 +63,38 @@ def _den_inputs(out: Path, layers: int) -> list[Path]:
     return [A.den_dir(out, layers) / "den.npz"]
 
 
-def _dkn(d: int) -> ModelSpec:
-    return ModelSpec(A.dkn_name(d), "lifted", f"DKN d={d}", partial(_load_dkn, d=d), partial(_dkn_inputs, d=d))
+DKN_NAME = r"dkn_d(\d+)(?:_([A-Za-z0-9-]+))?"
+DKN_VARIANTS = {"multistep": ("multistep", "multi-step objective"), "bz": ("input_network", "B(z) = B + G(theta)")}
 
 
-def _den(layers: int) -> ModelSpec:
+def _dkn(m: re.Match) -> ModelSpec:
+    """The paper's DKN (dkn_d<d>) or a variant (dkn_d<d>_<tag>: ``ffsr.config.DKNSettings.name``)."""
+    d, tag = int(m.group(1)), m.group(2)
+    group, what = DKN_VARIANTS.get(tag, (None, tag))
+    producer = f"train_dkn dkn.d={d}" if not tag else (
+        f"train_dkn dkn={group} dkn.d={d}" if group else f"train_dkn dkn.d={d} dkn.tag={tag}")
+    label = f"DKN d={d}" + (f", {what}" if tag else "")
+    if d == 12:
+        label = "DMDc on the multi-step loss" if tag == "multistep" else f"no lifting, {what}"
+        producer = "train_dkn dkn=dmdc_multistep" if tag == "multistep" else producer
+    name = m.group(0)
+    return ModelSpec(name, "lifted", label, partial(_load_dkn, d=d, name=name, producer=producer),
+                     partial(_dkn_inputs, name=name))
+
+
+def _load_edmdc(out: Path, kind: str, size: int):
+    from ffsr.learn.edmd import EDMDc
+    return EDMDc.fit(A.load_dataset(out)[0]["train"], kind, size)
+
+
+def _edmdc(m: re.Match) -> ModelSpec:
+    kind, size = m.group(1), int(m.group(2))
+    label = f"EDMDc, monomials to degree {size}" if kind == "poly" else f"EDMDc, {size} Gaussian RBFs"
+    return ModelSpec(m.group(0), "lifted", label, partial(_load_edmdc, kind=kind, size=size), _train_split)
+
+
+def _den(m: re.Match) -> ModelSpec:
+    layers = int(m.group(1))
     return ModelSpec(A.den_name(layers), "jacobian", f"DEN l={layers}", partial(_load_den, layers=layers),
                      partial(_den_inputs, layers=layers))
 
@@ -82,14 +113,19 @@ LINEAR = ModelSpec("linear", "lifted", "no lifting (least squares)", _fit_linear
 
 @dataclass(frozen=True)
 class Family:
-    """Built-in names matching ``pattern`` (one integer group), e.g. ``dkn_d(\\d+)``; ``example`` for messages."""
+    """Built-in names matching ``pattern``, e.g. ``den_l(\\d+)``; ``make`` builds the spec from the match;
+    ``example`` for messages."""
 
     pattern: str
     example: str
-    make: Callable[[int], ModelSpec]
+    make: Callable[[re.Match], ModelSpec]
 
 
-FAMILIES: tuple[Family, ...] = (Family(r"dkn_d(\d+)", "dkn_d<d>", _dkn), Family(r"den_l(\d+)", "den_l<l>", _den))
+FAMILIES: tuple[Family, ...] = (
+    Family(DKN_NAME, "dkn_d<d>[_<tag>]", _dkn),
+    Family(r"edmdc_(poly|rbf)([1-9]\d*)", "edmdc_poly<k>|edmdc_rbf<n>", _edmdc),
+    Family(r"den_l(\d+)", "den_l<l>", _den),
+)
 FIXED: tuple[ModelSpec, ...] = (LINEAR,)
 
 
@@ -105,7 +141,7 @@ def resolve(name: str, kind: str, plugins: Mapping[str, ModelSpec] | None = None
         for fam in FAMILIES:
             m = re.fullmatch(fam.pattern, name)
             if m:
-                spec = fam.make(int(m.group(1)))
+                spec = fam.make(m)
                 break
     if spec is None:
         raise ConfigError(f"{key}: unknown model {name!r} (choose: {', '.join(choices(plugins))})")

@@ -60,13 +60,27 @@ def p_column(metric: str, reference: str) -> str:
     return f"p_{metric}_vs_{reference}"
 
 
+def base_of(variant: str) -> str:
+    """The main variant an ablation variant ``<controller>@<model>`` changes the model of: ``<controller>``."""
+    return variant.split("@", 1)[0]
+
+
+def _paired_p(g_idx: pd.DataFrame, ref: pd.DataFrame, metric: str) -> float:
+    """Wilcoxon p of ``metric`` between two variants on the episodes both ran and neither failed."""
+    both = g_idx.index.intersection(ref.index)
+    usable = both[~g_idx.loc[both, "failed"].to_numpy() & ~ref.loc[both, "failed"].to_numpy()]
+    return paired_wilcoxon(ref.loc[usable, metric], g_idx.loc[usable, metric])
+
+
 def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int, reference: str,
               ablation_episodes: int = 0) -> pd.DataFrame:
     """One row per (targets, variant), targets in :func:`subsets`; Wilcoxon p-values pair each variant
-    with ``reference`` on the episodes both ran and neither failed."""
+    with ``reference`` (``p_<m>_vs_<reference>``) and each ablation variant with the main variant of its
+    controller (``p_<m>_vs_base``), on the episodes both ran and neither failed."""
     rows = []
     for targets, part in subsets(frame, ablation_episodes).items():
         ref = part[part.variant == reference].set_index("episode")
+        by_variant = {v: g.set_index("episode") for v, g in part.groupby("variant", sort=False)}
         for variant, g in part.groupby("variant", sort=False):
             ok = g[~g.failed]
             row = {"targets": targets, "variant": variant, "method": g.method.iloc[0], "model": g.model.iloc[0],
@@ -77,11 +91,11 @@ def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int,
             k = int(g.success.sum())
             row["success_rate"] = k / len(g) if len(g) else np.nan
             row["success_ci_low"], row["success_ci_high"] = wilson(k, len(g), confidence)
-            g_idx = g.set_index("episode")
-            both = g_idx.index.intersection(ref.index)
-            usable = both[~g_idx.loc[both, "failed"].to_numpy() & ~ref.loc[both, "failed"].to_numpy()]
+            g_idx = by_variant[variant]
+            base = by_variant.get(base_of(variant)) if "@" in variant else None
             for m in SUMMARY_METRICS:
-                row[p_column(m, reference)] = (np.nan if variant == reference else
-                                               paired_wilcoxon(ref.loc[usable, m], g_idx.loc[usable, m]))
+                row[p_column(m, reference)] = np.nan if variant == reference else _paired_p(g_idx, ref, m)
+            for m in SUMMARY_METRICS:
+                row[f"p_{m}_vs_base"] = np.nan if base is None else _paired_p(g_idx, base, m)
             rows.append(row)
     return pd.DataFrame(rows)

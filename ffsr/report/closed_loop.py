@@ -151,10 +151,12 @@ def mc_claims(summary: pd.DataFrame, confidence: float, controllers: dict, refer
     return lines
 
 
-def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, model: str,
-                    reference: str) -> tuple[pd.DataFrame, list[str]]:
-    """Each ablation controller with each lifted model on the ablation episodes, and whether the lifting
-    matters (the main model against ``linear``, the no-lifting model, when the ablation ran it)."""
+def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, model: str, reference: str,
+                    prediction: pd.DataFrame | None = None) -> tuple[pd.DataFrame, list[str]]:
+    """Each ablation controller with each lifted model on the ablation episodes (paired against the same
+    controller on ``model``, the main one), whether better prediction buys closed-loop accuracy (against each
+    model's 10-step prediction RMSE, ``prediction``: prediction/horizon.csv), and whether the lifting matters
+    (the main model against ``linear``, the no-lifting model)."""
     part = summary[summary.targets == "ablation"]
     abl = part[part.variant.str.contains("@", regex=False)]
     if abl.empty:
@@ -162,42 +164,65 @@ def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, mode
     bases = sorted({v.split("@")[0] for v in abl.variant}, key=list(controllers).index)
     part = part[part.variant.isin(bases) | part.variant.isin(abl.variant)]
     cols = ["variant", "episodes", "n_failed", "rmse_mean", "rmse_ci_low", "rmse_ci_high", "itse_mean", "isci_mean",
-            "final_error_mean", "success_rate", p_column("rmse", reference), p_column("itse", reference)]
-    table = part[cols].reset_index(drop=True)
+            "isci_ci_low", "isci_ci_high", "final_error_mean", "success_rate", "success_ci_low", "success_ci_high",
+            "p_rmse_vs_base", "p_isci_vs_base"]
+    table = part[[c for c in cols if c in part.columns]].reset_index(drop=True)
     table.loc[table.variant.isin(bases), "variant"] = table.variant + f"@{model}"
     s = part.set_index("variant")
+    pred = prediction.set_index("model").rmse_10 if prediction is not None and not prediction.empty else pd.Series(dtype=float)
     lines = []
     for base in bases:
         ref = s.loc[base]
-        lines += [f"{_label(controllers, base)} on the same {int(ref.episodes)} episodes with each model "
-                  f"(the Jacobian model unchanged):", ""]
-        for v in [v for v in abl.variant if v.split("@")[0] == base]:
+        name = _label(controllers, base)
+        lines += [f"{name} on the same {int(ref.episodes)} episodes with each model (the Jacobian model unchanged; "
+                  f"p: paired Wilcoxon against {name} on {model}):", ""]
+        variants = [v for v in abl.variant if v.split("@")[0] == base]
+        for v in variants:
             r, m = s.loc[v], v.split("@")[1]
             d_rmse = r.rmse_mean / ref.rmse_mean - 1
-            lines.append(f"- {models.get(m, {}).get('label', m)} ({m}): RMSE {_ci(r, 'rmse')} m against "
-                         f"{_ci(ref, 'rmse')} m with {model} ({d_rmse:+.1%}, {_paired(r, base, reference, 'rmse')}); "
-                         f"ITSE {r.itse_mean:.3g} vs {ref.itse_mean:.3g} ({_paired(r, base, reference, 'itse')}); "
-                         f"success {r.success_rate:.0%} vs {ref.success_rate:.0%}.")
-        if f"{base}@linear" in s.index and base == reference:
+            predicted = f"; 10-step prediction {pred[m]:.3g}" if m in pred.index else ""
+            lines.append(f"- {models.get(m, {}).get('label', m)} ({m}{predicted}): RMSE {_ci(r, 'rmse')} m against "
+                         f"{_ci(ref, 'rmse')} m ({d_rmse:+.1%}, p = {_pbase(r, 'rmse'):.2g}); ITSE {r.itse_mean:.3g} vs "
+                         f"{ref.itse_mean:.3g} (p = {_pbase(r, 'itse'):.2g}); ISCI {_ci(r, 'isci')} vs {_ci(ref, 'isci')} "
+                         f"(p = {_pbase(r, 'isci'):.2g}); success {r.success_rate:.0%} vs {ref.success_rate:.0%}.")
+        lines += prediction_claim(base, name, model, ref, s, variants, pred)
+        if f"{base}@linear" in s.index:
             nl = s.loc[f"{base}@linear"]
             gain = 1 - ref.rmse_mean / nl.rmse_mean
-            significant = (_significantly_lower(ref, nl, "rmse", reference)
-                           and _significantly_lower(ref, nl, "itse", reference))
+            significant = _pbase(nl, "rmse") < SIGNIFICANCE and _pbase(nl, "itse") < SIGNIFICANCE and gain > 0
             matters = significant and gain > NEGLIGIBLE
             why = ("the lifted model tracks significantly and markedly better" if matters else
-                   f"the difference is {'statistically significant but' if significant else 'not significant and'} "
+                   f"the difference is {'statistically significant but' if significant else 'not significant or'} "
                    f"{gain:+.1%} in RMSE, below the {NEGLIGIBLE:.0%} that would matter: the controller re-lifts "
-                   "the measured state every step, and the lifted and the no-lifting models predict about "
+                   "the measured state every step, and the paper's lifted and the no-lifting models predict about "
                    "equally well (Table 4)")
-            lines.append(Claim(f"The Koopman lifting matters for {_label(controllers, base)} (the paper implies so)",
-                               matters, f"paired p = {_p(nl, 'rmse', reference):.2g} (RMSE), "
-                               f"{_p(nl, 'itse', reference):.2g} (ITSE)", why).line())
+            lines.append(Claim(f"The paper's Koopman lifting ({model}) matters for {name} (the paper implies so)",
+                               matters, f"paired p = {_pbase(nl, 'rmse'):.2g} (RMSE), {_pbase(nl, 'itse'):.2g} (ITSE)",
+                               why).line())
         lines.append("")
     return table, lines
 
 
-def _paired(r, base: str, reference: str, m: str) -> str:
-    """The paired p-value of variant r against its base, when the summary has it (tests pair with ``reference``)."""
-    if base != reference:
-        return f"p against {reference}: {_p(r, m, reference):.2g}"
-    return f"p = {_p(r, m, reference):.2g}"
+def prediction_claim(base: str, name: str, model: str, ref, s: pd.DataFrame, variants: list[str],
+                     pred: pd.Series) -> list[str]:
+    """Does the model that predicts best control best? Its closed-loop RMSE against the main model's (paired),
+    and the rank correlation of prediction and closed-loop RMSE over every model the controller ran."""
+    known = [v for v in variants if v.split("@")[1] in pred.index]
+    if model not in pred.index or not known:
+        return []
+    best = min(known, key=lambda v: pred[v.split("@")[1]])
+    r, m = s.loc[best], best.split("@")[1]
+    xs = [pred[model]] + [pred[v.split("@")[1]] for v in known]
+    ys = [ref.rmse_mean] + [s.loc[v, "rmse_mean"] for v in known]
+    rho = float(pd.Series(xs).rank().corr(pd.Series(ys).rank())) if len(xs) > 2 else float("nan")
+    better = bool(r.rmse_mean < ref.rmse_mean and _pbase(r, "rmse") < SIGNIFICANCE)
+    return [Claim(f"Better prediction buys {name} closed-loop accuracy", better,
+                  f"{m} predicts {pred[model] / pred[m]:.2f}x better than {model} at 10 steps; RMSE "
+                  f"{r.rmse_mean / ref.rmse_mean - 1:+.1%} (p = {_pbase(r, 'rmse'):.2g}), ISCI "
+                  f"{r.isci_mean / ref.isci_mean - 1:+.1%} (p = {_pbase(r, 'isci'):.2g}), success "
+                  f"{r.success_rate:.0%} vs {ref.success_rate:.0%}; rank "
+                  f"correlation of prediction and closed-loop RMSE over {len(xs)} models {rho:+.2f}").line()]
+
+
+def _pbase(r, m: str) -> float:
+    return float(getattr(r, f"p_{m}_vs_base", np.nan))

@@ -9,6 +9,7 @@ import pandas as pd
 
 from ffsr.report import study
 from ffsr.report.closed_loop import ablation_report, mc_claims
+from ffsr.report.models import horizon_table, lifting_lines, model_claims, study_lines
 from ffsr.report.tables import CASE_TABLE, markdown, mc_markdown
 
 CHOICES = Path(__file__).resolve().parents[2] / "docs" / "choices.md"
@@ -21,6 +22,15 @@ class CaseSection:
     case: int
     table: pd.DataFrame
     claim_lines: list[str]
+    provenance: dict
+
+
+@dataclass(frozen=True)
+class PredictionSection:
+    """Every model's error against the horizon (prediction/horizon.csv) and the horizons it holds."""
+
+    table: pd.DataFrame
+    horizons: list[int]
     provenance: dict
 
 
@@ -72,8 +82,9 @@ def setup_lines(cases: list[CaseSection], mc: MonteCarloSection) -> list[str]:
     return lines
 
 
-def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], cases: list[CaseSection],
-                mc: MonteCarloSection, split: pd.DataFrame | None, timings_dir: Path) -> str:
+def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], prediction: PredictionSection,
+                cases: list[CaseSection], mc: MonteCarloSection, split: pd.DataFrame | None,
+                dkn_study: pd.DataFrame | None, timings_dir: Path) -> str:
     """The page; figures linked relative to out_dir."""
     m = mc.provenance["mc"]
     r = ["# ffsr: reproduction of the learning-based TFO-MPC paper", "",
@@ -85,6 +96,14 @@ def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], c
     r += ["", "## Tables 3-4: the learned models", "", markdown(t3), "", markdown(t4), "",
           "![Table 3](tables/table3_den.png) ![Table 4](tables/table4_dkn.png)", ""]
     r += learning_lines
+    p = prediction.table
+    r += ["", "## Every model against the horizon (Table 4 extended)", "",
+          f"Open-loop prediction from every start of the {prediction.provenance['split']} trajectories (never re-lifted), "
+          "eq. 29 over steps 1..h in physical units; the normalised column divides each component by its train-split "
+          "std (prediction/horizon.csv, tables/table4_models.csv).", "",
+          markdown(horizon_table(p, prediction.horizons)), "", "![horizon](prediction/horizon.png)", ""]
+    r += [c.line() for c in model_claims(p)] + [""] + lifting_lines(p, prediction.horizons)
+    r += ["", "## The DKN study: objective, start, schedule, capacity (docs/dkn_study.csv)", ""] + study_lines(dkn_study)
     for c in cases:
         r += ["", f"## Table {CASE_TABLE[c.case]}: case {c.case}", "", markdown(c.table), "",
               f"![case {c.case} error](control/case{c.case}/error.png) "
@@ -98,7 +117,7 @@ def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], c
     r += mc_claims(mc.summary, float(m["confidence"]), mc.controllers, m["reference"])
     r += ["", "![distributions](monte_carlo/distributions.png)", "", "![success](monte_carlo/success_vs_draw.png)", "",
           "## Closed-loop model ablation", ""]
-    t_abl, abl_lines = ablation(mc)
+    t_abl, abl_lines = ablation(mc, p)
     r += ([markdown(t_abl), ""] if not t_abl.empty else []) + abl_lines
     if not t_abl.empty:
         r += ["", "![ablation](monte_carlo/ablation.png)"]
@@ -107,6 +126,7 @@ def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], c
     return "\n".join(r) + "\n"
 
 
-def ablation(mc: MonteCarloSection) -> tuple[pd.DataFrame, list[str]]:
+def ablation(mc: MonteCarloSection, prediction: pd.DataFrame | None = None) -> tuple[pd.DataFrame, list[str]]:
     p = mc.provenance
-    return ablation_report(mc.summary, mc.controllers, p["models"], p["controller"]["model"], p["mc"]["reference"])
+    return ablation_report(mc.summary, mc.controllers, p["models"], p["controller"]["model"], p["mc"]["reference"],
+                           prediction)

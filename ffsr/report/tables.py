@@ -25,8 +25,10 @@ def table3(metrics: dict[int, dict], paper: dict[int, float]) -> pd.DataFrame:
                          for l, m in metrics.items()])
 
 
-def table4(metrics: dict[int, dict], paper: dict[int, float], dmdc: dict) -> pd.DataFrame:
-    """Table 4 (DKN multi-step RMSE of x) from each model's metrics.json keyed by d, with the no-lifting row."""
+def table4(metrics: dict[int, dict], paper: dict[int, float], dmdc: dict,
+           second: dict[int, dict] | None = None, second_name: str = "") -> pd.DataFrame:
+    """Table 4 (DKN multi-step RMSE of x) from each model's metrics.json keyed by d, with the no-lifting row;
+    ``second`` (keyed by d): the same DKNs trained with another objective, the column ``rmse_<second_name>``."""
     t4 = pd.DataFrame([{"d": d, "rmse_ours": m["test_rmse_multistep"], "rmse_paper": paper[d],
                         "rmse_ours_normalized": m["test_rmse_multistep_normalized"],
                         "train_rmse": m["train_rmse_multistep"],
@@ -36,6 +38,10 @@ def table4(metrics: dict[int, dict], paper: dict[int, float], dmdc: dict) -> pd.
     t4.insert(3, "rmse_ratio", t4.rmse_ours / t4.rmse_paper)
     t4["dmdc_rmse"] = dmdc["test_rmse_multistep"]
     t4["dmdc_rmse_normalized"] = dmdc["test_rmse_multistep_normalized"]
+    if second:
+        t4.insert(4, f"rmse_{second_name}", [second[d]["test_rmse_multistep"] for d in t4.d])
+        t4[f"phi_rms_{second_name}"] = [second[d].get("phi_rms", np.nan) for d in t4.d]
+        t4["phi_rms"] = [metrics[d].get("phi_rms", np.nan) for d in t4.d]
     return t4
 
 

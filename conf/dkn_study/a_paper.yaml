@@ -1,0 +1,3 @@
+# @package dkn
+# the paper's objective and hyperparameters (Table 4's model)
+tag: study-a

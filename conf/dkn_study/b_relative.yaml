@@ -1,0 +1,4 @@
+# @package dkn
+# eq. 19 with the scale-free lifted term, the paper's hyperparameters
+objective: relative
+tag: study-b
