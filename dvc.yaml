@@ -551,6 +551,171 @@ stages:
     metrics:
       - ${out_dir}/monte_carlo/metrics.json
 
+  robustness:
+    # where each controller stops succeeding (docs/robustness.md); finished units persist in
+    # ${out_dir}/.cache/robustness/<input hash>/ (not an output): an interrupted repro resumes there
+    cmd: >-
+      python -m pipelines.robustness out_dir=${out_dir} seed=${seed}
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      robustness.episodes=${robustness.episodes} robustness.duration=${robustness.duration}
+      robustness.heatmap.episodes=${robustness.heatmap.episodes}
+    deps:
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/robustness.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control/dk_fosmc.py
+      - ffsr/control/dk_mpc.py
+      - ffsr/control/exp_ctfosmc.py
+      - ffsr/control/gl.py
+      - ffsr/control/joint_reference.py
+      - ffsr/control/mpc.py
+      - ffsr/control/qp.py
+      - ffsr/control/registry.py
+      - ffsr/control/tfo_mpc.py
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/mc/draws.py
+      - ffsr/mc/episodes.py
+      - ffsr/mc/robustness.py
+      - ffsr/mc/stats.py
+      - ffsr/mc/store.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/references.py
+      - ffsr/report/claims.py
+      - ffsr/report/closed_loop.py
+      - ffsr/report/robustness.py
+      - ffsr/robot.py
+      - ffsr/sim.py
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/robustness.yaml
+      - conf/robustness/default.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
+    params:
+      - seed
+      - controller
+      - robustness
+    outs:
+      - ${out_dir}/robustness/units.parquet
+      - ${out_dir}/robustness/cells.csv
+      - ${out_dir}/robustness/sweep.csv
+      - ${out_dir}/robustness/sweep_spread.csv
+      - ${out_dir}/robustness/sweep_heavier.csv
+      - ${out_dir}/robustness/sweep_disturbance.csv
+      - ${out_dir}/robustness/sweep_distance.csv
+      - ${out_dir}/robustness/heatmap.csv
+      - ${out_dir}/robustness/psi_error.csv
+      - ${out_dir}/robustness/provenance.json
+      - ${out_dir}/robustness/sentences.md
+      - ${out_dir}/robustness/sweep.png
+      - ${out_dir}/robustness/heatmap.png
+      - ${out_dir}/robustness/psi_error.png
+    metrics:
+      - ${out_dir}/robustness/metrics.json
+
+  capture:
+    # the satellite-capture scenario (docs/robustness.md); units persist in ${out_dir}/.cache/capture/
+    cmd: >-
+      python -m pipelines.capture out_dir=${out_dir} seed=${seed}
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      capture.episodes=${capture.episodes} capture.time=${capture.time} capture.duration=${capture.duration}
+    deps:
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/capture.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control/dk_fosmc.py
+      - ffsr/control/dk_mpc.py
+      - ffsr/control/exp_ctfosmc.py
+      - ffsr/control/gl.py
+      - ffsr/control/joint_reference.py
+      - ffsr/control/mpc.py
+      - ffsr/control/qp.py
+      - ffsr/control/registry.py
+      - ffsr/control/tfo_mpc.py
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/mc/capture.py
+      - ffsr/mc/draws.py
+      - ffsr/mc/episodes.py
+      - ffsr/mc/stats.py
+      - ffsr/mc/store.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/report/capture.py
+      - ffsr/robot.py
+      - ffsr/sim.py
+      - conf/capture.yaml
+      - conf/capture/default.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/mc/default.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
+    params:
+      - seed
+      - controller
+      - capture
+    outs:
+      - ${out_dir}/capture/units.parquet
+      - ${out_dir}/capture/summary.csv
+      - ${out_dir}/capture/recovery.csv
+      - ${out_dir}/capture/provenance.json
+      - ${out_dir}/capture/sentences.md
+      - ${out_dir}/capture/recovery.png
+      - ${out_dir}/capture/error.png
+      - ${out_dir}/recordings/capture
+    metrics:
+      - ${out_dir}/capture/metrics.json
+
   tables:
     # collects the models listed in conf/tables/default.yaml (kept equal to params.yaml's ablation; tested)
     cmd: python -m pipelines.tables out_dir=${out_dir} seed=${seed}
@@ -572,6 +737,7 @@ stages:
       - ffsr/report/document.py
       - ffsr/report/learning.py
       - ffsr/report/models.py
+      - ffsr/report/robustness.py
       - ffsr/report/study.py
       - ffsr/report/tables.py
       - ffsr/robot.py
@@ -600,6 +766,12 @@ stages:
       - ${out_dir}/control/case2/provenance.json
       - ${out_dir}/monte_carlo/summary.csv
       - ${out_dir}/monte_carlo/provenance.json
+      - ${out_dir}/robustness/sweep.csv
+      - ${out_dir}/robustness/sentences.md
+      - ${out_dir}/robustness/provenance.json
+      - ${out_dir}/capture/recovery.csv
+      - ${out_dir}/capture/sentences.md
+      - ${out_dir}/capture/provenance.json
       - docs/split_study.csv
       - docs/choices.md
     outs:
@@ -632,5 +804,28 @@ plots:
       x: step
       y:
         outputs/prediction/curve.csv: [linear, edmdc_poly2, dkn_d30, dkn_d30_multistep, dkn_d40_bz]
+  - robustness_heavier:
+      template: linear
+      x: value
+      y:
+        outputs/robustness/sweep_heavier.csv: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+  - robustness_spread:
+      template: linear
+      x: value
+      y:
+        outputs/robustness/sweep_spread.csv: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+  - robustness_disturbance:
+      template: linear
+      x: value
+      y:
+        outputs/robustness/sweep_disturbance.csv: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+  - capture_recovery:
+      template: linear
+      x: mass
+      y:
+        outputs/capture/recovery.csv: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+  - outputs/robustness/heatmap.png
+  - outputs/robustness/sweep.png
+  - outputs/capture/error.png
   - outputs/monte_carlo/distributions.png
   - outputs/prediction/horizon.png

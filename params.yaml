@@ -39,3 +39,12 @@ mc:                      # conf/mc/default.yaml
   duration: 20.0
   ablation:
     episodes: 50
+robustness:              # conf/robustness/default.yaml
+  episodes: 30           # per cell of the one-axis sweeps
+  duration: 10.0
+  heatmap:
+    episodes: 10
+capture:                 # conf/capture/default.yaml
+  episodes: 30           # per payload mass
+  time: 0.5              # the grasp [s]
+  duration: 10.0

@@ -86,9 +86,24 @@ def monte_carlo_dir(out: PathLike) -> Path:
 
 
 def monte_carlo_store(out: PathLike, key: str) -> Path:
-    """Finished Monte Carlo episodes of the inputs hashed as ``key`` (ffsr.mc.store); no stage's output,
-    so a dvc repro that removes monte_carlo/ keeps them."""
-    return Path(out) / ".cache" / "monte_carlo" / key
+    """Finished Monte Carlo episodes of the inputs hashed as ``key`` (ffsr.mc.store)."""
+    return store_dir(out, "monte_carlo", key)
+
+
+def robustness_dir(out: PathLike) -> Path:
+    """The robustness map (stage `robustness`)."""
+    return Path(out) / "robustness"
+
+
+def capture_dir(out: PathLike) -> Path:
+    """The satellite-capture scenario (stage `capture`)."""
+    return Path(out) / "capture"
+
+
+def store_dir(out: PathLike, study: str, key: str) -> Path:
+    """Finished units of a sharded study (``monte_carlo``, ``robustness``, ``capture``) of the inputs hashed as
+    ``key`` (ffsr.mc.store); no stage's output, so a dvc repro that removes the study's folder keeps them."""
+    return Path(out) / ".cache" / study / key
 
 
 def recordings_dir(out: PathLike, *parts: str) -> Path:

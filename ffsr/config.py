@@ -748,13 +748,12 @@ class MCDrawSettings(Settings):
 
 
 @dataclass(frozen=True)
-class MCTargetSettings(Settings):
-    """The EE references: fixed points (like case 1) and eq.-35-like circles (like case 2)."""
+class TargetSettings(Settings):
+    """The EE references: fixed points (like case 1) and eq.-35-like circles (like case 2), placed at target
+    configurations drawn in (or around) the data's box of joint angles."""
 
     KEY: ClassVar[str] = "mc.targets"
     fixed_fraction: float = param(lo=0, hi=1, doc="share of episodes with a fixed point (every 1/f-th, by index)")
-    box_fraction: float = param(lo=0, hi=1, lo_open=True,
-                                doc="target configurations ~ sim.theta0 + U(-f, f) sim.excitation.theta_range")
     sigma_min: float = param("m/rad", lo=0, doc="smallest singular value of J_g allowed at a target configuration")
     distance: np.ndarray = param("m", shape=(2,), lo=0, doc="range of the reference's start distance from the EE")
     radius: np.ndarray = param("m", shape=(2,), lo=0, lo_open=True, doc="range of the circles' radius")
@@ -763,6 +762,12 @@ class MCTargetSettings(Settings):
 
     def validate(self) -> None:
         _check_intervals(self, "distance", "radius")
+
+
+@dataclass(frozen=True)
+class MCTargetSettings(TargetSettings):
+    box_fraction: float = param(lo=0, hi=1, lo_open=True,
+                                doc="target configurations ~ sim.theta0 + U(-f, f) sim.excitation.theta_range")
 
 
 @dataclass(frozen=True)
@@ -783,6 +788,8 @@ class MCSettings(Settings):
     shard: int = param(lo=-1, doc="run only the episodes e with e % num_shards == shard; -1 = all, then merge")
     num_shards: int = param(lo=1, doc="shards the episodes are dealt into")
     workers: int = param(lo=0, doc="processes of this run; 0 = one per core for shard=-1, one for a single shard")
+    batch: int = param(lo=1, doc="episodes whose plants step in lockstep as one batch; 1 = each variant alone "
+                                 "(the reference path; the same rows)")
     success_tolerance: float = param("m", lo=0, lo_open=True, doc="success: mean EE error over the last window below")
     success_window: float = param("s", lo=0, lo_open=True, doc="the final window of success and final_error")
     confidence: float = param(lo=0, hi=1, lo_open=True, hi_open=True, doc="level of every interval")
@@ -804,3 +811,135 @@ class MCSettings(Settings):
         if self.success_window > self.duration:
             raise ConfigError(f"{self.key('success_window')}: must lie in (0, {self.duration:g}] [s] "
                               f"(mc.duration), got {self.success_window:g}")
+
+
+# ----------------------------------------------------------------------------------------------
+# robustness map (conf/robustness/default.yaml) and the capture scenario (conf/capture/default.yaml):
+# docs/robustness.md
+# ----------------------------------------------------------------------------------------------
+
+DISTANCES = ("inside", "edge", "beyond")
+MAP_AXES = ("spread", "heavier", "disturbance", "distance")
+
+
+@dataclass(frozen=True)
+class MapCellSettings(Settings):
+    """One point of the map: per-body uncertainty, a systematically heavier plant, the disturbance, the targets."""
+
+    KEY: ClassVar[str] = "robustness.nominal"
+    spread: float = param(lo=0, hi=1, hi_open=True, doc="each body's mass and inertia x U(1 - s, 1 + s)")
+    heavier: float = param(lo=0, lo_open=True, doc="every body's mass and inertia x this, on top")
+    disturbance: float = param(lo=0, doc="Delta_m's amplitude in units of robustness.disturbance_amplitude")
+    distance: str = param(choices=DISTANCES, doc="where the target configurations lie against the data's box")
+
+
+@dataclass(frozen=True)
+class MapAxesSettings(Settings):
+    """The values of each axis; a one-axis sweep varies one of them with the others at robustness.nominal."""
+
+    KEY: ClassVar[str] = "robustness.axes"
+    spread: np.ndarray = param(lo=0, hi=1, hi_open=True, doc="per-body uncertainty half-widths")
+    heavier: np.ndarray = param(lo=0, lo_open=True, doc="heavier-plant factors")
+    disturbance: np.ndarray = param(lo=0, doc="disturbance amplitudes, in units of robustness.disturbance_amplitude")
+    distance: tuple[str, ...] = param(choices=DISTANCES, doc="target placements (robustness.bands)")
+
+    def validate(self) -> None:
+        for name in MAP_AXES:
+            values = getattr(self, name)
+            if len(values) == 0:
+                raise ConfigError(f"{self.key(name)}: need at least one value (an empty axis has no cell)")
+            if len(set(np.asarray(values).tolist())) != len(values):
+                raise ConfigError(f"{self.key(name)}: values repeat, got {list(np.asarray(values).tolist())}")
+
+
+@dataclass(frozen=True)
+class MapBandSettings(Settings):
+    """Target configurations by their largest joint offset from sim.theta0, in units of the data's half-range
+    sim.excitation.theta_range: [low, high] per placement."""
+
+    KEY: ClassVar[str] = "robustness.bands"
+    inside: np.ndarray = param(shape=(2,), lo=0, doc="inside the data's box (0 = uniform in the box of the high end)")
+    edge: np.ndarray = param(shape=(2,), lo=0, doc="at the data's edge")
+    beyond: np.ndarray = param(shape=(2,), lo=0, doc="beyond it")
+
+    def validate(self) -> None:
+        _check_intervals(self, *DISTANCES)
+
+
+@dataclass(frozen=True)
+class HeatmapSettings(Settings):
+    KEY: ClassVar[str] = "robustness.heatmap"
+    axes: tuple[str, ...] = param(choices=MAP_AXES, doc="the two axes of the success heat map")
+    episodes: int = param(lo=0, doc="episodes per heat-map cell (0 = no heat map)")
+
+    def validate(self) -> None:
+        if len(self.axes) != 2 or self.axes[0] == self.axes[1]:
+            raise ConfigError(f"{self.key('axes')}: need two different axes of {', '.join(MAP_AXES)}, "
+                              f"got {list(self.axes)}")
+
+
+@dataclass(frozen=True)
+class RobustnessSettings(Settings):
+    KEY: ClassVar[str] = "robustness"
+    episodes: int = param(lo=1, doc="episodes per cell of the one-axis sweeps; every controller runs each")
+    duration: float = param("s", lo=0, lo_open=True, doc="simulated time per episode")
+    disturbance_amplitude: float = param("N m", lo=0, doc="Delta_m's amplitude at disturbance = 1 (the paper's)")
+    disturbance_phase: np.ndarray = param("s", shape=(2,), lo=0, doc="range of Delta_m's time shift")
+    theta0_spread: np.ndarray = param("rad", shape=(6,), lo=0, doc="start = sim.theta0 + U(-s, s), per joint")
+    success_tolerance: float = param("m", lo=0, lo_open=True, doc="success: mean EE error over the last window below")
+    success_window: float = param("s", lo=0, lo_open=True, doc="the final window of success and final_error")
+    success_level: float = param(lo=0, hi=1, doc="the success rate a controller 'holds' at (the sentences)")
+    psi_every: int = param(lo=1, doc="the DEN's Psi against the plant's J_g every this many steps")
+    confidence: float = param(lo=0, hi=1, lo_open=True, hi_open=True, doc="level of every interval")
+    bootstrap_resamples: int = param(lo=100, doc="resamples of each bootstrap interval")
+    batch: int = param(lo=1, doc="episodes whose plants step in lockstep as one batch")
+    workers: int = param(lo=0, doc="processes of this run; 0 = one per core for shard=-1, one for a single shard")
+    shard: int = param(lo=-1, doc="run only the units u with u % num_shards == shard; -1 = all, then merge")
+    num_shards: int = param(lo=1, doc="shards the units (cell x episode) are dealt into")
+    nominal: MapCellSettings = param()
+    axes: MapAxesSettings = param()
+    bands: MapBandSettings = param()
+    heatmap: HeatmapSettings = param()
+    targets: TargetSettings = param()
+
+    def validate(self) -> None:
+        if self.shard >= self.num_shards:
+            raise ConfigError(f"{self.key('shard')}: must lie in [-1, {self.num_shards - 1}] "
+                              f"(robustness.num_shards={self.num_shards}), got {self.shard}")
+        if self.success_window > self.duration:
+            raise ConfigError(f"{self.key('success_window')}: must lie in (0, {self.duration:g}] [s] "
+                              f"(robustness.duration), got {self.success_window:g}")
+        if self.heatmap.episodes > self.episodes:
+            raise ConfigError(f"{self.key('heatmap.episodes')}: must lie in [0, {self.episodes}] "
+                              f"(robustness.episodes), got {self.heatmap.episodes}")
+        _check_intervals(self, "disturbance_phase")
+
+
+@dataclass(frozen=True)
+class CaptureSettings(Settings):
+    """The satellite-capture scenario: the EE grasps a payload at rest (a solid sphere) at ``time``, then holds
+    the grasp point; the controllers keep their nominal model."""
+
+    KEY: ClassVar[str] = "capture"
+    time: float = param("s", lo=0, lo_open=True, doc="when the EE grasps the payload")
+    duration: float = param("s", lo=0, lo_open=True, doc="simulated time per episode")
+    masses: np.ndarray = param("kg", lo=0, lo_open=True, doc="payload masses, one run of every controller each")
+    radius: float = param("m", lo=0, lo_open=True, doc="the payload sphere's radius (its inertia 2/5 m r^2)")
+    kind: str = param(choices=("fixed", "circle"), doc="the approach: a fixed point or a circle (moving at the grasp)")
+    episodes: int = param(lo=1, doc="episodes (Monte Carlo draws of plant, start and path) per mass")
+    recovery_band: float = param("m", lo=0, lo_open=True, doc="recovered: the error stays below this after the grasp")
+    batch: int = param(lo=1, doc="episodes whose plants step in lockstep as one batch")
+    workers: int = param(lo=0, doc="processes; 0 = one per core")
+    confidence: float = param(lo=0, hi=1, lo_open=True, hi_open=True, doc="level of every interval")
+    bootstrap_resamples: int = param(lo=100, doc="resamples of each bootstrap interval")
+    record_episode: int = param(lo=-1, doc="the episode recorded for every controller and mass (-1 = none)")
+
+    def validate(self) -> None:
+        if self.time >= self.duration:
+            raise ConfigError(f"{self.key('time')}: must lie in (0, {self.duration:g}) [s] (capture.duration: the "
+                              f"grasp must happen inside the episode), got {self.time:g}")
+        if len(self.masses) == 0:
+            raise ConfigError(f"{self.key('masses')}: need at least one payload mass")
+        if self.record_episode >= self.episodes:
+            raise ConfigError(f"{self.key('record_episode')}: must lie in [-1, {self.episodes - 1}] "
+                              f"(capture.episodes), got {self.record_episode}")

@@ -13,6 +13,11 @@ Contract (do-mpc's roles, with the state explicit; the types are ``ffsr.interfac
 (``ffsr.metrics`` does). Row k holds the measurement at t_k and the torque held over [t_k, t_k + dt).
 Arrays are (T, B, n). Momentum and disturbance come from the plant's optional ``diagnostics()`` (NaN
 for a plant without them).
+
+A fault (a :class:`NumericalFault`, or an error a controller raises) stops the run; with
+``isolate_faults`` (a batch of independent episodes, e.g. the Monte Carlo study's lockstep plants) it
+stops only its robot: the plant retires it (``plant.retire(b)``), its series are NaN from that step on,
+and ``faults[b]`` says what happened. The others go on.
 """
 from __future__ import annotations
 
@@ -52,6 +57,7 @@ class EpisodeResult:
     disturbance: np.ndarray
     momentum: np.ndarray
     controller_time: np.ndarray
+    faults: tuple[str, ...] = ()   # per robot: '' or what stopped it (isolate_faults only)
 
     @property
     def steps(self) -> int:
@@ -77,10 +83,22 @@ class EpisodeResult:
         cols["controller_time_s"] = self.controller_time[:, b]
         return pd.DataFrame(cols)
 
+    def after(self, k: int) -> "EpisodeResult":
+        """The series from step k on (every robot)."""
+        return EpisodeResult(**{f.name: getattr(self, f.name)[k:] for f in fields(self) if f.name != "faults"},
+                             faults=self.faults)
+
+    def robots(self, order) -> "EpisodeResult":
+        """The series of robots ``order`` (indices), in that order."""
+        order = list(order)
+        return EpisodeResult(**{f.name: getattr(self, f.name)[:, order] for f in fields(self)
+                                if f.name not in ("t", "faults")}, t=self.t,
+                             faults=tuple(self.faults[i] for i in order) if self.faults else ())
+
     def robot(self, b: int) -> "EpisodeResult":
         """The series of robot b alone (B = 1)."""
-        return EpisodeResult(**{f.name: (self.t if f.name == "t" else getattr(self, f.name)[:, b:b + 1])
-                                for f in fields(self)})
+        return EpisodeResult(**{f.name: getattr(self, f.name)[:, b:b + 1] for f in fields(self)
+                                if f.name not in ("t", "faults")}, t=self.t, faults=self.faults[b:b + 1])
 
 
 def _per_robot(parts, batch: int, what: str) -> list:
@@ -90,36 +108,63 @@ def _per_robot(parts, batch: int, what: str) -> list:
     return parts
 
 
+# what a controller may raise that ends its episode, not the study (a solver error, a singular matrix, a NaN)
+FAULTS = (ArithmeticError, ValueError, np.linalg.LinAlgError, RuntimeError)
+SERIES = tuple(f.name for f in fields(EpisodeResult) if f.name != "faults")
+
+
 def run_episode(plant: Plant, controllers: Controller | Sequence[Controller],
-                references: Reference | Sequence[Reference], steps: int) -> EpisodeResult:
+                references: Reference | Sequence[Reference], steps: int, isolate_faults: bool = False) -> EpisodeResult:
     """Run ``steps`` control periods from the plant's current (reset) state, robot b under ``controllers[b]``
     tracking ``references[b]`` (a single controller and reference for a plant of one robot). A non-finite
     torque or plant state raises :class:`ffsr.interfaces.NumericalFault` naming what and when; nothing
-    non-finite is ever stepped."""
+    non-finite is ever stepped. With ``isolate_faults`` a fault retires only its robot (module docstring)."""
     if steps < 1:
         raise ValueError(f"steps must be >= 1, got {steps}")
+    if isolate_faults and not hasattr(plant, "retire"):
+        raise TypeError(f"{type(plant).__name__} cannot retire a robot; isolate_faults needs plant.retire(b)")
     m = plant.measure()
     B = m.batch
     ctrls, refs = _per_robot(controllers, B, "controllers"), _per_robot(references, B, "references")
     nan3, nan6 = np.full(3, np.nan), np.full(6, np.nan)
     diagnosed = isinstance(plant, Diagnosed)
-    rows: dict[str, list] = {f.name: [] for f in fields(EpisodeResult)}
+    rows: dict[str, list] = {name: [] for name in SERIES}
+    faults, failed_at = [""] * B, np.full(B, steps)
+
+    def fail(b: int, k: int, reason: str) -> None:
+        if not isolate_faults:
+            raise NumericalFault(reason)
+        faults[b], failed_at[b] = reason, k
+        plant.retire(b)
+
     for b, ref in enumerate(refs):
         ref.reset(m.robot(b))
     u_cmd, p_ref, dth_ref, clock = np.empty((B, 6)), np.empty((B, 3)), np.empty((B, 6)), np.empty(B)
     for k in range(steps):
         for b in range(B):
+            if faults[b]:
+                u_cmd[b], p_ref[b], dth_ref[b], clock[b] = 0.0, nan3, nan6, np.nan
+                continue
             mb = m.robot(b)
-            r = refs[b].sample(mb)
-            if k == 0:
-                ctrls[b].reset(mb, r)
-            t0 = time.perf_counter()
-            u_cmd[b] = ctrls[b].step(mb, r)
-            clock[b] = time.perf_counter() - t0
+            try:
+                r = refs[b].sample(mb)
+                if k == 0:
+                    ctrls[b].reset(mb, r)
+                t0 = time.perf_counter()
+                u_cmd[b] = ctrls[b].step(mb, r)
+                clock[b] = time.perf_counter() - t0
+            except FAULTS as e:
+                if not isolate_faults:
+                    raise
+                fail(b, k, f"{type(e).__name__}: {e}")
+                u_cmd[b], p_ref[b], dth_ref[b] = 0.0, nan3, nan6
+                continue
             p_ref[b] = nan3 if r.p is None else r.p
             dth_ref[b] = nan6 if r.dtheta is None else r.dtheta
-        if not np.isfinite(u_cmd).all():
-            raise NumericalFault(f"non-finite torque from the controller at t = {m.t:.2f} s")
+            if not np.isfinite(u_cmd[b]).all():
+                fail(b, k, f"NumericalFault: non-finite torque from the controller at t = {m.t:.2f} s"
+                     if isolate_faults else f"non-finite torque from the controller at t = {m.t:.2f} s")
+                u_cmd[b] = 0.0
         for name in SENSORS:
             rows[name].append(getattr(m, name))
         rows["t"].append(m.t)
@@ -136,6 +181,16 @@ def run_episode(plant: Plant, controllers: Controller | Sequence[Controller],
         rows["u_cmd"].append(u_cmd.copy())
         rows["u"].append(plant.step(u_cmd))
         m = plant.measure()
-        if not (np.isfinite(m.theta).all() and np.isfinite(m.dtheta).all() and np.isfinite(m.ee).all()):
-            raise NumericalFault(f"non-finite plant state at t = {m.t:.2f} s")
-    return EpisodeResult(**{k: np.array(v, dtype=float) for k, v in rows.items()})
+        finite = np.isfinite(m.theta).all(1) & np.isfinite(m.dtheta).all(1) & np.isfinite(m.ee).all(1)
+        for b in np.flatnonzero(~finite):
+            if not faults[b]:
+                fail(b, k + 1, f"NumericalFault: non-finite plant state at t = {m.t:.2f} s" if isolate_faults
+                     else f"non-finite plant state at t = {m.t:.2f} s")
+        if isolate_faults and not finite.all():
+            m = plant.measure()   # the retired robots' held state
+    out = {k: np.array(v, dtype=float) for k, v in rows.items()}
+    for b in np.flatnonzero(failed_at < steps):   # a retired robot's series end at its fault
+        for name in SERIES:
+            if name != "t":
+                out[name][failed_at[b]:, b] = np.nan
+    return EpisodeResult(**out, faults=tuple(faults))

@@ -52,3 +52,26 @@ def control_metrics(result, dt: float, b: int = 0, settle_band: float = 0.01, fi
             "initial_error": float(e[0]), "final_error": float(np.mean(e[-n_final:])), "settling_time": settling,
             "solve_ms_mean": float(np.mean(ms)), "solve_ms_p99": float(np.percentile(ms, 99)),
             "solve_ms_max": float(np.max(ms))}
+
+
+def capture_metrics(result, dt: float, b: int, k_capture: int, band: float) -> dict:
+    """After a grasp at step ``k_capture`` (the reference then holds the grasp point): peak_error [m] (largest
+    EE error from then on), recovery_time [s] (from the grasp until the error stays below ``band``; inf if it
+    never does), rmse_after [m], isci_after [N^2 m^2] (the applied torque from the grasp on),
+    attitude_disturbance_after [rad^2/s^2] (sum ||omega_0||^2 from the grasp on), base_rotation [rad] (the
+    largest rotation of the base from its attitude at the grasp), final_error [m] (the last step's)."""
+    e = ee_error(result, b)[k_capture:]
+    t = result.t[k_capture:] - result.t[k_capture]
+    above = np.flatnonzero(e >= band)
+    if not len(above):
+        recovery = 0.0
+    elif above[-1] == len(e) - 1:
+        recovery = float("inf")
+    else:
+        recovery = float(t[above[-1] + 1])
+    q = result.base_quat[k_capture:, b]
+    cos_half = np.clip(np.abs(q @ q[0]), 0.0, 1.0)   # |<q_k, q_c>| = cos(angle / 2) of the relative rotation
+    return {"peak_error": float(e.max()), "recovery_time": recovery, "rmse_after": rmse(e[:, None]),
+            "isci_after": float(np.sum(result.u[k_capture:, b] ** 2)),
+            "attitude_disturbance_after": float(np.sum(result.base_omega[k_capture:, b] ** 2)),
+            "base_rotation": float(2.0 * np.arccos(cos_half).max()), "final_error": float(e[-1])}

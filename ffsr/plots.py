@@ -226,3 +226,116 @@ def horizon_curves(path: Path, steps: np.ndarray, curves: dict, title: str) -> N
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=6.5, ncol=2)
     _save(fig, path)
+
+
+# -- robustness map and capture ---------------------------------------------------------------------
+
+AXIS_LABELS = {"spread": "per-body uncertainty half-width", "heavier": "heavier plant (every body x)",
+               "disturbance": "disturbance amplitude (x the paper's)", "distance": "targets against the data's box"}
+
+
+def sweep_success(path: Path, sweep, methods: list[str], labels: dict, level: float) -> None:
+    """Success rate with its Wilson interval against each axis of the one-axis sweeps, a line per controller.
+    ``sweep``: rows (axis, value, method, success_rate, success_ci_low, success_ci_high)."""
+    axes = list(dict.fromkeys(sweep.axis))
+    fig, ax = plt.subplots(1, len(axes), figsize=(4.2 * len(axes), 3.8), squeeze=False)
+    for a, axis in zip(ax[0], axes):
+        part = sweep[sweep.axis == axis]
+        ticks = list(dict.fromkeys(part.value))
+        x = np.arange(len(ticks))
+        for j, m in enumerate(methods):
+            g = part[part.method == m].set_index("value").reindex(ticks)
+            shift = (j - (len(methods) - 1) / 2) * 0.06
+            a.errorbar(x + shift, g.success_rate, yerr=[g.success_rate - g.success_ci_low,
+                                                        g.success_ci_high - g.success_rate],
+                       fmt="o-", ms=4, capsize=2, lw=1.2, label=labels.get(m, m))
+        a.axhline(level, color="grey", lw=0.7, ls=":")
+        a.set_xticks(x, [str(t) for t in ticks])
+        a.set_xlabel(AXIS_LABELS.get(axis, axis))
+        a.set_ylim(-0.05, 1.05)
+    ax[0, 0].set_ylabel("success rate (Wilson interval)")
+    ax[0, 0].legend(fontsize=7)
+    fig.suptitle("Where each controller stops succeeding: one axis at a time, the others at the nominal cell",
+                 fontsize=10)
+    _save(fig, path)
+
+
+def success_heatmap(path: Path, grid: dict, rows: list, cols: list, row_label: str, col_label: str,
+                    labels: dict) -> None:
+    """Success rate over two axes, one panel per controller; ``grid[method]`` is (len(rows), len(cols))."""
+    methods = list(grid)
+    fig, ax = plt.subplots(1, len(methods), figsize=(3.6 * len(methods), 3.4), squeeze=False)
+    for a, m in zip(ax[0], methods):
+        im = a.imshow(grid[m], vmin=0, vmax=1, cmap="RdYlGn", origin="lower", aspect="auto")
+        for i in range(len(rows)):
+            for j in range(len(cols)):
+                if np.isfinite(grid[m][i, j]):
+                    a.text(j, i, f"{grid[m][i, j]:.0%}", ha="center", va="center", fontsize=7)
+        a.set_xticks(range(len(cols)), [str(c) for c in cols])
+        a.set_yticks(range(len(rows)), [str(r) for r in rows])
+        a.set_xlabel(col_label, fontsize=8)
+        a.set_title(labels.get(m, m), fontsize=9)
+    ax[0, 0].set_ylabel(row_label, fontsize=8)
+    fig.colorbar(im, ax=ax[0].tolist(), shrink=0.8, label="success rate")
+    fig.suptitle("Success over two axes (the others at the nominal cell)", fontsize=10)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def psi_error_by_distance(path: Path, table, title: str) -> None:
+    """The DEN's Psi error (mean and bootstrap interval) per target placement: against the plant's J_g and
+    the nominal robot's. ``table``: rows (distance, which, mean, ci_low, ci_high)."""
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    places = list(dict.fromkeys(table.distance))
+    for j, which in enumerate(dict.fromkeys(table.which)):
+        g = table[table.which == which].set_index("distance").reindex(places)
+        x = np.arange(len(places)) + (j - 0.5) * 0.1
+        ax.errorbar(x, g["mean"], yerr=[g["mean"] - g.ci_low, g.ci_high - g["mean"]], fmt="o-", capsize=3,
+                    label=which)
+    ax.set_xticks(range(len(places)), places)
+    ax.set_ylabel("||Psi - J_g||_F / ||J_g||_F along the run")
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=10)
+    _save(fig, path)
+
+
+def capture_recovery(path: Path, summary, labels: dict, band: float) -> None:
+    """Median recovery time (bootstrap interval) and the recovered share against the payload mass."""
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
+    for m in dict.fromkeys(summary.method):
+        g = summary[summary.method == m].sort_values("mass")
+        med = g.recovery_time_median.to_numpy(float)
+        lo, hi = g.recovery_time_ci_low.to_numpy(float), g.recovery_time_ci_high.to_numpy(float)
+        finite = np.isfinite(med)
+        ax[0].errorbar(g.mass[finite], med[finite], yerr=[med[finite] - lo[finite],
+                                                          np.where(np.isfinite(hi), hi, med)[finite] - med[finite]],
+                       fmt="o-", capsize=3, label=labels.get(m, m))
+        ax[1].plot(g.mass, g.recovered_rate, "o-", label=labels.get(m, m))
+    ax[0].set_xscale("log")
+    ax[1].set_xscale("log")
+    ax[0].set_xlabel("payload [kg]")
+    ax[1].set_xlabel("payload [kg]")
+    ax[0].set_ylabel(f"recovery to {band * 100:g} cm after the grasp [s]")
+    ax[1].set_ylabel("recovered share")
+    ax[1].set_ylim(-0.05, 1.05)
+    ax[0].legend(fontsize=7)
+    fig.suptitle("Capture: recovery after grasping a payload at rest (median over the episodes)", fontsize=10)
+    _save(fig, path)
+
+
+def capture_errors(path: Path, series: dict, labels: dict, t_grasp: float, band: float) -> None:
+    """The recorded episode's EE error per controller, one panel per payload mass."""
+    masses = sorted({mass for _, mass in series})
+    fig, ax = plt.subplots(1, len(masses), figsize=(4.2 * len(masses), 3.6), squeeze=False, sharey=True)
+    for a, mass in zip(ax[0], masses):
+        for (method, m), (t, e) in series.items():
+            if m == mass:
+                a.semilogy(t, np.maximum(e, 1e-5), lw=1.0, label=labels.get(method, method))
+        a.axvline(t_grasp, color="grey", lw=0.7, ls=":")
+        a.axhline(band, color="grey", lw=0.7, ls="--")
+        a.set_title(f"{mass:g} kg", fontsize=9)
+        a.set_xlabel("t [s]")
+    ax[0, 0].set_ylabel("EE error [m]")
+    ax[0, 0].legend(fontsize=7)
+    fig.suptitle("Capture: the recorded episode's EE error (grasp dotted, recovery band dashed)", fontsize=10)
+    _save(fig, path)

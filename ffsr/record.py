@@ -7,6 +7,7 @@ comparison file that holds several robots:
   /<p>/transforms             base pose (world -> ``base``) and every joint (``base`` -> ``link1`` ...)
   /<p>/world/ee_path          EE positions as a line strip growing over time [m], world frame
   /<p>/world/ee_reference     the EE reference [m]; /<p>/world/target: the reference now, a marker
+  /<p>/world/payload          a grasped payload (the capture scenario), a sphere
   /signals/<name>             time series (joint angles, rates, torques, momentum, losses, ...)
 """
 from __future__ import annotations
@@ -23,7 +24,7 @@ import rerun.blueprint as rrb
 from rerun.urdf import UrdfTree
 
 WORLD_FRAME = "tf#/"
-EE_COLOR, REF_COLOR, TARGET_COLOR = (230, 120, 20), (40, 40, 40), (220, 30, 30)
+EE_COLOR, REF_COLOR, TARGET_COLOR, PAYLOAD_COLOR = (230, 120, 20), (40, 40, 40), (220, 30, 30), (90, 110, 160)
 # a camera that frames the robot, its base and the workspace of the cases (world frame, z up) [m]
 EYE = rrb.EyeControls3D(position=[1.15, -0.95, 0.9], look_target=[0.25, 0.0, 0.25], eye_up=[0.0, 0.0, 1.0])
 # one colour per robot of a comparison file (matplotlib's tab10), so its EE error is told apart at a glance
@@ -92,6 +93,16 @@ class Recorder:
         self.rec.log(entity, rr.Points3D.from_fields(colors=[TARGET_COLOR], radii=0.02), static=True)
         self.rec.send_columns(entity, indexes=[times],
                               columns=rr.Points3D.columns(positions=points).partition([1] * len(t)))
+
+    def log_payload(self, t: np.ndarray, points: np.ndarray, radius: float, prefix: str = "") -> None:
+        """A payload sphere of ``radius`` [m] at /<prefix>/world/payload, at points (T, 3) [m, world]: at rest
+        until the grasp, then moving with the EE."""
+        times = rr.TimeColumn("t", duration=np.asarray(t, float))
+        entity = _prefixed(prefix, "world/payload")
+        self.rec.log(entity, rr.Ellipsoids3D.from_fields(half_sizes=[[radius] * 3], colors=[PAYLOAD_COLOR],
+                                                         fill_mode="solid"), static=True)
+        self.rec.send_columns(entity, indexes=[times],
+                              columns=rr.Ellipsoids3D.columns(centers=points).partition([1] * len(t)))
 
     # -- signals --------------------------------------------------------------------------------
     def log_series(self, name: str, t: np.ndarray, values: np.ndarray,

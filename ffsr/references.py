@@ -74,3 +74,21 @@ class EEPath:
 
     def sample(self, measurement: Measurement) -> ReferenceSample:
         return ReferenceSample(p=self.at(measurement.t))
+
+
+class HoldAfter:
+    """``path`` until ``time`` [s]; from the first step at or after it, hold the EE position measured there (the
+    grasp point of the capture scenario: stop the payload where it was caught)."""
+
+    def __init__(self, path: EEPath, time: float):
+        self.path, self.time = path, float(time)
+        self.held: np.ndarray | None = None
+
+    def reset(self, measurement: Measurement) -> None:
+        self.held = None
+        self.path.reset(measurement)
+
+    def sample(self, measurement: Measurement) -> ReferenceSample:
+        if self.held is None and measurement.t >= self.time - 1e-9:
+            self.held = np.array(measurement.ee, float)
+        return ReferenceSample(p=self.held) if self.held is not None else self.path.sample(measurement)

@@ -172,6 +172,24 @@ def momentum(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray) -> 
     return np.concatenate([data.hg.linear, data.hg.angular])
 
 
+def payload_inertia(model: pin.Model, mass: float, radius: float) -> pin.Inertia:
+    """A solid sphere of ``mass`` [kg] and ``radius`` [m] centred on the EE point, as an inertia of the last
+    joint's body (link 6's frame): what a grasped payload adds to link 6."""
+    ee = model.frames[model.getFrameId(EE_FRAME)]
+    sphere = pin.Inertia(mass, np.zeros(3), 0.4 * mass * radius ** 2 * np.eye(3))
+    return ee.placement.act(sphere)
+
+
+def grasp(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, payload: pin.Inertia) -> np.ndarray:
+    """A perfectly inelastic grasp of a payload at rest in the inertial frame: ``payload`` (an inertia of link
+    6's body) becomes part of link 6 of ``model`` (in place), and the velocity jumps so that the generalised
+    momentum is conserved, H_new(q) v+ = H_old(q) v- (the payload's own momentum before is zero). Returns v+."""
+    H_old = mass_matrix(model, data, q)
+    last = model.njoints - 1
+    model.inertias[last] = model.inertias[last] + payload
+    return np.linalg.solve(mass_matrix(model, data, q), H_old @ v)
+
+
 # ----------------------------------------------------------------------------------------------
 # URDF
 # ----------------------------------------------------------------------------------------------

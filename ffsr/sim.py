@@ -7,13 +7,25 @@ saturated to +-``torque_limit``, and integrated with ``substeps`` steps of a Run
 method of order 4 on SO(3) x R^3 x R^6 (no re-normalisation needed; the quaternion stays unit).
 The joint disturbance Delta_m(t) is evaluated at every RK stage time.
 
+The robots of a batch may differ (:class:`RobotVariation`: per-body mass and inertia scales, the
+disturbance's amplitude and time shift): the Monte Carlo study steps many episodes' plants in lockstep.
+Robots that share one set of parameters are stepped by one ``pin.abaInParallel`` over a ``ModelPool`` (whose
+models are per thread, not per robot: a pool of distinct models would need a thread per robot); robots
+that differ by one ``pin.aba`` each on their own model. Everything else of the RK4 step is vectorised
+over the batch either way.
+
+A robot can grasp a payload at rest (:meth:`Simulator.grasp`, a perfectly inelastic impact that conserves
+momentum) and can be retired from the run (:meth:`Simulator.retire`: held at rest, its torque ignored), so
+that one robot's numerical fault does not stop the others.
+
 The plant's (possibly perturbed) model is private: a closed loop sees the robot only through
 :meth:`Simulator.measure` (and, for the records, :meth:`Simulator.diagnostics`); controllers build their
 own nominal model. It implements ``ffsr.interfaces.Plant``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -21,7 +33,8 @@ import pinocchio as pin
 from ffsr.config import PlantSettings, RobotParams
 from ffsr.interfaces import Measurement, PlantDiagnostics
 from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate, quat_rotate_array
-from ffsr.robot import N_JOINTS, build_model, ee_position, momentum, scaled, zero_momentum_base_twist
+from ffsr.robot import (N_BODIES, N_JOINTS, build_model, ee_position, grasp, momentum, payload_inertia, scaled,
+                        zero_momentum_base_twist)
 
 NQ, NV = 7 + N_JOINTS, 6 + N_JOINTS
 
@@ -39,6 +52,32 @@ def plant_robot(robot: RobotParams, settings: PlantSettings,
     mm = settings.mismatch
     ms, js = (1.0, 1.0) if body_scales is None else body_scales
     return scaled(robot, mm.mass_scale * np.asarray(ms), mm.inertia_scale * np.asarray(js))
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A payload at rest in the inertial frame where the EE is at ``time`` [s]: a solid sphere of ``mass`` [kg]
+    and ``radius`` [m] that the EE grasps at the first control step at or after ``time``."""
+
+    time: float
+    mass: float
+    radius: float
+
+
+@dataclass(frozen=True)
+class RobotVariation:
+    """One robot of a batch against the batch's plant settings: per-body mass and inertia scales (7,), base
+    first, on top of ``settings.mismatch``; its joint disturbance's amplitude [N m] and time shift [s] (None:
+    ``settings.disturbance``; an amplitude switches the disturbance on for this robot); a payload it grasps."""
+
+    mass_scales: np.ndarray = field(default_factory=lambda: np.ones(N_BODIES))
+    inertia_scales: np.ndarray = field(default_factory=lambda: np.ones(N_BODIES))
+    disturbance_amplitude: float | None = None
+    disturbance_phase: float | None = None
+    payload: Payload | None = None
+
+    def body_scales(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.asarray(self.mass_scales, float), np.asarray(self.inertia_scales, float)
 
 
 @dataclass
@@ -71,24 +110,54 @@ class State:
 
 
 class Simulator:
-    """Ground-truth plant for a batch of ``batch`` robots sharing one set of (perturbed) parameters.
+    """Ground-truth plant for a batch of ``batch`` robots.
 
     ``robot`` is the nominal robot; the plant uses it scaled by ``settings.mismatch`` and, when given, by
-    per-body scales ``body_scales = (mass (7,), inertia (7,))``, base first (the Monte Carlo plants). ``reset()``
-    starts every robot at rest (or at given rates) with zero total momentum and the base at the world
-    origin; ``step(u)`` advances one control period and returns the torque actually applied;
-    ``measure()`` is what the robot's sensors report.
+    per-body scales ``body_scales = (mass (7,), inertia (7,))``, base first, for every robot, or per robot by
+    ``variations`` (one :class:`RobotVariation` each; the batch is their number). ``reset()`` starts every robot
+    at rest (or at given rates) with zero total momentum and the base at the world origin; ``step(u)``
+    advances one control period and returns the torque actually applied; ``measure()`` is what the robot's
+    sensors report.
     """
 
     def __init__(self, robot: RobotParams, settings: PlantSettings, batch: int = 1,
-                 body_scales: tuple[np.ndarray, np.ndarray] | None = None):
+                 body_scales: tuple[np.ndarray, np.ndarray] | None = None,
+                 variations: Sequence[RobotVariation] | None = None):
         self.settings = settings
+        if variations is not None:
+            batch = len(variations)
         self.batch = batch
-        self._model = build_model(plant_robot(robot, settings, body_scales))
-        self._data = self._model.createData()
-        self._pool = pin.ModelPool(self._model, batch)
+        d = settings.disturbance
+        if variations is None:
+            self._models = [build_model(plant_robot(robot, settings, body_scales))]
+            amp = np.full(batch, d.amplitude if d.enabled else 0.0)
+            phase = np.full(batch, d.phase)
+        else:
+            self._models = [build_model(plant_robot(robot, settings, v.body_scales())) for v in variations]
+            amp = np.array([(d.amplitude if d.enabled else 0.0) if v.disturbance_amplitude is None
+                            else v.disturbance_amplitude for v in variations], float)
+            phase = np.array([d.phase if v.disturbance_phase is None else v.disturbance_phase for v in variations])
+        self._datas = [m.createData() for m in self._models]
+        self._payloads = [None] * batch if variations is None else [v.payload for v in variations]
+        self._grasped = np.zeros(batch, bool)
+        self._uniform_disturbance = bool(np.all(amp == amp[0]) and np.all(phase == phase[0]))
+        self._amplitude, self._phase = amp, phase
+        self._pool = pin.ModelPool(self._models[0], batch) if len(self._models) == 1 else None
+        self._active = np.ones(batch, bool)
+        self._retired = False
         self._tau = np.zeros((batch, NV))
         self._state: State | None = None
+
+    def _model(self, b: int) -> tuple[pin.Model, pin.Data]:
+        i = 0 if len(self._models) == 1 else b
+        return self._models[i], self._datas[i]
+
+    def _split_models(self) -> None:
+        """Give every robot its own model (before one robot's parameters change, e.g. a grasp)."""
+        if len(self._models) == 1 and self.batch > 1:
+            self._models = [self._models[0].copy() for _ in range(self.batch)]
+            self._datas = [m.createData() for m in self._models]
+            self._pool = None
 
     @property
     def dt(self) -> float:
@@ -119,19 +188,52 @@ class Simulator:
         q[:, 7:] = theta
         v[:, 6:] = dtheta
         for b in range(self.batch):
-            v[b, :6] = zero_momentum_base_twist(self._model, self._data, q[b], v[b, 6:])
+            v[b, :6] = zero_momentum_base_twist(*self._model(b), q[b], v[b, 6:])
+        self._active[:] = True
+        self._retired = False
+        if self._grasped.any():
+            raise RuntimeError("reset() after a grasp: build a new Simulator (the grasp changed the plant's model)")
         self._state = State(t0, q, v)
+
+    def grasp(self, b: int, mass: float, radius: float) -> None:
+        """Robot b's end effector grasps a payload at rest in the inertial frame: a solid sphere of ``mass``
+        [kg] and ``radius`` [m] centred on the EE point becomes part of link 6, in a perfectly inelastic impact
+        (``ffsr.robot.grasp``: generalised momentum, hence total momentum, conserved)."""
+        state = self._require_state()
+        self._split_models()
+        model, data = self._model(b)
+        state.v[b] = grasp(model, data, state.q[b], state.v[b], payload_inertia(model, mass, radius))
+
+    def retire(self, b: int) -> None:
+        """Robot b leaves the run: from now on it is held at rest at a finite configuration with no torque
+        and no disturbance (its series are the caller's to discard); the other robots go on."""
+        state = self._require_state()
+        self._active[b] = False
+        self._retired = True
+        if not np.all(np.isfinite(state.q[b])):
+            state.q[b] = 0.0
+            state.q[b, 6] = 1.0
+        state.v[b] = 0.0
 
     # -- dynamics -----------------------------------------------------------------------------
     def _accel(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, t: float) -> np.ndarray:
         tau = self._tau
         tau[:, 6:] = u
-        if self.settings.disturbance.enabled:
-            d = self.settings.disturbance
-            tau[:, 6:] += joint_disturbance(t, d.amplitude, d.phase)
+        if self._uniform_disturbance:
+            if self._amplitude[0] != 0.0:
+                tau[:, 6:] += joint_disturbance(t, float(self._amplitude[0]), float(self._phase[0]))
+        else:
+            tau[:, 6:] += joint_disturbance(t, self._amplitude, self._phase)[:, None]
+        if self._retired:
+            tau[~self._active] = 0.0
         if self.batch == 1:
-            return pin.aba(self._model, self._data, q[0], v[0], tau[0])[None, :].copy()
-        return pin.abaInParallel(1, self._pool, q.T, v.T, tau.T).T
+            return pin.aba(self._models[0], self._datas[0], q[0], v[0], tau[0])[None, :].copy()
+        if self._pool is not None:
+            return pin.abaInParallel(1, self._pool, q.T, v.T, tau.T).T
+        a = np.zeros((self.batch, NV))
+        for b in np.flatnonzero(self._active):
+            a[b] = pin.aba(*self._model(b), q[b], v[b], tau[b])
+        return a
 
     def _cols(self, a: np.ndarray) -> tuple:
         """Components of a (B, n) block: Python floats for one robot, (B,) columns for a batch."""
@@ -174,8 +276,13 @@ class Simulator:
         return self._stage(p0, quat0, q0, v0, h, (dp, drot, dj, dv))
 
     def step(self, u: np.ndarray) -> np.ndarray:
-        """Hold torque u (B, 6) [N m] for one control period; return the torque applied (saturated)."""
+        """Hold torque u (B, 6) [N m] for one control period; return the torque applied (saturated). A payload
+        whose time has come is grasped first (the measurement at this step was taken just before)."""
         state = self._require_state()
+        for b, p in enumerate(self._payloads):
+            if p is not None and not self._grasped[b] and self._active[b] and state.t >= p.time - 1e-9:
+                self.grasp(b, p.mass, p.radius)
+                self._grasped[b] = True
         s = self.settings
         applied = self.saturate(np.broadcast_to(np.asarray(u, float), (self.batch, N_JOINTS)))
         h = s.dt / s.substeps
@@ -191,11 +298,9 @@ class Simulator:
         return np.clip(u, -lim, lim)
 
     def disturbance(self, t: float) -> np.ndarray:
-        """The joint disturbance (6,) [N m] applied at time t (zeros when off)."""
-        d = self.settings.disturbance
-        if not d.enabled:
-            return np.zeros(N_JOINTS)
-        return np.full(N_JOINTS, joint_disturbance(t, d.amplitude, d.phase))
+        """The joint disturbance (B, 6) [N m] applied at time t (zeros where off or retired)."""
+        d = np.where(self._amplitude != 0.0, joint_disturbance(t, self._amplitude, self._phase), 0.0)
+        return np.repeat((d * self._active)[:, None], N_JOINTS, axis=1)
 
     # -- sensors and diagnostics --------------------------------------------------------------
     def measure(self) -> Measurement:
@@ -203,22 +308,20 @@ class Simulator:
         EE position (world frame). Arrays are (B, n)."""
         st = self._require_state()
         v_world, w_world = st.base_twist_world()
-        ee = np.stack([ee_position(self._model, self._data, st.q[b]) for b in range(self.batch)])
+        ee = np.stack([ee_position(*self._model(b), st.q[b]) for b in range(self.batch)])
         return Measurement(t=st.t, theta=st.theta.copy(), dtheta=st.dtheta.copy(), base_position=st.q[:, :3].copy(),
                            base_quat=st.base_quat.copy(), base_velocity=v_world, base_omega=w_world, ee=ee)
 
     def diagnostics(self) -> PlantDiagnostics:
         """Momentum and the joint disturbance now (ground truth for the records, never for a controller)."""
-        d = np.broadcast_to(self.disturbance(self._require_state().t), (self.batch, N_JOINTS))
-        return PlantDiagnostics(self.momentum(), d)
+        return PlantDiagnostics(self.momentum(), self.disturbance(self._require_state().t))
 
     def momentum(self) -> np.ndarray:
         """Total momentum (B, 6): linear [N s], angular about the CM [N m s], world frame."""
         st = self._require_state()
-        return np.stack([momentum(self._model, self._data, st.q[b], st.v[b]) for b in range(self.batch)])
+        return np.stack([momentum(*self._model(b), st.q[b], st.v[b]) for b in range(self.batch)])
 
     def kinetic_energy(self) -> np.ndarray:
         """Kinetic energy (B,) [J]."""
         st = self._require_state()
-        return np.array([pin.computeKineticEnergy(self._model, self._data, st.q[b], st.v[b])
-                         for b in range(self.batch)])
+        return np.array([pin.computeKineticEnergy(*self._model(b), st.q[b], st.v[b]) for b in range(self.batch)])

@@ -84,16 +84,17 @@ def positional_to_override(key: str) -> None:
         sys.argv[1] = f"{key}={sys.argv[1]}"
 
 
-# the key that tells a matrix stage's runs apart in out_dir/timings/
-TIMING_SUFFIX = {"train_den": "den.hidden_layers", "train_dkn": "dkn.d", "monte_carlo": "mc.shard"}
+# the keys that tell a matrix stage's runs apart in out_dir/timings/ (a DKN variant by its tag as well)
+TIMING_SUFFIX = {"train_den": ("den.hidden_layers",), "train_dkn": ("dkn.d", "dkn.tag"),
+                 "monte_carlo": ("mc.shard",), "robustness": ("robustness.shard",)}
 
 
 def timing_name(stage: str, cfg: DictConfig) -> str:
-    key = TIMING_SUFFIX.get(stage)
-    value = OmegaConf.select(cfg, key) if key else None
-    if value is None or (stage == "monte_carlo" and value == -1):
-        return stage
-    return f"{stage}@{value}"
+    """``stage``, or ``stage@<value>[_<value>]`` for a matrix run (a shard of -1 is the whole study)."""
+    values = [OmegaConf.select(cfg, k) for k in TIMING_SUFFIX.get(stage, ())]
+    values = [v for k, v in zip(TIMING_SUFFIX.get(stage, ()), values)
+              if v not in (None, "") and not (k.endswith(".shard") and v == -1)]
+    return f"{stage}@{'_'.join(str(v) for v in values)}" if values else stage
 
 
 def write_timing(out_dir: str, name: str, seconds: float) -> None:

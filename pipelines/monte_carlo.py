@@ -29,7 +29,7 @@ from ffsr.config import (ControllerSettings, DataGenSettings, MCSettings, PlantS
                          RobotParams, StageSettings)
 from ffsr.io import atomic_dirs, write_json
 from ffsr.mc import store
-from ffsr.mc.episodes import MCContext, ablation_variants, main_variants, run_episode_rows
+from ffsr.mc.episodes import MCContext, ablation_variants, main_variants, run_batch_rows, run_episode_rows
 from ffsr.mc.stats import SUMMARY_METRICS, summarize
 from ffsr.mc.study import build_context, chosen_episodes, dvc_metrics, quantiles, rerun_variant, store_key
 from ffsr.record import PALETTE, Recorder, comparison_blueprint, episode_blueprint
@@ -41,8 +41,13 @@ log = logging.getLogger(__name__)
 UNITS = {"rmse": "m", "itse": "m^2", "isci": "N^2 m^2", "attitude_disturbance": "rad^2/s^2", "final_error": "m"}
 
 
-def _job(ctx: MCContext, episode: int) -> None:
-    store.write_episode(ctx.store, episode, run_episode_rows(ctx, episode))
+def _job(ctx: MCContext, chunk: list[int]) -> None:
+    if ctx.mc.batch > 1:
+        for episode, rows in run_batch_rows(ctx, chunk).items():
+            store.write_episode(ctx.store, episode, rows)
+        return
+    for episode in chunk:
+        store.write_episode(ctx.store, episode, run_episode_rows(ctx, episode))
 
 
 def run(cfg: DictConfig) -> dict:
@@ -62,7 +67,7 @@ def run(cfg: DictConfig) -> dict:
              len(episodes) - len(todo), len(todo), workers, where)
     for e in todo:   # every draw is cheap: an impossible target setting fails here, before any episode runs
         ctx.draw(e)
-    store.run_pending(_job, ctx, todo, workers, f"monte carlo {label}")
+    store.run_pending(_job, ctx, todo, workers, f"monte carlo {label}", mc.batch)
     if mc.shard >= 0:
         return {"shard": mc.shard, "episodes": len(episodes), "computed": len(todo), "store": str(where)}
     frame = store.read_episodes(where, range(mc.episodes))
@@ -83,7 +88,8 @@ def summary_text(summary: pd.DataFrame, reference: str) -> str:
 def variant_labels(ctx: MCContext) -> dict[str, str]:
     specs, models = ctx.setup.specs, ctx.setup.model_specs
     labels = {v.name: specs[v.method].label for v in main_variants(ctx.setup)}
-    labels |= {v.name: f"{specs[v.method].label}, {models[v.model].label}" for v in ablation_variants(ctx.mc)}
+    if ctx.mc.ablation.episodes:   # without it, the ablation's models are not loaded
+        labels |= {v.name: f"{specs[v.method].label}, {models[v.model].label}" for v in ablation_variants(ctx.mc)}
     return labels
 
 

@@ -4,7 +4,9 @@ Reads out_dir/models/den_l{l}/metrics.json, out_dir/models/dkn_d{d}/metrics.json
 (for the no-lifting DMDc reference row), out_dir/models/dkn_d{d}_<tables.dkn_second>/metrics.json (Table 4's
 second column), out_dir/prediction/{horizon.csv, provenance.json} (every model against the horizon),
 out_dir/control/case{n}/{metrics.csv, provenance.json},
-out_dir/monte_carlo/{summary.csv, provenance.json}, docs/split_study.csv and docs/dkn_study.csv (the
+out_dir/monte_carlo/{summary.csv, provenance.json}, out_dir/robustness/{sweep.csv, sentences.md,
+provenance.json} and out_dir/capture/{recovery.csv, sentences.md, provenance.json} (where those stages ran; the
+report says "not run" otherwise), docs/split_study.csv and docs/dkn_study.csv (the
 studies), docs/choices.md
 and, not as a dependency, out_dir/timings/ (stage wall times); the labels and paper columns of the
 controllers come with the provenance files, so plug-ins need no registration here; writes out_dir/tables/{table3_den.csv, table4_dkn.csv,
@@ -30,8 +32,8 @@ from ffsr.learn.evaluate import dmdc_baseline
 from ffsr.plots import ablation
 from ffsr.report import tables as T
 from ffsr.report.closed_loop import case_claims
-from ffsr.report.document import (CaseSection, MonteCarloSection, PredictionSection, ablation as ablation_section,
-                                  full_report)
+from ffsr.report.document import (CaptureSection, CaseSection, MapSection, MonteCarloSection, PredictionSection,
+                                  ablation as ablation_section, full_report)
 from ffsr.report.learning import learning_claims
 from pipelines._app import preflight, settings, stage_main
 
@@ -68,7 +70,7 @@ def run(cfg: DictConfig) -> dict:
     for c in cases:
         body += f"\n\n## Table {T.CASE_TABLE[c.case]} (case {c.case})\n\n" + T.markdown(c.table)
     full = full_report(t3, t4, learning, prediction, cases, mc, tracked_csv(SPLIT_STUDY, "split_study"),
-                       tracked_csv(DKN_STUDY, "dkn_study"), out / "timings")
+                       tracked_csv(DKN_STUDY, "dkn_study"), out / "timings", map_section(out), capture_section(out))
     with atomic_dir(A.tables_dir(out)) as d:
         t3.to_csv(d / "table3_den.csv", index=False, float_format="%.6g")
         t4.to_csv(d / "table4_dkn.csv", index=False, float_format="%.6g")
@@ -114,6 +116,27 @@ def monte_carlo_section(out: Path, paper: dict) -> MonteCarloSection:
     summary = _read(d / "summary.csv", "monte_carlo", pd.read_csv)
     prov = _read(d / "provenance.json", "monte_carlo", _json)
     return MonteCarloSection(summary, T.table_mc(summary, paper, prov["controllers"]), prov)
+
+
+def _sentences(path: Path) -> list[str]:
+    return path.read_text().rstrip("\n").splitlines()
+
+
+def map_section(out: Path) -> MapSection | None:
+    """The robustness map, if its stage has run (the report says so where not)."""
+    d = A.robustness_dir(out)
+    if not (d / "provenance.json").is_file():
+        return None
+    return MapSection(_read(d / "sweep.csv", "robustness", pd.read_csv), _read(d / "sentences.md", "robustness", _sentences),
+                      _read(d / "provenance.json", "robustness", _json))
+
+
+def capture_section(out: Path) -> CaptureSection | None:
+    d = A.capture_dir(out)
+    if not (d / "provenance.json").is_file():
+        return None
+    return CaptureSection(_read(d / "recovery.csv", "capture", pd.read_csv), _read(d / "sentences.md", "capture", _sentences),
+                          _read(d / "provenance.json", "capture", _json))
 
 
 def tracked_csv(path: Path, producer: str) -> pd.DataFrame | None:

@@ -167,3 +167,28 @@ def cases_out(data_out, den_out, dkn_out):
     t2 = control_case2.run(compose_stage("control_case2", data_out, [*TINY_CASE, "controller=dk_fosmc",
                                                                      "record.enabled=false"]))
     return data_out, t1, t2
+
+
+# the robustness map and the capture scenario on the tiny models: two values per axis, 2 episodes per cell
+TINY_MAP = ["controller.model=dkn_d16", "robustness.episodes=2", "robustness.duration=0.5",
+            "robustness.success_window=0.2", "robustness.axes.spread=[0.0,0.2]", "robustness.axes.heavier=[1.0,2.0]",
+            "robustness.axes.disturbance=[1.0,20.0]", "robustness.axes.distance=[inside,beyond]",
+            "robustness.heatmap.episodes=1", "robustness.workers=1", "robustness.bootstrap_resamples=200",
+            "robustness.batch=4"]
+TINY_CAPTURE = ["controller.model=dkn_d16", "capture.episodes=2", "capture.duration=1.0", "capture.time=0.3",
+                "capture.masses=[1.0,20.0]", "capture.workers=1", "capture.bootstrap_resamples=200",
+                "record.every=10"]
+
+
+@pytest.fixture(scope="session")
+def map_out(data_out, den_out, dkn_out):
+    from pipelines import robustness
+
+    return data_out, robustness.run(compose_stage("robustness", data_out, TINY_MAP))
+
+
+@pytest.fixture(scope="session")
+def capture_out(data_out, den_out, dkn_out):
+    from pipelines import capture
+
+    return data_out, capture.run(compose_stage("capture", data_out, TINY_CAPTURE))

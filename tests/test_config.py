@@ -22,7 +22,8 @@ GROUP_FILES = {
     **{f"dkn/{n}.yaml": C.DKNSettings for n in ("default", "multistep", "input_network", "dmdc_multistep")},
     "prediction/default.yaml": C.PredictionSettings,
     "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings,
-    "case/case2.yaml": C.CaseSettings,
+    "case/case2.yaml": C.CaseSettings, "robustness/default.yaml": C.RobustnessSettings,
+    "capture/default.yaml": C.CaptureSettings,
     **{f"controller/{n}.yaml": C.ControllerSettings for n in ("paper", "all", *BUILTIN_NAMES)},
 }
 FREE_FORM = {"plugins/none.yaml"} | {f"dkn_study/{p.name}" for p in (CONF / "dkn_study").glob("*.yaml")}

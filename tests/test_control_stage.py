@@ -72,7 +72,7 @@ def test_controller_override_runs_only_that_one(cases_out):
     assert not A.recordings_dir(out, "control", "case2").joinpath("dk_fosmc.rrd").exists()
 
 
-def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out):
+def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out, capture_out):
     out = cases_out[0]
     tables.run(compose_stage("tables", out, TINY_TABLES))
     t5 = pd.read_csv(A.tables_dir(out) / "table5_case1.csv")
@@ -92,6 +92,14 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out):
         assert section in full, section
     assert "tfo_mpc@linear" in full and "![distributions](monte_carlo/distributions.png)" in full
     assert "- Case 1: fixed reference, 1 s, 10 RK4 substeps; plant: masses x 1.2, inertias x 1.2" in full
+    # the robustness map and the capture scenario, from their stages' numbers and sentences
+    assert map_out[0] == capture_out[0] == out
+    sweep = pd.read_csv(A.robustness_dir(out) / "sweep.csv")
+    r = sweep[(sweep.axis == "heavier") & (sweep.value == "2.0") & (sweep.method == "dk_mpc")].iloc[0]
+    assert f"| 2.0 | " in full and f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}], {r.rmse_mean:.3g} m" in full
+    assert (A.robustness_dir(out) / "sentences.md").read_text().splitlines()[0] in full
+    assert "![success against each axis](robustness/sweep.png)" in full and "robustness/heatmap.png" in full
+    assert "## Satellite capture" in full and "- 20 kg:" in full and "Not run" not in full
 
 
 

@@ -129,3 +129,52 @@ def test_a_non_finite_torque_stops_the_loop_before_it_is_applied(robot, plant):
     with pytest.raises(NumericalFault, match=r"^non-finite torque from the controller at t = 0.03 s"):
         run_episode(sim, NaNAfter(3), FixedPoint([0.5, 0.0, 0.5]), 10)
     assert np.isfinite(sim.state.v).all() and sim.state.t == pytest.approx(0.03)   # the NaN never reached the plant
+
+
+class FailsAt:
+    """A controller that raises at step ``k`` (a solver's error, say), and otherwise commands a small torque."""
+
+    def __init__(self, k):
+        self.k, self.n = k, 0
+
+    def reset(self, measurement, reference):
+        pass
+
+    def step(self, measurement, reference):
+        self.n += 1
+        if self.n > self.k:
+            raise np.linalg.LinAlgError("singular matrix")
+        return np.full(6, 0.05)
+
+
+def test_an_isolated_fault_retires_only_its_robot(robot, plant):
+    """Two robots in lockstep, the second's controller fails at step 3: it is retired with the reason, its
+    series are NaN from there, and the first robot's run is the one it has alone. Without isolation the same
+    fault stops the run."""
+    sim, alone = Simulator(robot, plant, batch=2), Simulator(robot, plant)
+    sim.reset()
+    alone.reset()
+    ref = [FixedPoint([0.5, 0.0, 0.5]), FixedPoint([0.5, 0.0, 0.5])]
+    res = run_episode(sim, [FailsAt(99), FailsAt(3)], ref, 8, isolate_faults=True)
+    solo = run_episode(alone, FailsAt(99), FixedPoint([0.5, 0.0, 0.5]), 8)
+    assert res.faults == ("", "LinAlgError: singular matrix")
+    assert np.all(np.isnan(res.theta[3:, 1])) and np.all(np.isfinite(res.theta[:3, 1]))
+    assert np.allclose(res.theta[:, 0], solo.theta[:, 0], atol=1e-13) and np.allclose(res.u[:, 0], solo.u[:, 0])
+    assert res.robot(1).faults == ("LinAlgError: singular matrix",)
+    sim.reset()
+    with pytest.raises(np.linalg.LinAlgError):
+        run_episode(sim, [FailsAt(99), FailsAt(3)], ref, 8)
+
+
+class NaNAt(FailsAt):
+    def step(self, measurement, reference):
+        self.n += 1
+        return np.full(6, np.nan if self.n > self.k else 0.05)
+
+
+def test_an_isolated_non_finite_torque_is_a_numerical_fault_of_its_robot(robot, plant):
+    sim = Simulator(robot, plant, batch=2)
+    sim.reset()
+    res = run_episode(sim, [NaNAt(99), NaNAt(2)], [FixedPoint([0.5, 0.0, 0.5])] * 2, 5, isolate_faults=True)
+    assert res.faults[0] == "" and res.faults[1].startswith("NumericalFault: non-finite torque")
+    assert np.all(np.isfinite(res.u[:, 0])) and np.all(np.isnan(res.u[2:, 1]))

@@ -69,6 +69,17 @@ def test_workers_and_resume_give_the_same_numbers(mc_out, tmp_path):
     pd.testing.assert_frame_equal(numbers(again["frame"]), numbers(first["frame"]))
 
 
+def test_without_the_ablation_one_controller_runs_the_same_draws(mc_out, tmp_path):
+    """mc.ablation.episodes=0 with one controller: the study runs its rows alone, equal to the full run's."""
+    out, first = mc_out
+    work = inputs_only(out, tmp_path / "out")
+    alone = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "mc.ablation.episodes=0", "controller=tfo_mpc",
+                                                               "mc.ablation.controllers=[tfo_mpc]", "record.enabled=false"]))
+    assert set(alone["frame"].variant) == {"tfo_mpc"}
+    full = first["frame"][first["frame"].variant == "tfo_mpc"]
+    pd.testing.assert_frame_equal(numbers(alone["frame"]), numbers(full))
+
+
 def test_a_shard_runs_only_its_episodes(mc_out, tmp_path):
     out, _ = mc_out
     work = inputs_only(out, tmp_path / "out")

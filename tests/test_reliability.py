@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
 from ffsr.sim import Simulator, plant_robot
-from tests.conftest import TINY_CASE, TINY_DEN, TINY_DKN, TINY_MC
+from tests.conftest import TINY_CAPTURE, TINY_CASE, TINY_DEN, TINY_DKN, TINY_MAP, TINY_MC
 from tests.stage_utils import CLOCK, inputs_only, run_stage, tree_digest
 
 # Every bad input, once, per stage: (stage, overrides, how the one line starts). "{tmp}" is a scratch folder
@@ -123,6 +123,19 @@ BAD_INPUTS = [
     ("monte_carlo", [*TINY_MC, "mc.ablation.models=[den_l3]"], "error: mc.ablation.models: den_l3 is a jacobian model"),
     ("monte_carlo", [*TINY_MC, "mc.ablation.no_lifting=false"], "error: mc.ablation.no_lifting: renamed; use mc.ablation.models"),
     ("monte_carlo", [*TINY_MC, "hydra/launcher=nope"], "error: hydra.launcher: unknown option 'nope'"),
+    # the robustness map and the capture scenario
+    ("robustness", [*TINY_MAP, "robustness.axes.spread=[]"], "error: robustness.axes.spread: need at least one value (an empty axis has no cell)"),
+    ("robustness", [*TINY_MAP, "robustness.axes.heavier=[1.0,1.0]"], "error: robustness.axes.heavier: values repeat"),
+    ("robustness", [*TINY_MAP, "robustness.episodes=0"], "error: robustness.episodes: must lie in [1, inf)"),
+    ("robustness", [*TINY_MAP, "robustness.heatmap.episodes=3"], "error: robustness.heatmap.episodes: must lie in [0, 2] (robustness.episodes)"),
+    ("robustness", [*TINY_MAP, "robustness.heatmap.axes=[spread,spread]"], "error: robustness.heatmap.axes: need two different axes"),
+    ("robustness", [*TINY_MAP, "robustness.bands.edge=[1.1,0.9]"], "error: robustness.bands.edge: expected [low, high]"),
+    ("robustness", [*TINY_MAP, "robustness.axes.distance=[far]"], "error: robustness.axes.distance"),
+    ("robustness", [*TINY_MAP, "robustness.shard=4", "robustness.num_shards=4"], "error: robustness.shard: must lie in [-1, 3]"),
+    ("capture", [*TINY_CAPTURE, "capture.masses=[-1.0]"], "error: capture.masses: must lie in (0, inf) [kg]"),
+    ("capture", [*TINY_CAPTURE, "capture.masses=[]"], "error: capture.masses: need at least one payload mass"),
+    ("capture", [*TINY_CAPTURE, "capture.time=1.5"], "error: capture.time: must lie in (0, 1) [s] (capture.duration"),
+    ("capture", [*TINY_CAPTURE, "capture.record_episode=2"], "error: capture.record_episode: must lie in [-1, 1] (capture.episodes)"),
     # tables
     ("tables", ["tables.cases=[3]"], "error: tables.cases: the paper has cases 1 and 2"),
     ("tables", ["tables.den_layers=[7]", "+tables.paper_table3.7=1e-4"], "error: missing input {out}/models/den_l7/metrics.json (run the `train_den den.hidden_layers=7` stage first)"),

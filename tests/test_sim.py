@@ -96,7 +96,7 @@ def test_disturbance_enters_as_a_joint_torque(robot, plant):
     sim.step(np.zeros(6))
     model = build_model(robot)
     H = free_floating_inertia(model, model.createData(), neutral(model, plant.theta0))
-    d_mid = sim.disturbance(t0 + p.dt / 2)
+    d_mid = sim.disturbance(t0 + p.dt / 2)[0]
     expect = p.dt * np.linalg.solve(H, d_mid)
     assert np.linalg.norm(sim.state.dtheta[0] - expect) < 1e-3 * np.linalg.norm(expect)
     assert np.abs(d_mid).min() > 0.1
@@ -156,3 +156,91 @@ def test_measurement_is_the_sensors(robot, plant):
     # what a controller is shown is the sensors and nothing else: no mass, inertia or model in a Measurement
     assert [f.name for f in dataclasses.fields(m)] == ["t", "theta", "dtheta", "base_position", "base_quat",
                                                       "base_velocity", "base_omega", "ee"]
+
+
+def test_robots_that_differ_step_as_each_alone(robot, plant):
+    """A batch of three different plants (per-body scales, disturbance amplitude and phase) in lockstep gives
+    what each plant gives alone (its own aba, the disturbance of its own settings)."""
+    from ffsr.sim import RobotVariation
+    rng = np.random.default_rng(2)
+    variations = [RobotVariation(rng.uniform(0.7, 1.3, 7), rng.uniform(0.7, 1.3, 7), a, ph)
+                  for a, ph in ((0.0, 0.0), (0.02, 0.1), (0.5, 0.4))]
+    theta0 = plant.theta0 + rng.normal(0, 0.1, (3, 6))
+    phase = rng.uniform(0, 2 * np.pi, (3, 6))
+    batch = Simulator(robot, plant, variations=variations)
+    batch.reset(theta0)
+    alone = []
+    for b, v in enumerate(variations):
+        on = plant.replace(**{"disturbance.enabled": v.disturbance_amplitude > 0,
+                              "disturbance.amplitude": v.disturbance_amplitude, "disturbance.phase": v.disturbance_phase})
+        sim = Simulator(robot, on, body_scales=v.body_scales())
+        sim.reset(theta0[b])
+        alone.append(sim)
+    for k in range(40):
+        u = smooth_torque(k, plant.dt, phase)
+        batch.step(u)
+        for b, sim in enumerate(alone):
+            sim.step(u[b:b + 1])
+    for b, sim in enumerate(alone):
+        assert np.allclose(batch.state.q[b], sim.state.q[0], rtol=0, atol=1e-12), b
+        assert np.allclose(batch.state.v[b], sim.state.v[0], rtol=0, atol=1e-12), b
+        assert np.allclose(batch.diagnostics().disturbance[b], sim.diagnostics().disturbance[0], atol=1e-15)
+    assert not np.allclose(batch.state.v[0], batch.state.v[2])
+
+
+def world_momentum(model, q, v):
+    """Linear momentum [N s] and angular momentum about the world origin [N m s] of ``model`` at (q, v)."""
+    import pinocchio as pin
+    data = model.createData()
+    pin.computeCentroidalMomentum(model, data, q, v)
+    P = data.hg.linear.copy()
+    return P, data.hg.angular + np.cross(data.com[0], P)
+
+
+def test_a_grasp_conserves_momentum_and_the_base_velocity_jumps(robot, plant):
+    """Robot moving, payload at rest; after the grasp: the robot's momentum (its old model at v+) plus the
+    payload's (a sphere moving with link 6: m v_ee, and r_ee x m v_ee + I omega_6 about the origin) equal the
+    robot's before, to 1e-9; the generalised momentum H_new v+ = H_old v-; the base twist changes."""
+    import pinocchio as pin
+    from ffsr.robot import EE_FRAME
+    sim = Simulator(robot, plant)
+    sim.reset(dtheta=np.array([0.3, -0.4, 0.5, 0.6, -0.7, 0.8]))
+    for k in range(20):
+        sim.step(smooth_torque(k, plant.dt, np.zeros((1, 6))))
+    before = sim.state
+    model = build_model(robot)
+    mass, radius = 20.0, 0.15
+    sim.grasp(0, mass, radius)
+    after = sim.state
+    q, v_minus, v_plus = before.q[0], before.v[0], after.v[0]
+    P0, L0 = world_momentum(model, q, v_minus)
+    P_robot, L_robot = world_momentum(model, q, v_plus)
+    data = model.createData()
+    pin.forwardKinematics(model, data, q, v_plus)
+    pin.updateFramePlacements(model, data)
+    fid = model.getFrameId(EE_FRAME)
+    r_ee = data.oMf[fid].translation
+    vel = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+    p_payload = mass * vel.linear
+    l_payload = np.cross(r_ee, p_payload) + 0.4 * mass * radius ** 2 * vel.angular
+    assert np.allclose(P_robot + p_payload, P0, rtol=0, atol=1e-9)
+    assert np.allclose(L_robot + l_payload, L0, rtol=0, atol=1e-9)
+    assert np.linalg.norm(v_plus[:6] - v_minus[:6]) > 1e-3                  # the base velocity jumps
+    assert np.linalg.norm(p_payload) > 1e-3                                  # and the payload moves with the EE
+    assert np.array_equal(after.q, before.q)                                 # an impact: no time passes
+    assert np.allclose(sim.momentum()[0, :3], P0, atol=1e-9)                 # the plant's own model now holds it
+
+
+def test_a_retired_robot_is_held_and_the_others_go_on(robot, plant):
+    sim, ref = Simulator(robot, plant, batch=2), Simulator(robot, plant)
+    sim.reset(dtheta=np.full((2, 6), 0.2))
+    ref.reset(dtheta=np.full(6, 0.2))
+    sim.step(np.ones((2, 6)))
+    ref.step(np.ones((1, 6)))
+    sim.retire(1)
+    held = sim.state.q[1].copy()
+    for _ in range(5):
+        sim.step(np.full((2, 6), 3.0))
+        ref.step(np.full((1, 6), 3.0))
+    assert np.array_equal(sim.state.q[1], held) and np.all(sim.state.v[1] == 0)
+    assert np.allclose(sim.state.q[0], ref.state.q[0], atol=1e-13)

@@ -1,6 +1,8 @@
 """Simulator cost per robot and RK4 substep, and the real-time factor per core at the configured substep,
 beside the bare pinocchio calls one substep needs (4 aba + 1 integrate, called from Python) and the
-batched aba alone. One process, one thread."""
+batched aba alone; for a batch of identical robots (one ``abaInParallel`` over a ModelPool) and for one of
+robots that each differ (the Monte Carlo draws: one ``aba`` per robot on its own model). One process, one
+thread."""
 from __future__ import annotations
 
 import numpy as np
@@ -9,7 +11,7 @@ import pinocchio as pin
 from ffsr.bench.result import BenchResult, best_of
 from ffsr.config import PlantSettings, RobotParams
 from ffsr.robot import build_model, neutral
-from ffsr.sim import Simulator
+from ffsr.sim import RobotVariation, Simulator
 
 
 def bench_sim(robot: RobotParams, plant: PlantSettings, seconds: float, batches: tuple[int, ...]) -> BenchResult:
@@ -34,15 +36,21 @@ def bench_sim(robot: RobotParams, plant: PlantSettings, seconds: float, batches:
         sim.reset(dtheta=rng.uniform(-1, 1, (B, 6)))
         u = rng.uniform(-1, 1, (B, 6))
 
-        def ours():
+        def ours(sim=sim):
             for _ in range(steps):
                 sim.step(u)
 
         t_ours = best_of(ours) / (n_sub * B)
+        draws = [RobotVariation(rng.uniform(0.8, 1.2, 7), rng.uniform(0.8, 1.2, 7), 0.01, rng.uniform(0, 0.6))
+                 for _ in range(B)]
+        sim = Simulator(robot, plant, variations=draws)
+        sim.reset(dtheta=rng.uniform(-1, 1, (B, 6)))
+        t_distinct = best_of(lambda: ours(sim)) / (n_sub * B)
         pool = pin.ModelPool(model, B)
         Q, V, T = np.tile(q[:, None], (1, B)), np.tile(v[:, None], (1, B)), np.tile(tau[:, None], (1, B))
         t_aba = best_of(lambda: [pin.abaInParallel(1, pool, Q, V, T) for _ in range(4 * 200)]) / (200 * B)
         rows.append({"batch": B, "us_per_robot_substep": t_ours * 1e6, "realtime_factor": h / t_ours,
+                     "distinct_us_per_robot_substep": t_distinct * 1e6, "distinct_rtf": h / t_distinct,
                      "bare_python_us": t_bare * 1e6, "bare_rtf": h / t_bare,
                      "batched_aba_us": t_aba * 1e6, "ours_over_bare": t_ours / t_bare})
     return BenchResult(f"simulator, RK4 substep {h * 1e3:g} ms, one core (real-time factor = simulated / wall time)",

@@ -5,8 +5,9 @@ theta_dot_d = k_p J^+ (p_ref - p_e),   x_d = [theta + theta_dot_d dT; theta_dot_
 J is a learned Jacobian model's Psi(Q, theta) (the DEN: the paper's method and its learned baselines) or
 the explicit generalized Jacobian J_g of the *nominal* model (the explicit baseline). J^+ is the
 Moore-Penrose pseudo-inverse (minimum-norm joint rates). Assumption 2 (J has full row rank in the
-workspace used) makes it J' (J J')^-1, applied here as one 3x3 solve: 6 us against 16 us for an
-SVD-based pinv.
+workspace used) makes it J' (J J')^-1, applied here through the adjugate of the symmetric 3x3 J J': 3 us,
+against 6 us for ``np.linalg.solve`` and 16 us for an SVD-based pinv (a singular J J' gives a non-finite
+x_d, which the loop reports as a numerical fault).
 """
 from __future__ import annotations
 
@@ -20,7 +21,12 @@ from ffsr.robot import build_model, generalized_jacobian
 def desired_state(theta: np.ndarray, J: np.ndarray, p_err: np.ndarray, kp: float, dt: float) -> np.ndarray:
     """x_d (12,) of eqs. 22-23 for joint angles theta (6,) [rad], Jacobian J (3, 6) [m/rad] and EE
     error p_ref - p_e (3,) [m]."""
-    dtheta_d = kp * (J.T @ np.linalg.solve(J @ J.T, p_err))
+    (a, b, c), (_, d, e), (_, _, f) = (J @ J.T).tolist()     # G = J J', symmetric
+    x, y, z = p_err.tolist()
+    A, B, C, D, E, F = d * f - e * e, c * e - b * f, b * e - c * d, a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * A + b * B + c * C
+    w = np.array([A * x + B * y + C * z, B * x + D * y + E * z, C * x + E * y + F * z]) / det   # G^-1 p_err
+    dtheta_d = kp * (J.T @ w)
     return np.concatenate([theta + dtheta_d * dt, dtheta_d])
 
 

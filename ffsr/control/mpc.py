@@ -61,7 +61,7 @@ class KoopmanMPC:
 
     def solve(self, z0: np.ndarray, r: np.ndarray) -> np.ndarray:
         f = self.mpc.linear_term(z0, r) if r.ndim == 1 else self.mpc.linear_term_stack(z0, r)
-        if not np.all(np.isfinite(f)):
+        if not np.isfinite(f.sum()):      # one reduction: a NaN or an Inf anywhere reaches the sum
             raise NumericalFault("non-finite QP data (the lift, the reference layer or the fractional term)")
         res = self.qp.solve(f)
         self.last = QPRecord(z0, r, f, res)

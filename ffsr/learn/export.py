@@ -36,6 +36,8 @@ class ExportedDEN:
         scaled = W0 / self.in_std.astype(np.float64)
         self._W0 = scaled.astype(np.float32)
         self._b0 = (self.biases[0] - scaled @ self.in_mean.astype(np.float64)).astype(np.float32)
+        self._layers = [(self._W0, self._b0), *zip(self.weights[1:], self.biases[1:])]
+        self._bufs = _buffers(self._layers)
 
     @classmethod
     def from_module(cls, den) -> "ExportedDEN":
@@ -47,10 +49,17 @@ class ExportedDEN:
 
     def psi(self, quat: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """Psi for base quaternion quat (4, xyzw) and joint angles theta (6,) [rad]."""
-        h = self._W0 @ np.concatenate([quat, theta]).astype(np.float32) + self._b0
-        for W, b in zip(self.weights[1:], self.biases[1:]):
-            np.expm1(h, out=h, where=h < 0)  # ELU of the previous hidden layer
-            h = W @ h + b
+        x, hidden, tmp = self._bufs
+        x[:4], x[4:] = quat, theta                       # cast to float32 in place
+        h = x
+        for i, (W, b) in enumerate(self._layers):
+            if i:   # ELU of the previous hidden layer, max(h, 0) + expm1(min(h, 0)): no temporaries
+                np.minimum(h, 0, out=tmp)
+                np.expm1(tmp, out=tmp)
+                np.maximum(h, 0, out=h)
+                np.add(h, tmp, out=h)
+            h = np.matmul(W, h, out=hidden[i])
+            np.add(h, b, out=h)
         return h.astype(np.float64).reshape(3, 6)
 
     def save(self, path: Path) -> None:
@@ -64,6 +73,14 @@ class ExportedDEN:
         n = int(z["n"])
         return cls([z[f"W{i}"] for i in range(n)], [z[f"b{i}"] for i in range(n)], z["in_mean"], z["in_std"],
                    float(z["dt"]))
+
+
+def _buffers(layers) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
+    """float32 work arrays of a batch-1 MLP: its input, each layer's output, one temporary of the widest
+    hidden layer. Inference writes into them instead of allocating (the closed loop's working set stays
+    small; an export is used by one thread at a time)."""
+    return (np.empty(layers[0][0].shape[1], np.float32), [np.empty(W.shape[0], np.float32) for W, _ in layers],
+            np.empty(max(W.shape[0] for W, _ in layers), np.float32))
 
 
 def _mlp_np(x: np.ndarray, weights, biases, act) -> np.ndarray:
@@ -114,6 +131,9 @@ class ExportedDKN:
         self._W0 = scaled.astype(np.float32)
         self._b0 = (self.b_in - scaled @ self.x_mean.astype(np.float64)).astype(np.float32)
         self._act = _NP_ACT[self.activation]
+        if len(self.w_in):
+            self._bufs = _buffers([(self._W0, self._b0), *zip(self.w_blocks, self.b_blocks),
+                                   (self.w_out, None)])
 
     @property
     def state_dependent_input(self) -> bool:
@@ -160,10 +180,26 @@ class ExportedDKN:
             for W, b in zip(self.w_blocks, self.b_blocks):
                 h = h + self._act(h @ W.T + b)
             return h @ self.w_out.T
-        h = self._act(self._W0 @ x32 + self._b0)
-        for W, b in zip(self.w_blocks, self.b_blocks):
-            h = h + self._act(W @ h + b)
-        return self.w_out @ h
+        if self.activation != "relu":
+            h = self._act(self._W0 @ x32 + self._b0)
+            for W, b in zip(self.w_blocks, self.b_blocks):
+                h = h + self._act(W @ h + b)
+            return self.w_out @ h
+        return self._phi_relu(x32).copy()
+
+    def _phi_relu(self, x: np.ndarray) -> np.ndarray:
+        """Phi(x) of one state with ReLU into the work arrays (the returned array is one of them)."""
+        _, out, tmp = self._bufs
+        h = np.matmul(self._W0, x, out=out[0])
+        np.add(h, self._b0, out=h)
+        np.maximum(h, 0, out=h)
+        t = tmp[:len(h)]
+        for W, b in zip(self.w_blocks, self.b_blocks):     # residual blocks h + relu(W h + b)
+            np.matmul(W, h, out=t)
+            np.add(t, b, out=t)
+            np.maximum(t, 0, out=t)
+            np.add(h, t, out=h)
+        return np.matmul(self.w_out, h, out=out[-1])
 
     def lift(self, x: np.ndarray) -> np.ndarray:
         """z (d,) float64 in physical units: x itself, then Phi(x); (N, d) for a batch (N, 12)."""
@@ -171,7 +207,14 @@ class ExportedDKN:
             return np.asarray(x, float)
         if np.ndim(x) > 1:
             return np.hstack([x, self.phi(x).astype(np.float64)])
-        return np.concatenate([x, self.phi(x).astype(np.float64)])
+        if self.activation != "relu":
+            return np.concatenate([x, self.phi(x).astype(np.float64)])
+        xb = self._bufs[0]
+        xb[:] = x
+        z = np.empty(self.d)
+        z[:12] = x
+        z[12:] = self._phi_relu(xb)
+        return z
 
     def input_matrix(self, z: np.ndarray) -> np.ndarray:
         """B(z) (d, 6) [per N m], or (N, d, 6) for a batch of states; B itself without an input network."""

@@ -10,8 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ffsr.config import ConfigError, MCSettings, PlantSettings, RobotParams
+from ffsr.config import ConfigError, MCSettings, PlantSettings, RobotParams, TargetSettings
 from ffsr.references import EEPath
+from ffsr.sim import RobotVariation
 from ffsr.robot import (N_BODIES, arm_reach, body_masses, build_model, ee_position, generalized_jacobian, neutral,
                         shoulder_position)
 
@@ -53,6 +54,11 @@ class EpisodeDraw:
     def path(self) -> EEPath:
         return EEPath(self.target, self.axis_a, self.axis_b, self.omega)
 
+    def variation(self) -> RobotVariation:
+        """This episode's plant as one robot of a batch (its body scales and disturbance)."""
+        return RobotVariation(self.mass_scales, self.inertia_scales, self.disturbance_amplitude,
+                              self.disturbance_phase)
+
     def plant(self, base: PlantSettings) -> PlantSettings:
         """``base`` with this episode's disturbance (switched on)."""
         return base.replace(**{"disturbance.enabled": True, "disturbance.amplitude": self.disturbance_amplitude,
@@ -76,14 +82,19 @@ class EpisodeDraw:
 
 
 class TargetSampler:
-    """Rejection sampling of reference placements in the workspace the models were trained on: a
-    configuration drawn in a box around ``sim.theta0`` (``box_fraction`` of the data's box), kept when
-    sigma_min(J_g) there is above ``mc.targets.sigma_min`` and the reference starts at a distance in
-    ``mc.targets.distance`` of the start EE and stays inside the arm's reach."""
+    """Rejection sampling of reference placements relative to the workspace the models were trained on: a
+    target configuration around ``sim.theta0`` whose largest joint offset, in units of the data's half-range
+    ``sim.excitation.theta_range``, lies in ``band`` = (lo, hi) (lo = 0: uniform in the box of half-width hi,
+    the Monte Carlo study's ``box_fraction``; lo > 0: on a shell, e.g. at or beyond the data's edge), kept when
+    sigma_min(J_g) there is above ``targets.sigma_min`` and the reference starts at a distance in
+    ``targets.distance`` of the start EE and stays inside the arm's reach."""
 
-    def __init__(self, robot: RobotParams, plant: PlantSettings, theta_range: np.ndarray, mc: MCSettings):
-        self.robot, self.centre, self.mc = robot, plant.theta0, mc
-        self.half_width = mc.targets.box_fraction * np.asarray(theta_range)
+    def __init__(self, robot: RobotParams, plant: PlantSettings, theta_range: np.ndarray, targets: TargetSettings,
+                 band: tuple[float, float]):
+        self.robot, self.centre, self.targets = robot, plant.theta0, targets
+        self.band = (float(band[0]), float(band[1]))
+        self.theta_range = np.asarray(theta_range, float)
+        self.half_width = self.band[1] * self.theta_range
         self.model = build_model(robot)
         self.data = self.model.createData()
         self.reach = arm_reach(robot)
@@ -95,12 +106,21 @@ class TargetSampler:
         J = generalized_jacobian(self.model, self.data, neutral(self.model, theta))
         return float(np.linalg.svd(J, compute_uv=False)[-1])
 
+    def configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """A target configuration in the band (module docstring)."""
+        if self.band[0] == 0.0:
+            return self.centre + rng.uniform(-1.0, 1.0, 6) * self.half_width
+        u = rng.uniform(-1.0, 1.0, 6)
+        j = rng.integers(6)
+        u[j] = 1.0 if u[j] >= 0 else -1.0            # the largest offset, on the shell's radius
+        return self.centre + rng.uniform(*self.band) * u * self.theta_range
+
     def draw(self, rng: np.random.Generator, kind: str, theta0: np.ndarray) -> tuple:
-        t = self.mc.targets
+        t = self.targets
         start = self.ee(theta0)
         shoulder = shoulder_position(self.model, self.data, theta0)
         for _ in range(t.max_tries):
-            theta = self.centre + rng.uniform(-1.0, 1.0, 6) * self.half_width
+            theta = self.configuration(rng)
             sigma = self.sigma_min(theta)
             if sigma < t.sigma_min:
                 continue
@@ -119,9 +139,9 @@ class TargetSampler:
             if np.max(np.linalg.norm(ring - shoulder, axis=1)) > self.reach:
                 continue
             return centre, a, b, omega, theta, sigma, dist
-        raise ConfigError(f"mc.targets: no {kind} reference in {t.max_tries} tries had sigma_min(J_g) >= "
+        raise ConfigError(f"{t.path}: no {kind} reference in {t.max_tries} tries had sigma_min(J_g) >= "
                           f"{t.sigma_min:g} m/rad and a start distance in [{t.distance[0]:g}, {t.distance[1]:g}] m "
-                          f"(loosen mc.targets.sigma_min or mc.targets.distance, or raise mc.targets.max_tries)")
+                          f"(loosen {t.key('sigma_min')} or {t.key('distance')}, or raise {t.key('max_tries')})")
 
 
 def _circle_axes(rng: np.random.Generator, radius: float) -> tuple[np.ndarray, np.ndarray]:
@@ -133,9 +153,10 @@ def _circle_axes(rng: np.random.Generator, radius: float) -> tuple[np.ndarray, n
     return radius * a, radius * np.cross(n, a)
 
 
-def draw_episode(sampler: TargetSampler, plant: PlantSettings, mc: MCSettings, seed: int, episode: int) -> EpisodeDraw:
-    """Episode ``episode``'s draw from its own generator [seed, MC_STREAM, episode]."""
-    rng = np.random.default_rng([seed, MC_STREAM, episode])
+def draw_episode(sampler: TargetSampler, plant: PlantSettings, mc: MCSettings, seed: int, episode: int,
+                 stream: int = MC_STREAM) -> EpisodeDraw:
+    """Episode ``episode``'s draw from its own generator [seed, stream, episode]."""
+    rng = np.random.default_rng([seed, stream, episode])
     d = mc.draws
     mass = rng.uniform(1.0 - d.mass_spread, 1.0 + d.mass_spread, N_BODIES)
     inertia = rng.uniform(1.0 - d.inertia_spread, 1.0 + d.inertia_spread, N_BODIES)

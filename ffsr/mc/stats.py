@@ -99,3 +99,47 @@ def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int,
                 row[f"p_{m}_vs_base"] = np.nan if base is None else _paired_p(g_idx, base, m)
             rows.append(row)
     return pd.DataFrame(rows)
+
+
+def reasons(failed: pd.Series) -> str:
+    """Failure reasons with their counts, most common first: 'NumericalFault: ... (3); ...'."""
+    counts = failed[failed != ""].str.split(" at t = ").str[0].value_counts()
+    return "; ".join(f"{r} ({n})" for r, n in counts.items())
+
+
+def median_ci(x: np.ndarray, confidence: float, resamples: int, seed: int) -> tuple[float, float, float]:
+    """Median and its percentile-bootstrap interval (inf values allowed: a run that never recovered)."""
+    x = np.asarray(x, float)
+    x = x[~np.isnan(x)]
+    if len(x) == 0:
+        return (np.nan, np.nan, np.nan)
+    med = float(np.median(x))
+    if len(x) < 2 or np.all(x == x[0]):
+        return (med, med, med)
+    rng = np.random.default_rng(seed)
+    meds = np.median(x[rng.integers(0, len(x), (resamples, len(x)))], axis=1)
+    lo, hi = np.quantile(meds, [(1 - confidence) / 2, (1 + confidence) / 2], method="inverted_cdf")
+    return med, float(lo), float(hi)
+
+
+def group_summary(frame: pd.DataFrame, by: list[str], flag: str, means: tuple[str, ...], medians: tuple[str, ...],
+                  confidence: float, resamples: int, seed: int) -> pd.DataFrame:
+    """One row per group of ``by``: runs, failures (with reasons), the rate of ``flag`` with its Wilson interval,
+    means (bootstrap interval) of ``means`` and medians (bootstrap interval) of ``medians``, failed runs out."""
+    rows = []
+    for key, g in frame.groupby(by, sort=False):
+        ok = g[~g.failed]
+        n, wins = len(g), int(g[flag].sum())
+        row = dict(zip(by, key if isinstance(key, tuple) else (key,)))
+        row |= {"runs": n, "n_failed": int(g.failed.sum()), "failure_reasons": reasons(g.reason),
+                f"{flag}_rate": wins / n}
+        row[f"{flag}_ci_low"], row[f"{flag}_ci_high"] = wilson(wins, n, confidence)
+        for m in means:
+            x = ok[m].to_numpy(float)
+            row[f"{m}_mean"], row[f"{m}_ci_low"], row[f"{m}_ci_high"] = bootstrap_mean(x[np.isfinite(x)], confidence,
+                                                                                       resamples, seed)
+        for m in medians:
+            row[f"{m}_median"], row[f"{m}_ci_low"], row[f"{m}_ci_high"] = median_ci(ok[m].to_numpy(float), confidence,
+                                                                                    resamples, seed)
+        rows.append(row)
+    return pd.DataFrame(rows)

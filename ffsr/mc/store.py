@@ -29,18 +29,19 @@ def file_digest(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def episode_code(plugin_sources: Iterable[Path] = ()) -> set[Path]:
-    """The source files one episode runs: every module ffsr/mc/episodes.py imports (the loop, the plant, the
-    registered controllers and models, the metrics), and the plug-in modules with what they import."""
-    files = provenance.import_closure([EPISODE_CODE], ("ffsr",))
+def episode_code(plugin_sources: Iterable[Path] = (), entry: Path = EPISODE_CODE) -> set[Path]:
+    """The source files one episode runs: every module ``entry`` (ffsr/mc/episodes.py, or the robustness
+    map's or the capture scenario's module) imports (the loop, the plant, the registered controllers and
+    models, the metrics), and the plug-in modules with what they import."""
+    files = provenance.import_closure([entry], ("ffsr",))
     for src in plugin_sources:
         files |= provenance.import_closure([src], ("ffsr", provenance.top_package(src) or "ffsr"))
     return files
 
 
-def code_digest(plugin_sources: Iterable[Path] = ()) -> str:
+def code_digest(plugin_sources: Iterable[Path] = (), entry: Path = EPISODE_CODE) -> str:
     """Hash of :func:`episode_code`: a change of what an episode runs invalidates stored episodes."""
-    return provenance.digest(episode_code(plugin_sources))
+    return provenance.digest(episode_code(plugin_sources, entry))
 
 
 def shard_episodes(episodes: int, shard: int, num_shards: int) -> list[int]:
@@ -81,25 +82,32 @@ def _init(job: Callable, context) -> None:
     _WORKER["job"], _WORKER["context"] = job, context
 
 
-def _run(episode: int) -> int:
-    _WORKER["job"](_WORKER["context"], episode)
-    return episode
+def _run(chunk: list[int]) -> int:
+    _WORKER["job"](_WORKER["context"], chunk)
+    return len(chunk)
 
 
-def run_pending(job: Callable, context, episodes: list[int], workers: int, desc: str) -> None:
-    """``job(context, episode)`` for each episode (it writes its own file), over ``workers`` processes
-    (spawned; 1 = in this process), with a progress bar over episodes."""
+def chunks(episodes: list[int], size: int, workers: int) -> list[list[int]]:
+    """``episodes`` in consecutive chunks of at most ``size``, and at least one per worker when there are
+    enough (a lockstep batch is one job; an episode's rows do not depend on its chunk)."""
+    size = max(1, min(size, -(-len(episodes) // max(1, workers))))
+    return [episodes[i:i + size] for i in range(0, len(episodes), size)]
+
+
+def run_pending(job: Callable, context, episodes: list[int], workers: int, desc: str, batch: int = 1) -> None:
+    """``job(context, chunk)`` for chunks of up to ``batch`` episodes (it writes their files), over ``workers``
+    processes (spawned; 1 = in this process), with a progress bar over episodes."""
     bar = tqdm(total=len(episodes), desc=desc, unit="episode", dynamic_ncols=True)
+    parts = chunks(episodes, batch, workers)
     try:
-        if workers <= 1 or len(episodes) <= 1:
-            for e in episodes:
-                job(context, e)
-                bar.update()
+        if workers <= 1 or len(parts) <= 1:
+            for c in parts:
+                job(context, c)
+                bar.update(len(c))
             return
-        with ProcessPoolExecutor(min(workers, len(episodes)), mp_context=mp.get_context("spawn"),
+        with ProcessPoolExecutor(min(workers, len(parts)), mp_context=mp.get_context("spawn"),
                                  initializer=_init, initargs=(job, context)) as pool:
-            for f in as_completed([pool.submit(_run, e) for e in episodes]):
-                f.result()
-                bar.update()
+            for f in as_completed([pool.submit(_run, c) for c in parts]):
+                bar.update(f.result())
     finally:
         bar.close()

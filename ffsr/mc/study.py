@@ -16,7 +16,9 @@ from ffsr.mc.stats import SUMMARY_METRICS
 from ffsr.plugins import Plugins
 
 # keys that decide no episode's numbers: left out of the store's key
-NOT_HASHED = ("shard", "num_shards", "workers", "confidence", "bootstrap_resamples", "record", "reference")
+# (batch: a lockstep batch gives every episode the rows it gets alone, bit for bit whatever shares its batch,
+# and within 1e-9 of the one-variant-at-a-time path: tests/control/test_monte_carlo.py)
+NOT_HASHED = ("shard", "num_shards", "workers", "batch", "confidence", "bootstrap_resamples", "record", "reference")
 
 
 def build_context(out: Path, robot: RobotParams, plant: PlantSettings, theta_range: np.ndarray,

@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from ffsr.report import study
+from ffsr.report.robustness import sweep_markdown
 from ffsr.report.closed_loop import ablation_report, mc_claims
 from ffsr.report.models import horizon_table, lifting_lines, model_claims, study_lines
 from ffsr.report.tables import CASE_TABLE, markdown, mc_markdown
@@ -43,6 +44,25 @@ class MonteCarloSection:
     @property
     def controllers(self) -> dict:
         return self.provenance["controllers"]
+
+
+@dataclass(frozen=True)
+class MapSection:
+    """The robustness map (stage robustness): its sweep table and the stage's generated sentences; None where
+    the stage has not run."""
+
+    sweep: pd.DataFrame
+    sentences: list[str]
+    provenance: dict
+
+
+@dataclass(frozen=True)
+class CaptureSection:
+    """The capture scenario (stage capture): its recovery table and generated sentences."""
+
+    recovery: pd.DataFrame
+    sentences: list[str]
+    provenance: dict
 
 
 def choices(path: Path = CHOICES) -> list[str]:
@@ -84,7 +104,8 @@ def setup_lines(cases: list[CaseSection], mc: MonteCarloSection) -> list[str]:
 
 def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], prediction: PredictionSection,
                 cases: list[CaseSection], mc: MonteCarloSection, split: pd.DataFrame | None,
-                dkn_study: pd.DataFrame | None, timings_dir: Path) -> str:
+                dkn_study: pd.DataFrame | None, timings_dir: Path, robustness: MapSection | None = None,
+                capture: CaptureSection | None = None) -> str:
     """The page; figures linked relative to out_dir."""
     m = mc.provenance["mc"]
     r = ["# ffsr: reproduction of the learning-based TFO-MPC paper", "",
@@ -121,6 +142,8 @@ def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], p
     r += ([markdown(t_abl), ""] if not t_abl.empty else []) + abl_lines
     if not t_abl.empty:
         r += ["", "![ablation](monte_carlo/ablation.png)"]
+    r += ["", "## The robustness map: where each controller stops succeeding", ""] + map_lines(robustness)
+    r += ["", "## Satellite capture: a payload grasped mid-task", ""] + capture_section_lines(capture)
     r += ["", "## The split study (Tables 3-4 under other splits and more data)", ""] + study.split_report(split)
     r += ["", "## Stage wall times", ""] + study.timings_report(timings_dir)
     return "\n".join(r) + "\n"
@@ -130,3 +153,33 @@ def ablation(mc: MonteCarloSection, prediction: pd.DataFrame | None = None) -> t
     p = mc.provenance
     return ablation_report(mc.summary, mc.controllers, p["models"], p["controller"]["model"], p["mc"]["reference"],
                            prediction)
+
+
+def map_lines(m: MapSection | None) -> list[str]:
+    if m is None:
+        return ["Not run: `python -m pipelines.robustness` writes it (docs/robustness.md)."]
+    p = m.provenance["robustness"]
+    labels = {k: v["label"] for k, v in m.provenance["controllers"].items()}
+    nominal = ", ".join(f"{k} {v}" for k, v in p["nominal"].items())
+    r = [f"One-axis sweeps around the nominal cell ({nominal}), {p['episodes']} episodes of {p['duration']:g} s per "
+         "cell, every controller on the same draws (common random numbers); success: mean EE error over the last "
+         f"{p['success_window']:g} s below {p['success_tolerance'] * 100:g} cm. Each cell: success rate [Wilson "
+         f"{p['confidence']:.0%} interval], mean RMSE (robustness/cells.csv holds RMSE and ISCI with bootstrap "
+         "intervals and the failures' reasons).", ""]
+    for axis in dict.fromkeys(m.sweep.axis):
+        r += [f"**{axis}**", "", markdown(sweep_markdown(m.sweep, axis, labels)), ""]
+    r += ["![success against each axis](robustness/sweep.png)", ""]
+    if p["heatmap"]["episodes"]:
+        r += [f"![success over {' x '.join(p['heatmap']['axes'])}](robustness/heatmap.png)", ""]
+    return r + m.sentences + ["", "![the DEN's Psi error against the target placement](robustness/psi_error.png)"]
+
+
+def capture_section_lines(c: CaptureSection | None) -> list[str]:
+    if c is None:
+        return ["Not run: `python -m pipelines.capture` writes it (docs/robustness.md)."]
+    labels = {k: v["label"] for k, v in c.provenance["controllers"].items()}
+    t = c.recovery.rename(columns=labels)
+    t = t.map(lambda v: v if isinstance(v, str) else ("never" if pd.isna(v) else f"{v:.3g}"))
+    return ["Median recovery time to the band [s] per payload mass (rows, kg) and controller; "
+            "\"never\": most episodes never recovered (capture/summary.csv has every interval).", "",
+            markdown(t), ""] + c.sentences + ["", "![recovery](capture/recovery.png) ![error](capture/error.png)"]

@@ -11,7 +11,7 @@ from scipy import stats
 from ffsr.config import ConfigError, DataGenSettings, MCSettings, PlantSettings
 from ffsr.mc import store
 from ffsr.mc.draws import is_fixed
-from ffsr.mc.episodes import MCContext, Variant, run_episode_rows
+from ffsr.mc.episodes import METRICS, MCContext, Variant, run_batch_rows, run_episode_rows
 from ffsr.mc.stats import bootstrap_mean, paired_wilcoxon, summarize, wilson
 from ffsr.robot import build_model, generalized_jacobian, neutral
 from ffsr.sim import Simulator
@@ -89,7 +89,7 @@ def test_per_body_scales_reach_the_plant_model(robot, mc_plant):
     sim = Simulator(robot, mc_plant, body_scales=(ms, js))
     nominal = build_model(robot)
     for j in range(1, 8):  # pinocchio joint 1 is the free flyer (the base), 2..7 the arm joints
-        true, nom = sim._model.inertias[j], nominal.inertias[j]
+        true, nom = sim._model(0)[0].inertias[j], nominal.inertias[j]
         assert true.mass == pytest.approx(nom.mass * ms[j - 1], rel=1e-12)
         assert np.allclose(true.inertia, nom.inertia * js[j - 1], rtol=1e-12)
         assert np.allclose(true.lever, nom.lever)
@@ -180,12 +180,19 @@ def test_shards_partition_the_episodes():
     assert sorted(sum(shards, [])) == list(range(10)) and store.shard_episodes(10, -1, 4) == list(range(10))
 
 
+def test_chunks_cover_the_episodes_in_order_and_feed_every_worker():
+    assert store.chunks(list(range(25)), 10, 1) == [list(range(10)), list(range(10, 20)), list(range(20, 25))]
+    assert store.chunks(list(range(6)), 10, 2) == [[0, 1, 2], [3, 4, 5]]    # two workers: two jobs
+    assert store.chunks([3, 7], 1, 4) == [[3], [7]] and store.chunks([], 5, 2) == []
+
+
 def test_store_resumes_only_missing_episodes(tmp_path):
     ran = []
 
-    def job(ctx, e):
-        ran.append(e)
-        store.write_episode(tmp_path, e, [{"episode": e, "x": float(e)}])
+    def job(ctx, chunk):
+        for e in chunk:
+            ran.append(e)
+            store.write_episode(tmp_path, e, [{"episode": e, "x": float(e)}])
 
     store.run_pending(job, None, store.pending(tmp_path, range(5)), 1, "test")
     store.episode_file(tmp_path, 3).unlink()
@@ -265,3 +272,24 @@ def test_an_injected_plant_fault_stops_the_loop(ctx, monkeypatch):
     monkeypatch.setattr(Simulator, "step", step)
     row = run_episode_rows(dataclasses.replace(ctx, mc=ctx.mc.replace(**{"ablation.episodes": 0}), _sampler=None), 1)[2]
     assert row["failed"] and row["reason"].startswith("NumericalFault: non-finite plant state at t = 0.5")
+
+
+COMPARED = [m for m in METRICS if not m.startswith("solve_ms")] + ["success", "failed", "reason", "qp_failures"]
+
+
+def test_lockstep_batches_give_the_rows_each_episode_gives_alone(ctx):
+    """Episodes 0-2 (the first two with the ablation variant) stepped as one batch of 11 plants: every row's
+    metrics equal the episode run variant by variant (relative 1e-9), and an episode's rows do not depend
+    on which episodes share its batch (bit for bit)."""
+    alone = {e: run_episode_rows(ctx, e) for e in (0, 1, 2)}
+    batch = run_batch_rows(ctx, [0, 1, 2])
+    for e in (0, 1, 2):
+        assert [r["variant"] for r in batch[e]] == [r["variant"] for r in alone[e]]
+        for a, b in zip(alone[e], batch[e]):
+            for k in COMPARED:
+                if isinstance(a[k], float):
+                    assert b[k] == pytest.approx(a[k], rel=1e-9, abs=1e-15), (e, a["variant"], k)
+                else:
+                    assert b[k] == a[k], (e, a["variant"], k)
+    other = run_batch_rows(ctx, [2])[2]
+    assert all(a[k] == b[k] for a, b in zip(batch[2], other) for k in COMPARED)

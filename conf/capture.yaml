@@ -1,0 +1,16 @@
+# Stage capture (docs/robustness.md): `python -m pipelines.capture`. The episodes draw like the Monte Carlo
+# study (mc.draws, mc.targets), on their own stream.
+defaults:
+  - stage
+  - robot: ffsr6
+  - plant: default
+  - sim: default           # sim.excitation.theta_range: the box the models were trained on
+  - controller: all
+  - plugins: none
+  - mc: default
+  - capture: default
+  - record: default
+  - override hydra/job_logging: stdout
+  - _self_
+sim:
+  substeps: 2              # RK4 step 5 ms, as the Monte Carlo study (the grasp is exact: an impulse)
