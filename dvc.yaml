@@ -277,6 +277,7 @@ stages:
       - ffsr/data.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/horizon.py
@@ -327,6 +328,8 @@ stages:
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
       controller.fractional_horizon=${controller.fractional_horizon}
       controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
     deps:
       - pipelines/_app.py
       - pipelines/_plugins.py
@@ -348,6 +351,7 @@ stages:
       - ffsr/episode.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
@@ -403,6 +407,8 @@ stages:
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
       controller.fractional_horizon=${controller.fractional_horizon}
       controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
     deps:
       - pipelines/_app.py
       - pipelines/_plugins.py
@@ -424,6 +430,7 @@ stages:
       - ffsr/episode.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
@@ -481,6 +488,8 @@ stages:
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
       controller.fractional_horizon=${controller.fractional_horizon}
       controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
       mc.episodes=${mc.episodes} mc.duration=${mc.duration} mc.ablation.episodes=${mc.ablation.episodes}
     deps:
       - pipelines/_app.py
@@ -502,6 +511,7 @@ stages:
       - ffsr/episode.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
@@ -561,6 +571,8 @@ stages:
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
       controller.fractional_horizon=${controller.fractional_horizon}
       controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
       robustness.episodes=${robustness.episodes} robustness.duration=${robustness.duration}
       robustness.heatmap.episodes=${robustness.heatmap.episodes}
     deps:
@@ -583,6 +595,7 @@ stages:
       - ffsr/episode.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
@@ -646,6 +659,8 @@ stages:
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
       controller.fractional_horizon=${controller.fractional_horizon}
       controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
       capture.episodes=${capture.episodes} capture.time=${capture.time} capture.duration=${capture.duration}
     deps:
       - pipelines/_app.py
@@ -667,6 +682,7 @@ stages:
       - ffsr/episode.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
@@ -715,6 +731,95 @@ stages:
       - ${out_dir}/recordings/capture
     metrics:
       - ${out_dir}/capture/metrics.json
+
+  adaptation:
+    # what online self-learning buys (docs/adaptation.md); units persist in ${out_dir}/.cache/adaptation/
+    cmd: >-
+      python -m pipelines.adaptation out_dir=${out_dir} seed=${seed}
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+      capture.time=${capture.time} capture.duration=${capture.duration} robustness.duration=${robustness.duration}
+      adaptation.capture_episodes=${adaptation.capture_episodes} adaptation.map_episodes=${adaptation.map_episodes}
+    deps:
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/adaptation.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control/dk_fosmc.py
+      - ffsr/control/dk_mpc.py
+      - ffsr/control/exp_ctfosmc.py
+      - ffsr/control/gl.py
+      - ffsr/control/joint_reference.py
+      - ffsr/control/mpc.py
+      - ffsr/control/qp.py
+      - ffsr/control/registry.py
+      - ffsr/control/tfo_mpc.py
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/mc/adaptation.py
+      - ffsr/mc/capture.py
+      - ffsr/mc/draws.py
+      - ffsr/mc/episodes.py
+      - ffsr/mc/robustness.py
+      - ffsr/mc/stats.py
+      - ffsr/mc/store.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/report/adaptation.py
+      - ffsr/report/claims.py
+      - ffsr/robot.py
+      - ffsr/sim.py
+      - conf/adaptation.yaml
+      - conf/adaptation/default.yaml
+      - conf/capture/default.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/mc/default.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/robustness/default.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
+    params:
+      - seed
+      - controller
+      - capture.time
+      - capture.duration
+      - robustness.duration
+      - adaptation
+    outs:
+      - ${out_dir}/adaptation/units.parquet
+      - ${out_dir}/adaptation/paired.csv
+      - ${out_dir}/adaptation/provenance.json
+      - ${out_dir}/adaptation/sentences.md
+      - ${out_dir}/adaptation/adaptation.png
+      - ${out_dir}/recordings/adaptation
+    metrics:
+      - ${out_dir}/adaptation/metrics.json
 
   tables:
     # collects the models listed in conf/tables/default.yaml (kept equal to params.yaml's ablation; tested)
@@ -772,6 +877,9 @@ stages:
       - ${out_dir}/capture/recovery.csv
       - ${out_dir}/capture/sentences.md
       - ${out_dir}/capture/provenance.json
+      - ${out_dir}/adaptation/paired.csv
+      - ${out_dir}/adaptation/sentences.md
+      - ${out_dir}/adaptation/provenance.json
       - docs/split_study.csv
       - docs/choices.md
     outs:
@@ -824,6 +932,7 @@ plots:
       x: mass
       y:
         outputs/capture/recovery.csv: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+  - outputs/adaptation/adaptation.png
   - outputs/robustness/heatmap.png
   - outputs/robustness/sweep.png
   - outputs/capture/error.png

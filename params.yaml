@@ -34,6 +34,9 @@ controller:              # the scalar controller knobs of conf/controller/paper.
   gl_memory: 500
   qp_solver: osqp
   fractional_horizon: frozen
+  adapt: none            # online self-learning in the MPCs: none (the paper) | rls | rls_model | rls_jacobian
+  adapt_every: 10
+  forgetting: 0.995
 mc:                      # conf/mc/default.yaml
   episodes: 100
   duration: 20.0
@@ -48,3 +51,6 @@ capture:                 # conf/capture/default.yaml
   episodes: 30           # per payload mass
   time: 0.5              # the grasp [s]
   duration: 10.0
+adaptation:              # conf/adaptation/default.yaml: fixed against adaptive, paired
+  capture_episodes: 30   # per payload mass
+  map_episodes: 30       # per map cell

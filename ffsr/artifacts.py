@@ -100,6 +100,11 @@ def capture_dir(out: PathLike) -> Path:
     return Path(out) / "capture"
 
 
+def adaptation_dir(out: PathLike) -> Path:
+    """What online self-learning buys (stage `adaptation`)."""
+    return Path(out) / "adaptation"
+
+
 def store_dir(out: PathLike, study: str, key: str) -> Path:
     """Finished units of a sharded study (``monte_carlo``, ``robustness``, ``capture``) of the inputs hashed as
     ``key`` (ffsr.mc.store); no stage's output, so a dvc repro that removes the study's folder keeps them."""

@@ -56,17 +56,19 @@ class ControlSetup:
     lifted: dict[str, LiftedModel]
     model_specs: dict[str, ModelSpec] = field(default_factory=dict)
 
-    def context(self, plant: PlantSettings, model: str | None = None) -> ControlContext:
+    def context(self, plant: PlantSettings, model: str | None = None, adapt: str | None = None) -> ControlContext:
+        settings = self.settings if adapt is None else self.settings.replace(adapt=adapt)
         return ControlContext.of(self.nominal, self.jacobian, self.lifted[model or self.settings.model],
-                                 self.settings, plant)
+                                 settings, plant)
 
     def with_settings(self, settings: ControllerSettings) -> "ControlSetup":
         """The same controllers and models under other hyperparameters (``settings.replace(...)``)."""
         return replace(self, settings=settings)
 
-    def build(self, method: str, plant: PlantSettings, model: str | None = None) -> Controller:
-        """A fresh controller ``method`` for one robot, on ``model`` (default ``controller.model``)."""
-        return self.specs[method].build(self.context(plant, model))
+    def build(self, method: str, plant: PlantSettings, model: str | None = None, adapt: str | None = None) -> Controller:
+        """A fresh controller ``method`` for one robot, on ``model`` (default ``controller.model``), with online
+        adaptation ``adapt`` (default ``controller.adapt``)."""
+        return self.specs[method].build(self.context(plant, model, adapt))
 
     def inputs(self, out: Path) -> list[Path]:
         """The files under ``out`` that the models are made from."""

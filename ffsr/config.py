@@ -669,6 +669,31 @@ class TFOMPCSettings(_ControllerGroup):
 
 
 @dataclass(frozen=True)
+class AdaptSettings(_ControllerGroup):
+    """Online self-learning in the MPCs (``ffsr.learn.adaptive``, docs/adaptation.md): recursive least squares on
+    the lifted model's [A, B] from the measured transitions and on a correction of the DEN's Psi from the measured
+    EE motion, with their guards."""
+
+    @property
+    def model(self) -> bool:
+        return self.adapt in ("rls", "rls_model", "rls_input")
+
+    @property
+    def jacobian(self) -> bool:
+        return self.adapt in ("rls", "rls_jacobian")
+
+    adapt: str = param(choices=("none", "rls", "rls_model", "rls_input", "rls_jacobian"),
+                       doc="none: the trained models, fixed (the paper); rls: the lifted model's [A B] and the reference "
+                           "layer's Jacobian adapted online; rls_model: [A B] only; rls_input: B only (A kept); "
+                           "rls_jacobian: the Jacobian only")
+    adapt_every: int = param(lo=1, doc="updates between publishing the adapted model to the QP (its maps rebuilt)")
+    forgetting: float = param(lo=0, hi=1, lo_open=True, doc="RLS forgetting factor lambda")
+    covariance_init: float = param(lo=0, lo_open=True, doc="P_0 = this x I: the prior's weight is its inverse")
+    outlier_factor: float = param(lo=1, lo_open=True, doc="skip a transition whose error exceeds this x the running RMS")
+    spectral_margin: float = param(lo=0, doc="publish only if rho(A) <= max(rho(A_0), 1) + this")
+
+
+@dataclass(frozen=True)
 class ExpCTFOSMCSettings(_ControllerGroup):
     """Exp-CTFOSMC's own (eqs. 32-33)."""
 
@@ -697,6 +722,7 @@ class ControllerSettings(Settings):
     sliding: SlidingSettings = param(flat=True)
     tfo_mpc: TFOMPCSettings = param(flat=True)
     exp_ctfosmc: ExpCTFOSMCSettings = param(flat=True)
+    adaptation: AdaptSettings = param(flat=True)
 
     def validate(self) -> None:
         if not self.methods:
@@ -943,3 +969,38 @@ class CaptureSettings(Settings):
         if self.record_episode >= self.episodes:
             raise ConfigError(f"{self.key('record_episode')}: must lie in [-1, {self.episodes - 1}] "
                               f"(capture.episodes), got {self.record_episode}")
+
+
+@dataclass(frozen=True)
+class AdaptationStudySettings(Settings):
+    """What online self-learning buys (stage adaptation, docs/adaptation.md): each controller of ``methods``
+    fixed (controller.adapt=none) and adaptive (``adaptive``) on the same draws: the capture scenario at every
+    mass of capture.masses, and map cells around robustness.nominal (heavier plants, a wider spread, the nominal
+    plant itself)."""
+
+    KEY: ClassVar[str] = "adaptation"
+    methods: tuple[str, ...] = param(doc="the controllers compared fixed against adaptive")
+    adaptive: str = param(choices=("rls", "rls_model", "rls_input", "rls_jacobian"), doc="the adaptive arm's controller.adapt")
+    capture_episodes: int = param(lo=0, doc="capture episodes per payload mass (the capture stage's first draws)")
+    map_episodes: int = param(lo=0, doc="episodes per map cell (the robustness stage's first draws of the cell)")
+    heavier: np.ndarray = param(lo=0, lo_open=True, doc="map cells: robustness.nominal made this much heavier")
+    spread: np.ndarray = param(lo=0, hi=1, hi_open=True, doc="map cells: robustness.nominal with this spread")
+    nominal_plant: bool = param(doc="also the nominal plant itself (spread 0, heavier 1)")
+    speedup_target: float = param(lo=0, hi=1, lo_open=True, hi_open=True,
+                                  doc="the recovery speed-up the sentences test for (1 - adaptive / fixed)")
+    nominal_tolerance: float = param(lo=0, lo_open=True, doc="adaptive RMSE within this of the fixed on the nominal plant")
+    batch: int = param(lo=1, doc="units whose plants step in lockstep as one batch")
+    workers: int = param(lo=0, doc="processes; 0 = one per core")
+    confidence: float = param(lo=0, hi=1, lo_open=True, hi_open=True, doc="level of every interval")
+    bootstrap_resamples: int = param(lo=100, doc="resamples of each bootstrap interval")
+    record_episode: int = param(lo=-1, doc="the capture episode recorded at the largest mass, both arms (-1 = none)")
+
+    def validate(self) -> None:
+        if not self.methods:
+            raise ConfigError(f"{self.key('methods')}: need at least one controller")
+        if not self.capture_episodes and not self.map_episodes:
+            raise ConfigError(f"{self.key('capture_episodes')}: no episodes at all (capture_episodes and "
+                              "map_episodes are both 0)")
+        if self.record_episode >= self.capture_episodes:
+            raise ConfigError(f"{self.key('record_episode')}: must lie in [-1, {self.capture_episodes - 1}] "
+                              f"(adaptation.capture_episodes), got {self.record_episode}")

@@ -339,3 +339,30 @@ def capture_errors(path: Path, series: dict, labels: dict, t_grasp: float, band:
     ax[0, 0].legend(fontsize=7)
     fig.suptitle("Capture: the recorded episode's EE error (grasp dotted, recovery band dashed)", fontsize=10)
     _save(fig, path)
+
+
+def adaptation_summary(path: Path, table, labels: dict) -> None:
+    """Fixed against adaptive: the capture's mean recovery time per payload mass, and the map cells' mean RMSE,
+    per controller (the paired changes are in adaptation/paired.csv)."""
+    panels = [("capture", "recovery_time", "mean recovery after the grasp [s]", "payload [kg]"),
+              ("map", "rmse", "mean RMSE [m]", "")]
+    panels = [p for p in panels if not table[(table.scenario == p[0]) & (table.metric == p[1])].empty]
+    fig, ax = plt.subplots(1, max(len(panels), 1), figsize=(6 * max(len(panels), 1), 4.2), squeeze=False)
+    for a, (scenario, metric, ylabel, xlabel) in zip(ax[0], panels):
+        t = table[(table.scenario == scenario) & (table.metric == metric)]
+        conds = list(dict.fromkeys(t.condition.astype(str)))
+        methods = list(dict.fromkeys(t.method))
+        width = 0.8 / (2 * len(methods))
+        for j, m in enumerate(methods):
+            g = t[t.method == m].set_index(t[t.method == m].condition.astype(str)).reindex(conds)
+            x = np.arange(len(conds))
+            for k, (arm, hatch) in enumerate((("fixed", ""), ("adaptive", "//"))):
+                a.bar(x + (2 * j + k - len(methods) + 0.5) * width, g[f"{arm}_mean"], width, color=f"C{j}",
+                      hatch=hatch, edgecolor="k", linewidth=0.4, label=f"{labels.get(m, m)}, {arm}")
+        a.set_xticks(np.arange(len(conds)))
+        a.set_xticklabels([c.replace(",", "\n") for c in conds], fontsize=7)
+        a.set_ylabel(ylabel)
+        a.set_xlabel(xlabel)
+        a.legend(fontsize=7)
+    fig.suptitle("Online self-learning: fixed (plain) against adaptive (hatched), the same draws", fontsize=10)
+    _save(fig, path)

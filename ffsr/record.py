@@ -149,6 +149,17 @@ class Recorder:
         self.log_series("base_omega", t, res.base_omega[:, 0], ["wx", "wy", "wz"])
         self.log_series("controller_ms", t, 1e3 * res.controller_time[:, 0], ["controller step [ms]"])
 
+    def log_adaptation(self, dt: float, learners: Mapping) -> None:
+        """Per learner (``model``, ``jacobian``: ``ffsr.learn.adaptive.AdaptationCounts``): its prediction error
+        at every step it saw, and at every published update the parameter change ||Theta - Theta_last||_F."""
+        for name, counts in learners.items():
+            if counts.errors:
+                k, e = np.array(counts.errors, float).T
+                self.log_series(f"adaptation/error/{name}", k * dt, e, [f"{name}: one-step prediction error"])
+            if counts.changes:
+                k, c = np.array(counts.changes, float).T
+                self.log_series(f"adaptation/change/{name}", k * dt, c, [f"{name}: parameter change per update"])
+
     def log_rollout(self, t: np.ndarray, names: Sequence[str], truth: np.ndarray, ahead: np.ndarray,
                     open_loop: np.ndarray, steps: int) -> None:
         """Per state j (``names[j]``): truth, the ``steps``-ahead prediction and an open-loop rollout, (T, n)
@@ -190,6 +201,18 @@ def episode_blueprint(title: str) -> rrb.Blueprint:
                                         _series("base rate [rad/s], world", "/signals/base_omega")),
                          _series("controller step [ms]", "/signals/controller_ms"),
                          row_shares=[3, 3, 2, 2])
+    return rrb.Blueprint(rrb.Horizontal(_scene(title), plots, column_shares=[3, 2]), collapse_panels=True)
+
+
+def adaptation_blueprint(title: str) -> rrb.Blueprint:
+    """An episode's layout with the learners beside it: the one-step prediction errors and each published
+    update's parameter change."""
+    plots = rrb.Vertical(_series("EE error [m]", "/signals/ee_error"),
+                         _series("joint torque [N m] (applied, limits)", "/signals/torque"),
+                         _series("learners: one-step prediction error", "/signals/adaptation/error"),
+                         _series("learners: parameter change per published update", "/signals/adaptation/change"),
+                         _series("controller step [ms]", "/signals/controller_ms"),
+                         row_shares=[3, 2, 3, 2, 2])
     return rrb.Blueprint(rrb.Horizontal(_scene(title), plots, column_shares=[3, 2]), collapse_panels=True)
 
 

@@ -60,8 +60,7 @@ def run(cfg: DictConfig) -> dict:
     inputs = {"seed": stage.seed, **{k: raw[k] for k in ("robot", "sim", "controller")},
               "capture": {k: v for k, v in raw["capture"].items() if k not in NOT_HASHED},
               "mc": {k: mc_raw[k] for k in ("draws", "targets")},
-              "files": {Path(f).relative_to(out).as_posix(): store.file_digest(f) for f in setup.inputs(out)},
-              "code": store.code_digest(plugins.sources, Path(C.__file__))}
+              **store.made_from(setup, out, plugins.sources, Path(C.__file__))}
     key = config_hash(inputs)
     where = ctx.store = A.store_dir(out, "capture", key)
     units = list(range(len(ctx.units)))
@@ -110,7 +109,7 @@ def record(rec_dir: Path, ctx: C.CaptureContext, every: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         urdf = Path(tmp) / f"{ctx.robot.name}.urdf"
         urdf.write_text(urdf_text(ctx.robot))
-        for i, (u, method) in enumerate(jobs):
+        for i, (u, method, _) in enumerate(jobs):
             mass = ctx.units[u][1]
             res = run.result.robot(i)
             series[(method, mass)] = (res.t, np.linalg.norm(res.ee[:, 0] - res.p_ref[:, 0], axis=1))

@@ -57,8 +57,7 @@ def build(cfg: DictConfig) -> tuple[R.MapContext, Path, dict, dict]:
     raw = {k: plain(cfg, k) for k in ("robot", "sim", "controller", "robustness")}
     inputs = {"seed": stage.seed, **{k: raw[k] for k in ("robot", "sim", "controller")},
               "robustness": {k: v for k, v in raw["robustness"].items() if k not in NOT_HASHED},
-              "files": {Path(f).relative_to(out).as_posix(): store.file_digest(f) for f in setup.inputs(out)},
-              "code": store.code_digest(plugins.sources, CODE)}
+              **store.made_from(setup, out, plugins.sources, CODE)}
     return ctx, out, inputs, raw
 
 

@@ -5,7 +5,7 @@ Reads out_dir/models/den_l{l}/metrics.json, out_dir/models/dkn_d{d}/metrics.json
 second column), out_dir/prediction/{horizon.csv, provenance.json} (every model against the horizon),
 out_dir/control/case{n}/{metrics.csv, provenance.json},
 out_dir/monte_carlo/{summary.csv, provenance.json}, out_dir/robustness/{sweep.csv, sentences.md,
-provenance.json} and out_dir/capture/{recovery.csv, sentences.md, provenance.json} (where those stages ran; the
+provenance.json} and out_dir/capture/{recovery.csv, sentences.md, provenance.json}, out_dir/adaptation/{paired.csv, sentences.md, provenance.json} (where those stages ran; the
 report says "not run" otherwise), docs/split_study.csv and docs/dkn_study.csv (the
 studies), docs/choices.md
 and, not as a dependency, out_dir/timings/ (stage wall times); the labels and paper columns of the
@@ -32,7 +32,7 @@ from ffsr.learn.evaluate import dmdc_baseline
 from ffsr.plots import ablation
 from ffsr.report import tables as T
 from ffsr.report.closed_loop import case_claims
-from ffsr.report.document import (CaptureSection, CaseSection, MapSection, MonteCarloSection, PredictionSection,
+from ffsr.report.document import (AdaptationSection, CaptureSection, CaseSection, MapSection, MonteCarloSection, PredictionSection,
                                   ablation as ablation_section, full_report)
 from ffsr.report.learning import learning_claims
 from pipelines._app import preflight, settings, stage_main
@@ -70,7 +70,8 @@ def run(cfg: DictConfig) -> dict:
     for c in cases:
         body += f"\n\n## Table {T.CASE_TABLE[c.case]} (case {c.case})\n\n" + T.markdown(c.table)
     full = full_report(t3, t4, learning, prediction, cases, mc, tracked_csv(SPLIT_STUDY, "split_study"),
-                       tracked_csv(DKN_STUDY, "dkn_study"), out / "timings", map_section(out), capture_section(out))
+                       tracked_csv(DKN_STUDY, "dkn_study"), out / "timings", map_section(out), capture_section(out),
+                       adaptation_section(out))
     with atomic_dir(A.tables_dir(out)) as d:
         t3.to_csv(d / "table3_den.csv", index=False, float_format="%.6g")
         t4.to_csv(d / "table4_dkn.csv", index=False, float_format="%.6g")
@@ -137,6 +138,15 @@ def capture_section(out: Path) -> CaptureSection | None:
         return None
     return CaptureSection(_read(d / "recovery.csv", "capture", pd.read_csv), _read(d / "sentences.md", "capture", _sentences),
                           _read(d / "provenance.json", "capture", _json))
+
+
+def adaptation_section(out: Path) -> AdaptationSection | None:
+    d = A.adaptation_dir(out)
+    if not (d / "provenance.json").is_file():
+        return None
+    return AdaptationSection(_read(d / "paired.csv", "adaptation", pd.read_csv),
+                             _read(d / "sentences.md", "adaptation", _sentences),
+                             _read(d / "provenance.json", "adaptation", _json))
 
 
 def tracked_csv(path: Path, producer: str) -> pd.DataFrame | None:

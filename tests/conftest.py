@@ -175,6 +175,10 @@ TINY_MAP = ["controller.model=dkn_d16", "robustness.episodes=2", "robustness.dur
             "robustness.axes.disturbance=[1.0,20.0]", "robustness.axes.distance=[inside,beyond]",
             "robustness.heatmap.episodes=1", "robustness.workers=1", "robustness.bootstrap_resamples=200",
             "robustness.batch=4"]
+TINY_ADAPT = ["controller.model=dkn_d16", "capture.episodes=2", "capture.duration=1.0", "capture.time=0.3",
+              "capture.masses=[1.0,20.0]", "adaptation.capture_episodes=2", "adaptation.map_episodes=1",
+              "adaptation.heavier=[2.0]", "adaptation.spread=[]", "robustness.duration=0.5", "robustness.success_window=0.2", "adaptation.workers=1",
+              "adaptation.bootstrap_resamples=200", "record.every=10"]
 TINY_CAPTURE = ["controller.model=dkn_d16", "capture.episodes=2", "capture.duration=1.0", "capture.time=0.3",
                 "capture.masses=[1.0,20.0]", "capture.workers=1", "capture.bootstrap_resamples=200",
                 "record.every=10"]
@@ -192,3 +196,10 @@ def capture_out(data_out, den_out, dkn_out):
     from pipelines import capture
 
     return data_out, capture.run(compose_stage("capture", data_out, TINY_CAPTURE))
+
+
+@pytest.fixture(scope="session")
+def adaptation_out(data_out, den_out, dkn_out):
+    from pipelines import adaptation
+
+    return data_out, adaptation.run(compose_stage("adaptation", data_out, TINY_ADAPT))

@@ -44,6 +44,8 @@ def test_control_bench_times_every_controller_and_re_solves_tfo_mpcs_qps(setup, 
     r = bench_control(setup, uncertain_plant, case1, steps=30, n_cvxpy=3)
     assert [row["variant"] for row in r.rows] == ["tfo_mpc / osqp", "tfo_mpc / daqp", "dk_mpc / osqp",
                                                  "dk_mpc / daqp", "dk_fosmc", "exp_ctfosmc",
+                                                 "tfo_mpc / daqp / adapt=rls", "tfo_mpc / osqp / adapt=rls",
+                                                 "dk_mpc / daqp / adapt=rls", "dk_mpc / osqp / adapt=rls",
                                                  "tfo_mpc / daqp @ linear", "dk_mpc / daqp @ linear"]
     (qp,) = r.more
     exact = {row["formulation"]: row for row in qp.rows}

@@ -23,7 +23,7 @@ GROUP_FILES = {
     "prediction/default.yaml": C.PredictionSettings,
     "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings,
     "case/case2.yaml": C.CaseSettings, "robustness/default.yaml": C.RobustnessSettings,
-    "capture/default.yaml": C.CaptureSettings,
+    "capture/default.yaml": C.CaptureSettings, "adaptation/default.yaml": C.AdaptationStudySettings,
     **{f"controller/{n}.yaml": C.ControllerSettings for n in ("paper", "all", *BUILTIN_NAMES)},
 }
 FREE_FORM = {"plugins/none.yaml"} | {f"dkn_study/{p.name}" for p in (CONF / "dkn_study").glob("*.yaml")}

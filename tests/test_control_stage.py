@@ -72,7 +72,7 @@ def test_controller_override_runs_only_that_one(cases_out):
     assert not A.recordings_dir(out, "control", "case2").joinpath("dk_fosmc.rrd").exists()
 
 
-def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out, capture_out):
+def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out, capture_out, adaptation_out):
     out = cases_out[0]
     tables.run(compose_stage("tables", out, TINY_TABLES))
     t5 = pd.read_csv(A.tables_dir(out) / "table5_case1.csv")
@@ -100,6 +100,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     assert (A.robustness_dir(out) / "sentences.md").read_text().splitlines()[0] in full
     assert "![success against each axis](robustness/sweep.png)" in full and "robustness/heatmap.png" in full
     assert "## Satellite capture" in full and "- 20 kg:" in full and "Not run" not in full
+    assert "## Online self-learning" in full and "With the 20 kg payload adaptive TFO-MPC recovers" in full
 
 
 

@@ -159,15 +159,15 @@ def test_file_outputs_list_everything_the_stage_writes(mc_out):
         assert declared == written_files(folder), name
 
 
-@pytest.mark.parametrize("stage", ["robustness", "capture"])
-def test_map_and_capture_outputs_list_every_file(request, stage):
-    out = request.getfixturevalue({"robustness": "map_out", "capture": "capture_out"}[stage])[0]
+@pytest.mark.parametrize("stage", ["robustness", "capture", "adaptation"])
+def test_map_capture_and_adaptation_outputs_list_every_file(request, stage):
+    out = request.getfixturevalue({"robustness": "map_out", "capture": "capture_out", "adaptation": "adaptation_out"}[stage])[0]
     st = STAGES[stage]
-    folder = A.robustness_dir(out) if stage == "robustness" else A.capture_dir(out)
+    folder = {"robustness": A.robustness_dir, "capture": A.capture_dir, "adaptation": A.adaptation_dir}[stage](out)
     declared = {Path(p).name for p in st["outs"] + st["metrics"] if f"/{stage}/" in p}
     assert declared == written_files(folder)
-    if stage == "capture":
-        assert str(A.recordings_dir(OUT, "capture")) in st["outs"]
+    if stage != "robustness":
+        assert str(A.recordings_dir(OUT, stage)) in st["outs"]
 
 
 def test_case_stage_outputs_list_every_file(cases_out):
@@ -191,7 +191,7 @@ def test_params_equal_the_conf_defaults():
         cfg = compose_config("train_dkn", [f"dkn={group_}"])
         for key, value in flat(PARAMS[section], "dkn"):
             assert OmegaConf.select(cfg, key) == value, (section, key)
-    for stage in ("robustness", "capture"):
+    for stage in ("robustness", "capture", "adaptation"):
         cfg = compose_config(stage)
         for key, value in flat(PARAMS[stage], stage):
             assert OmegaConf.select(cfg, key) == value, key

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
 from ffsr.sim import Simulator, plant_robot
-from tests.conftest import TINY_CAPTURE, TINY_CASE, TINY_DEN, TINY_DKN, TINY_MAP, TINY_MC
+from tests.conftest import TINY_ADAPT, TINY_CAPTURE, TINY_CASE, TINY_DEN, TINY_DKN, TINY_MAP, TINY_MC
 from tests.stage_utils import CLOCK, inputs_only, run_stage, tree_digest
 
 # Every bad input, once, per stage: (stage, overrides, how the one line starts). "{tmp}" is a scratch folder
@@ -136,6 +136,15 @@ BAD_INPUTS = [
     ("capture", [*TINY_CAPTURE, "capture.masses=[]"], "error: capture.masses: need at least one payload mass"),
     ("capture", [*TINY_CAPTURE, "capture.time=1.5"], "error: capture.time: must lie in (0, 1) [s] (capture.duration"),
     ("capture", [*TINY_CAPTURE, "capture.record_episode=2"], "error: capture.record_episode: must lie in [-1, 1] (capture.episodes)"),
+    # online self-learning
+    ("adaptation", [*TINY_ADAPT, "adaptation.methods=[]"], "error: adaptation.methods: need at least one controller"),
+    ("adaptation", [*TINY_ADAPT, "adaptation.capture_episodes=0", "adaptation.map_episodes=0"], "error: adaptation.capture_episodes: no episodes at all"),
+    ("adaptation", [*TINY_ADAPT, "adaptation.record_episode=2"], "error: adaptation.record_episode: must lie in [-1, 1]"),
+    ("adaptation", [*TINY_ADAPT, "adaptation.adaptive=none"], "error: adaptation.adaptive: must be one of rls, rls_model, rls_input, rls_jacobian"),
+    ("adaptation", [*TINY_ADAPT, "adaptation.methods=[tfo_mpc,nope]"], "error: adaptation.methods[1]: unknown controller 'nope'"),
+    ("adaptation", [*TINY_ADAPT, "adaptation.methods=[dk_fosmc]"], "error: adaptation.methods: dk_fosmc does not learn online"),
+    ("control_case1", [*TINY_CASE, "controller.adapt=magic"], "error: controller.adapt: must be one of none, rls, rls_model, rls_input, rls_jacobian"),
+    ("control_case1", [*TINY_CASE, "controller.forgetting=0"], "error: controller.forgetting: must lie in (0, 1]"),
     # tables
     ("tables", ["tables.cases=[3]"], "error: tables.cases: the paper has cases 1 and 2"),
     ("tables", ["tables.den_layers=[7]", "+tables.paper_table3.7=1e-4"], "error: missing input {out}/models/den_l7/metrics.json (run the `train_den den.hidden_layers=7` stage first)"),

@@ -29,3 +29,10 @@ fixed_point_iterations: 2    # QP solves per step when fixed_point [-]
 Kv: [20000, 20000, 20000, 20000, 20000, 20000, 20, 20, 20, 20, 20, 20]   # diag(20000 I6, 20 I6) [-]
 exp_form: discrete       # discrete | literal (eq. 32 read literally diverges at dt = 10 ms)
 exp_reference: jacobian  # jacobian (explicit nominal J_g) | den (the learned Jacobian model)
+# online self-learning of the lifted model in the MPCs (docs/adaptation.md); none = the paper's fixed model
+adapt: none              # none | rls ([A B] + Jacobian) | rls_model ([A B]) | rls_input (B) | rls_jacobian
+adapt_every: 10          # model updates between rebuilding the QP's maps [steps]
+forgetting: 0.995        # RLS forgetting toward the trained model: memory ~ 1 / (1 - 0.995) = 200 steps = 2 s [-]
+covariance_init: 1.0     # P_0 = this x I [-]
+outlier_factor: 10.0     # skip a transition whose error exceeds 10x the running RMS (the grasp's impulse) [-]
+spectral_margin: 0.01    # publish an adapted A only if rho(A) <= max(rho(A_0), 1) + this [-]

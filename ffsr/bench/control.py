@@ -188,7 +188,8 @@ MPCS = ("tfo_mpc", "dk_mpc")
 
 def bench_control(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, steps: int,
                   n_cvxpy: int = 300) -> BenchResult:
-    """Every controller of the setup (the two MPCs under each QP backend), the two MPCs with daqp on every
+    """Every controller of the setup (the two MPCs under each QP backend, fixed and adapted online), the two
+    MPCs with daqp on every
     other lifted model of the setup (a state-dependent B(z) rebuilds the condensed QP each step), then
     TFO-MPC's QPs re-solved."""
     variants = []
@@ -198,6 +199,8 @@ def bench_control(setup: ControlSetup, plant: PlantSettings, case: CaseSettings,
         else:
             variants.append((name, name, None, None))
     daqp = setup.settings.replace(qp_solver="daqp")
+    variants += [(f"{name} / {qp} / adapt={a}", name, setup.settings.replace(qp_solver=qp, adapt=a), None)
+                 for name in setup.specs if name in MPCS for qp in ("daqp", "osqp") for a in ("rls",)]
     variants += [(f"{name} / daqp @ {model}", name, daqp, model) for model in setup.lifted
                  if model != setup.settings.model for name in setup.specs if name in MPCS]
     rows, captured = controller_latency(setup, plant, case, variants, steps)

@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ffsr.config import JointReferenceSettings, RobotParams
+from ffsr.config import AdaptSettings, JointReferenceSettings, RobotParams
 from ffsr.interfaces import JacobianModel, Measurement
+from ffsr.learn.adaptive import JacobianCorrection
 from ffsr.robot import build_model, generalized_jacobian
 
 
@@ -31,13 +32,24 @@ def desired_state(theta: np.ndarray, J: np.ndarray, p_err: np.ndarray, kp: float
 
 
 class LearnedJacobianReference:
-    """x_d from a learned Jacobian model's Psi (the DEN export), for one robot."""
+    """x_d from a learned Jacobian model's Psi (the DEN export), for one robot; with ``adapt`` (controller.adapt
+    = rls) Psi + Delta, Delta learned online from the measured EE motion (``ffsr.learn.adaptive``)."""
 
-    def __init__(self, model: JacobianModel, s: JointReferenceSettings, dt: float):
+    def __init__(self, model: JacobianModel, s: JointReferenceSettings, dt: float, adapt: AdaptSettings | None = None):
         self.model, self.kp, self.dt = model, s.kp, dt
+        self.adapt = adapt if adapt is not None and adapt.jacobian else None
+        self.reset()
+
+    def reset(self) -> None:
+        """Every episode starts from the trained Psi."""
+        self.correction = JacobianCorrection(self.adapt, self.dt) if self.adapt is not None else None
 
     def jacobian(self, m: Measurement) -> np.ndarray:
-        return self.model.psi(m.base_quat, m.theta)
+        psi = self.model.psi(m.base_quat, m.theta)
+        if self.correction is None:
+            return psi
+        self.correction.observe(m.ee, m.dtheta, psi)
+        return psi + self.correction.delta
 
     def desired(self, m: Measurement, p_ref: np.ndarray) -> np.ndarray:
         return desired_state(m.theta, self.jacobian(m), p_ref - m.ee, self.kp, self.dt)

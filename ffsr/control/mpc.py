@@ -8,6 +8,10 @@ has c_i = xi D^(alpha-1)[e(k+i-1)]^lambda, so that ||r_i - x_i|| = ||s(k+i|k)|| 
 A model whose input matrix depends on the state (``state_dependent_input``) has B frozen at z(k) over the
 horizon: the condensed maps and H are rebuilt from B(z(k)) each step, still one QP per step.
 
+With ``controller.adapt=rls`` the model's [A B] is learned online from the measured transitions
+(``ffsr.learn.adaptive.RLSModel``, docs/adaptation.md); every ``adapt_every`` updates a candidate that passes the
+stability check replaces the QP's model (maps and H rebuilt). ``adapt=none`` (the paper) never touches them.
+
 A QP that fails or hits its iteration limit falls back to the previous plan shifted by one step; it is
 counted in ``qp_failures`` and never stops the run. Non-finite QP data (a NaN from a network or the
 fractional term) is a :class:`NumericalFault`: it stops the episode. The data of the last QP (z_0, the
@@ -19,10 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ffsr.config import MPCSettings
+from ffsr.config import AdaptSettings, MPCSettings
 from ffsr.control.joint_reference import LearnedJacobianReference
 from ffsr.control.qp import CondensedMPC, QPResult, make_backend
 from ffsr.interfaces import LiftedModel, Measurement, NumericalFault, ReferenceSample
+from ffsr.learn.adaptive import RLSModel
 
 
 @dataclass(frozen=True)
@@ -40,11 +45,13 @@ class KoopmanMPC:
     """Lifted-linear MPC on a :class:`ffsr.interfaces.LiftedModel` (lift, physical A, B, C); one robot."""
 
     def __init__(self, reference: LearnedJacobianReference, model: LiftedModel, s: MPCSettings, dt: float,
-                 u_max: float):
+                 u_max: float, adapt: AdaptSettings | None = None):
         self.reference, self.model, self.s = reference, model, s
         self.varying_input = bool(model.state_dependent_input)
+        self.adapt = adapt if adapt is not None and adapt.model else None
+        self.u_max = u_max
         self.mpc = CondensedMPC(model.A, model.B, model.C, s.horizon, s.Qz, s.terminal_scale * s.Qz, s.R, u_max)
-        self.qp = make_backend(s.qp_solver, self.mpc, s, varying_hessian=self.varying_input)
+        self.qp = make_backend(s.qp_solver, self.mpc, s, varying_hessian=self.varying_input or bool(self.adapt))
         self.layout = self.mpc.layout
         self.reset(None, None)
 
@@ -53,6 +60,13 @@ class KoopmanMPC:
         self.plan = np.zeros(self.layout.size)     # the last applied plan U
         self.qp_failures = 0
         self.last: QPRecord | None = None
+        self.reference.reset()
+        if self.adapt is not None:                  # every episode starts from the trained model
+            self.learner = RLSModel(self.model.A, self.model.B, self.adapt, self.u_max)
+            self.B_const = self.model.B
+            self._previous = None                  # (z_k, u_k, G(z_k) u_k) of the last step
+            if self.mpc.A is not self.model.A:
+                self.publish(self.model.A, self.model.B)
 
     # -- the targets r_i; DK-MPC: x_d itself --------------------------------------------------
     def targets(self, x_d: np.ndarray, e: np.ndarray, z0: np.ndarray) -> np.ndarray:
@@ -74,20 +88,46 @@ class KoopmanMPC:
         """A further pass on the plan once targets depend on it; none here."""
         return self.plan
 
-    def freeze_input(self, z0: np.ndarray) -> None:
-        """B(z(k)) for the whole horizon: the condensed maps and the QP's H rebuilt at this state."""
+    def freeze_input(self, z0: np.ndarray) -> np.ndarray:
+        """B(z(k)) for the whole horizon: the condensed maps and the QP's H rebuilt at this state. With
+        adaptation, the adapted constant part replaces the trained one. Returns B(z(k))."""
         B = self.model.input_matrix(z0)
         if not np.all(np.isfinite(B)):
             raise NumericalFault("non-finite input matrix from the model")
+        if self.adapt is not None:
+            B = B - self.model.B + self.B_const
         self.mpc.set_input(B)
         self.qp.update_hessian(self.mpc.H)
+        return B
+
+    # -- online self-learning ------------------------------------------------------------------
+    def publish(self, A: np.ndarray, B: np.ndarray) -> None:
+        """The QP's model becomes (A, B): every map and H rebuilt."""
+        self.B_const = B
+        self.mpc.set_model(A, B)
+        self.qp.update_hessian(self.mpc.H)
+
+    def learn(self, z0: np.ndarray) -> None:
+        """The transition from the last step to z0 updates the learner; a due, stable candidate is published."""
+        if self._previous is not None:
+            z, u, Gu = self._previous
+            self.learner.observe(z, u, z0 - Gu)
+            candidate = self.learner.candidate()
+            if candidate is not None:
+                self.publish(*candidate)
 
     def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
         z0 = self.model.lift(measurement.x)
+        if self.adapt is not None:
+            self.learn(z0)
         if self.varying_input:
-            self.freeze_input(z0)
+            B = self.freeze_input(z0)
         x_d = self.reference.desired(measurement, reference.p)
         e = x_d - self.model.C @ z0
         self.plan = self.solve(z0, self.targets(x_d, e, z0))
         self.plan = self.refine(z0, x_d)
-        return self.layout.first(self.plan)
+        u = self.layout.first(self.plan)
+        if self.adapt is not None:
+            Gu = (B - self.B_const) @ u if self.varying_input else 0.0
+            self._previous = (z0, u.copy(), Gu)
+        return u

@@ -73,21 +73,31 @@ class CondensedMPC:
 
     def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, horizon: int, Qz: np.ndarray, QN: np.ndarray,
                  R: np.ndarray, u_max: float):
-        d = A.shape[0]
-        self.A, self.C = A, C
+        self.C = C
         self.layout = QPLayout(horizon)
         Np = horizon
-        self._powers = [np.eye(d)]
-        for _ in range(Np):
-            self._powers.append(A @ self._powers[-1])
-        self.Sx = np.kron(np.eye(Np), C) @ np.vstack(self._powers[1:])   # (Np 12, d): x_i = C A^i z_0 + ...
-        self._CP = np.stack([C @ P for P in self._powers[:Np]])        # (Np, 12, d): C A^k
+        self._set_dynamics(A)
         i, j = np.indices((Np, Np))
         self._toeplitz = np.where(i >= j, i - j, Np)                     # block (i, j) of Su: C A^(i-j) B, or 0
         self._q = np.concatenate([np.tile(Qz, Np - 1), QN])
         self._R = np.diag(np.tile(R, Np))
         self.lb = np.full(self.layout.size, -u_max)
         self.ub = np.full(self.layout.size, u_max)
+        self.set_input(B)
+
+    def _set_dynamics(self, A: np.ndarray) -> None:
+        """What depends on A and C: the powers of A, Sx and C A^k."""
+        Np, C = self.layout.horizon, self.C
+        self.A = A
+        self._powers = [np.eye(A.shape[0])]
+        for _ in range(Np):
+            self._powers.append(A @ self._powers[-1])
+        self.Sx = np.kron(np.eye(Np), C) @ np.vstack(self._powers[1:])   # (Np 12, d): x_i = C A^i z_0 + ...
+        self._CP = np.stack([C @ P for P in self._powers[:Np]])        # (Np, 12, d): C A^k
+
+    def set_model(self, A: np.ndarray, B: np.ndarray) -> None:
+        """A new (A, B), e.g. adapted online: every map rebuilt (the QP backend then needs the new H)."""
+        self._set_dynamics(A)
         self.set_input(B)
 
     def set_input(self, B: np.ndarray) -> None:

@@ -43,9 +43,10 @@ class ControlContext:
            plant: PlantSettings) -> "ControlContext":
         return cls(nominal, jacobian, model, settings, plant.dt, plant.torque_limit)
 
-    def learned_reference(self) -> LearnedJacobianReference:
-        """Eqs. 22-23 on the learned Jacobian model."""
-        return LearnedJacobianReference(self.jacobian, self.settings.reference, self.dt)
+    def learned_reference(self, adaptive: bool = False) -> LearnedJacobianReference:
+        """Eqs. 22-23 on the learned Jacobian model; ``adaptive``: corrected online when controller.adapt says so."""
+        return LearnedJacobianReference(self.jacobian, self.settings.reference, self.dt,
+                                        self.settings.adaptation if adaptive else None)
 
 
 @dataclass(frozen=True)
@@ -68,11 +69,11 @@ class ControllerSpec:
 
 def _tfo_mpc(c: ControlContext) -> Controller:
     s = c.settings
-    return TFOMPC(c.learned_reference(), c.model, s.mpc, s.fractional, s.tfo_mpc, c.dt, c.u_max)
+    return TFOMPC(c.learned_reference(adaptive=True), c.model, s.mpc, s.fractional, s.tfo_mpc, c.dt, c.u_max, s.adaptation)
 
 
 def _dk_mpc(c: ControlContext) -> Controller:
-    return DKMPC(c.learned_reference(), c.model, c.settings.mpc, c.dt, c.u_max)
+    return DKMPC(c.learned_reference(adaptive=True), c.model, c.settings.mpc, c.dt, c.u_max, c.settings.adaptation)
 
 
 def _dk_fosmc(c: ControlContext) -> Controller:

@@ -13,17 +13,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from ffsr.config import FractionalSettings, MPCSettings, TFOMPCSettings
+from ffsr.config import AdaptSettings, FractionalSettings, MPCSettings, TFOMPCSettings
 from ffsr.control.gl import TFOTerms
 from ffsr.control.mpc import KoopmanMPC
 
 
 class TFOMPC(KoopmanMPC):
     def __init__(self, reference, model, mpc: MPCSettings, fractional: FractionalSettings, own: TFOMPCSettings,
-                 dt: float, u_max: float):
+                 dt: float, u_max: float, adapt: AdaptSettings | None = None):
         self.tfo = TFOTerms(fractional, dt)
         self.own = own
-        super().__init__(reference, model, mpc, dt, u_max)
+        super().__init__(reference, model, mpc, dt, u_max, adapt)
 
     def reset(self, measurement, reference) -> None:
         super().reset(measurement, reference)

@@ -70,25 +70,27 @@ class CaptureContext:
         return int(np.ceil(self.s.time / self.plant.dt - 1e-9))
 
 
-def robot(ctx: CaptureContext, draw: EpisodeDraw, mass: float, method: str) -> LockstepRobot:
+def robot(ctx: CaptureContext, draw: EpisodeDraw, mass: float, method: str, adapt: str | None = None) -> LockstepRobot:
     v = draw.variation()
     payload = Payload(ctx.grasp_step * ctx.plant.dt, mass, ctx.s.radius)
     variation = type(v)(v.mass_scales, v.inertia_scales, v.disturbance_amplitude, v.disturbance_phase, payload)
     return LockstepRobot(variation, draw.theta0, HoldAfter(draw.path(), payload.time), method,
-                         ctx.setup.settings.model)
+                         ctx.setup.settings.model, adapt)
 
 
-def run_capture_rows(ctx: CaptureContext, chunk: list[int], keep: bool = False):
+def run_capture_rows(ctx: CaptureContext, chunk: list[int], keep: bool = False,
+                     variants: list[tuple[str, str | None]] | None = None):
     """Rows of every controller on each unit of ``chunk``, all plants in lockstep; with ``keep``, also the
-    lockstep run (for recordings)."""
-    methods = list(ctx.setup.specs)
+    lockstep run and its jobs (unit, controller, adapt) (for recordings). ``variants``: (controller, controller.adapt) pairs instead of every
+    controller with the run's adaptation (rows then carry ``adapt``)."""
+    pairs = variants or [(m, None) for m in ctx.setup.specs]
     draws = {e: ctx.draw(e) for e in {ctx.units[u][0] for u in chunk}}
-    jobs = [(u, m) for u in chunk for m in methods]
-    run = run_lockstep(ctx.setup, ctx.plant, [robot(ctx, draws[ctx.units[u][0]], ctx.units[u][1], m)
-                                              for u, m in jobs], ctx.s.duration)
+    jobs = [(u, m, a) for u in chunk for m, a in pairs]
+    run = run_lockstep(ctx.setup, ctx.plant, [robot(ctx, draws[ctx.units[u][0]], ctx.units[u][1], m, a)
+                                              for u, m, a in jobs], ctx.s.duration)
     k = ctx.grasp_step
     rows: dict[int, list[dict]] = {u: [] for u in chunk}
-    for i, (u, method) in enumerate(jobs):
+    for i, (u, method, adapt) in enumerate(jobs):
         e, mass = ctx.units[u]
         reason = run.result.faults[i]
         metrics = {}
@@ -101,7 +103,7 @@ def run_capture_rows(ctx: CaptureContext, chunk: list[int], keep: bool = False):
         else:
             log.warning("capture episode %d, %g kg, %s failed: %s", e, mass, method, reason)
         d = draws[e]
-        row = {"unit": u, "episode": e, "mass": mass, "kind": d.kind, "method": method,
+        row = {"unit": u, "episode": e, "mass": mass, "kind": d.kind, "method": method, **({"adapt": adapt} if variants else {}),
                "total_mass_scale": d.total_mass_scale(ctx.robot), "disturbance_amplitude": d.disturbance_amplitude}
         row |= {m: float(metrics.get(m, np.nan)) for m in METRICS}
         row |= {"recovered": bool(not reason and np.isfinite(metrics["recovery_time"])), "failed": bool(reason),

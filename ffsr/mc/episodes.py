@@ -121,6 +121,7 @@ class LockstepRobot:
     reference: Reference
     method: str
     model: str
+    adapt: str | None = None     # controller.adapt for this robot (None: the run's)
 
 
 @dataclass
@@ -148,11 +149,11 @@ def run_lockstep(setup: ControlSetup, plant: PlantSettings, robots: list[Lockste
     from the nominal robot (faults isolated per robot). Inside the batch the robots are grouped by controller
     and model, so that consecutive controller steps share their networks' weights in cache; the result is
     indexed as ``robots``."""
-    order = sorted(range(len(robots)), key=lambda i: (robots[i].method, robots[i].model))
+    order = sorted(range(len(robots)), key=lambda i: (robots[i].method, robots[i].model, robots[i].adapt or ""))
     inner = [robots[i] for i in order]
     sim = Simulator(setup.nominal, plant, variations=[r.variation for r in inner])
     sim.reset(np.stack([r.theta0 for r in inner]))
-    controllers = [setup.build(r.method, plant, r.model) for r in inner]
+    controllers = [setup.build(r.method, plant, r.model, r.adapt) for r in inner]
     steps = int(round(duration / plant.dt))
     t0 = time.perf_counter()
     with np.errstate(all="ignore"):

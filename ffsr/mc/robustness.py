@@ -147,7 +147,10 @@ class MapContext:
         return self._samplers[distance]
 
     def draw(self, unit: int) -> MapDraw:
-        cell, e = self.units[unit]
+        return self.draw_cell(*self.units[unit])
+
+    def draw_cell(self, cell: Cell, e: int) -> MapDraw:
+        """Episode e's draw in ``cell`` (the same uniforms in every cell: common random numbers)."""
         s = self.s
         rng = np.random.default_rng([self.seed, MAP_STREAM, e, 0])
         u_mass, u_inertia = rng.uniform(-1.0, 1.0, N_BODIES), rng.uniform(-1.0, 1.0, N_BODIES)
@@ -184,25 +187,31 @@ def psi_errors(setup: ControlSetup, plant_model, result, i: int, every: int) -> 
 
 def run_unit_rows(ctx: MapContext, chunk: list[int]) -> dict[int, list[dict]]:
     """Rows of every controller on each unit of ``chunk``, all plants in lockstep."""
-    draws = {u: ctx.draw(u) for u in chunk}
-    methods = list(ctx.setup.specs)
-    jobs = [(u, m) for u in chunk for m in methods]
+    return run_draw_rows(ctx, {u: ctx.draw(u) for u in chunk})[0]
+
+
+def run_draw_rows(ctx: MapContext, draws: dict, variants: list[tuple[str, str | None]] | None = None):
+    """Rows of every (controller, controller.adapt) of ``variants`` (default: every controller, the run's
+    adaptation) on each draw of ``draws`` (key -> MapDraw), all plants in lockstep; and the lockstep run with
+    its jobs (key, controller, adapt)."""
+    pairs = variants or [(m, None) for m in ctx.setup.specs]
+    jobs = [(u, m, a) for u in draws for m, a in pairs]
     model = ctx.setup.settings.model
     run = run_lockstep(ctx.setup, ctx.plant, [LockstepRobot(draws[u].variation, draws[u].theta0, draws[u].reference(),
-                                                            m, model) for u, m in jobs], ctx.s.duration)
+                                                            m, model, a) for u, m, a in jobs], ctx.s.duration)
     plant_models = {u: build_model(plant_robot(ctx.robot, ctx.plant, d.variation.body_scales())) for u, d in draws.items()}
-    rows: dict[int, list[dict]] = {u: [] for u in chunk}
-    for i, (u, method) in enumerate(jobs):
+    rows: dict = {u: [] for u in draws}
+    for i, (u, method, adapt) in enumerate(jobs):
         metrics, reason = run.metrics(i, ctx.plant.dt, ctx.s.success_window)
         if not reason:
             metrics["psi_error"], metrics["psi_error_nominal"] = psi_errors(ctx.setup, plant_models[u], run.result, i,
                                                                             ctx.s.psi_every)
         else:
             log.warning("unit %d (%s, episode %d) %s failed: %s", u, draws[u].cell.name, draws[u].episode, method, reason)
-        row = {"unit": u, **draws[u].columns(), "method": method, "model": model}
+        row = {"unit": u, **draws[u].columns(), "method": method, "model": model, **({"adapt": adapt} if variants else {})}
         row |= {m: float(metrics.get(m, np.nan)) for m in METRICS}
         row |= {"success": bool(not reason and metrics["final_error"] <= ctx.s.success_tolerance),
                 "qp_failures": int(metrics.get("qp_failures", 0)), "failed": bool(reason), "reason": reason,
                 "wall_s": run.wall_per_robot}
         rows[u].append(row)
-    return rows
+    return rows, run, jobs

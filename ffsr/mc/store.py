@@ -44,6 +44,13 @@ def code_digest(plugin_sources: Iterable[Path] = (), entry: Path = EPISODE_CODE)
     return provenance.digest(episode_code(plugin_sources, entry))
 
 
+def made_from(setup, out: Path, plugin_sources: Iterable[Path] = (), entry: Path = EPISODE_CODE) -> dict:
+    """What a study's numbers are made from besides its settings: the digests of the model files (relative to
+    ``out``) and of the code an episode runs (from ``entry``). Part of every store key."""
+    return {"files": {Path(f).relative_to(out).as_posix(): file_digest(f) for f in setup.inputs(out)},
+            "code": code_digest(plugin_sources, entry)}
+
+
 def shard_episodes(episodes: int, shard: int, num_shards: int) -> list[int]:
     """Episodes of ``shard`` (every one for shard = -1)."""
     return list(range(episodes)) if shard < 0 else list(range(shard, episodes, num_shards))

@@ -39,8 +39,7 @@ def build_context(out: Path, robot: RobotParams, plant: PlantSettings, theta_ran
     ctx = MCContext(robot, plant, mc, theta_range, seed, setup)
     inputs = {"seed": seed, **{k: raw[k] for k in ("robot", "sim", "controller")},
               "mc": {k: v for k, v in raw["mc"].items() if k not in NOT_HASHED},
-              "files": {Path(f).relative_to(out).as_posix(): store.file_digest(f) for f in setup.inputs(out)},
-              "code": store.code_digest(plugins.sources)}
+              **store.made_from(setup, out, plugins.sources)}
     return ctx, inputs
 
 

@@ -65,6 +65,15 @@ class CaptureSection:
     provenance: dict
 
 
+@dataclass(frozen=True)
+class AdaptationSection:
+    """Online self-learning (stage adaptation): the paired table and the generated sentences."""
+
+    paired: pd.DataFrame
+    sentences: list[str]
+    provenance: dict
+
+
 def choices(path: Path = CHOICES) -> list[str]:
     """The bullet list of docs/choices.md."""
     return [line for line in path.read_text().splitlines() if line.startswith("- ")]
@@ -105,7 +114,7 @@ def setup_lines(cases: list[CaseSection], mc: MonteCarloSection) -> list[str]:
 def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], prediction: PredictionSection,
                 cases: list[CaseSection], mc: MonteCarloSection, split: pd.DataFrame | None,
                 dkn_study: pd.DataFrame | None, timings_dir: Path, robustness: MapSection | None = None,
-                capture: CaptureSection | None = None) -> str:
+                capture: CaptureSection | None = None, adaptation: AdaptationSection | None = None) -> str:
     """The page; figures linked relative to out_dir."""
     m = mc.provenance["mc"]
     r = ["# ffsr: reproduction of the learning-based TFO-MPC paper", "",
@@ -144,6 +153,8 @@ def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], p
         r += ["", "![ablation](monte_carlo/ablation.png)"]
     r += ["", "## The robustness map: where each controller stops succeeding", ""] + map_lines(robustness)
     r += ["", "## Satellite capture: a payload grasped mid-task", ""] + capture_section_lines(capture)
+    r += ["", "## Online self-learning: what adapting the models buys (the paper's future work)", ""]
+    r += adaptation_lines(adaptation)
     r += ["", "## The split study (Tables 3-4 under other splits and more data)", ""] + study.split_report(split)
     r += ["", "## Stage wall times", ""] + study.timings_report(timings_dir)
     return "\n".join(r) + "\n"
@@ -183,3 +194,14 @@ def capture_section_lines(c: CaptureSection | None) -> list[str]:
     return ["Median recovery time to the band [s] per payload mass (rows, kg) and controller; "
             "\"never\": most episodes never recovered (capture/summary.csv has every interval).", "",
             markdown(t), ""] + c.sentences + ["", "![recovery](capture/recovery.png) ![error](capture/error.png)"]
+
+
+def adaptation_lines(a: AdaptationSection | None) -> list[str]:
+    if a is None:
+        return ["Not run: `python -m pipelines.adaptation` writes it (docs/adaptation.md)."]
+    p = a.provenance["adaptation"]
+    return [f"Recursive least squares on the lifted model's [A B] and on a correction of the DEN's Psi "
+            f"(controller.adapt={p['adaptive']}), against the fixed models, on the same draws: "
+            f"{p['capture_episodes']} capture episodes per payload mass and {p['map_episodes']} per map cell "
+            "(adaptation/paired.csv holds every metric with its interval).", ""] + a.sentences + [
+            "", "![fixed against adaptive](adaptation/adaptation.png)"]
