@@ -35,7 +35,8 @@ def wilson(successes: int, n: int, confidence: float) -> tuple[float, float]:
     p = successes / n
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return float(centre - half), float(centre + half)
+    # at p = 0 or 1 a bound equals p exactly in closed form; rounding may put it a few ulp on the wrong side
+    return float(min(centre - half, p)), float(max(centre + half, p))
 
 
 def paired_wilcoxon(a: np.ndarray, b: np.ndarray) -> float:

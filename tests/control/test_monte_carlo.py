@@ -133,6 +133,13 @@ def test_a_failing_or_diverging_variant_is_a_failed_row(ctx, monkeypatch):
                for r in rows)
 
 
+def test_wilson_interval_contains_the_rate_at_its_ends():
+    """All or none succeeded: the interval still contains the rate (rounding put 30 / 30's upper bound at
+    0.9999999999999999, a negative error bar)."""
+    for n in range(1, 200):
+        assert wilson(n, n, 0.95)[1] >= 1.0 and wilson(0, n, 0.95)[0] <= 0.0
+
+
 def test_wilson_interval_matches_the_closed_form():
     lo, hi = wilson(7, 10, 0.95)
     assert (lo, hi) == pytest.approx((0.3967781, 0.8922087), abs=1e-6)  # Wilson (1927), z = 1.959964
