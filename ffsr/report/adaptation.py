@@ -152,14 +152,15 @@ def claims(table: pd.DataFrame, frame: pd.DataFrame, labels: dict, s, band: floa
             floor = kinematic_floor(g, band, kp)
             rest = r.fixed_mean - floor
             cut = r.fixed_mean - r.adaptive_mean
+            what = (f"adaptation removed {cut:.2f} s ({cut / rest:.0%})" if cut >= 0 else
+                    f"adaptation added {-cut:.2f} s") if rest > 0 else ""
             why = (f"{floor:.2f} s of the fixed {r.fixed_mean:.2f} s is the reference layer's own convergence "
                    f"(ln(peak / band) / k_p at k_p = {kp:g} 1/s, the joints assumed to track perfectly), which no "
-                   f"model can shorten; of the remaining {rest:.2f} s adaptation removed {cut:.2f} s "
-                   f"({cut / rest:.0%})" if rest > 0 else
+                   f"model can shorten; of the remaining {rest:.2f} s {what}" if rest > 0 else
                    f"the fixed recovery {r.fixed_mean:.2f} s is already at the reference layer's floor {floor:.2f} s")
         out.append(Claim(f"With the {heaviest:g} kg payload adaptive {name} recovers to {band * 100:g} cm at least "
                          f"{s.speedup_target:.0%} faster than the fixed one (p < {SIGNIFICANCE:g}, >= 30 pairs)", holds,
-                         f"{speedup:.0%} faster [{-r.change_ci_high:.0%}, {-r.change_ci_low:.0%}], p = {r.p:.2g}, "
+                         f"speed-up {speedup:+.0%} [{-r.change_ci_high:+.0%}, {-r.change_ci_low:+.0%}], p = {r.p:.2g}, "
                          f"{r.pairs} pairs", why).line())
     if nominal_cell is not None:
         for m in s.methods:

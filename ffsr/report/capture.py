@@ -30,15 +30,20 @@ def capture_lines(summary: pd.DataFrame, labels: dict, s: CaptureSettings) -> li
         lines.append(f"- {mass:g} kg:")
         for r in g.itertuples():
             fail = f"; {r.n_failed} failed: {r.failure_reasons}" if r.n_failed else ""
-            lines.append(f"  - {labels.get(r.method, r.method)}: recovers in {_seconds(r.recovery_time_median)} "
-                         f"[{_seconds(r.recovery_time_ci_low)}, {_seconds(r.recovery_time_ci_high)}], "
+            rec = (f"stays inside the band (recovery 0 s) in most episodes" if r.recovery_time_median == 0 else
+                   f"recovers in {_seconds(r.recovery_time_median)} "
+                   f"[{_seconds(r.recovery_time_ci_low)}, {_seconds(r.recovery_time_ci_high)}]")
+            lines.append(f"  - {labels.get(r.method, r.method)}: {rec}, "
                          f"{r.recovered_rate:.0%} [{r.recovered_ci_low:.0%}, {r.recovered_ci_high:.0%}] recovered; "
                          f"peak error {r.peak_error_mean * 100:.2g} cm, RMSE after {r.rmse_after_mean * 100:.2g} cm, "
                          f"ISCI after {r.isci_after_mean:.3g}, base rotation {np.degrees(r.base_rotation_mean):.2g} deg; "
                          f"the EE moved at {r.ee_speed_at_grasp_mean * 100:.2g} cm/s when it grasped{fail}.")
-        best = g.loc[g.recovery_time_median.idxmin()]
-        if np.isfinite(best.recovery_time_median):
-            lines.append(f"  - First to recover: {labels.get(best.method, best.method)}.")
+        best = g.recovery_time_median.min()
+        first = [labels.get(m, m) for m in g.method[g.recovery_time_median == best]]
+        if best == 0:
+            lines.append(f"  - Never leaving the band: {', '.join(first)}.")
+        elif np.isfinite(best):
+            lines.append(f"  - First to recover: {', '.join(first)}.")
         else:
             lines.append("  - No controller recovers in most episodes.")
     return lines
