@@ -53,6 +53,7 @@ def test_rls_equals_the_batch_regularised_least_squares_and_learns_a_known_syste
         rs.append(np.r_[z, u])
         ys.append(A @ z + B @ u)
         learner.candidate()
+    learner.rls.refresh()
     r, y = np.array(rs), np.array(ys)
     w = s.forgetting ** np.arange(len(r))[::-1]
     R0 = np.eye(14) / s.covariance_init
@@ -91,7 +92,7 @@ def test_no_excitation_keeps_the_covariance_bounded(s):
     unexcited = np.linalg.svd(np.r_[z, u][None, :])[2][1:]        # directions orthogonal to the regressor
     assert np.allclose(unexcited @ P @ unexcited.T, s.covariance_init * np.eye(13), atol=1e-9)
     assert np.trace(P) <= np.trace(np.eye(14) * s.covariance_init) / (1 - s.forgetting)
-    assert np.allclose(learner.theta, np.hstack([A, B]).T, atol=1e-12)
+    assert np.allclose(learner.rls.refresh(), np.hstack([A, B]).T, atol=1e-12)
 
 
 def test_a_nan_measurement_is_counted_and_changes_nothing(s):
@@ -143,9 +144,9 @@ def test_an_outlier_transition_is_skipped(s):
     for _ in range(50):
         z, u = rng.normal(size=8), rng.uniform(-1, 1, 6)
         learner.observe(z, u, A @ z + B @ u + rng.normal(size=8) * 1e-3)
-    theta = learner.theta.copy()
+    R = learner.rls.R.copy()
     learner.observe(np.ones(8), np.zeros(6), A @ np.ones(8) + 10.0)
-    assert learner.counts.outliers == 1 and np.array_equal(learner.theta, theta)
+    assert learner.counts.outliers == 1 and np.array_equal(learner.rls.R, R)
 
 
 def test_the_jacobian_correction_learns_a_constant_offset(s):
@@ -167,6 +168,7 @@ def test_the_jacobian_correction_learns_a_constant_offset(s):
         ys.append((ee_next - ee) / dt - psi @ mean_rate)
         ee, rate = ee_next, new_rate
         learner.observe(ee, rate, psi)
+    learner.rls.refresh()
     r, y = np.array(rs), np.array(ys)
     w = s.forgetting ** np.arange(len(r))[::-1]
     batch = np.linalg.solve(np.eye(6) / s.covariance_init + (r * w[:, None]).T @ r, (r * w[:, None]).T @ y)

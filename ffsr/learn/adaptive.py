@@ -69,7 +69,9 @@ class RecursiveLeastSquares:
 
     so that along a direction the motion does not excite, theta relaxes to the trained model and the covariance
     P = R^-1 to P_0 (it can never exceed P_0 / (1 - lambda): no wind-up), while an excited direction follows the
-    last ~1 / (1 - lambda) steps. A transition is not
+    last ~1 / (1 - lambda) steps. ``theta`` is solved from (R, b) on ``refresh()`` only (the learners refresh
+    when a candidate is due): predictions and the outlier test use the model last refreshed, and a step costs
+    two rank-one updates instead of a (d + 6)-square solve. A transition is not
     used when it is not finite (``faults``), when the caller says so (``saturated``), or when its error exceeds
     ``outlier_factor`` x the running RMS (``outliers``)."""
 
@@ -83,16 +85,26 @@ class RecursiveLeastSquares:
         self._prior = (1.0 - self.lam) * self.R0, (1.0 - self.lam) * (self.R0 @ self.theta0)
         self.counts = counts
         self._err_ms = None                               # running mean square error
+        self._pending = False
 
     @property
     def P(self) -> np.ndarray:
         return np.linalg.inv(self.R)
 
+    def refresh(self) -> np.ndarray:
+        """theta = R^-1 b from everything observed so far."""
+        if self._pending:
+            self.theta = np.linalg.solve(self.R, self.b)
+            self._pending = False
+        return self.theta
+
     def state(self) -> tuple:
+        self.refresh()
         return self.theta.copy(), self.R.copy(), self.b.copy()
 
     def restore(self, state: tuple) -> None:
         self.theta, self.R, self.b = (x.copy() for x in state)
+        self._pending = False
 
     def update(self, r: np.ndarray, y: np.ndarray, usable: bool = True, step: int = 0) -> bool:
         """One observation (at control step ``step``, for the record); False when it was not used (faulty,
@@ -121,7 +133,7 @@ class RecursiveLeastSquares:
         self.b *= self.lam
         self.b += b0
         self.b += np.outer(r, y)
-        self.theta = np.linalg.solve(self.R, self.b)
+        self._pending = True
         self.counts.updates += 1
         return True
 
@@ -178,6 +190,7 @@ class RLSModel:
         if self._since < self.adapt_every:
             return None
         self._since = 0
+        self.rls.refresh()
         if not np.isfinite(self.rls.theta).all() or spectral_radius(self.A) > self.rho_max:
             self.counts.rejected += 1
             self.rls.restore(self._good)
@@ -194,6 +207,7 @@ class JacobianCorrection:
     def __init__(self, s: AdaptSettings, dt: float):
         self.counts = AdaptationCounts()
         self.rls = RecursiveLeastSquares(np.zeros((6, 3)), s, self.counts)
+        self.every = s.adapt_every
         self.dt = dt
         self._previous = None                     # (ee, dtheta, Psi) of the last step
         self._seen = 0
@@ -209,4 +223,6 @@ class JacobianCorrection:
             rate = 0.5 * (dtheta0 + dtheta)
             self._seen += 1
             self.rls.update(rate, (ee - ee0) / self.dt - psi0 @ rate, step=self._seen)
+            if self.counts.updates % self.every == 0:
+                self.rls.refresh()
         self._previous = (ee, dtheta, psi)
