@@ -125,8 +125,7 @@ def record(rec_dir: Path, ctx: AD.AdaptationContext, mass: float, every: int) ->
             title = f"{label}, {arm}: capture of {mass:g} kg at t = {cap.grasp_step * dt:g} s (episode {ctx.s.record_episode})"
             with Recorder(rec_dir / f"{method}_{arm}.rrd", f"ffsr_adaptation_{method}_{arm}", adaptation_blueprint(title)) as r:
                 r.log_episode(urdf, res, every, cap.plant.torque_limit)
-                payload = np.where((np.arange(res.steps) < cap.grasp_step)[:, None], res.ee[cap.grasp_step, 0], res.ee[:, 0])
-                r.log_payload(res.t[::every], payload[::every], cap.s.radius)
+                r.log_payload(res.t[::every], C.payload_centres(res, cap.grasp_step)[::every], cap.s.radius)
                 r.log_adaptation(dt, {n: l.counts for n, l in AD.learners(run.controllers[i]).items()})
 
 

@@ -18,7 +18,6 @@ from pathlib import Path
 
 import hydra
 import numpy as np
-import pandas as pd
 from omegaconf import DictConfig
 
 from ffsr import artifacts as A
@@ -115,12 +114,11 @@ def record(rec_dir: Path, ctx: C.CaptureContext, every: int) -> dict:
             series[(method, mass)] = (res.t, np.linalg.norm(res.ee[:, 0] - res.p_ref[:, 0], axis=1))
             if not every or run.result.faults[i]:
                 continue
-            payload = np.where((np.arange(res.steps) < k)[:, None], res.ee[k, 0], res.ee[:, 0])
             title = f"{ctx.setup.specs[method].label}, capture of {mass:g} kg at t = {k * ctx.plant.dt:g} s (episode {e})"
             with Recorder(rec_dir / f"{method}_{mass:g}kg.rrd", f"ffsr_capture_{method}_{mass:g}kg",
                           episode_blueprint(title)) as r:
                 r.log_episode(urdf, res, every, limit)
-                r.log_payload(res.t[::every], payload[::every], radius)
+                r.log_payload(res.t[::every], C.payload_centres(res, k)[::every], radius)
     return series
 
 

@@ -32,7 +32,7 @@ from ffsr.learn.evaluate import dmdc_baseline
 from ffsr.plots import ablation
 from ffsr.report import tables as T
 from ffsr.report.closed_loop import case_claims
-from ffsr.report.document import (AdaptationSection, CaptureSection, CaseSection, MapSection, MonteCarloSection, PredictionSection,
+from ffsr.report.document import (CaseSection, MonteCarloSection, PredictionSection, StudySection,
                                   ablation as ablation_section, full_report)
 from ffsr.report.learning import learning_claims
 from pipelines._app import preflight, settings, stage_main
@@ -70,8 +70,9 @@ def run(cfg: DictConfig) -> dict:
     for c in cases:
         body += f"\n\n## Table {T.CASE_TABLE[c.case]} (case {c.case})\n\n" + T.markdown(c.table)
     full = full_report(t3, t4, learning, prediction, cases, mc, tracked_csv(SPLIT_STUDY, "split_study"),
-                       tracked_csv(DKN_STUDY, "dkn_study"), out / "timings", map_section(out), capture_section(out),
-                       adaptation_section(out))
+                       tracked_csv(DKN_STUDY, "dkn_study"), out / "timings", study_section(A.robustness_dir(out), "robustness", "sweep.csv"),
+                       study_section(A.capture_dir(out), "capture", "recovery.csv"),
+                       study_section(A.adaptation_dir(out), "adaptation", "paired.csv"))
     with atomic_dir(A.tables_dir(out)) as d:
         t3.to_csv(d / "table3_den.csv", index=False, float_format="%.6g")
         t4.to_csv(d / "table4_dkn.csv", index=False, float_format="%.6g")
@@ -123,30 +124,13 @@ def _sentences(path: Path) -> list[str]:
     return path.read_text().rstrip("\n").splitlines()
 
 
-def map_section(out: Path) -> MapSection | None:
-    """The robustness map, if its stage has run (the report says so where not)."""
-    d = A.robustness_dir(out)
+def study_section(d: Path, stage: str, table: str) -> StudySection | None:
+    """A study stage's table, sentences and provenance from its folder ``d``, if the stage has run (the report
+    says so where not)."""
     if not (d / "provenance.json").is_file():
         return None
-    return MapSection(_read(d / "sweep.csv", "robustness", pd.read_csv), _read(d / "sentences.md", "robustness", _sentences),
-                      _read(d / "provenance.json", "robustness", _json))
-
-
-def capture_section(out: Path) -> CaptureSection | None:
-    d = A.capture_dir(out)
-    if not (d / "provenance.json").is_file():
-        return None
-    return CaptureSection(_read(d / "recovery.csv", "capture", pd.read_csv), _read(d / "sentences.md", "capture", _sentences),
-                          _read(d / "provenance.json", "capture", _json))
-
-
-def adaptation_section(out: Path) -> AdaptationSection | None:
-    d = A.adaptation_dir(out)
-    if not (d / "provenance.json").is_file():
-        return None
-    return AdaptationSection(_read(d / "paired.csv", "adaptation", pd.read_csv),
-                             _read(d / "sentences.md", "adaptation", _sentences),
-                             _read(d / "provenance.json", "adaptation", _json))
+    return StudySection(_read(d / table, stage, pd.read_csv), _read(d / "sentences.md", stage, _sentences),
+                        _read(d / "provenance.json", stage, _json))
 
 
 def tracked_csv(path: Path, producer: str) -> pd.DataFrame | None:

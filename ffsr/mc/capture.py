@@ -78,6 +78,11 @@ def robot(ctx: CaptureContext, draw: EpisodeDraw, mass: float, method: str, adap
                          ctx.setup.settings.model, adapt)
 
 
+def payload_centres(result, k: int) -> np.ndarray:
+    """(T, 3) where robot 0's payload is [m]: at rest at the grasp point until step k, then with the EE."""
+    return np.where((np.arange(result.steps) < k)[:, None], result.ee[k, 0], result.ee[:, 0])
+
+
 def run_capture_rows(ctx: CaptureContext, chunk: list[int], keep: bool = False,
                      variants: list[tuple[str, str | None]] | None = None):
     """Rows of every controller on each unit of ``chunk``, all plants in lockstep; with ``keep``, also the

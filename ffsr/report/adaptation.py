@@ -126,8 +126,8 @@ def sentences(table: pd.DataFrame, frame: pd.DataFrame, labels: dict, s, band: f
                              f"({_pct(r.change)} {_ci(r)}, p = {r.p:.2g}); success {r.success_fixed:.0%} -> "
                              f"{r.success_adaptive:.0%}.")
         where = ("capture", heaviest) if masses else ("map", next(iter(cells), None))
-        c = _get(table, *where[:1], where[1], method, "step_ms_mean")
-        p99 = _get(table, *where[:1], where[1], method, "step_ms_p99")
+        c = _get(table, *where, method, "step_ms_mean")
+        p99 = _get(table, *where, method, "step_ms_p99")
         if c is not None:
             lines.append(f"- {name}'s step in the loop: {c.fixed_mean * 1e3:.0f} us fixed, {c.adaptive_mean * 1e3:.0f} us "
                          f"adaptive (mean; p99 {p99.fixed_mean * 1e3:.0f} -> {p99.adaptive_mean * 1e3:.0f} us): "

@@ -47,29 +47,12 @@ class MonteCarloSection:
 
 
 @dataclass(frozen=True)
-class MapSection:
-    """The robustness map (stage robustness): its sweep table and the stage's generated sentences; None where
-    the stage has not run."""
+class StudySection:
+    """A study stage beyond the paper (robustness, capture, adaptation): its main table (robustness/sweep.csv,
+    capture/recovery.csv, adaptation/paired.csv), its generated sentences and its provenance; None where the
+    stage has not run."""
 
-    sweep: pd.DataFrame
-    sentences: list[str]
-    provenance: dict
-
-
-@dataclass(frozen=True)
-class CaptureSection:
-    """The capture scenario (stage capture): its recovery table and generated sentences."""
-
-    recovery: pd.DataFrame
-    sentences: list[str]
-    provenance: dict
-
-
-@dataclass(frozen=True)
-class AdaptationSection:
-    """Online self-learning (stage adaptation): the paired table and the generated sentences."""
-
-    paired: pd.DataFrame
+    table: pd.DataFrame
     sentences: list[str]
     provenance: dict
 
@@ -113,8 +96,8 @@ def setup_lines(cases: list[CaseSection], mc: MonteCarloSection) -> list[str]:
 
 def full_report(t3: pd.DataFrame, t4: pd.DataFrame, learning_lines: list[str], prediction: PredictionSection,
                 cases: list[CaseSection], mc: MonteCarloSection, split: pd.DataFrame | None,
-                dkn_study: pd.DataFrame | None, timings_dir: Path, robustness: MapSection | None = None,
-                capture: CaptureSection | None = None, adaptation: AdaptationSection | None = None) -> str:
+                dkn_study: pd.DataFrame | None, timings_dir: Path, robustness: StudySection | None = None,
+                capture: StudySection | None = None, adaptation: StudySection | None = None) -> str:
     """The page; figures linked relative to out_dir."""
     m = mc.provenance["mc"]
     r = ["# ffsr: reproduction of the learning-based TFO-MPC paper", "",
@@ -166,7 +149,7 @@ def ablation(mc: MonteCarloSection, prediction: pd.DataFrame | None = None) -> t
                            prediction)
 
 
-def map_lines(m: MapSection | None) -> list[str]:
+def map_lines(m: StudySection | None) -> list[str]:
     if m is None:
         return ["Not run: `python -m pipelines.robustness` writes it (docs/robustness.md)."]
     p = m.provenance["robustness"]
@@ -177,26 +160,26 @@ def map_lines(m: MapSection | None) -> list[str]:
          f"{p['success_window']:g} s below {p['success_tolerance'] * 100:g} cm. Each cell: success rate [Wilson "
          f"{p['confidence']:.0%} interval], mean RMSE (robustness/cells.csv holds RMSE and ISCI with bootstrap "
          "intervals and the failures' reasons).", ""]
-    for axis in dict.fromkeys(m.sweep.axis):
-        r += [f"**{axis}**", "", markdown(sweep_markdown(m.sweep, axis, labels)), ""]
+    for axis in dict.fromkeys(m.table.axis):
+        r += [f"**{axis}**", "", markdown(sweep_markdown(m.table, axis, labels)), ""]
     r += ["![success against each axis](robustness/sweep.png)", ""]
     if p["heatmap"]["episodes"]:
         r += [f"![success over {' x '.join(p['heatmap']['axes'])}](robustness/heatmap.png)", ""]
     return r + m.sentences + ["", "![the DEN's Psi error against the target placement](robustness/psi_error.png)"]
 
 
-def capture_section_lines(c: CaptureSection | None) -> list[str]:
+def capture_section_lines(c: StudySection | None) -> list[str]:
     if c is None:
         return ["Not run: `python -m pipelines.capture` writes it (docs/robustness.md)."]
     labels = {k: v["label"] for k, v in c.provenance["controllers"].items()}
-    t = c.recovery.rename(columns=labels)
+    t = c.table.rename(columns=labels)
     t = t.map(lambda v: v if isinstance(v, str) else ("never" if pd.isna(v) else f"{v:.3g}"))
     return ["Median recovery time to the band [s] per payload mass (rows, kg) and controller; "
             "\"never\": most episodes never recovered (capture/summary.csv has every interval).", "",
             markdown(t), ""] + c.sentences + ["", "![recovery](capture/recovery.png) ![error](capture/error.png)"]
 
 
-def adaptation_lines(a: AdaptationSection | None) -> list[str]:
+def adaptation_lines(a: StudySection | None) -> list[str]:
     if a is None:
         return ["Not run: `python -m pipelines.adaptation` writes it (docs/adaptation.md)."]
     p = a.provenance["adaptation"]
