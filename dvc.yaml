@@ -11,16 +11,17 @@ stages:
       - pipelines/simulate.py
       - ffsr/artifacts.py
       - ffsr/config.py
-      - ffsr/control/velocity_loop.py
       - ffsr/data.py
       - ffsr/datagen.py
       - ffsr/episode.py
+      - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/lie.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - ffsr/sim.py
       - conf/plant/default.yaml
       - conf/record/default.yaml
@@ -44,8 +45,10 @@ stages:
       - ffsr/artifacts.py
       - ffsr/config.py
       - ffsr/data.py
+      - ffsr/inertia.py
       - ffsr/io.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - conf/dataset.yaml
       - conf/dataset/default.yaml
       - conf/stage.yaml
@@ -69,6 +72,7 @@ stages:
       - ffsr/artifacts.py
       - ffsr/config.py
       - ffsr/data.py
+      - ffsr/inertia.py
       - ffsr/io.py
       - ffsr/learn/data.py
       - ffsr/learn/den.py
@@ -80,6 +84,7 @@ stages:
       - ffsr/plots.py
       - ffsr/record.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - conf/den/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
@@ -110,6 +115,7 @@ stages:
       - ffsr/artifacts.py
       - ffsr/config.py
       - ffsr/data.py
+      - ffsr/inertia.py
       - ffsr/io.py
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
@@ -121,6 +127,7 @@ stages:
       - ffsr/plots.py
       - ffsr/record.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - conf/dkn/default.yaml
       - conf/stage.yaml
       - conf/train_dkn.yaml
@@ -151,6 +158,7 @@ stages:
       - ffsr/artifacts.py
       - ffsr/config.py
       - ffsr/data.py
+      - ffsr/inertia.py
       - ffsr/io.py
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
@@ -162,6 +170,7 @@ stages:
       - ffsr/plots.py
       - ffsr/record.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - conf/dkn/default.yaml
       - conf/dkn/multistep.yaml
       - conf/stage.yaml
@@ -191,6 +200,7 @@ stages:
       - ffsr/artifacts.py
       - ffsr/config.py
       - ffsr/data.py
+      - ffsr/inertia.py
       - ffsr/io.py
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
@@ -202,6 +212,7 @@ stages:
       - ffsr/plots.py
       - ffsr/record.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - conf/dkn/default.yaml
       - conf/dkn/input_network.yaml
       - conf/stage.yaml
@@ -229,6 +240,7 @@ stages:
       - ffsr/artifacts.py
       - ffsr/config.py
       - ffsr/data.py
+      - ffsr/inertia.py
       - ffsr/io.py
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
@@ -240,6 +252,7 @@ stages:
       - ffsr/plots.py
       - ffsr/record.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - conf/dkn/default.yaml
       - conf/dkn/dmdc_multistep.yaml
       - conf/stage.yaml
@@ -265,28 +278,26 @@ stages:
       - pipelines/prediction.py
       - ffsr/artifacts.py
       - ffsr/config.py
-      - ffsr/control/dk_fosmc.py
-      - ffsr/control/dk_mpc.py
-      - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/gl.py
-      - ffsr/control/joint_reference.py
-      - ffsr/control/mpc.py
-      - ffsr/control/qp.py
-      - ffsr/control/registry.py
-      - ffsr/control/tfo_mpc.py
+      - ffsr/control
       - ffsr/data.py
+      - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/adaptive.py
+      - ffsr/learn/data.py
       - ffsr/learn/edmd.py
+      - ffsr/learn/evaluate.py
       - ffsr/learn/export.py
       - ffsr/learn/horizon.py
       - ffsr/learn/linear.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
+      - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
       - ffsr/robot.py
+      - ffsr/schema.py
+      - conf/dkn/default.yaml
       - conf/plugins/none.yaml
       - conf/prediction.yaml
       - conf/prediction/default.yaml
@@ -315,6 +326,7 @@ stages:
     outs:
       - ${out_dir}/prediction/horizon.csv
       - ${out_dir}/prediction/curve.csv
+      - ${out_dir}/prediction/dmdc.json
       - ${out_dir}/prediction/provenance.json
       - ${out_dir}/prediction/horizon.png
     metrics:
@@ -338,17 +350,10 @@ stages:
       - ffsr/artifacts.py
       - ffsr/cases.py
       - ffsr/config.py
-      - ffsr/control/dk_fosmc.py
-      - ffsr/control/dk_mpc.py
-      - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/gl.py
-      - ffsr/control/joint_reference.py
-      - ffsr/control/mpc.py
-      - ffsr/control/qp.py
-      - ffsr/control/registry.py
-      - ffsr/control/tfo_mpc.py
+      - ffsr/control
       - ffsr/data.py
       - ffsr/episode.py
+      - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/adaptive.py
@@ -363,6 +368,7 @@ stages:
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - ffsr/sim.py
       - conf/case/case1.yaml
       - conf/control_case1.yaml
@@ -417,17 +423,10 @@ stages:
       - ffsr/artifacts.py
       - ffsr/cases.py
       - ffsr/config.py
-      - ffsr/control/dk_fosmc.py
-      - ffsr/control/dk_mpc.py
-      - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/gl.py
-      - ffsr/control/joint_reference.py
-      - ffsr/control/mpc.py
-      - ffsr/control/qp.py
-      - ffsr/control/registry.py
-      - ffsr/control/tfo_mpc.py
+      - ffsr/control
       - ffsr/data.py
       - ffsr/episode.py
+      - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/adaptive.py
@@ -442,6 +441,7 @@ stages:
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - ffsr/sim.py
       - conf/case/case2.yaml
       - conf/control_case2.yaml
@@ -494,21 +494,15 @@ stages:
     deps:
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/monte_carlo.py
       - ffsr/artifacts.py
       - ffsr/cases.py
       - ffsr/config.py
-      - ffsr/control/dk_fosmc.py
-      - ffsr/control/dk_mpc.py
-      - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/gl.py
-      - ffsr/control/joint_reference.py
-      - ffsr/control/mpc.py
-      - ffsr/control/qp.py
-      - ffsr/control/registry.py
-      - ffsr/control/tfo_mpc.py
+      - ffsr/control
       - ffsr/data.py
       - ffsr/episode.py
+      - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/adaptive.py
@@ -517,11 +511,6 @@ stages:
       - ffsr/learn/linear.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
-      - ffsr/mc/draws.py
-      - ffsr/mc/episodes.py
-      - ffsr/mc/stats.py
-      - ffsr/mc/store.py
-      - ffsr/mc/study.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
@@ -529,7 +518,11 @@ stages:
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/studies/draws.py
+      - ffsr/studies/monte_carlo.py
+      - ffsr/study
       - conf/controller/all.yaml
       - conf/controller/paper.yaml
       - conf/mc/default.yaml
@@ -578,21 +571,15 @@ stages:
     deps:
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/robustness.py
       - ffsr/artifacts.py
       - ffsr/cases.py
       - ffsr/config.py
-      - ffsr/control/dk_fosmc.py
-      - ffsr/control/dk_mpc.py
-      - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/gl.py
-      - ffsr/control/joint_reference.py
-      - ffsr/control/mpc.py
-      - ffsr/control/qp.py
-      - ffsr/control/registry.py
-      - ffsr/control/tfo_mpc.py
+      - ffsr/control
       - ffsr/data.py
       - ffsr/episode.py
+      - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/adaptive.py
@@ -601,21 +588,17 @@ stages:
       - ffsr/learn/linear.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
-      - ffsr/mc/draws.py
-      - ffsr/mc/episodes.py
-      - ffsr/mc/robustness.py
-      - ffsr/mc/stats.py
-      - ffsr/mc/store.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
       - ffsr/provenance.py
       - ffsr/references.py
-      - ffsr/report/claims.py
-      - ffsr/report/closed_loop.py
-      - ffsr/report/robustness.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/studies/draws.py
+      - ffsr/studies/robustness.py
+      - ffsr/study
       - conf/controller/all.yaml
       - conf/controller/paper.yaml
       - conf/plant/default.yaml
@@ -643,7 +626,6 @@ stages:
       - ${out_dir}/robustness/heatmap.csv
       - ${out_dir}/robustness/psi_error.csv
       - ${out_dir}/robustness/provenance.json
-      - ${out_dir}/robustness/sentences.md
       - ${out_dir}/robustness/sweep.png
       - ${out_dir}/robustness/heatmap.png
       - ${out_dir}/robustness/psi_error.png
@@ -665,21 +647,15 @@ stages:
     deps:
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/capture.py
       - ffsr/artifacts.py
       - ffsr/cases.py
       - ffsr/config.py
-      - ffsr/control/dk_fosmc.py
-      - ffsr/control/dk_mpc.py
-      - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/gl.py
-      - ffsr/control/joint_reference.py
-      - ffsr/control/mpc.py
-      - ffsr/control/qp.py
-      - ffsr/control/registry.py
-      - ffsr/control/tfo_mpc.py
+      - ffsr/control
       - ffsr/data.py
       - ffsr/episode.py
+      - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/adaptive.py
@@ -688,20 +664,18 @@ stages:
       - ffsr/learn/linear.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
-      - ffsr/mc/capture.py
-      - ffsr/mc/draws.py
-      - ffsr/mc/episodes.py
-      - ffsr/mc/stats.py
-      - ffsr/mc/store.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
       - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
-      - ffsr/report/capture.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/studies/capture.py
+      - ffsr/studies/draws.py
+      - ffsr/study
       - conf/capture.yaml
       - conf/capture/default.yaml
       - conf/controller/all.yaml
@@ -725,7 +699,6 @@ stages:
       - ${out_dir}/capture/summary.csv
       - ${out_dir}/capture/recovery.csv
       - ${out_dir}/capture/provenance.json
-      - ${out_dir}/capture/sentences.md
       - ${out_dir}/capture/recovery.png
       - ${out_dir}/capture/error.png
       - ${out_dir}/recordings/capture
@@ -748,21 +721,15 @@ stages:
     deps:
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/adaptation.py
       - ffsr/artifacts.py
       - ffsr/cases.py
       - ffsr/config.py
-      - ffsr/control/dk_fosmc.py
-      - ffsr/control/dk_mpc.py
-      - ffsr/control/exp_ctfosmc.py
-      - ffsr/control/gl.py
-      - ffsr/control/joint_reference.py
-      - ffsr/control/mpc.py
-      - ffsr/control/qp.py
-      - ffsr/control/registry.py
-      - ffsr/control/tfo_mpc.py
+      - ffsr/control
       - ffsr/data.py
       - ffsr/episode.py
+      - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/learn/adaptive.py
@@ -771,23 +738,20 @@ stages:
       - ffsr/learn/linear.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
-      - ffsr/mc/adaptation.py
-      - ffsr/mc/capture.py
-      - ffsr/mc/draws.py
-      - ffsr/mc/episodes.py
-      - ffsr/mc/robustness.py
-      - ffsr/mc/stats.py
-      - ffsr/mc/store.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
       - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
-      - ffsr/report/adaptation.py
-      - ffsr/report/claims.py
       - ffsr/robot.py
+      - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/studies/adaptation.py
+      - ffsr/studies/capture.py
+      - ffsr/studies/draws.py
+      - ffsr/studies/robustness.py
+      - ffsr/study
       - conf/adaptation.yaml
       - conf/adaptation/default.yaml
       - conf/capture/default.yaml
@@ -815,7 +779,6 @@ stages:
       - ${out_dir}/adaptation/units.parquet
       - ${out_dir}/adaptation/paired.csv
       - ${out_dir}/adaptation/provenance.json
-      - ${out_dir}/adaptation/sentences.md
       - ${out_dir}/adaptation/adaptation.png
       - ${out_dir}/recordings/adaptation
     metrics:
@@ -830,27 +793,16 @@ stages:
       - ffsr/artifacts.py
       - ffsr/config.py
       - ffsr/data.py
+      - ffsr/inertia.py
       - ffsr/io.py
-      - ffsr/learn/data.py
-      - ffsr/learn/evaluate.py
-      - ffsr/learn/linear.py
-      - ffsr/mc/stats.py
-      - ffsr/metrics.py
       - ffsr/plots.py
-      - ffsr/report/claims.py
-      - ffsr/report/closed_loop.py
-      - ffsr/report/document.py
-      - ffsr/report/learning.py
-      - ffsr/report/models.py
-      - ffsr/report/robustness.py
-      - ffsr/report/study.py
-      - ffsr/report/tables.py
+      - ffsr/report
       - ffsr/robot.py
-      - conf/dkn/default.yaml
+      - ffsr/schema.py
+      - ffsr/study/stats.py
       - conf/stage.yaml
       - conf/tables.yaml
       - conf/tables/default.yaml
-      - ${out_dir}/dataset
       - ${out_dir}/models/den_l1/metrics.json
       - ${out_dir}/models/den_l2/metrics.json
       - ${out_dir}/models/den_l3/metrics.json
@@ -864,6 +816,7 @@ stages:
       - ${out_dir}/models/dkn_d40_multistep/metrics.json
       - ${out_dir}/models/dkn_d50_multistep/metrics.json
       - ${out_dir}/prediction/horizon.csv
+      - ${out_dir}/prediction/dmdc.json
       - ${out_dir}/prediction/provenance.json
       - ${out_dir}/control/case1/metrics.csv
       - ${out_dir}/control/case1/provenance.json
@@ -872,19 +825,22 @@ stages:
       - ${out_dir}/monte_carlo/summary.csv
       - ${out_dir}/monte_carlo/provenance.json
       - ${out_dir}/robustness/sweep.csv
-      - ${out_dir}/robustness/sentences.md
+      - ${out_dir}/robustness/psi_error.csv
+      - ${out_dir}/robustness/units.parquet
       - ${out_dir}/robustness/provenance.json
       - ${out_dir}/capture/recovery.csv
-      - ${out_dir}/capture/sentences.md
+      - ${out_dir}/capture/summary.csv
       - ${out_dir}/capture/provenance.json
       - ${out_dir}/adaptation/paired.csv
-      - ${out_dir}/adaptation/sentences.md
+      - ${out_dir}/adaptation/units.parquet
       - ${out_dir}/adaptation/provenance.json
       - docs/split_study.csv
       - docs/choices.md
     outs:
       - ${out_dir}/tables
       - ${out_dir}/report.md
+    metrics:
+      - ${out_dir}/claims.json
 
 plots:
   - dkn_ablation:

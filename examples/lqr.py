@@ -7,12 +7,23 @@ It shows what a researcher writes to compare a controller: this module and examp
 """
 from __future__ import annotations
 
-from functools import partial
+from typing import ClassVar
 
 import numpy as np
 
 from ffsr.control.registry import ControlContext, ControllerSpec
 from ffsr.interfaces import Measurement, ReferenceSample
+from ffsr.schema import Int, Real, Settings, param
+
+
+class LQRSettings(Settings):
+    """The plug-in's settings (``plugins.lqr.*``), checked like a built-in's."""
+
+    KEY: ClassVar[str] = "plugins.lqr"
+    horizon: Int = param(ge=1, doc="Riccati steps")
+    q_theta: Real = param(ge=0, doc="weight of the joint-angle error, as the MPCs' Q_z")
+    q_rate: Real = param(ge=0, doc="weight of the joint-rate error")
+    r: Real = param(gt=0, doc="input weight")
 
 
 def riccati_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, horizon: int) -> np.ndarray:
@@ -30,12 +41,12 @@ def riccati_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, hor
 class LiftedLQR:
     """One robot; stateless apart from its gain."""
 
-    def __init__(self, context: ControlContext, horizon: int, q_theta: float, q_rate: float, r: float):
-        model = context.model
+    def __init__(self, context: ControlContext):
+        model, s = context.model, context.own
         self.model, self.reference, self.u_max = model, context.learned_reference(), context.u_max
-        q = np.concatenate([np.full(6, q_theta), np.full(6, q_rate)])
+        q = np.concatenate([np.full(6, s.q_theta), np.full(6, s.q_rate)])
         Q = model.C.T @ (q[:, None] * model.C)
-        self.K = riccati_gain(model.A, model.B, Q, np.eye(6) * r, horizon)
+        self.K = riccati_gain(model.A, model.B, Q, np.eye(6) * s.r, s.horizon)
 
     def reset(self, measurement: Measurement, reference: ReferenceSample) -> None:
         pass
@@ -46,15 +57,7 @@ class LiftedLQR:
         return np.clip(-self.K @ (z - self.model.lift(x_d)), -self.u_max, self.u_max)
 
 
-def build(context: ControlContext, horizon: int, q_theta: float, q_rate: float, r: float) -> LiftedLQR:
-    return LiftedLQR(context, horizon, q_theta, q_rate, r)
-
-
-def spec(name: str, horizon: int = 50, q_theta: float = 20.0, q_rate: float = 0.2, r: float = 0.01) -> ControllerSpec:
-    """The plug-in's declaration (``_target_`` of its yaml): the registry name comes from the yaml key."""
-    if horizon < 1 or min(q_theta, q_rate) < 0 or r <= 0:
-        raise ValueError(f"need horizon >= 1, q >= 0, r > 0; got horizon={horizon}, q_theta={q_theta}, "
-                         f"q_rate={q_rate}, r={r}")
-    return ControllerSpec(name, "LQR on the lifted model (plug-in)",
-                          partial(build, horizon=int(horizon), q_theta=float(q_theta), q_rate=float(q_rate),
-                                  r=float(r)))
+def spec(name: str) -> ControllerSpec:
+    """The plug-in's declaration (``_target_`` of its yaml): the registry name comes from the yaml key, the settings
+    from the yaml node (validated by ``LQRSettings``)."""
+    return ControllerSpec(name, "LQR on the lifted model (plug-in)", LiftedLQR, settings=LQRSettings)

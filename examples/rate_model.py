@@ -9,14 +9,20 @@ shows what a researcher writes to compare a model: this module and examples/conf
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
 from ffsr import artifacts as A
 from ffsr import data as D
 from ffsr.learn.registry import ModelSpec
+from ffsr.schema import Real, Settings, param
+
+
+class RateModelSettings(Settings):
+    KEY: ClassVar[str] = "plugins.rate_model"
+    dt: Real = param("s", gt=0, doc="the data's control period")
 
 
 @dataclass(frozen=True)
@@ -37,7 +43,8 @@ class RateModel:
         return self.B
 
 
-def fit(out: Path, dt: float) -> RateModel:
+def fit(out: Path, settings: RateModelSettings) -> RateModel:
+    dt = settings.dt
     train = A.load_dataset(out)[0]["train"]
     s = D.window_starts(train.traj.to_numpy(), 2)
     dth = train[D.DTHETA].to_numpy(float)
@@ -56,8 +63,7 @@ def train_split(out: Path) -> list[Path]:
     return [A.dataset_dir(out) / "train.parquet"]
 
 
-def spec(name: str, dt: float = 0.01) -> ModelSpec:
-    """The plug-in's declaration (``_target_`` of its yaml); ``dt`` [s] the data's control period."""
-    if dt <= 0:
-        raise ValueError(f"dt must be > 0 [s], got {dt}")
-    return ModelSpec(name, "lifted", "rate integrators, fitted gain (plug-in)", partial(fit, dt=float(dt)), train_split)
+def spec(name: str) -> ModelSpec:
+    """The plug-in's declaration (``_target_`` of its yaml); its settings (``dt``) come from the yaml node."""
+    return ModelSpec(name, "lifted", "rate integrators, fitted gain (plug-in)", fit, train_split,
+                     settings=RateModelSettings)

@@ -76,6 +76,11 @@ def report_path(out: PathLike) -> Path:
     return Path(out) / "report.md"
 
 
+def claims_path(out: PathLike) -> Path:
+    """Every claim of the report as data: text, holds, numbers (stage `tables`)."""
+    return Path(out) / "claims.json"
+
+
 def control_dir(out: PathLike, case: int) -> Path:
     """Closed-loop results of paper case 1 (fixed point) or 2 (circle)."""
     return Path(out) / "control" / f"case{case}"
@@ -86,7 +91,7 @@ def monte_carlo_dir(out: PathLike) -> Path:
 
 
 def monte_carlo_store(out: PathLike, key: str) -> Path:
-    """Finished Monte Carlo episodes of the inputs hashed as ``key`` (ffsr.mc.store)."""
+    """Finished Monte Carlo episodes of the inputs hashed as ``key`` (ffsr.study.store)."""
     return store_dir(out, "monte_carlo", key)
 
 
@@ -107,7 +112,7 @@ def adaptation_dir(out: PathLike) -> Path:
 
 def store_dir(out: PathLike, study: str, key: str) -> Path:
     """Finished units of a sharded study (``monte_carlo``, ``robustness``, ``capture``) of the inputs hashed as
-    ``key`` (ffsr.mc.store); no stage's output, so a dvc repro that removes the study's folder keeps them."""
+    ``key`` (ffsr.study.store); no stage's output, so a dvc repro that removes the study's folder keeps them."""
     return Path(out) / ".cache" / study / key
 
 

@@ -25,7 +25,7 @@ from ffsr.metrics import control_metrics
 from ffsr.plugins import Plugins
 from ffsr.references import EEPath
 from ffsr.robot import arm_reach, build_model, shoulder_position
-from ffsr.sim import Simulator
+from ffsr.sim import RobotVariation, Simulator
 
 log = logging.getLogger(__name__)
 
@@ -47,7 +47,8 @@ def check_reachable(robot: RobotParams, case: CaseSettings, steps: int = 400) ->
 @dataclass(frozen=True)
 class ControlSetup:
     """The controllers of a run and everything they are built from. ``lifted`` maps a model name to the
-    loaded model, ``settings.model`` first; ``model_specs`` their declarations."""
+    loaded model, ``settings.model`` first; ``model_specs`` their declarations; ``plugin_settings`` the validated
+    settings of the run's plug-in controllers (a built-in's own settings are a group of ``settings``)."""
 
     nominal: RobotParams
     settings: ControllerSettings
@@ -55,11 +56,19 @@ class ControlSetup:
     jacobian: JacobianModel
     lifted: dict[str, LiftedModel]
     model_specs: dict[str, ModelSpec] = field(default_factory=dict)
+    plugin_settings: dict = field(default_factory=dict)
 
-    def context(self, plant: PlantSettings, model: str | None = None, adapt: str | None = None) -> ControlContext:
+    def own(self, method: str, settings: ControllerSettings):
+        """Controller ``method``'s own settings, or None when it has none."""
+        if method in self.plugin_settings:
+            return self.plugin_settings[method]
+        return getattr(settings, method, None) if method in type(settings).model_fields else None
+
+    def context(self, plant: PlantSettings, model: str | None = None, adapt: str | None = None,
+                method: str | None = None) -> ControlContext:
         settings = self.settings if adapt is None else self.settings.replace(adapt=adapt)
         return ControlContext.of(self.nominal, self.jacobian, self.lifted[model or self.settings.model],
-                                 settings, plant)
+                                 settings, plant, self.own(method, settings) if method else None)
 
     def with_settings(self, settings: ControllerSettings) -> "ControlSetup":
         """The same controllers and models under other hyperparameters (``settings.replace(...)``)."""
@@ -68,7 +77,7 @@ class ControlSetup:
     def build(self, method: str, plant: PlantSettings, model: str | None = None, adapt: str | None = None) -> Controller:
         """A fresh controller ``method`` for one robot, on ``model`` (default ``controller.model``), with online
         adaptation ``adapt`` (default ``controller.adapt``)."""
-        return self.specs[method].build(self.context(plant, model, adapt))
+        return self.specs[method].build(self.context(plant, model, adapt, method))
 
     def inputs(self, out: Path) -> list[Path]:
         """The files under ``out`` that the models are made from."""
@@ -92,7 +101,7 @@ def load_setup(out: Path, robot: RobotParams, ctrl: ControllerSettings, plugins:
     for name in extra_models:
         wanted.setdefault(name, models.resolve(name, "lifted", plugins.models, models_key))
     lifted = {name: spec.load(out) for name, spec in wanted.items()}
-    return ControlSetup(robot, ctrl, specs, jac.load(out), lifted, {jac.name: jac, **wanted})
+    return ControlSetup(robot, ctrl, specs, jac.load(out), lifted, {jac.name: jac, **wanted}, plugins.settings)
 
 
 @dataclass
@@ -105,13 +114,13 @@ class CaseRun:
 
 
 def run_controller(setup: ControlSetup, plant: PlantSettings, path: EEPath, theta0: np.ndarray, duration: float,
-                   method: str, model: str | None = None, body_scales: tuple[np.ndarray, np.ndarray] | None = None,
+                   method: str, model: str | None = None, variation: RobotVariation = RobotVariation(),
                    final_window: float = 1.0) -> CaseRun:
     """Controller ``method`` (on lifted ``model``, default ``controller.model``) from rest at ``theta0`` [rad]
-    tracking ``path`` for ``duration`` [s] on a fresh plant (``sim.*``, times per-body scales when given);
-    metrics with their final window [s]."""
+    tracking ``path`` for ``duration`` [s] on a fresh plant (``sim.*`` and the robot's ``variation``); metrics
+    with their final window [s]."""
     steps = int(round(duration / plant.dt))
-    sim = Simulator(setup.nominal, plant, body_scales=body_scales)
+    sim = Simulator.of(setup.nominal, plant, variation)
     sim.reset(theta0)
     controller = setup.build(method, plant, model)
     t0 = time.perf_counter()

@@ -1,6 +1,11 @@
 """Random-motion training data (paper section 4): the random-rate reference tracked by the velocity
 loop, run through :func:`ffsr.episode.run_episode` in parallel chunks of trajectories.
 
+The velocity loop is the data-generation controller: u = H*(theta) (dtheta_d - dtheta) / time_constant, where
+H* = Hm - Hbm^T Hb^-1 Hbm is the *nominal* free-floating joint-space inertia, so every joint has the same
+closed-loop pole 1 - dt / time_constant at the zero-order hold whatever its inertia (0.01 to 1 kg m^2 here). A
+uniform gain would not do: 10 N m s/rad puts joint 6 at pole -9 (docs/simulator.md).
+
 Each trajectory draws from its own generator seeded by ``[seed, traj]`` and chunks are fixed by
 ``excitation.batch``, so the result does not depend on the number of worker processes.
 """
@@ -16,14 +21,33 @@ import numpy as np
 import pandas as pd
 
 from ffsr import data as D
-from ffsr.config import DataGenSettings, PlantSettings, RobotParams
-from ffsr.control.velocity_loop import VelocityLoop
+from ffsr.config import ConfigError, DataGenSettings, PlantSettings, RobotParams, VelocityLoopSettings
 from ffsr.episode import EpisodeResult, run_episode
+from ffsr.interfaces import Measurement, ReferenceSample
 from ffsr.references import RandomRates
-from ffsr.robot import build_model, generalized_jacobian
+from ffsr.robot import build_model, free_floating_inertia, generalized_jacobian
 from ffsr.sim import Simulator, plant_robot
 
 log = logging.getLogger(__name__)
+
+
+class VelocityLoop:
+    """Tracks the joint-rate reference ``reference.dtheta`` (6,) [rad/s] of one robot; stateless."""
+
+    def __init__(self, nominal: RobotParams, settings: VelocityLoopSettings, dt: float):
+        if settings.time_constant < 2 * dt:
+            raise ConfigError(f"{settings.key('time_constant')}: must be >= 2 sim.dt ({2 * dt:g} s) for a "
+                              f"stable loop at the zero-order hold, got {settings.time_constant}")
+        self.time_constant = settings.time_constant
+        self._model = build_model(nominal)
+        self._data = self._model.createData()
+
+    def reset(self, measurement: Measurement, reference: ReferenceSample) -> None:
+        pass
+
+    def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
+        H = free_floating_inertia(self._model, self._data, measurement.q)
+        return H @ (reference.dtheta - measurement.dtheta) / self.time_constant
 
 
 @dataclass
@@ -38,7 +62,7 @@ class GenerationResult:
 def simulate_trajectories(robot: RobotParams, plant: PlantSettings, gen: DataGenSettings, seed: int,
                           trajs: list[int]) -> EpisodeResult:
     """Trajectories ``trajs`` integrated together as one batch: robot b draws from ``[seed, trajs[b]]``."""
-    sim = Simulator(robot, plant, batch=len(trajs))
+    sim = Simulator.of(robot, plant, batch=len(trajs))
     sim.reset()
     references = [RandomRates(gen.excitation, plant.theta0, plant.dt, np.random.default_rng([seed, t])) for t in trajs]
     loop = VelocityLoop(robot, gen.velocity_loop, plant.dt)   # stateless: one serves every robot

@@ -14,6 +14,9 @@ Contract (do-mpc's roles, with the state explicit; the types are ``ffsr.interfac
 Arrays are (T, B, n). Momentum and disturbance come from the plant's optional ``diagnostics()`` (NaN
 for a plant without them).
 
+The loop owns the events: ``events[k]`` are called with the plant at step k, after the controllers have
+answered the measurement at t_k and before the plant is stepped (a grasp: the payload joins during that period).
+
 A fault (a :class:`NumericalFault`, or an error a controller raises) stops the run; with
 ``isolate_faults`` (a batch of independent episodes, e.g. the Monte Carlo study's lockstep plants) it
 stops only its robot: the plant retires it (``plant.retire(b)``), its series are NaN from that step on,
@@ -23,7 +26,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, fields
-from typing import Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -114,11 +117,13 @@ SERIES = tuple(f.name for f in fields(EpisodeResult) if f.name != "faults")
 
 
 def run_episode(plant: Plant, controllers: Controller | Sequence[Controller],
-                references: Reference | Sequence[Reference], steps: int, isolate_faults: bool = False) -> EpisodeResult:
+                references: Reference | Sequence[Reference], steps: int, isolate_faults: bool = False,
+                events: Mapping[int, Sequence[Callable[[Plant], None]]] | None = None) -> EpisodeResult:
     """Run ``steps`` control periods from the plant's current (reset) state, robot b under ``controllers[b]``
     tracking ``references[b]`` (a single controller and reference for a plant of one robot). A non-finite
     torque or plant state raises :class:`ffsr.interfaces.NumericalFault` naming what and when; nothing
-    non-finite is ever stepped. With ``isolate_faults`` a fault retires only its robot (module docstring)."""
+    non-finite is ever stepped. With ``isolate_faults`` a fault retires only its robot; ``events`` (module
+    docstring) change the plant at given steps."""
     if steps < 1:
         raise ValueError(f"steps must be >= 1, got {steps}")
     if isolate_faults and not hasattr(plant, "retire"):
@@ -179,6 +184,8 @@ def run_episode(plant: Plant, controllers: Controller | Sequence[Controller],
             rows["momentum"].append(np.full((B, 6), np.nan))
             rows["disturbance"].append(np.full((B, 6), np.nan))
         rows["u_cmd"].append(u_cmd.copy())
+        for event in (events or {}).get(k, ()):
+            event(plant)
         rows["u"].append(plant.step(u_cmd))
         m = plant.measure()
         finite = np.isfinite(m.theta).all(1) & np.isfinite(m.dtheta).all(1) & np.isfinite(m.ee).all(1)

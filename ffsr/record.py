@@ -12,11 +12,13 @@ comparison file that holds several robots:
 """
 from __future__ import annotations
 
+import contextlib
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Iterator, Mapping, Sequence
 
 import numpy as np
 import rerun as rr
@@ -30,6 +32,17 @@ EYE = rrb.EyeControls3D(position=[1.15, -0.95, 0.9], look_target=[0.25, 0.0, 0.2
 # one colour per robot of a comparison file (matplotlib's tab10), so its EE error is told apart at a glance
 PALETTE = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
            (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
+
+
+@contextlib.contextmanager
+def urdf_file(robot) -> Iterator[Path]:
+    """The robot's URDF (``ffsr.robot.urdf_text``) in a temporary file: the recordings load its geometry."""
+    from ffsr.robot import urdf_text
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"{robot.name}.urdf"
+        path.write_text(urdf_text(robot))
+        yield path
 
 
 def _prefixed(prefix: str, path: str) -> str:

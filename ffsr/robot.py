@@ -7,15 +7,13 @@ the origin of DH frame 6. The world (inertial) frame is the initial base frame. 
 """
 from __future__ import annotations
 
-import dataclasses
-from typing import TYPE_CHECKING
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pinocchio as pin
 
-if TYPE_CHECKING:
-    from ffsr.config import RobotParams
+from ffsr.config import RobotParams
+from ffsr.inertia import inertia_matrix
 
 N_JOINTS = 6
 N_BODIES = 7   # the base and six links
@@ -25,23 +23,6 @@ EE_FRAME = "ee"
 # ----------------------------------------------------------------------------------------------
 # the parameters' physics: inertias, masses, scalings, reach
 # ----------------------------------------------------------------------------------------------
-
-def inertia_matrix(I6) -> np.ndarray:
-    """3x3 inertia tensor [kg m^2] from [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]."""
-    ixx, iyy, izz, ixy, ixz, iyz = (float(x) for x in I6)
-    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-
-
-def inertia_problem(I6) -> str | None:
-    """Why [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] is not a physical inertia about a CM, or None when it is one:
-    positive definite, and principal moments obeying the triangle inequality (a real mass distribution)."""
-    eig = np.linalg.eigvalsh(inertia_matrix(I6))
-    if eig.min() <= 0:
-        return f"inertia must be positive definite, eigenvalues {eig}"
-    if eig.max() > eig.sum() - eig.max() + 1e-12:
-        return f"principal moments {eig} violate the triangle inequality"
-    return None
-
 
 def body_masses(p: RobotParams) -> np.ndarray:
     """(7,) masses [kg], base first, then links 1-6."""
@@ -57,9 +38,9 @@ def scaled(p: RobotParams, mass_scale, inertia_scale) -> RobotParams:
     uncertainty), or one per body (7,), base first, then links 1-6 (the Monte Carlo plants)."""
     ms = np.broadcast_to(np.asarray(mass_scale, float), (N_BODIES,))
     js = np.broadcast_to(np.asarray(inertia_scale, float), (N_BODIES,))
-    base = dataclasses.replace(p.base, mass=p.base.mass * ms[0], inertia=p.base.inertia * js[0])
-    links = dataclasses.replace(p.links, mass=p.links.mass * ms[1:], inertia=p.links.inertia * js[1:, None])
-    return dataclasses.replace(p, base=base, links=links)
+    base = p.base.model_copy(update={"mass": p.base.mass * ms[0], "inertia": p.base.inertia * js[0]})
+    links = p.links.model_copy(update={"mass": p.links.mass * ms[1:], "inertia": p.links.inertia * js[1:, None]})
+    return p.model_copy(update={"base": base, "links": links})
 
 
 def arm_reach(p: RobotParams) -> float:
@@ -180,14 +161,13 @@ def payload_inertia(model: pin.Model, mass: float, radius: float) -> pin.Inertia
     return ee.placement.act(sphere)
 
 
-def grasp(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, payload: pin.Inertia) -> np.ndarray:
-    """A perfectly inelastic grasp of a payload at rest in the inertial frame: ``payload`` (an inertia of link
-    6's body) becomes part of link 6 of ``model`` (in place), and the velocity jumps so that the generalised
-    momentum is conserved, H_new(q) v+ = H_old(q) v- (the payload's own momentum before is zero). Returns v+."""
-    H_old = mass_matrix(model, data, q)
-    last = model.njoints - 1
-    model.inertias[last] = model.inertias[last] + payload
-    return np.linalg.solve(mass_matrix(model, data, q), H_old @ v)
+def grasp(before: pin.Model, after: pin.Model, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The velocity v+ right after a perfectly inelastic grasp of a payload at rest in the inertial frame, which
+    turns the robot ``before`` into ``after`` (link 6 carrying the payload, e.g. :func:`payload_inertia` added):
+    the generalised momentum is conserved, H_after(q) v+ = H_before(q) v- (the payload's own momentum before is
+    zero)."""
+    H_old = mass_matrix(before, before.createData(), q)
+    return np.linalg.solve(mass_matrix(after, after.createData(), q), H_old @ v)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -1,4 +1,12 @@
-"""The plant: a batch of free-floating space robots integrated with RK4 on the Lie group.
+"""The plant: a batch of free-floating space robots integrated with RK4 on the Lie group, in pinocchio's shape.
+
+- :class:`PlantModel` is immutable: the true robots of a batch (their pinocchio models), the disturbance on
+  each, the control period, the substeps and the torque limit. A grasp returns a new one.
+- :class:`PlantData` is the scratch space one process uses with a model (pinocchio ``Data``, the thread pool).
+- Free functions do the work: :func:`accelerations` (the dynamics), :func:`rkmk4_step` (the integrator),
+  :func:`measure` (the sensors), :func:`momentum` and :func:`disturbance` (ground truth for the records).
+- :class:`Simulator` holds one state and steps it: the ``ffsr.interfaces.Plant`` the closed loop runs. The
+  loop (``ffsr.episode.run_episode``) owns the events, e.g. a grasp at a given step.
 
 State per robot: q = [p (3, world, m), quat (4, xyzw, base-to-world), theta (6, rad)] and
 v = [v_base (3, base frame, m/s), w_base (3, base frame, rad/s), dtheta (6, rad/s)], pinocchio's
@@ -7,24 +15,18 @@ saturated to +-``torque_limit``, and integrated with ``substeps`` steps of a Run
 method of order 4 on SO(3) x R^3 x R^6 (no re-normalisation needed; the quaternion stays unit).
 The joint disturbance Delta_m(t) is evaluated at every RK stage time.
 
-The robots of a batch may differ (:class:`RobotVariation`: per-body mass and inertia scales, the
-disturbance's amplitude and time shift): the Monte Carlo study steps many episodes' plants in lockstep.
-Robots that share one set of parameters are stepped by one ``pin.abaInParallel`` over a ``ModelPool`` (whose
-models are per thread, not per robot: a pool of distinct models would need a thread per robot); robots
-that differ by one ``pin.aba`` each on their own model. Everything else of the RK4 step is vectorised
-over the batch either way.
+Robots built from one :class:`RobotVariation` share one model and are stepped by one ``pin.abaInParallel``
+over a ``ModelPool`` (whose models are per thread, not per robot); robots built from a list of variations
+(the studies' lockstep batches) have a model each and one ``pin.aba`` each. Everything else of the RK4 step
+is vectorised over the batch either way; a batch of one robot runs on Python floats.
 
-A robot can grasp a payload at rest (:meth:`Simulator.grasp`, a perfectly inelastic impact that conserves
-momentum) and can be retired from the run (:meth:`Simulator.retire`: held at rest, its torque ignored), so
-that one robot's numerical fault does not stop the others.
-
-The plant's (possibly perturbed) model is private: a closed loop sees the robot only through
-:meth:`Simulator.measure` (and, for the records, :meth:`Simulator.diagnostics`); controllers build their
-own nominal model. It implements ``ffsr.interfaces.Plant``.
+The plant's (possibly perturbed) model is private to the loop's plant: a controller sees the robot only through
+:func:`measure`; controllers build their own nominal model.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Sequence
 
 import numpy as np
@@ -33,8 +35,8 @@ import pinocchio as pin
 from ffsr.config import PlantSettings, RobotParams
 from ffsr.interfaces import Measurement, PlantDiagnostics
 from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate, quat_rotate_array
-from ffsr.robot import (N_BODIES, N_JOINTS, build_model, ee_position, grasp, momentum, payload_inertia, scaled,
-                        zero_momentum_base_twist)
+from ffsr.robot import (N_BODIES, N_JOINTS, build_model, ee_position, grasp, momentum as robot_momentum,
+                        payload_inertia, scaled, zero_momentum_base_twist)
 
 NQ, NV = 7 + N_JOINTS, 6 + N_JOINTS
 
@@ -55,29 +57,96 @@ def plant_robot(robot: RobotParams, settings: PlantSettings,
 
 
 @dataclass(frozen=True)
-class Payload:
-    """A payload at rest in the inertial frame where the EE is at ``time`` [s]: a solid sphere of ``mass`` [kg]
-    and ``radius`` [m] that the EE grasps at the first control step at or after ``time``."""
+class RobotVariation:
+    """One robot against the batch's plant settings: per-body mass and inertia scales (7,), base first, on top
+    of ``settings.mismatch`` (None: none); its joint disturbance's amplitude [N m] and time shift [s] (None:
+    ``settings.disturbance``; an amplitude switches the disturbance on for this robot)."""
 
-    time: float
-    mass: float
-    radius: float
+    mass_scales: np.ndarray | None = None
+    inertia_scales: np.ndarray | None = None
+    disturbance_amplitude: float | None = None
+    disturbance_phase: float | None = None
+
+    def body_scales(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if self.mass_scales is None:
+            return None
+        return np.asarray(self.mass_scales, float), np.asarray(self.inertia_scales, float)
 
 
 @dataclass(frozen=True)
-class RobotVariation:
-    """One robot of a batch against the batch's plant settings: per-body mass and inertia scales (7,), base
-    first, on top of ``settings.mismatch``; its joint disturbance's amplitude [N m] and time shift [s] (None:
-    ``settings.disturbance``; an amplitude switches the disturbance on for this robot); a payload it grasps."""
+class PlantModel:
+    """The true robots of a batch, immutable. ``models`` has one pinocchio model shared by every robot, or one per
+    robot; ``amplitude`` and ``phase`` (B,) the joint disturbance on each [N m, s]."""
 
-    mass_scales: np.ndarray = field(default_factory=lambda: np.ones(N_BODIES))
-    inertia_scales: np.ndarray = field(default_factory=lambda: np.ones(N_BODIES))
-    disturbance_amplitude: float | None = None
-    disturbance_phase: float | None = None
-    payload: Payload | None = None
+    models: tuple[pin.Model, ...]
+    amplitude: np.ndarray
+    phase: np.ndarray
+    dt: float                 # control period [s]
+    substeps: int
+    torque_limit: float       # [N m]
+    theta0: np.ndarray        # default start [rad]
 
-    def body_scales(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.asarray(self.mass_scales, float), np.asarray(self.inertia_scales, float)
+    @classmethod
+    def build(cls, robot: RobotParams, settings: PlantSettings,
+              robots: RobotVariation | Sequence[RobotVariation] = RobotVariation(), batch: int = 1) -> "PlantModel":
+        """``batch`` identical robots from one variation (one shared model), or one robot per variation of a list
+        (a model each): the nominal ``robot`` scaled by ``settings.mismatch`` and each variation."""
+        many = not isinstance(robots, RobotVariation)
+        variations = list(robots) if many else [robots] * batch
+        shared = variations[:1] if not many else variations
+        d = settings.disturbance
+        default = d.amplitude if d.enabled else 0.0
+        return cls(tuple(build_model(plant_robot(robot, settings, v.body_scales())) for v in shared),
+                   np.array([default if v.disturbance_amplitude is None else v.disturbance_amplitude
+                             for v in variations], float),
+                   np.array([d.phase if v.disturbance_phase is None else v.disturbance_phase for v in variations],
+                            float),
+                   settings.dt, settings.substeps, settings.torque_limit, settings.theta0)
+
+    @property
+    def batch(self) -> int:
+        return len(self.amplitude)
+
+    @property
+    def shared(self) -> bool:
+        """One model for every robot of a batch of several."""
+        return len(self.models) == 1 and self.batch > 1
+
+    def robot(self, b: int) -> pin.Model:
+        return self.models[0 if len(self.models) == 1 else b]
+
+    def grasp(self, b: int, mass: float, radius: float) -> "PlantModel":
+        """The same batch with robot b's link 6 carrying a solid sphere of ``mass`` [kg] and ``radius`` [m] centred on
+        the EE point (every robot then has a model of its own)."""
+        models = list(self.models) * (self.batch if len(self.models) == 1 else 1)
+        grasped = models[b].copy()
+        last = grasped.njoints - 1
+        grasped.inertias[last] = grasped.inertias[last] + payload_inertia(grasped, mass, radius)
+        models[b] = grasped
+        return replace(self, models=tuple(models))
+
+    @cached_property
+    def uniform_disturbance(self) -> bool:
+        """Every robot feels the same disturbance (one evaluation serves the batch)."""
+        return bool(np.all(self.amplitude == self.amplitude[0]) and np.all(self.phase == self.phase[0]))
+
+
+@dataclass
+class PlantData:
+    """Per-process scratch of a :class:`PlantModel`: a pinocchio Data per model, the thread pool of a shared model,
+    the torque buffer."""
+
+    datas: list
+    pool: object
+    tau: np.ndarray
+
+    @classmethod
+    def of(cls, model: PlantModel) -> "PlantData":
+        pool = pin.ModelPool(model.models[0], model.batch) if len(model.models) == 1 else None
+        return cls([m.createData() for m in model.models], pool, np.zeros((model.batch, NV)))
+
+    def robot(self, b: int):
+        return self.datas[0 if len(self.datas) == 1 else b]
 
 
 @dataclass
@@ -109,60 +178,150 @@ class State:
         return State(self.t, self.q.copy(), self.v.copy())
 
 
+# -- the dynamics and the integrator -------------------------------------------------------------------
+
+def accelerations(model: PlantModel, data: PlantData, q: np.ndarray, v: np.ndarray, u: np.ndarray, t: float,
+                  active: np.ndarray | None = None) -> np.ndarray:
+    """Generalised accelerations (B, 12) under joint torques u (B, 6) [N m] and the disturbance at time t [s];
+    robots not ``active`` feel neither (their rows are zero for a batch of distinct models)."""
+    tau = data.tau
+    tau[:, 6:] = u
+    if model.uniform_disturbance:
+        if model.amplitude[0] != 0.0:
+            tau[:, 6:] += joint_disturbance(t, float(model.amplitude[0]), float(model.phase[0]))
+    else:
+        tau[:, 6:] += joint_disturbance(t, model.amplitude, model.phase)[:, None]
+    if active is not None:
+        tau[~active] = 0.0
+    if model.batch == 1:
+        return pin.aba(model.models[0], data.datas[0], q[0], v[0], tau[0])[None, :].copy()
+    if data.pool is not None:
+        return pin.abaInParallel(1, data.pool, q.T, v.T, tau.T).T
+    a = np.zeros((model.batch, NV))
+    for b in (range(model.batch) if active is None else np.flatnonzero(active)):
+        a[b] = pin.aba(model.models[b], data.datas[b], q[b], v[b], tau[b])
+    return a
+
+
+def _cols(a: np.ndarray) -> tuple:
+    """Components of a (B, n) block: Python floats for one robot, (B,) columns for a batch."""
+    return tuple(a[0].tolist()) if len(a) == 1 else tuple(a.T)
+
+
+def _stage(p0, quat0, q0, v0, c, k):
+    """State at q0 (+) c k, with k = (dp world, dtheta_rot, djoint, dv) tangent rates."""
+    dp, drot, dj, dv = k
+    p = axpy(c, dp, p0)
+    quat = quat_mul(quat0, quat_exp(tuple(c * x for x in drot)))
+    joints = q0[:, 7:] + c * dj
+    if len(q0) == 1:
+        q = np.array([[*p, *quat, *joints[0].tolist()]])
+    else:
+        q = np.column_stack((*p, *quat, joints))
+    return q, v0 + c * dv
+
+
+def _rates(model, data, q, v, rot, u, t, active):
+    """Tangent rates (dp world, dtheta_rot, djoint, dv) at a stage whose rotation increment is rot."""
+    a = accelerations(model, data, q, v, u, t, active)
+    twist = _cols(v[:, :6])
+    dp = quat_rotate(_cols(q[:, 3:7]), twist[:3])
+    drot = dexp_inv_body(rot, twist[3:])
+    return dp, drot, v[:, 6:], a
+
+
+def rkmk4_step(model: PlantModel, data: PlantData, q0: np.ndarray, v0: np.ndarray, u: np.ndarray, t: float,
+               h: float, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """One Runge-Kutta-Munthe-Kaas step of order 4 and length h [s] from (q0, v0) (B, 13), (B, 12) with constant
+    torque u (B, 6) [N m]: the base's rotation integrated in its Lie algebra, everything else in R^n."""
+    base0 = _cols(q0[:, :7])
+    p0, quat0 = base0[:3], base0[3:]
+    k1 = _rates(model, data, q0, v0, (0.0, 0.0, 0.0), u, t, active)
+    k2 = _rates(model, data, *_stage(p0, quat0, q0, v0, 0.5 * h, k1), tuple(0.5 * h * x for x in k1[1]), u,
+                t + 0.5 * h, active)
+    k3 = _rates(model, data, *_stage(p0, quat0, q0, v0, 0.5 * h, k2), tuple(0.5 * h * x for x in k2[1]), u,
+                t + 0.5 * h, active)
+    k4 = _rates(model, data, *_stage(p0, quat0, q0, v0, h, k3), tuple(h * x for x in k3[1]), u, t + h, active)
+    dp = tuple((a + 2.0 * b + 2.0 * c + d) / 6.0 for a, b, c, d in zip(k1[0], k2[0], k3[0], k4[0]))
+    drot = tuple((a + 2.0 * b + 2.0 * c + d) / 6.0 for a, b, c, d in zip(k1[1], k2[1], k3[1], k4[1]))
+    dj = (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]) / 6.0
+    dv = (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]) / 6.0
+    return _stage(p0, quat0, q0, v0, h, (dp, drot, dj, dv))
+
+
+def saturate(model: PlantModel, u: np.ndarray) -> np.ndarray:
+    """u clipped to +-torque_limit [N m], the torque the plant actually receives."""
+    return np.clip(u, -model.torque_limit, model.torque_limit)
+
+
+# -- sensors and ground truth ---------------------------------------------------------------------------
+
+def measure(model: PlantModel, data: PlantData, st: State) -> Measurement:
+    """What the robots' sensors report: joint encoders, base pose and twist (world frame), EE position (world
+    frame). Arrays are (B, n)."""
+    v_world, w_world = st.base_twist_world()
+    ee = np.stack([ee_position(model.robot(b), data.robot(b), st.q[b]) for b in range(model.batch)])
+    return Measurement(t=st.t, theta=st.theta.copy(), dtheta=st.dtheta.copy(), base_position=st.q[:, :3].copy(),
+                       base_quat=st.base_quat.copy(), base_velocity=v_world, base_omega=w_world, ee=ee)
+
+
+def momentum(model: PlantModel, data: PlantData, st: State) -> np.ndarray:
+    """Total momentum (B, 6): linear [N s], angular about the CM [N m s], world frame."""
+    return np.stack([robot_momentum(model.robot(b), data.robot(b), st.q[b], st.v[b]) for b in range(model.batch)])
+
+
+def disturbance(model: PlantModel, t: float, active: np.ndarray | None = None) -> np.ndarray:
+    """The joint disturbance (B, 6) [N m] applied at time t (zeros where off or not ``active``)."""
+    d = np.where(model.amplitude != 0.0, joint_disturbance(t, model.amplitude, model.phase), 0.0)
+    if active is not None:
+        d = d * active
+    return np.repeat(d[:, None], N_JOINTS, axis=1)
+
+
+def rest_state(model: PlantModel, data: PlantData, theta: np.ndarray, dtheta: np.ndarray | None = None,
+               t0: float = 0.0) -> State:
+    """Every robot at joint angles theta (B, 6) [rad] and rates dtheta (default rest), the base at the world
+    origin, with the base twist that makes the total momentum zero."""
+    B = model.batch
+    theta = np.broadcast_to(np.asarray(theta, float), (B, N_JOINTS))
+    dtheta = np.zeros_like(theta) if dtheta is None else np.broadcast_to(np.asarray(dtheta, float), (B, N_JOINTS))
+    q = np.zeros((B, NQ))
+    v = np.zeros((B, NV))
+    q[:, 6] = 1.0
+    q[:, 7:] = theta
+    v[:, 6:] = dtheta
+    for b in range(B):
+        v[b, :6] = zero_momentum_base_twist(model.robot(b), data.robot(b), q[b], v[b, 6:])
+    return State(t0, q, v)
+
+
 class Simulator:
-    """Ground-truth plant for a batch of ``batch`` robots.
+    """The ground-truth plant of a closed loop (``ffsr.interfaces.Plant``): a :class:`PlantModel`, its scratch
+    data and one state. ``reset()`` starts every robot at rest (or at given rates) with zero total momentum;
+    ``step(u)`` advances one control period and returns the torque actually applied; ``measure()`` is what the
+    sensors report; ``grasp`` and ``retire`` are the events the loop applies."""
 
-    ``robot`` is the nominal robot; the plant uses it scaled by ``settings.mismatch`` and, when given, by
-    per-body scales ``body_scales = (mass (7,), inertia (7,))``, base first, for every robot, or per robot by
-    ``variations`` (one :class:`RobotVariation` each; the batch is their number). ``reset()`` starts every robot
-    at rest (or at given rates) with zero total momentum and the base at the world origin; ``step(u)``
-    advances one control period and returns the torque actually applied; ``measure()`` is what the robot's
-    sensors report.
-    """
-
-    def __init__(self, robot: RobotParams, settings: PlantSettings, batch: int = 1,
-                 body_scales: tuple[np.ndarray, np.ndarray] | None = None,
-                 variations: Sequence[RobotVariation] | None = None):
-        self.settings = settings
-        if variations is not None:
-            batch = len(variations)
-        self.batch = batch
-        d = settings.disturbance
-        if variations is None:
-            self._models = [build_model(plant_robot(robot, settings, body_scales))]
-            amp = np.full(batch, d.amplitude if d.enabled else 0.0)
-            phase = np.full(batch, d.phase)
-        else:
-            self._models = [build_model(plant_robot(robot, settings, v.body_scales())) for v in variations]
-            amp = np.array([(d.amplitude if d.enabled else 0.0) if v.disturbance_amplitude is None
-                            else v.disturbance_amplitude for v in variations], float)
-            phase = np.array([d.phase if v.disturbance_phase is None else v.disturbance_phase for v in variations])
-        self._datas = [m.createData() for m in self._models]
-        self._payloads = [None] * batch if variations is None else [v.payload for v in variations]
-        self._grasped = np.zeros(batch, bool)
-        self._uniform_disturbance = bool(np.all(amp == amp[0]) and np.all(phase == phase[0]))
-        self._amplitude, self._phase = amp, phase
-        self._pool = pin.ModelPool(self._models[0], batch) if len(self._models) == 1 else None
-        self._active = np.ones(batch, bool)
+    def __init__(self, model: PlantModel):
+        self.model = model
+        self.data = PlantData.of(model)
+        self._active = np.ones(model.batch, bool)
         self._retired = False
-        self._tau = np.zeros((batch, NV))
         self._state: State | None = None
 
-    def _model(self, b: int) -> tuple[pin.Model, pin.Data]:
-        i = 0 if len(self._models) == 1 else b
-        return self._models[i], self._datas[i]
-
-    def _split_models(self) -> None:
-        """Give every robot its own model (before one robot's parameters change, e.g. a grasp)."""
-        if len(self._models) == 1 and self.batch > 1:
-            self._models = [self._models[0].copy() for _ in range(self.batch)]
-            self._datas = [m.createData() for m in self._models]
-            self._pool = None
+    @classmethod
+    def of(cls, robot: RobotParams, settings: PlantSettings,
+           robots: RobotVariation | Sequence[RobotVariation] = RobotVariation(), batch: int = 1) -> "Simulator":
+        """A simulator of :meth:`PlantModel.build`."""
+        return cls(PlantModel.build(robot, settings, robots, batch))
 
     @property
     def dt(self) -> float:
         """Control period [s]."""
-        return self.settings.dt
+        return self.model.dt
+
+    @property
+    def batch(self) -> int:
+        return self.model.batch
 
     @property
     def state(self) -> State:
@@ -174,35 +333,26 @@ class Simulator:
             raise RuntimeError("Simulator used before reset()")
         return self._state
 
-    # -- set-up -------------------------------------------------------------------------------
     def reset(self, theta: np.ndarray | None = None, dtheta: np.ndarray | None = None, t0: float = 0.0) -> None:
-        """Start at joint angles theta (B, 6) [rad] (default ``settings.theta0``) and rates dtheta
-        (B, 6) [rad/s] (default rest), with zero total momentum."""
-        theta = self.settings.theta0 if theta is None else theta
-        theta = np.broadcast_to(np.asarray(theta, float), (self.batch, N_JOINTS))
-        dtheta = np.zeros_like(theta) if dtheta is None else np.broadcast_to(
-            np.asarray(dtheta, float), (self.batch, N_JOINTS))
-        q = np.zeros((self.batch, NQ))
-        v = np.zeros((self.batch, NV))
-        q[:, 6] = 1.0
-        q[:, 7:] = theta
-        v[:, 6:] = dtheta
-        for b in range(self.batch):
-            v[b, :6] = zero_momentum_base_twist(*self._model(b), q[b], v[b, 6:])
+        """Start at joint angles theta (B, 6) [rad] (default the settings' theta0) and rates dtheta (B, 6) [rad/s]
+        (default rest), with zero total momentum."""
+        self._state = rest_state(self.model, self.data, self.model.theta0 if theta is None else theta, dtheta, t0)
         self._active[:] = True
         self._retired = False
-        if self._grasped.any():
-            raise RuntimeError("reset() after a grasp: build a new Simulator (the grasp changed the plant's model)")
-        self._state = State(t0, q, v)
 
     def grasp(self, b: int, mass: float, radius: float) -> None:
-        """Robot b's end effector grasps a payload at rest in the inertial frame: a solid sphere of ``mass``
-        [kg] and ``radius`` [m] centred on the EE point becomes part of link 6, in a perfectly inelastic impact
-        (``ffsr.robot.grasp``: generalised momentum, hence total momentum, conserved)."""
+        """Robot b's end effector grasps a payload at rest in the inertial frame (a solid sphere of ``mass`` [kg] and
+        ``radius`` [m] centred on the EE point) in a perfectly inelastic impact: the plant model becomes
+        :meth:`PlantModel.grasp`'s and the velocity jumps so that the generalised momentum, hence the total
+        momentum, is conserved (``ffsr.robot.grasp``). A retired robot grasps nothing."""
         state = self._require_state()
-        self._split_models()
-        model, data = self._model(b)
-        state.v[b] = grasp(model, data, state.q[b], state.v[b], payload_inertia(model, mass, radius))
+        if not self._active[b]:
+            return
+        grasped = self.model.grasp(b, mass, radius)
+        before = self.model.robot(b)
+        state.v[b] = grasp(before, grasped.robot(b), state.q[b], state.v[b])
+        self.model = grasped
+        self.data = PlantData.of(grasped)
 
     def retire(self, b: int) -> None:
         """Robot b leaves the run: from now on it is held at rest at a finite configuration with no torque
@@ -215,113 +365,32 @@ class Simulator:
             state.q[b, 6] = 1.0
         state.v[b] = 0.0
 
-    # -- dynamics -----------------------------------------------------------------------------
-    def _accel(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, t: float) -> np.ndarray:
-        tau = self._tau
-        tau[:, 6:] = u
-        if self._uniform_disturbance:
-            if self._amplitude[0] != 0.0:
-                tau[:, 6:] += joint_disturbance(t, float(self._amplitude[0]), float(self._phase[0]))
-        else:
-            tau[:, 6:] += joint_disturbance(t, self._amplitude, self._phase)[:, None]
-        if self._retired:
-            tau[~self._active] = 0.0
-        if self.batch == 1:
-            return pin.aba(self._models[0], self._datas[0], q[0], v[0], tau[0])[None, :].copy()
-        if self._pool is not None:
-            return pin.abaInParallel(1, self._pool, q.T, v.T, tau.T).T
-        a = np.zeros((self.batch, NV))
-        for b in np.flatnonzero(self._active):
-            a[b] = pin.aba(*self._model(b), q[b], v[b], tau[b])
-        return a
-
-    def _cols(self, a: np.ndarray) -> tuple:
-        """Components of a (B, n) block: Python floats for one robot, (B,) columns for a batch."""
-        return tuple(a[0].tolist()) if self.batch == 1 else tuple(a.T)
-
-    def _stage(self, p0, quat0, q0, v0, c, k):
-        """State at q0 (+) c k, with k = (dp world, dtheta_rot, djoint, dv) tangent rates."""
-        dp, drot, dj, dv = k
-        p = axpy(c, dp, p0)
-        quat = quat_mul(quat0, quat_exp(tuple(c * x for x in drot)))
-        joints = q0[:, 7:] + c * dj
-        if self.batch == 1:
-            q = np.array([[*p, *quat, *joints[0].tolist()]])
-        else:
-            q = np.column_stack((*p, *quat, joints))
-        return q, v0 + c * dv
-
-    def _deriv(self, q, v, rot, u, t):
-        """Tangent rates (dp world, dtheta_rot, djoint, dv) at a stage whose rotation increment is rot."""
-        a = self._accel(q, v, u, t)
-        twist = self._cols(v[:, :6])
-        dp = quat_rotate(self._cols(q[:, 3:7]), twist[:3])
-        drot = dexp_inv_body(rot, twist[3:])
-        return dp, drot, v[:, 6:], a
-
-    def rk4_step(self, q0: np.ndarray, v0: np.ndarray, u: np.ndarray, t: float, h: float):
-        """One RKMK4 step of length h [s] from (q0, v0) with constant torque u (B, 6) [N m]."""
-        base0 = self._cols(q0[:, :7])
-        p0, quat0 = base0[:3], base0[3:]
-        k1 = self._deriv(q0, v0, (0.0, 0.0, 0.0), u, t)
-        k2 = self._deriv(*self._stage(p0, quat0, q0, v0, 0.5 * h, k1), tuple(0.5 * h * x for x in k1[1]),
-                         u, t + 0.5 * h)
-        k3 = self._deriv(*self._stage(p0, quat0, q0, v0, 0.5 * h, k2), tuple(0.5 * h * x for x in k2[1]),
-                         u, t + 0.5 * h)
-        k4 = self._deriv(*self._stage(p0, quat0, q0, v0, h, k3), tuple(h * x for x in k3[1]), u, t + h)
-        dp = tuple((a + 2.0 * b + 2.0 * c + d) / 6.0 for a, b, c, d in zip(k1[0], k2[0], k3[0], k4[0]))
-        drot = tuple((a + 2.0 * b + 2.0 * c + d) / 6.0 for a, b, c, d in zip(k1[1], k2[1], k3[1], k4[1]))
-        dj = (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]) / 6.0
-        dv = (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]) / 6.0
-        return self._stage(p0, quat0, q0, v0, h, (dp, drot, dj, dv))
-
     def step(self, u: np.ndarray) -> np.ndarray:
-        """Hold torque u (B, 6) [N m] for one control period; return the torque applied (saturated). A payload
-        whose time has come is grasped first (the measurement at this step was taken just before)."""
+        """Hold torque u (B, 6) [N m] for one control period; return the torque applied (saturated)."""
         state = self._require_state()
-        for b, p in enumerate(self._payloads):
-            if p is not None and not self._grasped[b] and self._active[b] and state.t >= p.time - 1e-9:
-                self.grasp(b, p.mass, p.radius)
-                self._grasped[b] = True
-        s = self.settings
-        applied = self.saturate(np.broadcast_to(np.asarray(u, float), (self.batch, N_JOINTS)))
-        h = s.dt / s.substeps
+        m = self.model
+        applied = saturate(m, np.broadcast_to(np.asarray(u, float), (m.batch, N_JOINTS)))
+        h = m.dt / m.substeps
+        active = self._active if self._retired else None
         q, v, t = state.q, state.v, state.t
-        for i in range(s.substeps):
-            q, v = self.rk4_step(q, v, applied, t + i * h, h)
-        self._state = State(t + s.dt, q, v)
+        for i in range(m.substeps):
+            q, v = rkmk4_step(m, self.data, q, v, applied, t + i * h, h, active)
+        self._state = State(t + m.dt, q, v)
         return applied
 
-    def saturate(self, u: np.ndarray) -> np.ndarray:
-        """u clipped to +-torque_limit [N m], the torque the plant actually receives."""
-        lim = self.settings.torque_limit
-        return np.clip(u, -lim, lim)
-
-    def disturbance(self, t: float) -> np.ndarray:
-        """The joint disturbance (B, 6) [N m] applied at time t (zeros where off or retired)."""
-        d = np.where(self._amplitude != 0.0, joint_disturbance(t, self._amplitude, self._phase), 0.0)
-        return np.repeat((d * self._active)[:, None], N_JOINTS, axis=1)
-
-    # -- sensors and diagnostics --------------------------------------------------------------
     def measure(self) -> Measurement:
-        """What the robot's sensors report now: joint encoders, base pose and twist (world frame),
-        EE position (world frame). Arrays are (B, n)."""
-        st = self._require_state()
-        v_world, w_world = st.base_twist_world()
-        ee = np.stack([ee_position(*self._model(b), st.q[b]) for b in range(self.batch)])
-        return Measurement(t=st.t, theta=st.theta.copy(), dtheta=st.dtheta.copy(), base_position=st.q[:, :3].copy(),
-                           base_quat=st.base_quat.copy(), base_velocity=v_world, base_omega=w_world, ee=ee)
+        return measure(self.model, self.data, self._require_state())
 
     def diagnostics(self) -> PlantDiagnostics:
         """Momentum and the joint disturbance now (ground truth for the records, never for a controller)."""
-        return PlantDiagnostics(self.momentum(), self.disturbance(self._require_state().t))
+        st = self._require_state()
+        return PlantDiagnostics(momentum(self.model, self.data, st), disturbance(self.model, st.t, self._active))
 
     def momentum(self) -> np.ndarray:
-        """Total momentum (B, 6): linear [N s], angular about the CM [N m s], world frame."""
-        st = self._require_state()
-        return np.stack([momentum(*self._model(b), st.q[b], st.v[b]) for b in range(self.batch)])
+        return momentum(self.model, self.data, self._require_state())
 
     def kinetic_energy(self) -> np.ndarray:
         """Kinetic energy (B,) [J]."""
         st = self._require_state()
-        return np.array([pin.computeKineticEnergy(*self._model(b), st.q[b], st.v[b]) for b in range(self.batch)])
+        return np.array([pin.computeKineticEnergy(self.model.robot(b), self.data.robot(b), st.q[b], st.v[b])
+                         for b in range(self.batch)])

@@ -5,6 +5,7 @@ import json
 import logging
 import sys
 import time
+from pathlib import Path
 from typing import Any, Callable
 
 from omegaconf import DictConfig, OmegaConf
@@ -13,6 +14,7 @@ from ffsr.config import ConfigError, Settings, StageSettings, load
 from ffsr.io import InputDataError, MissingInputError
 
 log = logging.getLogger("ffsr")
+CONF = Path(__file__).resolve().parent.parent / "conf"
 
 
 def plain(cfg: DictConfig, key: str = "") -> Any:
@@ -58,24 +60,40 @@ def preflight(config_name: str, argv: list[str] | None = None) -> None:
     """Compose ``conf/<config_name>.yaml`` with the command line's overrides before Hydra does, so that an
     unknown option, key or malformed override ends in one line and exit status 2. Runs with Hydra's own
     flags (-m, --cfg, --help, ...) are left to Hydra."""
-    from pathlib import Path
-
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
     args = sys.argv[1:] if argv is None else argv
     if any(a.startswith("-") for a in args):
         return
-    conf = Path(__file__).resolve().parent.parent / "conf"
     GlobalHydra.instance().clear()
     try:
-        with initialize_config_dir(str(conf), version_base=None):
+        with initialize_config_dir(str(CONF), version_base=None):
             compose(config_name, overrides=list(args))
     except Exception as e:  # hydra raises several types; each becomes one line
         print(f"error: {hydra_error_line(e)}", file=sys.stderr)
         sys.exit(2)
     finally:
         GlobalHydra.instance().clear()
+
+
+def entry(run: Callable[[DictConfig], Any], config_name: str) -> Callable[[], None]:
+    """A stage's Hydra app on ``conf/<config_name>.yaml``: ``run`` under :func:`stage_main`."""
+    import hydra
+
+    @hydra.main(version_base=None, config_path=str(CONF), config_name=config_name)
+    def main(cfg: DictConfig) -> None:
+        stage_main(run, cfg)
+    return main
+
+
+def launch(main: Callable[[], None], config_name: str) -> None:
+    """A stage's command line: the one-line checks of :func:`preflight`, then Hydra's ``main``, its job named
+    after the stage (the timings, a sweep's folder)."""
+    preflight(config_name)
+    if not any(a.startswith("hydra.job.name=") for a in sys.argv[1:]):
+        sys.argv.append(f"hydra.job.name={config_name}")
+    main()
 
 
 def positional_to_override(key: str) -> None:
@@ -100,8 +118,6 @@ def timing_name(stage: str, cfg: DictConfig) -> str:
 def write_timing(out_dir: str, name: str, seconds: float) -> None:
     """out_dir/timings/<name>.json: the stage's wall time. No stage reads it as a dependency; the
     report lists it."""
-    from pathlib import Path
-
     from ffsr.io import atomic_write_text
 
     atomic_write_text(Path(out_dir) / "timings" / f"{name}.json",

@@ -1,98 +1,137 @@
-"""Stage `adaptation`: what online self-learning buys (docs/adaptation.md, ``ffsr.mc.adaptation``).
+"""Stage `adaptation`: what online self-learning buys (docs/adaptation.md, ``ffsr.studies.adaptation``).
 
 Every controller of ``adaptation.methods`` fixed (controller.adapt=none) and adaptive (``adaptation.adaptive``)
 on the same draws: the capture scenario at every mass of capture.masses, and map cells around
 robustness.nominal (heavier plants, a wider spread, the nominal plant). Finished units are stored per input
 hash under out_dir/.cache/adaptation/. Writes out_dir/adaptation/{units.parquet, paired.csv (per scenario,
 condition, controller and metric: fixed and adaptive means, the change with its paired bootstrap interval,
-Wilcoxon p), sentences.md, metrics.json, provenance.json, adaptation.png} and
+Wilcoxon p), metrics.json, provenance.json, adaptation.png} and
 out_dir/recordings/adaptation/<controller>_<arm>.rrd (capture episode ``adaptation.record_episode`` at the
-largest mass: the model's prediction error and each published update's parameter change beside the run).
+largest mass: the model's prediction error and each published update's parameter change beside the run). The
+report's sentences are the `tables` stage's.
 
 Reads the models of controller.jacobian and controller.model (out_dir/models/...).
 """
 from __future__ import annotations
 
 import logging
-import os
-import tempfile
 from pathlib import Path
 
-import hydra
 import numpy as np
+import pandas as pd
 from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import plots
-from ffsr.cases import load_setup
-from ffsr.config import (AdaptationStudySettings, ConfigError, CaptureSettings, ControllerSettings, DataGenSettings, MCSettings,
-                         PlantSettings, RecordSettings, RobotParams, RobustnessSettings, StageSettings)
-from ffsr.io import atomic_dirs, config_hash, write_json
-from ffsr.mc import adaptation as AD
-from ffsr.mc import capture as C
-from ffsr.mc import store
-from ffsr.record import Recorder, adaptation_blueprint
-from ffsr.report.adaptation import paired_table, sentences
-from ffsr.robot import urdf_text
-from pipelines._app import plain, preflight, settings, stage_main
-from pipelines._plugins import run_plugins
+from ffsr.config import AdaptationStudySettings, CaptureSettings, ConfigError, MCSettings, RecordSettings, RobustnessSettings
+from ffsr.io import atomic_dirs, write_json
+from ffsr.record import Recorder, adaptation_blueprint, urdf_file
+from ffsr.studies import adaptation as AD
+from ffsr.studies.capture import payload_centres
+from ffsr.study.stats import paired_wilcoxon
+from pipelines._app import entry, launch, plain, settings
+from pipelines._study import StudyStage, draws_node
 
 log = logging.getLogger(__name__)
-NOT_HASHED = ("batch", "workers", "confidence", "bootstrap_resamples", "record_episode", "speedup_target",
-              "nominal_tolerance")
-
-
-def _job(ctx: AD.AdaptationContext, chunk: list[int]) -> None:
-    for unit, rows in AD.run_rows(ctx, chunk).items():
-        store.write_episode(ctx.store, unit, rows)
 
 
 def run(cfg: DictConfig) -> dict:
-    stage, robot, plant, gen, ctrl, mc, cap, rob, s, rec = settings(
-        cfg, StageSettings, RobotParams, PlantSettings, DataGenSettings, ControllerSettings, MCSettings,
-        CaptureSettings, RobustnessSettings, AdaptationStudySettings, RecordSettings)
-    out = Path(stage.out_dir)
-    plugins = run_plugins(cfg)
-    setup = load_setup(out, robot, ctrl, plugins, methods=s.methods, methods_key="adaptation.methods")
+    mc, cap, rob, s, rec = settings(cfg, MCSettings, CaptureSettings, RobustnessSettings, AdaptationStudySettings,
+                                    RecordSettings)
+    st = StudyStage.of(cfg, methods=s.methods, methods_key="adaptation.methods")
+    setup, plant = st.loop.setup, st.loop.plant
     for m in s.methods:   # only controllers with a learner can be compared fixed against adaptive
         if not AD.learns(setup.build(m, plant, adapt=s.adaptive)):
             raise ConfigError(f"adaptation.methods: {m} does not learn online under controller.adapt={s.adaptive} "
                               "(the MPCs do: tfo_mpc, dk_mpc)")
-    ctx = AD.AdaptationContext.build(robot, plant, mc, cap, rob, s, gen.excitation.theta_range, stage.seed, setup)
-    raw = {k: plain(cfg, k) for k in ("robot", "sim", "controller", "capture", "robustness", "adaptation")}
-    mc_raw = plain(cfg, "mc")
-    inputs = {"seed": stage.seed, **{k: raw[k] for k in ("robot", "sim", "controller", "capture", "robustness")},
-              "adaptation": {k: v for k, v in raw["adaptation"].items() if k not in NOT_HASHED},
-              "mc": {k: mc_raw[k] for k in ("draws", "targets")},
-              **store.made_from(setup, out, plugins.sources, Path(AD.__file__))}
-    key = config_hash(inputs)
-    where = ctx.store = A.store_dir(out, "adaptation", key)
-    units = list(range(len(ctx.units)))
-    todo = store.pending(where, units)
-    workers = s.workers or os.cpu_count() or 1
-    log.info("adaptation: %d units x %d runs, %d stored, %d to run on %d workers (store %s)", len(units),
-             len(ctx.variants), len(units) - len(todo), len(todo), workers, where)
-    store.run_pending(_job, ctx, todo, workers, "adaptation", s.batch)
-    frame = store.read_episodes(where, units)
-    horizon = cap.duration - ctx.capture.grasp_step * plant.dt
-    table = paired_table(frame, s.confidence, s.bootstrap_resamples, stage.seed, horizon)
+    study = AD.Adaptation.build(st.loop, mc, cap, rob, s)
+    result, provenance = st.run(study, "adaptation", s, {k: plain(cfg, k) for k in ("capture", "robustness")}
+                                | draws_node(cfg))
+    if result.frame is None:
+        return {"shard": s.shard, "units": len(result.units), "computed": result.computed, "store": str(result.store)}
+    frame = result.frame
+    horizon = cap.duration - study.capture.grasp_step * plant.dt
+    table = paired_table(frame, s.confidence, s.bootstrap_resamples, st.stage.seed, horizon)
     labels = {m: spec.label for m, spec in setup.specs.items()}
     cells = {c.name: AD.cell_label(c, rob) for c in AD.map_cells(s, rob)} if s.map_episodes else {}
-    nominal = AD.map_cells(s, rob)[-1].name if s.map_episodes and s.nominal_plant else None
     masses = [float(m) for m in cap.masses] if s.capture_episodes else []
-    lines = sentences(table, frame, labels, s, cap.recovery_band, ctrl.reference.kp, masses, cells, nominal)
-    provenance = inputs | {"adaptation": raw["adaptation"], "store_key": key, **setup.describe()}
-    with atomic_dirs(A.adaptation_dir(out), A.recordings_dir(out, "adaptation")) as (d, rec_dir):
+    with atomic_dirs(A.adaptation_dir(st.out), A.recordings_dir(st.out, "adaptation")) as (d, rec_dir):
         frame.to_parquet(d / "units.parquet", index=False, compression="zstd")
         table.to_csv(d / "paired.csv", index=False, float_format="%.6g")
         write_json(d / "metrics.json", dvc_metrics(table, cells))
-        write_json(d / "provenance.json", provenance)
-        (d / "sentences.md").write_text("\n".join(lines) + "\n")
+        write_json(d / "provenance.json", provenance | {"cells": cells})
         plots.adaptation_summary(d / "adaptation.png", table, labels)
         if s.record_episode >= 0 and masses and rec.enabled:
-            record(rec_dir, ctx, max(masses), rec.every)
-    print("\n".join(lines))
-    return {"frame": frame, "table": table, "lines": lines, "computed": len(todo)}
+            record(rec_dir, study, max(masses), rec.every)
+    print(table[table.metric.isin(["recovery_time", "rmse"])].to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+    return {"frame": frame, "table": table, "computed": result.computed}
+
+
+CAPTURE_METRICS = ("recovery_time", "rmse_after", "peak_error", "step_ms_mean", "step_ms_p99")
+MAP_METRICS = ("rmse", "isci", "final_error", "step_ms_mean", "step_ms_p99")
+
+
+def _pairs(frame: pd.DataFrame, key: list[str], metric: str) -> tuple[np.ndarray, np.ndarray]:
+    """(fixed, adaptive) values of ``metric`` paired on ``key`` (runs that failed in either arm left out)."""
+    ok = frame[~frame.failed]
+    wide = ok.pivot_table(index=key, columns="arm", values=metric, aggfunc="first")
+    wide = wide.dropna(subset=[c for c in ("fixed", "adaptive") if c in wide])
+    if not {"fixed", "adaptive"} <= set(wide):
+        return np.array([]), np.array([])
+    return wide.fixed.to_numpy(float), wide.adaptive.to_numpy(float)
+
+
+def paired_change(fixed: np.ndarray, adaptive: np.ndarray, confidence: float, resamples: int,
+                  seed: int) -> tuple[float, float, float]:
+    """mean(adaptive) / mean(fixed) - 1 with a paired percentile-bootstrap interval (pairs resampled)."""
+    if len(fixed) == 0 or fixed.mean() == 0:
+        return (np.nan, np.nan, np.nan)
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(fixed), (resamples, len(fixed)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        boot = adaptive[idx].mean(1) / fixed[idx].mean(1) - 1.0
+    lo, hi = np.nanpercentile(boot, [50 * (1 - confidence), 50 * (1 + confidence)])
+    return float(adaptive.mean() / fixed.mean() - 1.0), float(lo), float(hi)
+
+
+def censored(frame: pd.DataFrame, horizon: float) -> pd.DataFrame:
+    """Recovery times with "never" (inf) set to the time left after the grasp (a lower bound of the truth)."""
+    out = frame.copy()
+    if "recovery_time" in out:
+        out["recovery_time"] = np.minimum(out.recovery_time, horizon)
+    return out
+
+
+def paired_table(frame: pd.DataFrame, confidence: float, resamples: int, seed: int, recovery_horizon: float) -> pd.DataFrame:
+    """Per scenario, condition (payload mass or map cell), controller and metric: the fixed and adaptive
+    means, the relative change with its paired bootstrap interval, the Wilcoxon p, the pairs, and for the
+    capture how many runs never recovered in each arm."""
+    rows = []
+    parts = (("capture", "mass", ["mass", "episode"], CAPTURE_METRICS), ("map", "cell", ["cell", "episode"], MAP_METRICS))
+    for scenario, cond, key, metrics in parts:
+        g_s = frame[frame.scenario == scenario]
+        if g_s.empty:
+            continue
+        g_s = censored(g_s, recovery_horizon) if scenario == "capture" else g_s
+        for (c, method), g in g_s.groupby([cond, "method"], sort=False):
+            for metric in metrics:
+                f, a = _pairs(g, key, metric)
+                change, lo, hi = paired_change(f, a, confidence, resamples, seed)
+                row = {"scenario": scenario, "condition": c, "method": method, "metric": metric, "pairs": len(f),
+                       "fixed_mean": float(f.mean()) if len(f) else np.nan,
+                       "adaptive_mean": float(a.mean()) if len(a) else np.nan,
+                       "fixed_median": float(np.median(f)) if len(f) else np.nan,
+                       "adaptive_median": float(np.median(a)) if len(a) else np.nan,
+                       "change": change, "change_ci_low": lo, "change_ci_high": hi, "p": paired_wilcoxon(a, f)}
+                if metric == "recovery_time":
+                    raw = frame[(frame.scenario == scenario) & (frame[cond] == c) & (frame.method == method)]
+                    for arm in ("fixed", "adaptive"):
+                        row[f"never_{arm}"] = int(np.isinf(raw[raw.arm == arm].recovery_time).sum())
+                if scenario == "map":
+                    for arm in ("fixed", "adaptive"):
+                        row[f"success_{arm}"] = float(g[g.arm == arm].success.mean())
+                rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def dvc_metrics(table, cells: dict[str, str]) -> dict:
@@ -106,34 +145,30 @@ def dvc_metrics(table, cells: dict[str, str]) -> dict:
     return out
 
 
-def record(rec_dir: Path, ctx: AD.AdaptationContext, mass: float, every: int) -> None:
+def record(rec_dir: Path, study: AD.Adaptation, mass: float, every: int) -> None:
     """The recorded capture episode at ``mass``, every (controller, arm): the run, and for an adaptive one its
     learners' prediction errors and parameter changes."""
-    cap = ctx.capture
-    k = next(i for i, (e, m) in enumerate(cap.units) if e == ctx.s.record_episode and m == mass)
-    _, run, jobs = C.run_capture_rows(cap, [k], keep=True, variants=ctx.variants)
-    dt = cap.plant.dt
-    with tempfile.TemporaryDirectory() as tmp:
-        urdf = Path(tmp) / f"{cap.robot.name}.urdf"
-        urdf.write_text(urdf_text(cap.robot))
+    cap = study.capture
+    k = next(i for i, (e, m) in enumerate(cap.pairs) if e == study.s.record_episode and m == mass)
+    _, run, jobs = cap.run_rows([k], study.variants)
+    dt = cap.loop.plant.dt
+    with urdf_file(cap.loop.robot) as urdf:
         for i, (_, method, adapt) in enumerate(jobs):
             if run.result.faults[i]:
                 continue
-            arm = ctx.arm(adapt)
+            arm = study.arm(adapt)
             res = run.result.robot(i)
-            label = cap.setup.specs[method].label
-            title = f"{label}, {arm}: capture of {mass:g} kg at t = {cap.grasp_step * dt:g} s (episode {ctx.s.record_episode})"
+            label = cap.loop.setup.specs[method].label
+            title = (f"{label}, {arm}: capture of {mass:g} kg at t = {cap.grasp_step * dt:g} s "
+                     f"(episode {study.s.record_episode})")
             with Recorder(rec_dir / f"{method}_{arm}.rrd", f"ffsr_adaptation_{method}_{arm}", adaptation_blueprint(title)) as r:
-                r.log_episode(urdf, res, every, cap.plant.torque_limit)
-                r.log_payload(res.t[::every], C.payload_centres(res, cap.grasp_step)[::every], cap.s.radius)
+                r.log_episode(urdf, res, every, cap.loop.plant.torque_limit)
+                r.log_payload(res.t[::every], payload_centres(res, cap.grasp_step)[::every], cap.s.radius)
                 r.log_adaptation(dt, {n: l.counts for n, l in AD.learners(run.controllers[i]).items()})
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="adaptation")
-def main(cfg: DictConfig) -> None:
-    stage_main(run, cfg)
+main = entry(run, "adaptation")
 
 
 if __name__ == "__main__":
-    preflight("adaptation")
-    main()
+    launch(main, "adaptation")

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
 from ffsr.bench.result import BenchResult
-from ffsr.config import (BenchmarkSettings, CaseSettings, ControllerSettings, DENSettings, DKNSettings,
+from ffsr.control.registry import ControllerSettings
+from ffsr.config import (BenchmarkSettings, CaseSettings, DENSettings, DKNSettings,
                          PlantSettings, RobotParams, StageSettings)
-from pipelines._app import preflight, positional_to_override, settings, stage_main
+from pipelines._app import entry, launch, positional_to_override, settings
 from pipelines._plugins import run_plugins
 
 
@@ -53,12 +53,9 @@ def run(cfg: DictConfig) -> BenchResult:
     return result
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="benchmark")
-def main(cfg: DictConfig) -> None:
-    stage_main(run, cfg)
+main = entry(run, "benchmark")
 
 
 if __name__ == "__main__":
     positional_to_override("what")
-    preflight("benchmark")
-    main()
+    launch(main, "benchmark")

@@ -22,7 +22,8 @@ from omegaconf import DictConfig
 from ffsr import artifacts as A
 from ffsr import plots
 from ffsr.cases import ControlSetup, check_reachable, load_setup, run_case
-from ffsr.config import (CaseSettings, ControllerSettings, PlantSettings, RecordSettings, RobotParams,
+from ffsr.control.registry import ControllerSettings
+from ffsr.config import (CaseSettings, PlantSettings, RecordSettings, RobotParams,
                          StageSettings)
 from ffsr.interfaces import NumericalFault
 from ffsr.io import atomic_dirs, write_json

@@ -2,18 +2,11 @@
 
 See pipelines/control.py for what it reads and writes; conf/control_case1.yaml for the defaults.
 """
-import hydra
-from omegaconf import DictConfig
-
-from pipelines._app import preflight, stage_main
+from pipelines._app import entry, launch
 from pipelines.control import run
 
-
-@hydra.main(version_base=None, config_path="../conf", config_name="control_case1")
-def main(cfg: DictConfig) -> None:
-    stage_main(run, cfg)
+main = entry(run, "control_case1")
 
 
 if __name__ == "__main__":
-    preflight("control_case1")
-    main()
+    launch(main, "control_case1")

@@ -13,14 +13,13 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import data as D
 from ffsr.config import ConfigError, DatasetSettings, StageSettings
 from ffsr.io import InputDataError, atomic_dir, require_file, write_json
-from pipelines._app import preflight, settings, stage_main
+from pipelines._app import entry, launch, settings
 
 log = logging.getLogger(__name__)
 
@@ -54,11 +53,8 @@ def run(cfg: DictConfig) -> dict:
     return stats
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="dataset")
-def main(cfg: DictConfig) -> None:
-    stage_main(run, cfg)
+main = entry(run, "dataset")
 
 
 if __name__ == "__main__":
-    preflight("dataset")
-    main()
+    launch(main, "dataset")

@@ -4,8 +4,9 @@ Loads each model of ``prediction.models`` through the registry (trained exports,
 models fitted on the training split, plug-ins) and rolls it out from every start of the held-out
 trajectories (``ffsr.learn.horizon``). Writes out_dir/prediction/{horizon.csv (a row per model: RMSE over
 steps 1..h in physical and normalised units, the lift's diagnostics from the model's own metrics.json where it
-has one), curve.csv (RMSE at each step, a column per model: `dvc plots`), metrics.json, provenance.json,
-horizon.png}.
+has one), curve.csv (RMSE at each step, a column per model: `dvc plots`), dmdc.json (Table 4's no-lifting row:
+the least-squares model over the windows of dkn.eval_steps steps, as the DKNs are scored), metrics.json,
+provenance.json, horizon.png}.
 """
 from __future__ import annotations
 
@@ -13,7 +14,6 @@ import json
 import logging
 from pathlib import Path
 
-import hydra
 import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
@@ -21,11 +21,13 @@ from omegaconf import DictConfig
 from ffsr import artifacts as A
 from ffsr import data as D
 from ffsr import plots
-from ffsr.config import ConfigError, PredictionSettings, StageSettings
+from ffsr.config import ConfigError, DKNSettings, PredictionSettings, StageSettings
 from ffsr.io import atomic_dir, write_json
 from ffsr.learn import registry
+from ffsr.learn.data import DKNWindows
+from ffsr.learn.evaluate import dmdc_baseline
 from ffsr.learn.horizon import horizon_errors
-from pipelines._app import preflight, settings, stage_main
+from pipelines._app import entry, launch, settings
 from pipelines._plugins import run_plugins
 
 log = logging.getLogger(__name__)
@@ -42,7 +44,7 @@ def diagnostics(out: Path, name: str) -> dict:
 
 
 def run(cfg: DictConfig) -> pd.DataFrame:
-    stage, s = settings(cfg, StageSettings, PredictionSettings)
+    stage, s, dkn = settings(cfg, StageSettings, PredictionSettings, DKNSettings)
     out = Path(stage.out_dir)
     plugins = run_plugins(cfg)
     specs = {m: registry.resolve(m, "lifted", plugins.models, f"prediction.models[{i}]")
@@ -65,11 +67,13 @@ def run(cfg: DictConfig) -> pd.DataFrame:
         curves[name] = h.per_step
         log.info("%s: %s", name, ", ".join(f"{k}-step {v:.4g}" for k, v in h.rmse.items()))
     table = pd.DataFrame(rows)
+    dmdc = dmdc_baseline(splits["train"], DKNWindows.from_frame(splits["test"], dkn.eval_steps + 1), x_std)
     steps = np.arange(1, max(s.horizons) + 1)
     curve = pd.DataFrame({"step": steps, **curves})
     with atomic_dir(A.prediction_dir(out)) as d:
         table.to_csv(d / "horizon.csv", index=False, float_format="%.6g")
         curve.to_csv(d / "curve.csv", index=False, float_format="%.6g")
+        write_json(d / "dmdc.json", dmdc)
         write_json(d / "metrics.json", {r["model"]: {f"rmse_{k}": r[f"rmse_{k}"] for k in s.horizons} for r in rows})
         write_json(d / "provenance.json", {"split": s.split, "horizons": list(s.horizons),
                                            "models": {n: sp.describe() for n, sp in specs.items()}})
@@ -79,11 +83,8 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     return table
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="prediction")
-def main(cfg: DictConfig) -> None:
-    stage_main(run, cfg)
+main = entry(run, "prediction")
 
 
 if __name__ == "__main__":
-    preflight("prediction")
-    main()
+    launch(main, "prediction")

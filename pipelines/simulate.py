@@ -9,7 +9,6 @@ import logging
 import time
 from pathlib import Path
 
-import hydra
 import numpy as np
 from omegaconf import DictConfig
 
@@ -21,7 +20,7 @@ from ffsr.datagen import generate
 from ffsr.io import atomic_dirs, atomic_write_text, config_hash, write_json
 from ffsr.record import Recorder, simulate_blueprint
 from ffsr.robot import urdf_text
-from pipelines._app import preflight, plain, settings, stage_main
+from pipelines._app import entry, launch, plain, settings
 
 log = logging.getLogger(__name__)
 
@@ -74,11 +73,8 @@ def run(cfg: DictConfig) -> dict:
     return summary
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="simulate")
-def main(cfg: DictConfig) -> None:
-    stage_main(run, cfg)
+main = entry(run, "simulate")
 
 
 if __name__ == "__main__":
-    preflight("simulate")
-    main()
+    launch(main, "simulate")

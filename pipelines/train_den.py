@@ -11,7 +11,6 @@ import json
 import logging
 from pathlib import Path
 
-import hydra
 import numpy as np
 import torch
 from omegaconf import DictConfig
@@ -29,7 +28,7 @@ from ffsr.metrics import rmse
 from ffsr.plots import den_prediction
 from ffsr.record import Recorder, training_blueprint
 from ffsr.robot import build_model
-from pipelines._app import preflight, settings, stage_main
+from pipelines._app import entry, launch, settings
 from pipelines._train import concurrent_jobs
 
 log = logging.getLogger(__name__)
@@ -92,11 +91,8 @@ def run(cfg: DictConfig) -> dict:
     return metrics
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="train_den")
-def main(cfg: DictConfig) -> None:
-    stage_main(run, cfg)
+main = entry(run, "train_den")
 
 
 if __name__ == "__main__":
-    preflight("train_den")
-    main()
+    launch(main, "train_den")

@@ -13,7 +13,6 @@ import json
 import logging
 from pathlib import Path
 
-import hydra
 import numpy as np
 import torch
 from omegaconf import DictConfig
@@ -30,7 +29,7 @@ from ffsr.learn.fit import fit, seed_everything
 from ffsr.learn.linear import LinearModel
 from ffsr.plots import dkn_rollout
 from ffsr.record import Recorder, rollout_blueprint, training_blueprint
-from pipelines._app import preflight, settings, stage_main
+from pipelines._app import entry, launch, settings
 from pipelines._train import concurrent_jobs
 
 log = logging.getLogger(__name__)
@@ -120,11 +119,8 @@ def run(cfg: DictConfig) -> dict:
     return metrics
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="train_dkn")
-def main(cfg: DictConfig) -> None:
-    stage_main(run, cfg)
+main = entry(run, "train_dkn")
 
 
 if __name__ == "__main__":
-    preflight("train_dkn")
-    main()
+    launch(main, "train_dkn")

@@ -12,7 +12,8 @@ import pytest
 
 from ffsr import data as D
 from ffsr.cases import ControlSetup
-from ffsr.config import CaseSettings, ControllerSettings, DataGenSettings, PlantSettings, RobotParams
+from ffsr.config import CaseSettings, DataGenSettings, PlantSettings, RobotParams
+from ffsr.control.registry import ControllerSettings
 from ffsr.control import registry
 from ffsr.datagen import simulate_trajectories, to_columns
 from ffsr.learn.linear import LinearModel

@@ -5,7 +5,8 @@ import pandas as pd
 import pytest
 
 from ffsr import artifacts as A
-from ffsr.config import AdaptSettings, ControllerSettings
+from ffsr.config import AdaptSettings
+from ffsr.control.registry import ControllerSettings
 from ffsr.control.qp import CondensedMPC
 from ffsr.learn.adaptive import JacobianCorrection, RLSModel, spectral_radius
 from ffsr.record import entity_paths, verify
@@ -270,7 +271,8 @@ def test_the_study_pairs_the_arms_on_the_capture_stages_draws(adaptation_out, ca
     row = table[(table.scenario == "capture") & (table.condition == "20.0") & (table.method == "tfo_mpc") &
                 (table.metric == "recovery_time")].iloc[0]
     assert row.pairs == 2
-    text = (A.adaptation_dir(out) / "sentences.md").read_text()
+    from ffsr.report.adaptation import section
+    text = "\n".join(section(A.adaptation_dir(out), 0.01).lines())   # the report's sentences, from the stage's data
     assert "With the 20 kg payload adaptive TFO-MPC recovers" in text and "2x heavier" in text
     rec = A.recordings_dir(out, "adaptation") / "tfo_mpc_adaptive.rrd"
     verify(rec)

@@ -1,17 +1,18 @@
-"""One schema: each yaml group has exactly its dataclass's keys, every key with a unit says it in conf/,
+"""One schema: each yaml group has exactly its model's keys, every key with a unit says it in conf/,
 bad values fail in code as on the command line (the command-line table is tests/test_reliability.py)."""
-import dataclasses
 import re
-import typing
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 import yaml
 
 from ffsr import config as C
+from ffsr import schema
 from ffsr.config import ConfigError
-from ffsr.control.registry import BUILTIN
-from tests.stage_utils import CONF, group
+from ffsr.control.registry import BUILTIN, ControllerSettings
+from tests.stage_utils import CONF, ROOT, group
 
 BUILTIN_NAMES = tuple(s.name for s in BUILTIN)
 # every yaml file of a group -> the settings class it must match exactly (plugins: a mapping ffsr/plugins.py checks)
@@ -24,7 +25,7 @@ GROUP_FILES = {
     "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings,
     "case/case2.yaml": C.CaseSettings, "robustness/default.yaml": C.RobustnessSettings,
     "capture/default.yaml": C.CaptureSettings, "adaptation/default.yaml": C.AdaptationStudySettings,
-    **{f"controller/{n}.yaml": C.ControllerSettings for n in ("paper", "all", *BUILTIN_NAMES)},
+    **{f"controller/{n}.yaml": ControllerSettings for n in ("paper", "all", *BUILTIN_NAMES)},
 }
 FREE_FORM = {"plugins/none.yaml"} | {f"dkn_study/{p.name}" for p in (CONF / "dkn_study").glob("*.yaml")}
 
@@ -44,29 +45,26 @@ def resolved(path: str) -> dict:
 
 def key_tree(cls) -> dict:
     """The yaml key tree a settings class expects: flat sub-groups' keys in their parent's node."""
-    hints = typing.get_type_hints(cls)
     out = {}
-    for f in dataclasses.fields(cls):
-        t = hints[f.name]
-        if isinstance(t, type) and issubclass(t, C.Settings):
-            if f.metadata.get("flat"):
-                out |= key_tree(t)
-            else:
-                out[f.name] = key_tree(t)
+    for name in cls.model_fields:
+        sub = schema.sub_model(cls, name)
+        if sub is None:
+            out[name] = None
+        elif name in schema.flat_fields(cls):
+            out |= key_tree(sub)
         else:
-            out[f.name] = None
+            out[name] = key_tree(sub)
     return out
 
 
 def leaves(cls, prefix: str = ""):
-    """(dotted key, field) of every leaf."""
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        t = hints[f.name]
-        if isinstance(t, type) and issubclass(t, C.Settings):
-            yield from leaves(t, prefix if f.metadata.get("flat") else f"{prefix}{f.name}.")
+    """(dotted key, unit) of every leaf."""
+    for name, f in cls.model_fields.items():
+        sub = schema.sub_model(cls, name)
+        if sub is not None:
+            yield from leaves(sub, prefix if name in schema.flat_fields(cls) else f"{prefix}{name}.")
         else:
-            yield prefix + f.name, f
+            yield prefix + name, (f.json_schema_extra or {}).get("unit", "-")
 
 
 def yaml_tree(d) -> dict:
@@ -104,8 +102,7 @@ def test_every_key_with_a_unit_says_it_in_its_yaml(path):
     file, a transcription of Table 2, states its units once in its header)."""
     text = (CONF / path).read_text()
     header = "\n".join(line for line in text.splitlines() if line.startswith("#"))
-    for key, f in leaves(GROUP_FILES[path]):
-        unit = f.metadata["unit"]
+    for key, unit in leaves(GROUP_FILES[path]):
         lines = [line for line in text.splitlines() if re.match(rf"\s*{re.escape(key.split('.')[-1])}:", line)]
         if unit == "-" or not lines:   # no unit, or the key comes from another file of the group
             continue
@@ -116,10 +113,25 @@ def test_every_key_with_a_unit_says_it_in_its_yaml(path):
 
 
 @pytest.mark.parametrize("cls", [c for c in vars(C).values() if isinstance(c, type) and issubclass(c, C.Settings)
-                                 and c is not C.Settings], ids=lambda c: c.__name__)
+                                 and c is not C.Settings] + [ControllerSettings], ids=lambda c: c.__name__)
 def test_defaults_live_only_in_conf(cls):
-    for f in dataclasses.fields(cls):
-        assert f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING, (cls.__name__, f.name)
+    for name, f in cls.model_fields.items():
+        assert f.is_required(), (cls.__name__, name)
+
+
+def test_importing_the_schema_loads_no_dynamics_and_no_learning():
+    """``import ffsr.config`` (the tables and dataset stages, a library user checking settings) loads neither
+    pinocchio nor torch."""
+    code = "import ffsr.config, sys; print(sorted(m for m in ('pinocchio', 'torch') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True).stdout
+    assert out.strip() == "[]", out
+
+
+def test_settings_are_frozen_and_refuse_unknown_fields(plant):
+    with pytest.raises(Exception):
+        plant.dt = 0.02
+    with pytest.raises(ConfigError, match=r"^sim\.mismatch\.colour: unknown key"):
+        C.load(C.PlantSettings, {**plant.to_dict(), "mismatch": {**plant.mismatch.to_dict(), "colour": 1}})
 
 
 def test_bad_settings_fail_in_code_too(plant):
@@ -139,7 +151,7 @@ def test_arrays_are_read_only(plant):
 def test_round_trip(plant, robot, ctrl):
     assert C.load(C.PlantSettings, plant.to_dict()).to_dict() == plant.to_dict()
     assert C.load(C.RobotParams, robot.to_dict()).to_dict() == robot.to_dict()
-    again = C.load(C.ControllerSettings, ctrl.to_dict())   # flat sub-groups come back from one flat node
+    again = C.load(ControllerSettings, ctrl.to_dict())   # flat sub-groups come back from one flat node
     assert again.to_dict() == ctrl.to_dict() and "lam" in ctrl.to_dict() and again.fractional.lam == ctrl.fractional.lam
 
 
@@ -154,9 +166,9 @@ def test_unknown_and_missing_keys_named(robot, ctrl):
     raw = ctrl.to_dict()
     del raw["lam"]
     with pytest.raises(ConfigError, match=r"^controller\.lam: missing"):   # a flat sub-group's key, named at its node
-        C.load(C.ControllerSettings, raw)
+        C.load(ControllerSettings, raw)
     with pytest.raises(ConfigError, match=r"^controller\.gain: unknown key"):
-        C.load(C.ControllerSettings, {**ctrl.to_dict(), "gain": 1.0})
+        C.load(ControllerSettings, {**ctrl.to_dict(), "gain": 1.0})
 
 
 def test_a_flat_key_is_replaced_in_its_sub_group(ctrl):
@@ -171,7 +183,7 @@ def test_a_flat_key_is_replaced_in_its_sub_group(ctrl):
 def test_control_stages_compose_and_validate(stage):
     case = group(C.CaseSettings, stage)
     assert np.array_equal(case.theta0, group(C.PlantSettings, stage).theta0)  # ${sim.theta0}
-    assert group(C.ControllerSettings, stage).methods == BUILTIN_NAMES
+    assert group(ControllerSettings, stage).methods == BUILTIN_NAMES
 
 
 def test_one_settings_class_at_two_paths_names_each_path():
@@ -179,3 +191,9 @@ def test_one_settings_class_at_two_paths_names_each_path():
     assert t.paper_table5.key("rmse") == "tables.paper_table5.rmse"
     with pytest.raises(ConfigError, match=r"^tables\.paper_table6\.isci: expected shape \(4,\)"):
         t.replace(**{"paper_table6.isci": [1.0]})
+
+
+def test_the_settings_reference_is_current():
+    """docs/config.md is generated from the schema and conf/ (python tools/config_doc.py)."""
+    res = subprocess.run([sys.executable, "tools/config_doc.py", "--check"], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 0, res.stderr

@@ -81,7 +81,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     assert np.allclose(t5.rmse_ratio, t5.rmse_ours / t5.rmse_paper)
     assert t6.isci_paper.iloc[0] == 877.0
     text = (A.tables_dir(out) / "report.md").read_text()
-    assert "TFO-MPC has the lowest ITSE: **" in text and "## Table 5 (case 1)" in text
+    assert "TFO-MPC has the lowest ITSE: **" in text and "## Table 5: case 1" in text
     assert "not all four of the paper's controllers ran" in text  # case 2 had one
     mc = pd.read_csv(A.tables_dir(out) / "table_mc.csv")
     assert list(mc.paper_table) == [5] * 4 + [6] * 4 and list(mc.rmse_paper[:4]) == [0.124, 0.168, 0.122, 0.127]
@@ -97,10 +97,16 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     sweep = pd.read_csv(A.robustness_dir(out) / "sweep.csv")
     r = sweep[(sweep.axis == "heavier") & (sweep.value == "2.0") & (sweep.method == "dk_mpc")].iloc[0]
     assert f"| 2.0 | " in full and f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}], {r.rmse_mean:.3g} m" in full
-    assert (A.robustness_dir(out) / "sentences.md").read_text().splitlines()[0] in full
+    assert full.count("- TFO-MPC: spread:") == 1 and "The DEN's Psi error grows with distance" in full
     assert "![success against each axis](robustness/sweep.png)" in full and "robustness/heatmap.png" in full
     assert "## Satellite capture" in full and "- 20 kg:" in full and "Not run" not in full
     assert "## Online self-learning" in full and "With the 20 kg payload adaptive TFO-MPC recovers" in full
+    # every claim is also data: its verdict in claims.json is the one the page prints
+    claims = json.loads(A.claims_path(out).read_text())
+    assert {k.split("/")[0] for k in claims} >= {"prediction", "case1", "monte_carlo", "robustness", "adaptation"}
+    for c in claims.values():
+        if c["holds"] is not None:
+            assert f"- {c['text']}: {'**holds**' if c['holds'] else '**fails**'}" in full, c
 
 
 

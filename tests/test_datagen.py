@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ffsr.control.velocity_loop import VelocityLoop
+from ffsr.datagen import VelocityLoop
 from ffsr.datagen import diagnostics, generate, simulate_trajectories, to_columns
 from ffsr.episode import run_episode
 from ffsr.interfaces import ReferenceSample
@@ -62,7 +62,7 @@ def test_the_loop_uses_the_nominal_model(robot, plant, datagen):
     tau = datagen.velocity_loop.time_constant
     for scale in (1.0, 1.2):
         p = plant.replace(**{"mismatch.mass_scale": scale, "mismatch.inertia_scale": scale})
-        sim = Simulator(robot, p)
+        sim = Simulator.of(robot, p)
         sim.reset()
         res = run_episode(sim, VelocityLoop(robot, datagen.velocity_loop, p.dt), ConstantRates(np.full(6, 0.02)), 8)
         e = res.dtheta_ref[:, 0] - res.dtheta[:, 0]

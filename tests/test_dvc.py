@@ -1,11 +1,13 @@
 """dvc.yaml stays consistent with the code and the configs (no dvc run needed).
 
 Each stage's code dependencies are derived from what its module imports, transitively inside ffsr/ and
-pipelines/, and its config dependencies from the defaults lists its primary config composes. dvc.yaml must
-list every one of them (a folder covers what is under it) and nothing that is not one of them.
+pipelines/, and its config dependencies from the defaults lists its primary config composes
+(tools/dvc_deps.py, which writes them into dvc.yaml). dvc.yaml must list every one of them (a folder covers
+what is under it) and nothing that is not one of them.
 """
-import ast
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,9 +16,11 @@ from omegaconf import OmegaConf
 
 from ffsr import artifacts as A
 from ffsr import provenance
-from ffsr.config import ControllerSettings, MCSettings
+from ffsr.config import MCSettings
+from ffsr.control.registry import ControllerSettings
 from ffsr.learn import registry as models
 from tests.stage_utils import compose_config, group
+from tools import dvc_deps
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = "${out_dir}"
@@ -25,47 +29,8 @@ DATA_FILES = {"docs/split_study.csv", "docs/choices.md"}   # tracked data a stag
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
 
 
-def imported_files(path: Path) -> set[Path]:
-    """Files of ffsr/ and pipelines/ that ``path`` imports, transitively (ffsr.provenance, which the Monte Carlo
-    store's key uses too)."""
-    return provenance.import_closure([path], ("ffsr", "pipelines"))
-
-
-def config_name(module_path: Path) -> str:
-    for node in ast.walk(ast.parse(module_path.read_text())):
-        if isinstance(node, ast.keyword) and node.arg == "config_name":
-            return node.value.value
-    raise AssertionError(f"{module_path}: no @hydra.main(config_name=...)")
-
-
-def composed_files(name: str, choices: dict[str, str]) -> set[Path]:
-    """conf/<name>.yaml and every group file its defaults list pulls in (hydra's own groups excluded);
-    a plain entry inside a group file names a file of the same group."""
-    path = ROOT / "conf" / f"{name}.yaml"
-    files = {path}
-    group_dir = name.rsplit("/", 1)[0] + "/" if "/" in name else ""
-    for entry in yaml.safe_load(path.read_text()).get("defaults", []):
-        if isinstance(entry, str):
-            if entry != "_self_":
-                files |= composed_files(group_dir + entry, choices)
-            continue
-        (group, option), = entry.items()
-        if group.startswith("override ") or group.startswith("hydra/"):
-            continue
-        group = group.split("@")[0]
-        option = choices.get(group, option)
-        files |= composed_files(f"{group}/{option}", choices) if (ROOT / "conf" / group / f"{option}.yaml").is_file() \
-            else set()
-    return files
-
-
 def stage_dependencies(cmd: str) -> set[str]:
-    module = cmd.split("-m ")[1].split()[0]
-    path = provenance.module_file(module)
-    choices = dict(m.groups() for m in re.finditer(r"(?:^|\s)([a-z_]+)=([a-z0-9_]+)(?=\s|$)", cmd)
-                   if (ROOT / "conf" / m.group(1)).is_dir())
-    files = imported_files(path) | composed_files(config_name(path), choices)
-    return {str(f.relative_to(ROOT)) for f in files}
+    return dvc_deps.stage_files(cmd)
 
 
 def covers(dep: str, f: str) -> bool:
@@ -101,6 +66,13 @@ def test_code_and_config_dependencies_are_complete_and_current(name):
     assert not stale, f"{name}: dvc.yaml lists {stale}, which the stage does not use"
 
 
+def test_the_deps_are_generated_and_current():
+    """Nobody lists code deps by hand: tools/dvc_deps.py writes them, and dvc.yaml is what it writes."""
+    res = subprocess.run([sys.executable, "tools/dvc_deps.py", "--check"], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    assert "ffsr/control" in STAGES["monte_carlo"]["deps"]   # every controller module, a new one included
+
+
 def test_the_derivation_sees_lazy_and_package_imports():
     files = stage_dependencies("python -m pipelines.benchmark")
     assert "ffsr/learn/den.py" in files  # imported inside a function
@@ -117,7 +89,8 @@ def test_matrix_matches_tables_config_and_artifact_paths():
     deps = set(STAGES["tables"]["deps"])
     assert {str(A.den_dir(OUT, l) / "metrics.json") for l in tables["den_layers"]} <= deps
     assert {str(A.dkn_dir(OUT, d) / "metrics.json") for d in tables["dkn_dims"]} <= deps
-    assert str(A.dataset_dir(OUT)) in deps
+    assert str(A.dataset_dir(OUT)) not in deps and str(A.prediction_dir(OUT) / "dmdc.json") in deps   # no fit in the report
+    assert STAGES["tables"]["metrics"] == [str(A.claims_path(OUT))]
     assert {str(A.control_dir(OUT, c) / f) for c in tables["cases"] for f in ("metrics.csv", "provenance.json")} <= deps
     for c in (1, 2):
         st = STAGES[f"control_case{c}"]

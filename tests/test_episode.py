@@ -37,7 +37,7 @@ class Scripted:
 
 @pytest.fixture(scope="module")
 def episode(robot, plant):
-    sim = Simulator(robot, plant, batch=2)
+    sim = Simulator.of(robot, plant, batch=2)
     sim.reset()
     ctrls, refs = [Scripted(), Scripted()], [FixedPoint([0.5, 0.0, 0.5]), FixedPoint([0.4, 0.0, 0.5])]
     return run_episode(sim, ctrls, refs, 7), ctrls, refs, plant
@@ -105,7 +105,7 @@ def test_the_loop_drives_any_plant_and_leaves_missing_diagnostics_nan():
 
 
 def test_steps_must_be_positive_and_one_controller_per_robot(robot, plant):
-    sim = Simulator(robot, plant, batch=2)
+    sim = Simulator.of(robot, plant, batch=2)
     sim.reset()
     with pytest.raises(ValueError, match="steps must be >= 1"):
         run_episode(sim, [Scripted()] * 2, [FixedPoint([0, 0, 0])] * 2, 0)
@@ -124,7 +124,7 @@ class NaNAfter(Scripted):
 
 
 def test_a_non_finite_torque_stops_the_loop_before_it_is_applied(robot, plant):
-    sim = Simulator(robot, plant)
+    sim = Simulator.of(robot, plant)
     sim.reset()
     with pytest.raises(NumericalFault, match=r"^non-finite torque from the controller at t = 0.03 s"):
         run_episode(sim, NaNAfter(3), FixedPoint([0.5, 0.0, 0.5]), 10)
@@ -151,7 +151,7 @@ def test_an_isolated_fault_retires_only_its_robot(robot, plant):
     """Two robots in lockstep, the second's controller fails at step 3: it is retired with the reason, its
     series are NaN from there, and the first robot's run is the one it has alone. Without isolation the same
     fault stops the run."""
-    sim, alone = Simulator(robot, plant, batch=2), Simulator(robot, plant)
+    sim, alone = Simulator.of(robot, plant, batch=2), Simulator.of(robot, plant)
     sim.reset()
     alone.reset()
     ref = [FixedPoint([0.5, 0.0, 0.5]), FixedPoint([0.5, 0.0, 0.5])]
@@ -173,7 +173,7 @@ class NaNAt(FailsAt):
 
 
 def test_an_isolated_non_finite_torque_is_a_numerical_fault_of_its_robot(robot, plant):
-    sim = Simulator(robot, plant, batch=2)
+    sim = Simulator.of(robot, plant, batch=2)
     sim.reset()
     res = run_episode(sim, [NaNAt(99), NaNAt(2)], [FixedPoint([0.5, 0.0, 0.5])] * 2, 5, isolate_faults=True)
     assert res.faults[0] == "" and res.faults[1].startswith("NumericalFault: non-finite torque")

@@ -214,7 +214,7 @@ def test_the_learned_model_controllers_take_b_at_the_measured_state(name, setup,
     base = setup.lifted[ctrl.model]
     varying = ConfigurationInput(base.A, base.B)
     s = replace(setup, lifted={ctrl.model: varying})
-    sim = Simulator(setup.nominal, plant)
+    sim = Simulator.of(setup.nominal, plant)
     sim.reset(case1.theta0)
     m = sim.measure().robot(0)
     r_sample = type("R", (), {"p": case1.target, "dtheta": None})()

@@ -1,6 +1,7 @@
 """The monte_carlo stage end to end on the tiny models: outputs, workers, resume, shards through Hydra's
 launchers (submitit_local for real), one-line errors."""
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -107,14 +108,16 @@ def test_submitit_local_shards_then_merge_recomputes_nothing(mc_out, tmp_path):
 
 def test_the_store_key_covers_the_episode_code_and_nothing_else():
     """What an episode runs is hashed; the report, the plots, the recordings and the statistics are not."""
-    from ffsr.mc.store import episode_code
+    import ffsr.studies.monte_carlo as M
+    from ffsr.study.store import unit_code
     from tests.stage_utils import ROOT
 
-    files = {p.relative_to(ROOT).as_posix() for p in episode_code()}
+    files = {p.relative_to(ROOT).as_posix() for p in unit_code(Path(M.__file__))}
     assert {"ffsr/sim.py", "ffsr/episode.py", "ffsr/metrics.py", "ffsr/control/tfo_mpc.py", "ffsr/control/qp.py",
-            "ffsr/control/exp_ctfosmc.py", "ffsr/learn/export.py", "ffsr/mc/draws.py", "ffsr/mc/episodes.py"} <= files
+            "ffsr/control/exp_ctfosmc.py", "ffsr/learn/export.py", "ffsr/studies/draws.py",
+            "ffsr/studies/monte_carlo.py", "ffsr/study/lockstep.py"} <= files
     assert not {f for f in files if f.startswith("ffsr/report/")} | (files & {
-        "ffsr/plots.py", "ffsr/record.py", "ffsr/mc/stats.py", "ffsr/mc/store.py", "ffsr/mc/study.py"})
+        "ffsr/plots.py", "ffsr/record.py", "ffsr/study/store.py", "ffsr/study/runner.py"})
 
 
 @pytest.mark.slow
@@ -137,10 +140,10 @@ def test_a_report_edit_reruns_no_episode_and_a_controller_edit_reruns_all(mc_out
         res = run_cli("pipelines.monte_carlo", *args, cwd=code)
         assert res.returncode == 0, res.stderr[-2000:]
         line = next(l for l in (res.stdout + res.stderr).splitlines() if " to run on " in l)
-        return int(line.split(" stored, ")[1].split()[0])   # "... 4 episodes, 4 stored, 0 to run on ..."
+        return int(line.split(" stored, ")[1].split()[0])   # "... 4 units, 4 stored, 0 to run on ..."
 
     doc = code / "ffsr" / "report" / "document.py"
-    doc.write_text(doc.read_text().replace("the whole reproduction on one page", "the reproduction, one page"))
+    doc.write_text(doc.read_text().replace("(the whole reproduction, figures linked)", "(the reproduction)"))
     assert computed() == 0
     tfo = code / "ffsr" / "control" / "tfo_mpc.py"
     tfo.write_text(tfo.read_text() + "\n# an edit of the controller\n")

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
-from ffsr.sim import Simulator, plant_robot
+from ffsr.sim import Simulator, plant_robot, RobotVariation
 from tests.conftest import TINY_ADAPT, TINY_CAPTURE, TINY_CASE, TINY_DEN, TINY_DKN, TINY_MAP, TINY_MC
 from tests.stage_utils import CLOCK, inputs_only, run_stage, tree_digest
 
@@ -100,8 +100,9 @@ BAD_INPUTS = [
     ("control_case1", [*TINY_CASE, "+plugins.x._target_=nowhere.spec"], "error: plugins.x._target_: cannot import 'nowhere.spec'"),
     ("control_case1", [*TINY_CASE, "+plugins.tfo_mpc._target_=examples.lqr.spec"], "error: plugins.tfo_mpc: a built-in controller or model has that name"),
     ("control_case1", [*TINY_CASE, "+plugins.x._target_=ffsr.robot.total_mass"], "error: plugins.x: total_mass() got an unexpected keyword argument 'name'"),
-    ("control_case1", [*TINY_CASE, "{plugins}", "plugins.lqr.r=0"], "error: plugins.lqr: need horizon >= 1, q >= 0, r > 0"),
-    ("control_case1", [*TINY_CASE, "{plugins}", "+plugins.lqr.gain=2"], "error: plugins.lqr: spec() got an unexpected keyword argument 'gain'"),
+    ("control_case1", [*TINY_CASE, "{plugins}", "plugins.lqr.r=0"], "error: plugins.lqr.r: must lie in (0, inf), got 0"),
+    ("control_case1", [*TINY_CASE, "{plugins}", "+plugins.lqr.gain=2"], "error: plugins.lqr.gain: unknown key (allowed: horizon, q_rate, q_theta, r)"),
+    ("control_case1", [*TINY_CASE, "{plugins}", "plugins.lqr.horizon=2.5"], "error: plugins.lqr.horizon: expected an integer in [1, inf), got 2.5"),
     ("control_case1", [*TINY_CASE, "case=case9"], "error: case: unknown option 'case9'"),
     ("control_case1", [*TINY_CASE, "case.target=[1,2]"], "error: case.target: expected shape (3,)"),
     ("control_case1", [*TINY_CASE, "case.target=[0.5,nan,0.5]"], "error: case.target: must be finite"),
@@ -208,7 +209,7 @@ PHYSICS = settings(max_examples=8, deadline=None, suppress_health_check=[HealthC
 @PHYSICS
 @given(ms=scales, js=scales, dtheta0=angles, rate=rates, torque=rates)
 def test_momentum_stays_zero_under_any_torque(robot, plant, ms, js, dtheta0, rate, torque):
-    sim = Simulator(robot, plant.replace(**{"disturbance.enabled": True}), body_scales=(ms, js))
+    sim = Simulator.of(robot, plant.replace(**{"disturbance.enabled": True}), RobotVariation(ms, js))
     sim.reset(plant.theta0 + dtheta0, rate)
     for k in range(20):
         sim.step(torque[None, :] * np.cos(0.3 * k))
@@ -219,7 +220,7 @@ def test_momentum_stays_zero_under_any_torque(robot, plant, ms, js, dtheta0, rat
 @PHYSICS
 @given(ms=scales, js=scales, dtheta0=angles, rate=rates)
 def test_energy_is_conserved_without_torque(robot, plant, ms, js, dtheta0, rate):
-    sim = Simulator(robot, plant, body_scales=(ms, js))
+    sim = Simulator.of(robot, plant, RobotVariation(ms, js))
     sim.reset(plant.theta0 + dtheta0, rate)
     e0 = sim.kinetic_energy()[0]
     for _ in range(20):
@@ -234,7 +235,7 @@ def test_generalized_jacobian_predicts_the_ee_velocity(robot, plant, ms, js, dth
     h = 1e-4
     fine = plant.replace(dt=h, substeps=1)
     theta = plant.theta0 + dtheta0
-    fwd, back = Simulator(robot, fine, body_scales=(ms, js)), Simulator(robot, fine, body_scales=(ms, js))
+    fwd, back = Simulator.of(robot, fine, RobotVariation(ms, js)), Simulator.of(robot, fine, RobotVariation(ms, js))
     fwd.reset(theta, rate)
     back.reset(theta, -rate)              # time reversal: at rest torque-free, x(-h) is x(h) of -rate
     fwd.step(np.zeros((1, 6)))

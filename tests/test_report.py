@@ -8,7 +8,10 @@ import pandas as pd
 from ffsr.config import PaperCaseTable
 from ffsr.report import closed_loop as R
 from ffsr.report import study
+from ffsr.report.claims import render
 from ffsr.report.tables import case_table, markdown, table_mc
+
+SIG = 0.05   # the level these constructed summaries are tested at
 
 VARIANTS = ("tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc")
 CONTROLLERS = {v: {"label": v.upper(), "paper_column": i} for i, v in enumerate(VARIANTS)}
@@ -29,34 +32,35 @@ def summary(rmse, itse, isci, p=0.001, targets="all", success=(0.9, 0.5, 0.7, 0.
     return pd.DataFrame(rows)
 
 
-def verdicts(lines):
-    return [("**holds**" in l) for l in lines if l.startswith("- ") and ("**holds**" in l or "**fails**" in l)]
+def verdicts(blocks):
+    return [("**holds**" in l) for l in render(blocks) if l.startswith("- ") and ("**holds**" in l or "**fails**" in l)]
 
 
 def test_mc_claims_follow_means_and_significance():
     good = summary(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20, 300, 200))
-    assert verdicts(R.mc_claims(good, 0.95, CONTROLLERS, "tfo_mpc")) == [True] * 7
+    assert verdicts(R.mc_claims(good, 0.95, CONTROLLERS, "tfo_mpc", SIG)) == [True] * 7
     not_significant = summary(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20, 300, 200), p=0.3)
-    assert verdicts(R.mc_claims(not_significant, 0.95, CONTROLLERS, "tfo_mpc"))[:2] == [False, False]
+    assert verdicts(R.mc_claims(not_significant, 0.95, CONTROLLERS, "tfo_mpc", SIG))[:2] == [False, False]
     worse = summary(rmse=(0.04, 0.03, 0.02, 0.025), itse=(100, 90, 30, 40), isci=(500, 20, 300, 200),
                     success=(0.1, 0.5, 0.7, 0.6))
-    assert verdicts(R.mc_claims(worse, 0.95, CONTROLLERS, "tfo_mpc")) == [False, False, True, False, True, True, False]
+    assert verdicts(R.mc_claims(worse, 0.95, CONTROLLERS, "tfo_mpc", SIG)) == [False, False, True, False, True, True, False]
 
 
 def test_mc_claims_list_a_plugin_beside_the_paper_and_skip_when_the_reference_is_not_the_proposed():
     s = summary(rmse=(0.01, 0.03, 0.02, 0.025, 0.05), itse=(10, 90, 30, 40, 50), isci=(100, 20, 300, 200, 9),
                 success=(0.9, 0.5, 0.7, 0.6, 0.4), extra=("lqr",))
-    lines = R.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "tfo_mpc")
+    lines = render(R.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "tfo_mpc", SIG))
     assert verdicts(lines) == [True] * 7   # the rankings are the paper's four
     assert any(l.startswith("- LQR (not in the paper): RMSE 0.05") and "no claim" in l for l in lines)
-    assert "not tested" in R.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "lqr")[0]
+    assert "not tested" in R.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "lqr", SIG)[0]
 
 
 def test_ablation_verdict_needs_a_significant_gain():
     abl = lambda p, nl: summary(rmse=(0.01, 0.03, 0.02, 0.025, nl), itse=(10, 90, 30, 40, nl * 1000),  # noqa: E731
                                 isci=(100, 20, 300, 200, 100), p=p, targets="ablation",
                                 success=(0.9, 0.5, 0.7, 0.6, 0.8), extra=("tfo_mpc@linear",))
-    run = lambda p, nl: R.ablation_report(abl(p, nl), CONTROLLERS, MODELS, "dkn_d30", "tfo_mpc")  # noqa: E731
+    run = lambda p, nl: (lambda t, b: (t, render(b)))(*R.ablation_report(abl(p, nl), CONTROLLERS, MODELS,  # noqa: E731
+                                                                           "dkn_d30", SIG))
     table, lines = run(0.001, 0.02)
     assert list(table.variant) == ["tfo_mpc@dkn_d30", "tfo_mpc@linear"]
     claim = [l for l in lines if "Koopman lifting" in l]
@@ -127,7 +131,7 @@ def horizon(rmse10: dict, bz=("dkn_d40_bz",)) -> pd.DataFrame:
 
 
 def test_model_claims_flip_with_the_bars():
-    from ffsr.report.models import model_claims
+    from ffsr.report.learning import model_claims
     ok = horizon({"linear": 0.05, "edmdc_poly2": 0.044, "dkn_d30_multistep": 0.043, "dkn_d40_bz": 0.024})
     assert [c.holds for c in model_claims(ok)] == [True, True]
     # the best is the state-dependent model; it must be <= half of the no-lifting error, and the constant-B
@@ -138,7 +142,7 @@ def test_model_claims_flip_with_the_bars():
 
 
 def test_lifting_lines_say_where_lifting_helps():
-    from ffsr.report.models import lifting_lines
+    from ffsr.report.learning import lifting_lines
     h = horizon({"linear": 0.05, "dkn_d30": 0.0502, "dkn_d40_bz": 0.025})
     lines = lifting_lines(h, [1, 10, 50])
     assert "lifting changes little" in lines[0] and "10 steps 1.00x" in lines[0]
@@ -147,7 +151,7 @@ def test_lifting_lines_say_where_lifting_helps():
 
 
 def test_the_study_sentence_names_the_chosen_run_and_checks_table_4_trains_it():
-    from ffsr.report.models import study_lines
+    from ffsr.report.learning import study_lines
     study = pd.DataFrame([
         {"study": "a", "model": "m_a", "change": "paper", "val_rmse": 0.05, "test_rmse": 0.049, "train_rmse": 0.03,
          "phi_rms": 0.14, "coupling_norm": 0.2},
@@ -168,11 +172,11 @@ def test_the_prediction_claim_pairs_the_best_predictor_with_the_main_model():
                    targets="ablation", success=(0.9, 0.5, 0.7, 0.6, 0.95, 0.9),
                    extra=("tfo_mpc@dkn_d40_bz", "tfo_mpc@linear"), p=0.001)
     pred = horizon({"linear": 0.05, "dkn_d30": 0.0504, "dkn_d40_bz": 0.025})
-    _, lines = R.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", "tfo_mpc", pred)
+    lines = render(R.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", SIG, pred)[1])
     (claim,) = [l for l in lines if "Better prediction" in l]
     assert "**holds**" in claim and "dkn_d40_bz predicts 2.02x better than dkn_d30" in claim and "RMSE -25.0%" in claim
     # prediction ranks (dkn_d30, bz, linear) = (3, 1, 2), closed-loop RMSE ranks (2, 1, 3): Spearman 0.5
     assert "over 3 models +0.50" in claim
     rows.loc[rows.variant == "tfo_mpc@dkn_d40_bz", "rmse_mean"] = 0.021   # the better predictor no longer tracks better
-    _, lines = R.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", "tfo_mpc", pred)
+    lines = render(R.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", SIG, pred)[1])
     assert "**fails**" in next(l for l in lines if "Better prediction" in l)

@@ -128,8 +128,8 @@ def test_free_floating_inertia_is_spd_and_spans_joints(model, plant):
 ])
 def test_inertia_validity_is_a_real_mass_distribution(I6, problem):
     """inertia_problem against the closed forms: PD, and each principal moment at most the sum of the others
-    (equality for a plate); the link table's, the robot's and its scalings pass (ffsr/robot.py)."""
-    from ffsr.robot import inertia_problem
+    (equality for a plate); the link table's, the robot's and its scalings pass (ffsr/inertia.py)."""
+    from ffsr.inertia import inertia_problem
     got = inertia_problem(I6)
     assert (got is None) if problem is None else (problem in got), got
 

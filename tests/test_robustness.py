@@ -8,10 +8,12 @@ import pandas as pd
 import pytest
 
 from ffsr import artifacts as A
-from ffsr.config import ControllerSettings, DataGenSettings, PlantSettings, RobotParams, RobustnessSettings
+from ffsr.config import DataGenSettings, PlantSettings, RobotParams, RobustnessSettings
+from ffsr.control.registry import ControllerSettings
 from ffsr.episode import EpisodeResult
 from ffsr.interfaces import Measurement
-from ffsr.mc import robustness as R
+from ffsr.studies import robustness as R
+from ffsr.study.lockstep import ClosedLoop
 from ffsr.metrics import capture_metrics
 from ffsr.references import EEPath, HoldAfter
 from ffsr.robot import build_model, generalized_jacobian, neutral
@@ -29,7 +31,7 @@ def rs():
 def map_ctx(robot, rs, setup):
     plant = group(PlantSettings, "robustness")
     theta_range = group(DataGenSettings, "robustness").excitation.theta_range
-    return R.MapContext(robot, plant, rs, theta_range, 0, setup)
+    return R.RobustnessMap(ClosedLoop(robot, plant, theta_range, 0, setup), rs)
 
 
 def test_the_units_are_the_sweeps_and_the_heat_map_once_each(rs):
@@ -47,7 +49,7 @@ def test_the_units_are_the_sweeps_and_the_heat_map_once_each(rs):
 def test_neighbouring_cells_share_the_draws_but_their_parameters(map_ctx, rs):
     """Common random numbers: episode 3 in the spread-0.5 and the spread-0.2 cells has body scales
     1 + s u with the same u; the heavier cell multiplies them; the start and phase are the same."""
-    units = map_ctx.units
+    units = map_ctx.cells
     base = R.nominal_cell(rs)
     idx = {u: i for i, u in enumerate(units)}
     a = map_ctx.draw(idx[(base, 3)])
@@ -65,7 +67,7 @@ def test_target_configurations_lie_in_their_band(map_ctx, rs, distance):
     lo, hi = getattr(rs.bands, distance)
     sampler = map_ctx.sampler(distance)
     rng = np.random.default_rng(0)
-    offsets = [np.max(np.abs(sampler.configuration(rng) - map_ctx.plant.theta0) / map_ctx.theta_range)
+    offsets = [np.max(np.abs(sampler.configuration(rng) - map_ctx.loop.plant.theta0) / map_ctx.loop.theta_range)
                for _ in range(300)]
     assert lo - 1e-12 <= min(offsets) and max(offsets) <= hi + 1e-12
     if lo > 0:
@@ -78,7 +80,7 @@ def test_the_den_error_is_zero_for_an_exact_jacobian_and_blind_to_a_uniformly_he
     from ffsr.robot import scaled
     model = build_model(robot)
     rng = np.random.default_rng(4)
-    q = np.stack([neutral(model, map_ctx.plant.theta0 + rng.normal(0, 0.2, 6)) for _ in range(30)])
+    q = np.stack([neutral(model, map_ctx.loop.plant.theta0 + rng.normal(0, 0.2, 6)) for _ in range(30)])
     res = type("R", (), {"steps": 30, "q": q[:, None, :]})()
     heavier = build_model(scaled(robot, 2.0, 2.0))
     assert R.psi_errors(setup, heavier, res, 0, 3) == pytest.approx((0.0, 0.0), abs=1e-12)
@@ -123,7 +125,7 @@ def test_the_reference_holds_the_grasp_point():
     assert np.allclose(hold.sample(m(0.9, [9, 9, 9])).p, [0.4, 0.1, 0.6])
 
 
-def test_the_map_stage_writes_cells_sweeps_and_sentences(map_out):
+def test_the_map_stage_writes_cells_and_sweeps_and_no_prose(map_out):
     out, r = map_out
     d = A.robustness_dir(out)
     frame = pd.read_parquet(d / "units.parquet")
@@ -140,8 +142,7 @@ def test_the_map_stage_writes_cells_sweeps_and_sentences(map_out):
     assert list(pd.read_csv(d / "sweep_heavier.csv").columns) == ["value", "tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc"]
     heat = pd.read_csv(d / "heatmap.csv")
     assert len(heat) == 4 * 4 and heat.success_rate.between(0, 1).all()
-    text = (d / "sentences.md").read_text()
-    assert text.count("- TFO-MPC: spread:") == 1 and "The DEN's Psi error grows with distance" in text
+    assert not (d / "sentences.md").exists()    # the report owns every sentence (the tables stage)
     assert np.all(frame.psi_error_nominal[~frame.failed] >= 0)
     for f in ("sweep.png", "heatmap.png", "psi_error.png"):
         assert (d / f).stat().st_size > 1000
@@ -173,7 +174,7 @@ def test_the_capture_stage_writes_the_recovery_table_and_the_payload(capture_out
     assert np.allclose(table.set_index("mass")[median.columns], median, rtol=1e-5, equal_nan=True)
     frame = pd.read_parquet(d / "units.parquet")
     assert (frame.error_at_grasp[~frame.failed] >= 0).all() and frame.ee_speed_at_grasp.notna().any()
-    assert "- 20 kg:" in (d / "sentences.md").read_text()
+    assert not (d / "sentences.md").exists()
     rec = A.recordings_dir(out, "capture") / "tfo_mpc_20kg.rrd"
     verify(rec)
     assert "/world/payload" in entity_paths(rec)

@@ -4,11 +4,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ffsr.control.velocity_loop import VelocityLoop
+from ffsr.datagen import VelocityLoop
 from ffsr.episode import run_episode
 from ffsr.references import RandomRates
 from ffsr.robot import build_model, ee_position, free_floating_inertia, neutral
-from ffsr.sim import Simulator
+from ffsr.sim import Simulator, disturbance
 
 
 def smooth_torque(k: int, dt: float, phase: np.ndarray) -> np.ndarray:
@@ -19,7 +19,7 @@ def smooth_torque(k: int, dt: float, phase: np.ndarray) -> np.ndarray:
 
 
 def run(robot, plant, steps, batch=1, seed=0):
-    sim = Simulator(robot, plant, batch=batch)
+    sim = Simulator.of(robot, plant, batch=batch)
     rng = np.random.default_rng(seed)
     phase = rng.uniform(0, 2 * np.pi, (batch, 6))
     sim.reset(plant.theta0 + rng.normal(0, 0.1, (batch, 6)), rng.uniform(-0.5, 0.5, (batch, 6)))
@@ -30,14 +30,14 @@ def run(robot, plant, steps, batch=1, seed=0):
 
 def random_motion(robot, plant, datagen, steps, seed, batch=2):
     """The data-generation closed loop, through the public episode runner."""
-    sim = Simulator(robot, plant, batch=batch)
+    sim = Simulator.of(robot, plant, batch=batch)
     sim.reset()
     refs = [RandomRates(datagen.excitation, plant.theta0, plant.dt, np.random.default_rng([seed, b])) for b in range(batch)]
     return run_episode(sim, [VelocityLoop(robot, datagen.velocity_loop, plant.dt)] * batch, refs, steps)
 
 
 def test_reset_has_zero_momentum_and_world_at_base(robot, plant):
-    sim = Simulator(robot, plant, batch=3)
+    sim = Simulator.of(robot, plant, batch=3)
     sim.reset(dtheta=np.random.default_rng(0).normal(size=(3, 6)))
     state = sim.state
     assert np.abs(sim.momentum()).max() < 1e-12
@@ -68,8 +68,45 @@ def test_rk4_order(robot, plant, disturbance):
     assert np.all((ratios > 12) & (ratios < 20)), ratios
 
 
+def test_the_integrator_alone_is_order_four(robot, plant):
+    """``rkmk4_step`` as a free function on an immutable plant model and its scratch data, one step of length h from
+    a moving state under a constant torque: the local error against 256 steps of h/256 falls ~32x per halving of h
+    (order 5 per step: a method of order 4)."""
+    from ffsr.sim import PlantData, PlantModel, rest_state, rkmk4_step
+    model = PlantModel.build(robot, plant)
+    data = PlantData.of(model)
+    x0 = rest_state(model, data, plant.theta0, np.array([[0.4, -0.3, 0.5, 0.6, -0.7, 0.8]]))
+    u = np.array([[1.0, -2.0, 0.5, 0.3, -0.2, 0.1]])
+
+    def integrate(h, n):
+        q, v = x0.q, x0.v
+        for i in range(n):
+            q, v = rkmk4_step(model, data, q, v, u, i * h, h)
+        return np.concatenate([q[0], v[0]])
+
+    errs = []
+    for h in (0.04, 0.02, 0.01):
+        ref = integrate(h / 256, 256)
+        errs.append(np.abs(integrate(h, 1) - ref).max())
+    ratios = np.array(errs[:-1]) / np.array(errs[1:])
+    assert np.all((ratios > 24) & (ratios < 40)), ratios
+
+
+def test_a_grasp_returns_a_new_plant_model(robot, plant):
+    """The plant model is immutable: a grasp gives a new one whose robot b carries the payload (link 6 heavier by the
+    payload's mass), and leaves the model it came from and the other robots as they were."""
+    from ffsr.sim import PlantModel
+    model = PlantModel.build(robot, plant, batch=3)
+    last = model.robot(0).njoints - 1
+    m0 = model.robot(1).inertias[last].mass
+    grasped = model.grasp(1, 5.0, 0.1)
+    assert model.shared and not grasped.shared
+    assert grasped.robot(1).inertias[last].mass == pytest.approx(m0 + 5.0)
+    assert model.robot(1).inertias[last].mass == m0 and grasped.robot(0).inertias[last].mass == m0
+
+
 def test_kinetic_energy_conserved_without_torque(robot, plant):
-    sim = Simulator(robot, plant, batch=2)
+    sim = Simulator.of(robot, plant, batch=2)
     sim.reset(dtheta=np.random.default_rng(1).uniform(-1, 1, (2, 6)))
     e0 = sim.kinetic_energy()
     for _ in range(500):
@@ -90,13 +127,13 @@ def test_disturbance_enters_as_a_joint_torque(robot, plant):
     """From rest with u = 0, the rate after a short hold is h H*^-1 Delta_m(t): an external joint torque
     on the arm, not a force on the base."""
     p = plant.replace(dt=1e-4, substeps=1, **{"disturbance.enabled": True, "disturbance.amplitude": 0.5})
-    sim = Simulator(robot, p)
+    sim = Simulator.of(robot, p)
     t0 = 1.3
     sim.reset(t0=t0)
     sim.step(np.zeros(6))
     model = build_model(robot)
     H = free_floating_inertia(model, model.createData(), neutral(model, plant.theta0))
-    d_mid = sim.disturbance(t0 + p.dt / 2)[0]
+    d_mid = disturbance(sim.model, t0 + p.dt / 2)[0]
     expect = p.dt * np.linalg.solve(H, d_mid)
     assert np.linalg.norm(sim.state.dtheta[0] - expect) < 1e-3 * np.linalg.norm(expect)
     assert np.abs(d_mid).min() > 0.1
@@ -109,7 +146,7 @@ def test_quaternion_stays_unit(robot, plant):
 
 def test_single_and_batched_paths_agree(robot, plant):
     one = run(robot, plant, 50, batch=1, seed=5)[1]
-    sim = Simulator(robot, plant, batch=3)
+    sim = Simulator.of(robot, plant, batch=3)
     rng = np.random.default_rng(5)
     phase = rng.uniform(0, 2 * np.pi, (1, 6))
     sim.reset(plant.theta0 + rng.normal(0, 0.1, (1, 6)), rng.uniform(-0.5, 0.5, (1, 6)))
@@ -123,7 +160,7 @@ def test_torque_beyond_the_limit_acts_as_the_limit(robot, plant):
     """The plant cannot tell a 10x command from the limit itself, and step() reports what it applied."""
     lim = plant.torque_limit
     cmd = np.array([[10.0, -7.0, 3.0, 0.0, 5.0, -50.0]]) * lim / 5.0
-    a, b = Simulator(robot, plant), Simulator(robot, plant)
+    a, b = Simulator.of(robot, plant), Simulator.of(robot, plant)
     a.reset(), b.reset()
     applied = a.step(cmd)
     b.step(applied)
@@ -136,7 +173,7 @@ def test_mismatch_makes_the_plant_heavier(robot, plant):
     u = np.array([[0.5, 1.0, 0.5, 0.05, 0.03, 0.01]])
     rates = []
     for scale in (1.0, 1.2):
-        sim = Simulator(robot, plant.replace(dt=1e-4, substeps=1, **{"mismatch.mass_scale": scale,
+        sim = Simulator.of(robot, plant.replace(dt=1e-4, substeps=1, **{"mismatch.mass_scale": scale,
                                                                        "mismatch.inertia_scale": scale}))
         sim.reset()
         sim.step(u)
@@ -146,7 +183,7 @@ def test_mismatch_makes_the_plant_heavier(robot, plant):
 
 def test_measurement_is_the_sensors(robot, plant):
     """EE from the plant's kinematics, base twist in the world frame, joint state; no access to the model."""
-    sim = Simulator(robot, plant.replace(**{"mismatch.mass_scale": 1.2}), batch=2)
+    sim = Simulator.of(robot, plant.replace(**{"mismatch.mass_scale": 1.2}), batch=2)
     sim.reset(dtheta=np.full((2, 6), 0.3))
     m = sim.measure()
     model = build_model(robot)  # kinematics do not depend on the masses
@@ -167,13 +204,13 @@ def test_robots_that_differ_step_as_each_alone(robot, plant):
                   for a, ph in ((0.0, 0.0), (0.02, 0.1), (0.5, 0.4))]
     theta0 = plant.theta0 + rng.normal(0, 0.1, (3, 6))
     phase = rng.uniform(0, 2 * np.pi, (3, 6))
-    batch = Simulator(robot, plant, variations=variations)
+    batch = Simulator.of(robot, plant, variations)
     batch.reset(theta0)
     alone = []
     for b, v in enumerate(variations):
         on = plant.replace(**{"disturbance.enabled": v.disturbance_amplitude > 0,
                               "disturbance.amplitude": v.disturbance_amplitude, "disturbance.phase": v.disturbance_phase})
-        sim = Simulator(robot, on, body_scales=v.body_scales())
+        sim = Simulator.of(robot, on, RobotVariation(v.mass_scales, v.inertia_scales))
         sim.reset(theta0[b])
         alone.append(sim)
     for k in range(40):
@@ -203,7 +240,7 @@ def test_a_grasp_conserves_momentum_and_the_base_velocity_jumps(robot, plant):
     robot's before, to 1e-9; the generalised momentum H_new v+ = H_old v-; the base twist changes."""
     import pinocchio as pin
     from ffsr.robot import EE_FRAME
-    sim = Simulator(robot, plant)
+    sim = Simulator.of(robot, plant)
     sim.reset(dtheta=np.array([0.3, -0.4, 0.5, 0.6, -0.7, 0.8]))
     for k in range(20):
         sim.step(smooth_torque(k, plant.dt, np.zeros((1, 6))))
@@ -232,7 +269,7 @@ def test_a_grasp_conserves_momentum_and_the_base_velocity_jumps(robot, plant):
 
 
 def test_a_retired_robot_is_held_and_the_others_go_on(robot, plant):
-    sim, ref = Simulator(robot, plant, batch=2), Simulator(robot, plant)
+    sim, ref = Simulator.of(robot, plant, batch=2), Simulator.of(robot, plant)
     sim.reset(dtheta=np.full((2, 6), 0.2))
     ref.reset(dtheta=np.full(6, 0.2))
     sim.step(np.ones((2, 6)))

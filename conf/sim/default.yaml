@@ -7,5 +7,5 @@ excitation:              # the random-rate reference
   theta_range: [0.6, 0.5, 0.5, 0.8, 0.8, 1.0]  # workspace box half-width around sim.theta0 [rad]
   batch: 10              # trajectories integrated together in one process [-]
   workers: 0             # processes; 0 = one per core [-]
-velocity_loop:           # the data-generation controller (ffsr/control/velocity_loop.py)
+velocity_loop:           # the data-generation controller (ffsr/datagen.py)
   time_constant: 0.05    # closed-loop time constant; gain = H*(theta) / time_constant [s]

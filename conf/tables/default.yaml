@@ -13,6 +13,7 @@ paper_table4:                    # ten-step RMSE of x [paper gives no unit]
   40: 8.39e-2
   50: 8.31e-2
 flat_tolerance: 0.1              # relative change below which the DKN curve counts as flat [-]
+significance: 0.01               # every paired test of the report rejects equality below this p [-]
 cases: [1, 2]                    # control cases collected from outputs/control/case{n}/metrics.csv
 paper_table5:                    # case 1; columns: TFO-MPC, DK-MPC, DK-FOSMC, Exp-CTFOSMC
   rmse: [0.124, 0.168, 0.122, 0.127]     # [m]

@@ -50,7 +50,7 @@ def controller_latency(setup: ControlSetup, plant: PlantSettings, case: CaseSett
     latency stats; and per variant the controller and its QPs."""
     rows, captured = [], {}
     for label, name, ctrl, model in variants:
-        sim = Simulator(setup.nominal, plant)
+        sim = Simulator.of(setup.nominal, plant)
         sim.reset(case.theta0)
         c = QPLog(setup.with_settings(ctrl or setup.settings).build(name, plant, model))
         gc.collect()

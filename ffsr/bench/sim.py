@@ -32,7 +32,7 @@ def bench_sim(robot: RobotParams, plant: PlantSettings, seconds: float, batches:
     t_bare = best_of(bare) / n_sub
     rows = []
     for B in batches:
-        sim = Simulator(robot, plant, batch=B)
+        sim = Simulator.of(robot, plant, batch=B)
         sim.reset(dtheta=rng.uniform(-1, 1, (B, 6)))
         u = rng.uniform(-1, 1, (B, 6))
 
@@ -43,7 +43,7 @@ def bench_sim(robot: RobotParams, plant: PlantSettings, seconds: float, batches:
         t_ours = best_of(ours) / (n_sub * B)
         draws = [RobotVariation(rng.uniform(0.8, 1.2, 7), rng.uniform(0.8, 1.2, 7), 0.01, rng.uniform(0, 0.6))
                  for _ in range(B)]
-        sim = Simulator(robot, plant, variations=draws)
+        sim = Simulator.of(robot, plant, draws)
         sim.reset(dtheta=rng.uniform(-1, 1, (B, 6)))
         t_distinct = best_of(lambda: ours(sim)) / (n_sub * B)
         pool = pin.ModelPool(model, B)

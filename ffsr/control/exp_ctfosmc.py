@@ -15,17 +15,30 @@ G_d = G / dT = [0.5 dT I; I]. Its rate pole is 1 - dT (K_v,rate + dT/2) / (1 + d
 """
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 import pinocchio as pin
 
-from ffsr.config import ExpCTFOSMCSettings, FractionalSettings, RobotParams, SlidingSettings
+from ffsr.config import ControllerGroup, FractionalSettings, RobotParams, SlidingSettings
 from ffsr.control.gl import TFOTerms
 from ffsr.control.joint_reference import LearnedJacobianReference
 from ffsr.interfaces import Measurement, ReferenceSample
 from ffsr.lie import quat_rotate_array
 from ffsr.robot import build_model, mass_matrix
+from ffsr.schema import Array, array, param
 
 N = 6
+
+
+class ExpCTFOSMCSettings(ControllerGroup):
+    """Exp-CTFOSMC's own (eqs. 32-33)."""
+
+    Kv: Array = array(shape=(12,), ge=0, doc="diagonal of K_v (eq. 32)")
+    exp_form: Literal["discrete", "literal"] = param(doc="eq. 32 with gains in continuous-time meaning, or read "
+                                                         "literally")
+    exp_reference: Literal["jacobian", "den"] = param(doc="its eq. 22: the explicit nominal J_g, or the learned "
+                                                          "Jacobian model")
 
 
 def acceleration_map(dt: float, form: str) -> np.ndarray:

@@ -5,22 +5,27 @@ plug-ins a run declares, ``ffsr.plugins``); nothing else lists controllers. A co
 what it reads: the :class:`ControlContext` (the nominal robot, the learned models, the control period and
 the torque box) hands each one its sub-groups of ``ffsr.config.ControllerSettings``.
 
-To add a controller: its module (``reset``/``step`` for one robot, ``ffsr.interfaces.Controller``), one
-:class:`ControllerSpec` below (or, from outside the package, a plug-in: docs/architecture.md), and a
-``conf/controller/<name>.yaml`` if ``controller=<name>`` should select it alone.
+To add a controller: its module (``reset``/``step`` for one robot, ``ffsr.interfaces.Controller``, and its own
+settings group if it has hyperparameters of its own), one :class:`ControllerSpec` below, and its keys in
+``conf/controller/paper.yaml`` (or, from outside the package, a plug-in: docs/architecture.md). A
+``conf/controller/<name>.yaml`` only if ``controller=<name>`` should select it alone.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Mapping
+from typing import Any, Callable, Mapping
 
-from ffsr.config import ConfigError, ControllerSettings, PlantSettings, RobotParams
+from pydantic import create_model
+
+from ffsr import config as C
+from ffsr.config import ConfigError, PlantSettings, RobotParams
 from ffsr.control.dk_fosmc import DKFOSMC
 from ffsr.control.dk_mpc import DKMPC
-from ffsr.control.exp_ctfosmc import ExpCTFOSMC
+from ffsr.control.exp_ctfosmc import ExpCTFOSMC, ExpCTFOSMCSettings
 from ffsr.control.joint_reference import ExplicitJacobianReference, LearnedJacobianReference
-from ffsr.control.tfo_mpc import TFOMPC
+from ffsr.control.tfo_mpc import TFOMPC, TFOMPCSettings
 from ffsr.interfaces import Controller, JacobianModel, LiftedModel
+from ffsr.schema import Settings, param
 
 
 @dataclass(frozen=True)
@@ -34,14 +39,15 @@ class ControlContext:
     nominal: RobotParams
     jacobian: JacobianModel
     model: LiftedModel
-    settings: ControllerSettings
+    settings: C.ControllerSettings
     dt: float              # control period [s]
     u_max: float           # torque box per joint [N m]
+    own: Any = None        # the controller's own settings (its spec's ``settings`` group), if it has any
 
     @classmethod
-    def of(cls, nominal: RobotParams, jacobian: JacobianModel, model: LiftedModel, settings: ControllerSettings,
-           plant: PlantSettings) -> "ControlContext":
-        return cls(nominal, jacobian, model, settings, plant.dt, plant.torque_limit)
+    def of(cls, nominal: RobotParams, jacobian: JacobianModel, model: LiftedModel, settings: C.ControllerSettings,
+           plant: PlantSettings, own: Any = None) -> "ControlContext":
+        return cls(nominal, jacobian, model, settings, plant.dt, plant.torque_limit, own)
 
     def learned_reference(self, adaptive: bool = False) -> LearnedJacobianReference:
         """Eqs. 22-23 on the learned Jacobian model; ``adaptive``: corrected online when controller.adapt says so."""
@@ -54,13 +60,16 @@ class ControllerSpec:
     """A controller's declaration. ``build(context) -> Controller`` makes a fresh one for one robot;
     ``paper_column`` indexes the paper's Tables 5-6 (``conf/tables``), None for a controller the paper
     does not have (its paper columns print "-" and its claims are skipped); ``uses_model`` says whether it
-    runs on ``controller.model`` (the model ablation swaps that model only)."""
+    runs on ``controller.model`` (the model ablation swaps that model only); ``settings`` its own settings group
+    (a ``ffsr.schema.Settings`` class; a built-in's keys sit flat in ``controller``, a plug-in's in
+    ``plugins.<name>``), handed to ``build`` as ``context.own``."""
 
     name: str
     label: str
     build: Callable[[ControlContext], Controller]
     paper_column: int | None = None
     uses_model: bool = True
+    settings: type[Settings] | None = None
 
     def describe(self) -> dict:
         """What the outputs keep of it, so that a report needs no registry (and no plug-in) to label a row."""
@@ -69,7 +78,7 @@ class ControllerSpec:
 
 def _tfo_mpc(c: ControlContext) -> Controller:
     s = c.settings
-    return TFOMPC(c.learned_reference(adaptive=True), c.model, s.mpc, s.fractional, s.tfo_mpc, c.dt, c.u_max, s.adaptation)
+    return TFOMPC(c.learned_reference(adaptive=True), c.model, s.mpc, s.fractional, c.own, c.dt, c.u_max, s.adaptation)
 
 
 def _dk_mpc(c: ControlContext) -> Controller:
@@ -83,17 +92,23 @@ def _dk_fosmc(c: ControlContext) -> Controller:
 
 def _exp_ctfosmc(c: ControlContext) -> Controller:
     s = c.settings
-    ref = (ExplicitJacobianReference(c.nominal, s.reference, c.dt) if s.exp_ctfosmc.exp_reference == "jacobian"
+    ref = (ExplicitJacobianReference(c.nominal, s.reference, c.dt) if c.own.exp_reference == "jacobian"
            else c.learned_reference())
-    return ExpCTFOSMC(ref, c.nominal, s.fractional, s.sliding, s.exp_ctfosmc, c.dt)
+    return ExpCTFOSMC(ref, c.nominal, s.fractional, s.sliding, c.own, c.dt)
 
 
 BUILTIN: tuple[ControllerSpec, ...] = (
-    ControllerSpec("tfo_mpc", "TFO-MPC", _tfo_mpc, paper_column=0),
+    ControllerSpec("tfo_mpc", "TFO-MPC", _tfo_mpc, paper_column=0, settings=TFOMPCSettings),
     ControllerSpec("dk_mpc", "DK-MPC", _dk_mpc, paper_column=1),
     ControllerSpec("dk_fosmc", "DK-FOSMC", _dk_fosmc, paper_column=2),
-    ControllerSpec("exp_ctfosmc", "Exp-CTFOSMC", _exp_ctfosmc, paper_column=3, uses_model=False),
+    ControllerSpec("exp_ctfosmc", "Exp-CTFOSMC", _exp_ctfosmc, paper_column=3, uses_model=False,
+                   settings=ExpCTFOSMCSettings),
 )
+
+# the controller node: the shared groups (ffsr.config) and every built-in's own group, all flat
+ControllerSettings = create_model(
+    "ControllerSettings", __base__=C.ControllerSettings, __doc__=C.ControllerSettings.__doc__,
+    **{s.name: (s.settings, param(flat=True)) for s in BUILTIN if s.settings is not None})
 
 
 def available(plugins: Mapping[str, ControllerSpec] | None = None) -> dict[str, ControllerSpec]:

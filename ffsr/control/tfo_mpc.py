@@ -11,11 +11,23 @@ enters the QP:
 """
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 
-from ffsr.config import AdaptSettings, FractionalSettings, MPCSettings, TFOMPCSettings
+from ffsr.config import AdaptSettings, ControllerGroup, FractionalSettings, MPCSettings
 from ffsr.control.gl import TFOTerms
 from ffsr.control.mpc import KoopmanMPC
+from ffsr.schema import Int, param
+
+
+class TFOMPCSettings(ControllerGroup):
+    """TFO-MPC's own: how the fractional term enters the QP over the horizon (docs/control.md)."""
+
+    fractional_horizon: Literal["frozen", "fixed_point"] = param(
+        doc="fractional term over the horizon frozen at its known value, or re-evaluated on the previous plan's "
+            "predicted errors")
+    fixed_point_iterations: Int = param(ge=1, doc="QP solves per step with fractional_horizon=fixed_point")
 
 
 class TFOMPC(KoopmanMPC):

@@ -31,13 +31,16 @@ KINDS = ("lifted", "jacobian")
 @dataclass(frozen=True)
 class ModelSpec:
     """A model's declaration: ``load(out_dir) -> model`` (one-line errors for missing or unreadable inputs),
-    ``inputs(out_dir)`` the files it is made from."""
+    ``inputs(out_dir)`` the files it is made from, ``settings`` its settings model (a ``ffsr.schema.Settings``
+    class; a plug-in's node is validated against it and reaches ``load`` as the keyword ``settings``; a trained
+    built-in's is its training stage's group)."""
 
     name: str
     kind: str
     label: str
     load: Callable[[Path], object]
     inputs: Callable[[Path], list[Path]]
+    settings: type | None = None
 
     def describe(self) -> dict:
         return {"label": self.label, "kind": self.kind}

@@ -1,28 +1,51 @@
-"""The capture scenario's table and sentences, generated from the numbers."""
+"""The report's section on the satellite-capture scenario (stage capture): the recovery table and its sentences,
+generated from the numbers."""
 from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
 
-from ffsr.config import CaptureSettings
+from ffsr.report.claims import Section
+from ffsr.report.inputs import not_run, stage_outputs
+from ffsr.report.tables import markdown
+
+KEY, TITLE = "capture", "Satellite capture: a payload grasped mid-task"
 
 
-def recovery_table(summary: pd.DataFrame) -> pd.DataFrame:
-    """Median recovery time [s] per payload mass (rows) and controller (columns); empty (NaN) where most episodes
-    never recovered, so that `dvc plots` leaves a gap there."""
-    t = summary.pivot(index="mass", columns="method", values="recovery_time_median").replace(np.inf, np.nan)
-    t = t[list(dict.fromkeys(summary.method))].reset_index()
-    t.columns.name = None
-    return t
+def section(d: Path) -> Section:
+    """The section from the capture stage's folder ``d`` (or a line saying it has not run)."""
+    out = stage_outputs(d, "capture")
+    if out is None:
+        return Section(KEY, TITLE, not_run("capture", "docs/robustness.md"))
+    summary, labels = out.csv("summary.csv"), out.labels
+    t = out.csv("recovery.csv").rename(columns=labels)
+    t = t.map(lambda v: v if isinstance(v, str) else ("never" if pd.isna(v) else f"{v:.3g}"))
+    return Section(KEY, TITLE, [
+        "Median recovery time to the band [s] per payload mass (rows, kg) and controller; "
+        "\"never\": most episodes never recovered (capture/summary.csv has every interval).", "", markdown(t), ""]
+        + capture_lines(summary, labels, SimpleNamespace(**out.provenance["capture"]))
+        + ["", "![recovery](capture/recovery.png) ![error](capture/error.png)"])
 
 
 def _seconds(x: float) -> str:
     return "never" if not np.isfinite(x) else f"{x:.2f} s"
 
 
-def capture_lines(summary: pd.DataFrame, labels: dict, s: CaptureSettings) -> list[str]:
+def recovery_text(median: float, low: float, high: float) -> str:
+    """What a controller's median recovery time says, in words (a median of never: most runs did not recover)."""
+    if median == 0:
+        return "stays inside the band (recovery 0 s) in most episodes"
+    if not np.isfinite(median):
+        return "does not recover in most episodes"
+    return f"recovers in {_seconds(median)} [{_seconds(low)}, {_seconds(high)}]"
+
+
+def capture_lines(summary: pd.DataFrame, labels: dict, s) -> list[str]:
     """Per mass: each controller's median recovery time with its interval, the share that recovered, the peak
-    error and the base rotation; and which controller recovers first."""
+    error and the base rotation; and which controller recovers first. ``s``: the capture settings node."""
     lines = [f"A payload at rest is grasped at {s.time:g} s on a {s.kind} approach; the reference then holds the grasp "
              f"point. Recovered: the EE error stays below {s.recovery_band * 100:g} cm to the end ({s.duration:g} s); "
              f"recovery time from the grasp, median over {int(summary.runs.max())} episodes [bootstrap interval].", ""]
@@ -30,9 +53,7 @@ def capture_lines(summary: pd.DataFrame, labels: dict, s: CaptureSettings) -> li
         lines.append(f"- {mass:g} kg:")
         for r in g.itertuples():
             fail = f"; {r.n_failed} failed: {r.failure_reasons}" if r.n_failed else ""
-            rec = (f"stays inside the band (recovery 0 s) in most episodes" if r.recovery_time_median == 0 else
-                   f"recovers in {_seconds(r.recovery_time_median)} "
-                   f"[{_seconds(r.recovery_time_ci_low)}, {_seconds(r.recovery_time_ci_high)}]")
+            rec = recovery_text(r.recovery_time_median, r.recovery_time_ci_low, r.recovery_time_ci_high)
             lines.append(f"  - {labels.get(r.method, r.method)}: {rec}, "
                          f"{r.recovered_rate:.0%} [{r.recovered_ci_low:.0%}, {r.recovered_ci_high:.0%}] recovered; "
                          f"peak error {r.peak_error_mean * 100:.2g} cm, RMSE after {r.rmse_after_mean * 100:.2g} cm, "

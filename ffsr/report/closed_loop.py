@@ -10,12 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ffsr.mc.stats import p_column
-from ffsr.report.claims import Claim, Skipped
+from ffsr.report.claims import Block, Claim, Skipped
+from ffsr.study.stats import p_column
 
 PROPOSED, DK_MPC, DK_FOSMC, EXP = range(4)   # the paper's columns
 PAPER_SAVINGS = {1: "18.6 % and 18.1 %", 2: "10.8 % and 12.8 %"}   # ISCI saved vs DK-FOSMC, Exp-CTFOSMC
-SIGNIFICANCE = 0.05
 NEGLIGIBLE = 0.05   # a relative change below this is no effect (the ablation, the split study)
 
 
@@ -96,12 +95,13 @@ def _p(r, m: str, reference: str) -> float:
     return float(getattr(r, p_column(m, reference)))
 
 
-def _significantly_lower(ref, other, m: str, reference: str) -> bool:
-    """ref's mean below other's and the paired test rejects equality at SIGNIFICANCE."""
-    return bool(getattr(ref, f"{m}_mean") < getattr(other, f"{m}_mean") and _p(other, m, reference) < SIGNIFICANCE)
+def _significantly_lower(ref, other, m: str, reference: str, significance: float) -> bool:
+    """ref's mean below other's and the paired test rejects equality at ``significance``."""
+    return bool(getattr(ref, f"{m}_mean") < getattr(other, f"{m}_mean") and _p(other, m, reference) < significance)
 
 
-def mc_claims(summary: pd.DataFrame, confidence: float, controllers: dict, reference: str) -> list[str]:
+def mc_claims(summary: pd.DataFrame, confidence: float, controllers: dict, reference: str,
+              significance: float) -> list[Block]:
     """The paper's ranking claims re-tested over the Monte Carlo episodes (means, paired Wilcoxon tests
     against ``reference``, which must be the proposed method for the claims to be tested)."""
     s = summary[summary.targets == "all"].set_index("variant")
@@ -118,7 +118,7 @@ def mc_claims(summary: pd.DataFrame, confidence: float, controllers: dict, refer
     rank = lambda m: ", ".join(f"{name(v)} {s.loc[v, f'{m}_mean']:.3g}" for v in  # noqa: E731
                                sorted(four, key=lambda v: s.loc[v, f"{m}_mean"]))
     pv = lambda m: ", ".join(f"{name(v)} p = {_p(s.loc[v], m, reference):.2g}" for v in four[1:])  # noqa: E731
-    sig = lambda a, b, m: _significantly_lower(a, b, m, reference)  # noqa: E731
+    sig = lambda a, b, m: _significantly_lower(a, b, m, reference, significance)  # noqa: E731
     claims = [
         Claim("TFO-MPC has the lowest mean ITSE, significantly below each baseline",
               lo("itse") == four[0] and all(sig(tfo, s.loc[v], "itse") for v in four[1:]),
@@ -138,8 +138,8 @@ def mc_claims(summary: pd.DataFrame, confidence: float, controllers: dict, refer
                         f"{s.loc[v, 'success_ci_high']:.0%}]" for v in four)),
     ]
     lines = [f"Over {int(tfo.episodes)} paired episodes (means with {confidence:.0%} bootstrap intervals; p: paired "
-             f"Wilcoxon signed-rank against TFO-MPC; 'significantly' means p < {SIGNIFICANCE}):", ""]
-    lines += [c.line() for c in claims]
+             f"Wilcoxon signed-rank against TFO-MPC; 'significantly' means p < {significance:g}):", ""]
+    lines += claims
     shown = [m for m in s.index if m in controllers]
     failed = {name(v): int(s.loc[v, "n_failed"]) for v in shown if s.loc[v, "n_failed"]}
     lines.append(f"- Failed runs (left out of the means, counted as no success): "
@@ -151,8 +151,8 @@ def mc_claims(summary: pd.DataFrame, confidence: float, controllers: dict, refer
     return lines
 
 
-def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, model: str, reference: str,
-                    prediction: pd.DataFrame | None = None) -> tuple[pd.DataFrame, list[str]]:
+def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, model: str, significance: float,
+                    prediction: pd.DataFrame | None = None) -> tuple[pd.DataFrame, list[Block]]:
     """Each ablation controller with each lifted model on the ablation episodes (paired against the same
     controller on ``model``, the main one), whether better prediction buys closed-loop accuracy (against each
     model's 10-step prediction RMSE, ``prediction``: prediction/horizon.csv), and whether the lifting matters
@@ -185,11 +185,11 @@ def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, mode
                          f"{_ci(ref, 'rmse')} m ({d_rmse:+.1%}, p = {_pbase(r, 'rmse'):.2g}); ITSE {r.itse_mean:.3g} vs "
                          f"{ref.itse_mean:.3g} (p = {_pbase(r, 'itse'):.2g}); ISCI {_ci(r, 'isci')} vs {_ci(ref, 'isci')} "
                          f"(p = {_pbase(r, 'isci'):.2g}); success {r.success_rate:.0%} vs {ref.success_rate:.0%}.")
-        lines += prediction_claim(base, name, model, ref, s, variants, pred)
+        lines += prediction_claim(base, name, model, ref, s, variants, pred, significance)
         if f"{base}@linear" in s.index:
             nl = s.loc[f"{base}@linear"]
             gain = 1 - ref.rmse_mean / nl.rmse_mean
-            significant = _pbase(nl, "rmse") < SIGNIFICANCE and _pbase(nl, "itse") < SIGNIFICANCE and gain > 0
+            significant = _pbase(nl, "rmse") < significance and _pbase(nl, "itse") < significance and gain > 0
             matters = significant and gain > NEGLIGIBLE
             why = ("the lifted model tracks significantly and markedly better" if matters else
                    f"the difference is {'statistically significant but' if significant else 'not significant or'} "
@@ -198,13 +198,13 @@ def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, mode
                    "equally well (Table 4)")
             lines.append(Claim(f"The paper's Koopman lifting ({model}) matters for {name} (the paper implies so)",
                                matters, f"paired p = {_pbase(nl, 'rmse'):.2g} (RMSE), {_pbase(nl, 'itse'):.2g} (ITSE)",
-                               why).line())
+                               why))
         lines.append("")
     return table, lines
 
 
 def prediction_claim(base: str, name: str, model: str, ref, s: pd.DataFrame, variants: list[str],
-                     pred: pd.Series) -> list[str]:
+                     pred: pd.Series, significance: float) -> list[Block]:
     """Does the model that predicts best control best? Its closed-loop RMSE against the main model's (paired),
     and the rank correlation of prediction and closed-loop RMSE over every model the controller ran."""
     known = [v for v in variants if v.split("@")[1] in pred.index]
@@ -215,13 +215,13 @@ def prediction_claim(base: str, name: str, model: str, ref, s: pd.DataFrame, var
     xs = [pred[model]] + [pred[v.split("@")[1]] for v in known]
     ys = [ref.rmse_mean] + [s.loc[v, "rmse_mean"] for v in known]
     rho = float(pd.Series(xs).rank().corr(pd.Series(ys).rank())) if len(xs) > 2 else float("nan")
-    better = bool(r.rmse_mean < ref.rmse_mean and _pbase(r, "rmse") < SIGNIFICANCE)
+    better = bool(r.rmse_mean < ref.rmse_mean and _pbase(r, "rmse") < significance)
     return [Claim(f"Better prediction buys {name} closed-loop accuracy", better,
                   f"{m} predicts {pred[model] / pred[m]:.2f}x better than {model} at 10 steps; RMSE "
                   f"{r.rmse_mean / ref.rmse_mean - 1:+.1%} (p = {_pbase(r, 'rmse'):.2g}), ISCI "
                   f"{r.isci_mean / ref.isci_mean - 1:+.1%} (p = {_pbase(r, 'isci'):.2g}), success "
                   f"{r.success_rate:.0%} vs {ref.success_rate:.0%}; rank "
-                  f"correlation of prediction and closed-loop RMSE over {len(xs)} models {rho:+.2f}").line()]
+                  f"correlation of prediction and closed-loop RMSE over {len(xs)} models {rho:+.2f}")]
 
 
 def _pbase(r, m: str) -> float:

@@ -1,35 +1,50 @@
-"""The robustness map's tables and sentences: where each controller's success falls below the level, and
-whether the DEN's error grows with distance from the training data (the paper's stated limitation). Every
-sentence is generated from the numbers."""
+"""The report's section on the robustness map (stage robustness): where each controller's success falls below
+the level, and whether the DEN's error grows with distance from the training data (the paper's stated
+limitation). Every sentence is generated from the numbers."""
 from __future__ import annotations
 
-import numpy as np
+from pathlib import Path
+
 import pandas as pd
 
 from ffsr.config import DISTANCES
-from ffsr.mc.stats import bootstrap_mean, paired_wilcoxon
-from ffsr.report.claims import Claim
-from ffsr.report.closed_loop import SIGNIFICANCE
+from ffsr.report.claims import Block, Claim, Section
+from ffsr.report.inputs import not_run, stage_outputs
+from ffsr.report.tables import markdown
+from ffsr.study.stats import paired_wilcoxon
+
+KEY, TITLE = "robustness", "The robustness map: where each controller stops succeeding"
 
 
-def sweep_table(cells: pd.DataFrame, sweep: list[tuple[str, str, object]]) -> pd.DataFrame:
-    """The cell summary of every (axis, value) of the one-axis sweeps: ``sweep`` is (axis, cell name, value)."""
-    parts = []
-    for axis, name, value in sweep:
-        part = cells[cells.cell == name].copy()
-        part.insert(0, "value", value)
-        part.insert(0, "axis", axis)
-        parts.append(part)
-    return pd.concat(parts, ignore_index=True)
+def section(d: Path, significance: float) -> Section:
+    """The section from the robustness stage's folder ``d`` (or a line saying it has not run)."""
+    out = stage_outputs(d, "robustness")
+    if out is None:
+        return Section(KEY, TITLE, not_run("robustness", "docs/robustness.md"))
+    sweep, psi, frame = out.csv("sweep.csv"), out.csv("psi_error.csv"), out.parquet("units.parquet")
+    p, labels = out.provenance["robustness"], out.labels
+    nominal = ", ".join(f"{k} {v}" for k, v in p["nominal"].items())
+    r: list[Block] = [
+        f"One-axis sweeps around the nominal cell ({nominal}), {p['episodes']} episodes of {p['duration']:g} s per "
+        "cell, every controller on the same draws (common random numbers); success: mean EE error over the last "
+        f"{p['success_window']:g} s below {p['success_tolerance'] * 100:g} cm. Each cell: success rate [Wilson "
+        f"{p['confidence']:.0%} interval], mean RMSE (robustness/cells.csv holds RMSE and ISCI with bootstrap "
+        "intervals and the failures' reasons).", ""]
+    for axis in dict.fromkeys(sweep.axis):
+        r += [f"**{axis}**", "", markdown(sweep_markdown(sweep, axis, labels)), ""]
+    r += ["![success against each axis](robustness/sweep.png)", ""]
+    if p["heatmap"]["episodes"]:
+        r += [f"![success over {' x '.join(p['heatmap']['axes'])}](robustness/heatmap.png)", ""]
+    r += breakdown_lines(sweep, labels, float(p["success_level"])) + [""]
+    r += den_claim(frame, distance_cells(frame, p["nominal"]), psi, sweep, labels, significance)
+    return Section(KEY, TITLE, r + ["", "![the DEN's Psi error against the target placement](robustness/psi_error.png)"])
 
 
-def wide(sweep: pd.DataFrame, axis: str, column: str = "success_rate") -> pd.DataFrame:
-    """One axis of the sweep as value x controller (for `dvc plots`)."""
-    part = sweep[sweep.axis == axis]
-    t = part.pivot(index="value", columns="method", values=column).reindex(list(dict.fromkeys(part.value)))
-    t = t[list(dict.fromkeys(part.method))].reset_index()
-    t.columns.name = None
-    return t
+def distance_cells(frame: pd.DataFrame, nominal: dict) -> dict[str, str]:
+    """Target placement -> the name of its cell on the distance sweep (the other axes at the nominal cell)."""
+    at = frame[(frame.spread == nominal["spread"]) & (frame.heavier == nominal["heavier"]) &
+               (frame.disturbance == nominal["disturbance"])]
+    return {d: at.cell[at.distance == d].iloc[0] for d in DISTANCES if (at.distance == d).any()}
 
 
 def _rate(r) -> str:
@@ -57,23 +72,8 @@ def breakdown_lines(sweep: pd.DataFrame, labels: dict, level: float) -> list[str
     return lines
 
 
-def psi_table(frame: pd.DataFrame, cells: list[tuple[str, str]], confidence: float, resamples: int,
-              seed: int) -> pd.DataFrame:
-    """The DEN's Psi error per target placement (the distance sweep's cells, every controller's runs pooled),
-    against the plant's J_g and the nominal robot's, with bootstrap intervals."""
-    rows = []
-    for distance, name in cells:
-        g = frame[(frame.cell == name) & ~frame.failed]
-        for which, col in (("plant J_g", "psi_error"), ("nominal J_g", "psi_error_nominal")):
-            x = g[col].to_numpy(float)
-            mean, lo, hi = bootstrap_mean(x[np.isfinite(x)], confidence, resamples, seed)
-            rows.append({"distance": distance, "which": which, "mean": mean, "ci_low": lo, "ci_high": hi,
-                         "target_offset_mean": float(g.target_offset.mean()), "runs": int(len(g))})
-    return pd.DataFrame(rows)
-
-
 def den_claim(frame: pd.DataFrame, cells: dict[str, str], table: pd.DataFrame, sweep: pd.DataFrame,
-              labels: dict) -> list[str]:
+              labels: dict, significance: float) -> list[Block]:
     """Does the DEN's error grow with distance from the training data? The nearest and the farthest placement
     of the distance sweep, paired by (episode, controller) (the same starts and plants: common random
     numbers), and whether each controller's success follows."""
@@ -87,13 +87,13 @@ def den_claim(frame: pd.DataFrame, cells: dict[str, str], table: pd.DataFrame, s
     both = a.index.intersection(b.index)
     p = paired_wilcoxon(b.loc[both].to_numpy(), a.loc[both].to_numpy())
     t = table[table.which == "plant J_g"].set_index("distance")
-    grows = bool(t.loc[far, "mean"] > t.loc[near, "mean"] and p < SIGNIFICANCE)
+    grows = bool(t.loc[far, "mean"] > t.loc[near, "mean"] and p < significance)
     ratio = t.loc[far, "mean"] / t.loc[near, "mean"]
     steps = ", ".join(f"{d} {t.loc[d, 'mean']:.3g} [{t.loc[d, 'ci_low']:.3g}, {t.loc[d, 'ci_high']:.3g}] "
                       f"(offset {t.loc[d, 'target_offset_mean']:.2f} of the half-range)" for d in placed)
     lines = [Claim("The DEN's Psi error grows with distance from the training data (the paper's stated limit)",
                    grows, f"||Psi - J_g|| / ||J_g|| along the runs: {steps}; {far} / {near} = {ratio:.2f}x, paired "
-                   f"Wilcoxon p = {p:.2g} over {len(both)} runs").line()]
+                   f"Wilcoxon p = {p:.2g} over {len(both)} runs")]
     dist = sweep[sweep.axis == "distance"]
     for method in dict.fromkeys(dist.method):
         g = dist[dist.method == method].set_index("value")

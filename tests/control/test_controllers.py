@@ -16,7 +16,7 @@ from ffsr.sim import Simulator
 
 def start(name, setup, ctrl, plant, case):
     """A plant reset at the case's start, a fresh controller and the case's reference."""
-    sim = Simulator(setup.nominal, plant)
+    sim = Simulator.of(setup.nominal, plant)
     sim.reset(case.theta0)
     return sim, setup.with_settings(ctrl).build(name, plant), EEPath.from_case(case)
 

@@ -1,5 +1,6 @@
 """The Monte Carlo pieces against independent computations: the draws and their bounds, per-body plant
-scaling, the disturbance phase, the lighter integrator, failure rows, the statistics and the store."""
+scaling, the disturbance phase, the lighter integrator, failure rows and the statistics (the runner and its
+store: tests/test_study.py)."""
 import dataclasses
 
 import numpy as np
@@ -9,12 +10,12 @@ import pytest
 from scipy import stats
 
 from ffsr.config import ConfigError, DataGenSettings, MCSettings, PlantSettings
-from ffsr.mc import store
-from ffsr.mc.draws import is_fixed
-from ffsr.mc.episodes import METRICS, MCContext, Variant, run_batch_rows, run_episode_rows
-from ffsr.mc.stats import bootstrap_mean, paired_wilcoxon, summarize, wilson
 from ffsr.robot import build_model, generalized_jacobian, neutral
-from ffsr.sim import Simulator
+from ffsr.sim import RobotVariation, Simulator, disturbance
+from ffsr.studies.draws import is_fixed
+from ffsr.studies.monte_carlo import METRICS, MonteCarlo, Variant
+from ffsr.study.lockstep import ClosedLoop
+from ffsr.study.stats import bootstrap_mean, paired_wilcoxon, summarize, wilson
 from tests.stage_utils import group
 
 SHORT = {"duration": 2.0, "success_window": 0.5, "ablation.episodes": 2, "ablation.models": ("linear",)}
@@ -33,7 +34,16 @@ def mc_plant():
 @pytest.fixture(scope="module")
 def ctx(robot, mc_plant, mc, setup):
     theta_range = group(DataGenSettings, "monte_carlo").excitation.theta_range
-    return MCContext(robot, mc_plant, mc, theta_range, 0, setup)
+    return MonteCarlo(ClosedLoop(robot, mc_plant, theta_range, 0, setup), mc)
+
+
+def on_loop(study, **changes):
+    """The study on another closed loop (plant, seed, setup ...), its targets drawn afresh."""
+    return dataclasses.replace(study, loop=dataclasses.replace(study.loop, **changes), _sampler=None)
+
+
+def alone(study, e):
+    return study.rows_alone([e])[e]
 
 
 def test_draw_depends_only_on_seed_and_episode(ctx, mc):
@@ -43,7 +53,7 @@ def test_draw_depends_only_on_seed_and_episode(ctx, mc):
     for f in dataclasses.fields(a):
         assert np.array_equal(getattr(a, f.name), getattr(b, f.name)), f.name
     assert not np.array_equal(ctx.draw(8).mass_scales, a.mass_scales)
-    assert not np.array_equal(dataclasses.replace(ctx, seed=1, _sampler=None).draw(7).mass_scales, a.mass_scales)
+    assert not np.array_equal(on_loop(ctx, seed=1).draw(7).mass_scales, a.mass_scales)
 
 
 def test_draws_respect_their_ranges(ctx, robot, mc, mc_plant):
@@ -86,10 +96,10 @@ def test_impossible_targets_fail_with_the_key(ctx, mc):
 def test_per_body_scales_reach_the_plant_model(robot, mc_plant):
     ms = np.linspace(0.8, 1.2, 7)
     js = np.linspace(1.15, 0.85, 7)
-    sim = Simulator(robot, mc_plant, body_scales=(ms, js))
+    sim = Simulator.of(robot, mc_plant, RobotVariation(ms, js))
     nominal = build_model(robot)
     for j in range(1, 8):  # pinocchio joint 1 is the free flyer (the base), 2..7 the arm joints
-        true, nom = sim._model(0)[0].inertias[j], nominal.inertias[j]
+        true, nom = sim.model.robot(0).inertias[j], nominal.inertias[j]
         assert true.mass == pytest.approx(nom.mass * ms[j - 1], rel=1e-12)
         assert np.allclose(true.inertia, nom.inertia * js[j - 1], rtol=1e-12)
         assert np.allclose(true.lever, nom.lever)
@@ -97,17 +107,17 @@ def test_per_body_scales_reach_the_plant_model(robot, mc_plant):
 
 def test_disturbance_phase_is_a_time_shift(robot, mc_plant):
     on = mc_plant.replace(**{"disturbance.enabled": True, "disturbance.amplitude": 0.02})
-    shifted = Simulator(robot, on.replace(**{"disturbance.phase": 0.3}))
-    plain = Simulator(robot, on)
+    shifted = Simulator.of(robot, on.replace(**{"disturbance.phase": 0.3}))
+    plain = Simulator.of(robot, on)
     for t in (0.0, 0.7, 3.1):
-        assert np.allclose(shifted.disturbance(t), plain.disturbance(t + 0.3), rtol=0, atol=1e-15)
+        assert np.allclose(disturbance(shifted.model, t), disturbance(plain.model, t + 0.3), rtol=0, atol=1e-15)
 
 
 def test_two_substeps_give_the_metrics_of_ten(ctx, mc_plant):
     """The study's lighter integrator (conf/monte_carlo.yaml) against the plant's default 10 substeps."""
     draw = ctx.draw(1)
-    v = Variant("tfo_mpc", "tfo_mpc", ctx.setup.settings.model)
-    fine = dataclasses.replace(ctx, plant=mc_plant.replace(substeps=10), _sampler=None)
+    v = Variant("tfo_mpc", "tfo_mpc", ctx.loop.setup.settings.model)
+    fine = on_loop(ctx, plant=mc_plant.replace(substeps=10))
     m2 = ctx.run(draw, v).metrics
     m10 = fine.run(draw, v).metrics
     for k in ("rmse", "itse", "isci", "final_error", "attitude_disturbance"):
@@ -115,20 +125,20 @@ def test_two_substeps_give_the_metrics_of_ten(ctx, mc_plant):
 
 
 def test_episode_rows_pair_every_variant_with_the_same_draw(ctx):
-    rows = run_episode_rows(ctx, 1)
+    rows = alone(ctx, 1)
     assert [r["variant"] for r in rows] == ["tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc", "tfo_mpc@linear",
                                                 "dk_mpc@linear"]
     assert len({(r["target_x"], r["mass_scale_3"], r["disturbance_phase"]) for r in rows}) == 1
     assert not any(r["failed"] for r in rows) and all(np.isfinite(r["rmse"]) for r in rows)
     assert all(r["success"] == (r["final_error"] <= 0.01) for r in rows)
-    assert len(run_episode_rows(ctx, 2)) == 4   # episode 2 is outside mc.ablation.episodes
+    assert len(alone(ctx, 2)) == 4   # episode 2 is outside mc.ablation.episodes
 
 
 def test_a_failing_or_diverging_variant_is_a_failed_row(ctx, monkeypatch):
     def boom(self, draw, v):
         raise FloatingPointError("QP data overflow")
-    monkeypatch.setattr(MCContext, "run", boom)
-    rows = run_episode_rows(ctx, 3)
+    monkeypatch.setattr(MonteCarlo, "run", boom)
+    rows = alone(ctx, 3)
     assert all(r["failed"] and "QP data overflow" in r["reason"] and np.isnan(r["rmse"]) and not r["success"]
                for r in rows)
 
@@ -182,35 +192,6 @@ def test_summary_leaves_failed_runs_out_of_means_but_counts_them_as_failures():
     assert np.isfinite(dk.p_rmse_vs_tfo_mpc) and np.isnan(s.loc[("all", "tfo_mpc")].p_rmse_vs_tfo_mpc)
 
 
-def test_shards_partition_the_episodes():
-    shards = [store.shard_episodes(10, k, 4) for k in range(4)]
-    assert sorted(sum(shards, [])) == list(range(10)) and store.shard_episodes(10, -1, 4) == list(range(10))
-
-
-def test_chunks_cover_the_episodes_in_order_and_feed_every_worker():
-    assert store.chunks(list(range(25)), 10, 1) == [list(range(10)), list(range(10, 20)), list(range(20, 25))]
-    assert store.chunks(list(range(6)), 10, 2) == [[0, 1, 2], [3, 4, 5]]    # two workers: two jobs
-    assert store.chunks([3, 7], 1, 4) == [[3], [7]] and store.chunks([], 5, 2) == []
-
-
-def test_store_resumes_only_missing_episodes(tmp_path):
-    ran = []
-
-    def job(ctx, chunk):
-        for e in chunk:
-            ran.append(e)
-            store.write_episode(tmp_path, e, [{"episode": e, "x": float(e)}])
-
-    store.run_pending(job, None, store.pending(tmp_path, range(5)), 1, "test")
-    store.episode_file(tmp_path, 3).unlink()
-    (tmp_path / ".episode_00004.parquet.tmp-killed").write_text("partial")   # a killed writer's leftover
-    todo = store.pending(tmp_path, range(5))
-    assert todo == [3]
-    store.run_pending(job, None, todo, 1, "test")
-    assert ran == [0, 1, 2, 3, 4, 3]
-    assert list(store.read_episodes(tmp_path, range(5)).x) == [0.0, 1.0, 2.0, 3.0, 4.0]
-
-
 def test_mc_settings_check_shard_and_ablation(mc):
     with pytest.raises(ConfigError, match=r"^mc\.shard: must lie in \[-1, 3\]"):
         mc.replace(shard=4)
@@ -245,13 +226,13 @@ class _NaNAfter:
 def test_an_injected_network_fault_fails_the_episode_with_its_reason(ctx, where, method, reason):
     """Episode 1 with a network that turns NaN after 30 calls, episode 3 with a healthy one: the faulty run is
     a failed row with its reason, and the summary's mean is the healthy episode's alone."""
-    setup, model = ctx.setup, ctx.setup.settings.model
+    setup, model = ctx.loop.setup, ctx.loop.setup.settings.model
     bad = dataclasses.replace(setup, jacobian=_NaNAfter(setup.jacobian, 30, "psi") if where == "den" else setup.jacobian,
                               lifted={model: _NaNAfter(setup.lifted[model], 30, "lift") if where == "dkn"
                                       else setup.lifted[model]})
     plain = dataclasses.replace(ctx, mc=ctx.mc.replace(**{"ablation.episodes": 0}), _sampler=None)
-    faulty = run_episode_rows(dataclasses.replace(plain, setup=bad), 1)[0]
-    healthy = run_episode_rows(plain, 3)[0]
+    faulty = alone(on_loop(plain, setup=bad), 1)[0]
+    healthy = alone(plain, 3)[0]
     assert faulty["failed"] and reason in faulty["reason"] and np.isnan(faulty["rmse"]) and not faulty["success"]
     assert not healthy["failed"] and np.isfinite(healthy["rmse"])
     s = summarize(pd.DataFrame([faulty, healthy]), 0.95, 200, 0, "tfo_mpc")
@@ -263,9 +244,9 @@ def test_a_programming_error_in_a_controller_is_not_swallowed(ctx, monkeypatch):
     """Only numerical and solver failures become failed rows; a TypeError (a bug) stops the study."""
     def broken(self, draw, v):
         raise TypeError("unsupported operand")
-    monkeypatch.setattr(MCContext, "run", broken)
+    monkeypatch.setattr(MonteCarlo, "run", broken)
     with pytest.raises(TypeError, match="unsupported operand"):
-        run_episode_rows(ctx, 3)
+        alone(ctx, 3)
 
 
 def test_an_injected_plant_fault_stops_the_loop(ctx, monkeypatch):
@@ -277,7 +258,7 @@ def test_an_injected_plant_fault_stops_the_loop(ctx, monkeypatch):
             self._state.v[:] = np.inf
         return out
     monkeypatch.setattr(Simulator, "step", step)
-    row = run_episode_rows(dataclasses.replace(ctx, mc=ctx.mc.replace(**{"ablation.episodes": 0}), _sampler=None), 1)[2]
+    row = alone(dataclasses.replace(ctx, mc=ctx.mc.replace(**{"ablation.episodes": 0}), _sampler=None), 1)[2]
     assert row["failed"] and row["reason"].startswith("NumericalFault: non-finite plant state at t = 0.5")
 
 
@@ -288,15 +269,15 @@ def test_lockstep_batches_give_the_rows_each_episode_gives_alone(ctx):
     """Episodes 0-2 (the first two with the ablation variant) stepped as one batch of 11 plants: every row's
     metrics equal the episode run variant by variant (relative 1e-9), and an episode's rows do not depend
     on which episodes share its batch (bit for bit)."""
-    alone = {e: run_episode_rows(ctx, e) for e in (0, 1, 2)}
-    batch = run_batch_rows(ctx, [0, 1, 2])
+    solo = {e: alone(ctx, e) for e in (0, 1, 2)}
+    batch = ctx.rows_lockstep([0, 1, 2])
     for e in (0, 1, 2):
-        assert [r["variant"] for r in batch[e]] == [r["variant"] for r in alone[e]]
-        for a, b in zip(alone[e], batch[e]):
+        assert [r["variant"] for r in batch[e]] == [r["variant"] for r in solo[e]]
+        for a, b in zip(solo[e], batch[e]):
             for k in COMPARED:
                 if isinstance(a[k], float):
                     assert b[k] == pytest.approx(a[k], rel=1e-9, abs=1e-15), (e, a["variant"], k)
                 else:
                     assert b[k] == a[k], (e, a["variant"], k)
-    other = run_batch_rows(ctx, [2])[2]
+    other = ctx.rows_lockstep([2])[2]
     assert all(a[k] == b[k] for a, b in zip(batch[2], other) for k in COMPARED)

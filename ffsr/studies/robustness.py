@@ -19,17 +19,16 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
-from ffsr.cases import ControlSetup
-from ffsr.config import DISTANCES, MAP_AXES, PlantSettings, RobotParams, RobustnessSettings
-from ffsr.mc.draws import TargetSampler, is_fixed
-from ffsr.mc.episodes import LockstepRobot, run_lockstep
+from ffsr.config import DISTANCES, MAP_AXES, RobustnessSettings
 from ffsr.references import EEPath
 from ffsr.robot import N_BODIES, build_model, generalized_jacobian
 from ffsr.sim import RobotVariation, plant_robot
+from ffsr.studies.draws import TargetSampler, is_fixed
+from ffsr.study.lockstep import ClosedLoop, LockstepRobot, outcome
 
 log = logging.getLogger(__name__)
 MAP_STREAM = 0x524D   # "RM"
@@ -121,49 +120,83 @@ class MapDraw:
 
 
 @dataclass
-class MapContext:
-    """Everything a unit needs; picklable, handed to each worker once."""
+class RobustnessMap:
+    """The study's declaration (``ffsr.study.runner.Study``): a unit is one (cell, episode)."""
 
-    robot: RobotParams
-    plant: PlantSettings
+    loop: ClosedLoop
     s: RobustnessSettings
-    theta_range: np.ndarray
-    seed: int
-    setup: ControlSetup
-    store: Path | None = None
+    name: ClassVar[str] = "robustness"
+    not_hashed: ClassVar[tuple[str, ...]] = ("success_level",)
     _samplers: dict = field(default_factory=dict, repr=False)
     _units: list | None = field(default=None, repr=False)
 
     @property
-    def units(self) -> list[tuple[Cell, int]]:
+    def cells(self) -> list[tuple[Cell, int]]:
+        """(cell, episode) of every unit."""
         if self._units is None:
             self._units = units(self.s)
         return self._units
 
+    @property
+    def units(self) -> int:
+        return len(self.cells)
+
     def sampler(self, distance: str) -> TargetSampler:
         if distance not in self._samplers:
-            self._samplers[distance] = TargetSampler(self.robot, self.plant, self.theta_range, self.s.targets,
+            lp = self.loop
+            self._samplers[distance] = TargetSampler(lp.robot, lp.plant, lp.theta_range, self.s.targets,
                                                      tuple(getattr(self.s.bands, distance)))
         return self._samplers[distance]
 
     def draw(self, unit: int) -> MapDraw:
-        return self.draw_cell(*self.units[unit])
+        return self.draw_cell(*self.cells[unit])
 
     def draw_cell(self, cell: Cell, e: int) -> MapDraw:
         """Episode e's draw in ``cell`` (the same uniforms in every cell: common random numbers)."""
-        s = self.s
-        rng = np.random.default_rng([self.seed, MAP_STREAM, e, 0])
+        s, plant, seed = self.s, self.loop.plant, self.loop.seed
+        rng = np.random.default_rng([seed, MAP_STREAM, e, 0])
         u_mass, u_inertia = rng.uniform(-1.0, 1.0, N_BODIES), rng.uniform(-1.0, 1.0, N_BODIES)
         phase = float(rng.uniform(*s.disturbance_phase))
-        theta0 = self.plant.theta0 + rng.uniform(-1.0, 1.0, 6) * s.theta0_spread
+        theta0 = plant.theta0 + rng.uniform(-1.0, 1.0, 6) * s.theta0_spread
         variation = RobotVariation(cell.heavier * (1.0 + cell.spread * u_mass),
                                    cell.heavier * (1.0 + cell.spread * u_inertia),
                                    cell.disturbance * s.disturbance_amplitude, phase)
         kind = "fixed" if is_fixed(e, s.targets.fixed_fraction) else "circle"
-        target_rng = np.random.default_rng([self.seed, MAP_STREAM, e, 1, DISTANCES.index(cell.distance)])
+        target_rng = np.random.default_rng([seed, MAP_STREAM, e, 1, DISTANCES.index(cell.distance)])
         centre, a, b, omega, theta_t, sigma, dist = self.sampler(cell.distance).draw(target_rng, kind, theta0)
-        offset = float(np.max(np.abs(theta_t - self.plant.theta0) / self.theta_range))
+        offset = float(np.max(np.abs(theta_t - plant.theta0) / self.loop.theta_range))
         return MapDraw(cell, e, variation, theta0, kind, (centre, a, b, omega), theta_t, sigma, dist, offset)
+
+    def rows(self, chunk: list[int]) -> dict[int, list[dict]]:
+        """Rows of every controller on each unit of ``chunk``, all plants in lockstep."""
+        return self.draw_rows({u: self.draw(u) for u in chunk})[0]
+
+    def draw_rows(self, draws: dict, variants: list[tuple[str, str | None]] | None = None):
+        """Rows of every (controller, controller.adapt) of ``variants`` (default: every controller, the run's
+        adaptation) on each draw of ``draws`` (key -> MapDraw), all plants in lockstep; and the lockstep run with
+        its jobs (key, controller, adapt)."""
+        lp = self.loop
+        pairs = variants or [(m, None) for m in lp.setup.specs]
+        jobs = [(u, m, a) for u in draws for m, a in pairs]
+        model = lp.setup.settings.model
+        run = lp.lockstep([LockstepRobot(draws[u].variation, draws[u].theta0, draws[u].reference(), m, model, a)
+                           for u, m, a in jobs], self.s.duration)
+        plant_models = {u: build_model(plant_robot(lp.robot, lp.plant, d.variation.body_scales()))
+                        for u, d in draws.items()}
+        rows: dict = {u: [] for u in draws}
+        for i, (u, method, adapt) in enumerate(jobs):
+            metrics, reason = run.metrics(i, lp.plant.dt, self.s.success_window)
+            if not reason:
+                metrics["psi_error"], metrics["psi_error_nominal"] = psi_errors(lp.setup, plant_models[u], run.result,
+                                                                                i, self.s.psi_every)
+            else:
+                log.warning("unit %d (%s, episode %d) %s failed: %s", u, draws[u].cell.name, draws[u].episode, method,
+                            reason)
+            row = {"unit": u, **draws[u].columns(), "method": method, "model": model,
+                   **({"adapt": adapt} if variants else {})}
+            reached = not reason and metrics["final_error"] <= self.s.success_tolerance
+            rows[u].append(row | outcome(metrics, METRICS, "success", reached, reason, run.wall_per_robot))
+        return rows, run, jobs
 
 
 def psi_errors(setup: ControlSetup, plant_model, result, i: int, every: int) -> tuple[float, float]:
@@ -183,35 +216,3 @@ def psi_errors(setup: ControlSetup, plant_model, result, i: int, every: int) -> 
         return float("nan"), float("nan")
     m = np.mean(errs, axis=0)
     return float(m[0]), float(m[1])
-
-
-def run_unit_rows(ctx: MapContext, chunk: list[int]) -> dict[int, list[dict]]:
-    """Rows of every controller on each unit of ``chunk``, all plants in lockstep."""
-    return run_draw_rows(ctx, {u: ctx.draw(u) for u in chunk})[0]
-
-
-def run_draw_rows(ctx: MapContext, draws: dict, variants: list[tuple[str, str | None]] | None = None):
-    """Rows of every (controller, controller.adapt) of ``variants`` (default: every controller, the run's
-    adaptation) on each draw of ``draws`` (key -> MapDraw), all plants in lockstep; and the lockstep run with
-    its jobs (key, controller, adapt)."""
-    pairs = variants or [(m, None) for m in ctx.setup.specs]
-    jobs = [(u, m, a) for u in draws for m, a in pairs]
-    model = ctx.setup.settings.model
-    run = run_lockstep(ctx.setup, ctx.plant, [LockstepRobot(draws[u].variation, draws[u].theta0, draws[u].reference(),
-                                                            m, model, a) for u, m, a in jobs], ctx.s.duration)
-    plant_models = {u: build_model(plant_robot(ctx.robot, ctx.plant, d.variation.body_scales())) for u, d in draws.items()}
-    rows: dict = {u: [] for u in draws}
-    for i, (u, method, adapt) in enumerate(jobs):
-        metrics, reason = run.metrics(i, ctx.plant.dt, ctx.s.success_window)
-        if not reason:
-            metrics["psi_error"], metrics["psi_error_nominal"] = psi_errors(ctx.setup, plant_models[u], run.result, i,
-                                                                            ctx.s.psi_every)
-        else:
-            log.warning("unit %d (%s, episode %d) %s failed: %s", u, draws[u].cell.name, draws[u].episode, method, reason)
-        row = {"unit": u, **draws[u].columns(), "method": method, "model": model, **({"adapt": adapt} if variants else {})}
-        row |= {m: float(metrics.get(m, np.nan)) for m in METRICS}
-        row |= {"success": bool(not reason and metrics["final_error"] <= ctx.s.success_tolerance),
-                "qp_failures": int(metrics.get("qp_failures", 0)), "failed": bool(reason), "reason": reason,
-                "wall_s": run.wall_per_robot}
-        rows[u].append(row)
-    return rows, run, jobs

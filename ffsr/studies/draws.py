@@ -47,10 +47,6 @@ class EpisodeDraw:
     sigma_min: float
     distance: float
 
-    @property
-    def body_scales(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.mass_scales, self.inertia_scales
-
     def path(self) -> EEPath:
         return EEPath(self.target, self.axis_a, self.axis_b, self.omega)
 
@@ -58,11 +54,6 @@ class EpisodeDraw:
         """This episode's plant as one robot of a batch (its body scales and disturbance)."""
         return RobotVariation(self.mass_scales, self.inertia_scales, self.disturbance_amplitude,
                               self.disturbance_phase)
-
-    def plant(self, base: PlantSettings) -> PlantSettings:
-        """``base`` with this episode's disturbance (switched on)."""
-        return base.replace(**{"disturbance.enabled": True, "disturbance.amplitude": self.disturbance_amplitude,
-                               "disturbance.phase": self.disturbance_phase})
 
     def total_mass_scale(self, robot: RobotParams) -> float:
         masses = body_masses(robot)

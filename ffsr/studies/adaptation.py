@@ -3,10 +3,10 @@
 
 Units, in this order:
 - ``capture``: (payload mass, episode) for every mass of ``capture.masses`` and the first
-  ``adaptation.capture_episodes`` episodes of the capture scenario (``ffsr.mc.capture``: the same draws);
+  ``adaptation.capture_episodes`` episodes of the capture scenario (``ffsr.studies.capture``: the same draws);
 - ``map``: (cell, episode) for the cells around ``robustness.nominal`` (``adaptation.heavier``,
   ``adaptation.spread``, and the nominal plant itself) and the first ``adaptation.map_episodes`` episodes of
-  the robustness map (``ffsr.mc.robustness``: the same draws as that stage's units of the cell).
+  the robustness map (``ffsr.studies.robustness``: the same draws as that stage's units of the cell).
 
 Every row also carries what the learners did (updates, skipped steps, published and rejected candidates)
 and the controller's step time in the loop (mean and p99), so the cost sits beside the gain.
@@ -14,15 +14,14 @@ and the controller's step time in the loop (mean and p99), so the cost sits besi
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
-from ffsr.cases import ControlSetup
-from ffsr.config import (AdaptationStudySettings, CaptureSettings, MCSettings, PlantSettings, RobotParams,
-                         RobustnessSettings)
-from ffsr.mc import capture as C
-from ffsr.mc import robustness as R
+from ffsr.config import AdaptationStudySettings, CaptureSettings, MCSettings, RobustnessSettings
+from ffsr.studies import robustness as R
+from ffsr.studies.capture import Capture
+from ffsr.study.lockstep import ClosedLoop
 
 ARMS = ("fixed", "adaptive")
 LEARNER_COUNTS = ("updates", "saturated", "faults", "outliers", "published", "rejected")
@@ -55,25 +54,25 @@ def cell_label(cell: R.Cell, r: RobustnessSettings) -> str:
 
 
 @dataclass
-class AdaptationContext:
-    """Everything a unit needs; picklable. ``capture`` and ``map`` are the two scenarios' contexts."""
+class Adaptation:
+    """The study's declaration (``ffsr.study.runner.Study``). ``capture`` and ``map`` are the two scenarios whose
+    draws it reuses."""
 
     s: AdaptationStudySettings
-    capture: C.CaptureContext
-    map: R.MapContext
-    store: Path | None = None
+    capture: Capture
+    map: R.RobustnessMap
+    name: ClassVar[str] = "adaptation"
+    not_hashed: ClassVar[tuple[str, ...]] = ("record_episode", "speedup_target", "nominal_tolerance")
     _units: list | None = field(default=None, repr=False)
 
     @classmethod
-    def build(cls, robot: RobotParams, plant: PlantSettings, mc: MCSettings, cap: CaptureSettings,
-              rob: RobustnessSettings, s: AdaptationStudySettings, theta_range: np.ndarray, seed: int,
-              setup: ControlSetup) -> "AdaptationContext":
+    def build(cls, loop: ClosedLoop, mc: MCSettings, cap: CaptureSettings, rob: RobustnessSettings,
+              s: AdaptationStudySettings) -> "Adaptation":
         cap = cap.replace(episodes=max(s.capture_episodes, 1), record_episode=-1)
-        return cls(s, C.CaptureContext(robot, plant, mc, cap, theta_range, seed, setup),
-                   R.MapContext(robot, plant, rob, theta_range, seed, setup))
+        return cls(s, Capture(loop, mc, cap), R.RobustnessMap(loop, rob))
 
     @property
-    def units(self) -> list[Unit]:
+    def study_units(self) -> list[Unit]:
         if self._units is None:
             caps = [Unit("capture", e, float(m)) for e in range(self.s.capture_episodes) for m in self.capture.s.masses]
             maps = [Unit("map", e, cell=c) for c in map_cells(self.s, self.map.s) for e in range(self.s.map_episodes)]
@@ -81,11 +80,48 @@ class AdaptationContext:
         return self._units
 
     @property
+    def units(self) -> int:
+        return len(self.study_units)
+
+    def draw(self, unit: int):
+        u = self.study_units[unit]
+        return self.capture.episode(u.episode) if u.scenario == "capture" else self.map.draw_cell(u.cell, u.episode)
+
+    @property
     def variants(self) -> list[tuple[str, str]]:
         return [(m, a) for m in self.s.methods for a in ("none", self.s.adaptive)]
 
     def arm(self, adapt: str) -> str:
         return "fixed" if adapt == "none" else "adaptive"
+
+    def rows(self, chunk: list[int]) -> dict[int, list[dict]]:
+        """Rows of every (controller, arm) on each unit of ``chunk``: the capture units in one lockstep batch, the
+        map units in another."""
+        units = self.study_units
+        rows: dict[int, list[dict]] = {}
+        caps = [u for u in chunk if units[u].scenario == "capture"]
+        if caps:
+            index = {pair: k for k, pair in enumerate(self.capture.pairs)}
+            local = {index[(units[u].episode, units[u].mass)]: u for u in caps}    # capture unit -> study unit
+            got, run, jobs = self.capture.run_rows(list(local), self.variants)
+            self._finish(got, run, jobs, local, rows)
+        maps = [u for u in chunk if units[u].scenario == "map"]
+        if maps:
+            draws = {u: self.map.draw_cell(units[u].cell, units[u].episode) for u in maps}
+            got, run, jobs = self.map.draw_rows(draws, self.variants)
+            self._finish(got, run, jobs, {u: u for u in maps}, rows)
+        return rows
+
+    def _finish(self, got: dict, run, jobs: list, to_unit: dict, rows: dict) -> None:
+        """The scenario rows keyed by study unit, with the arm, the learners' counts and the step time. ``got[key]``
+        holds a key's rows in job order."""
+        seen: dict = {}
+        for i, (key, method, adapt) in enumerate(jobs):
+            j = seen[key] = seen.get(key, -1) + 1
+            u = to_unit[key]
+            row = {**got[key][j], "unit": u, "scenario": self.study_units[u].scenario, "arm": self.arm(adapt)}
+            row |= learner_columns(run.controllers[i]) | step_columns(run.result, i)
+            rows.setdefault(u, []).append(row)
 
 
 def learners(controller) -> dict:
@@ -113,34 +149,3 @@ def step_columns(result, i: int) -> dict:
     ms = ms[np.isfinite(ms)]
     return {"step_ms_mean": float(ms.mean()) if len(ms) else np.nan,
             "step_ms_p99": float(np.percentile(ms, 99)) if len(ms) else np.nan}
-
-
-def run_rows(ctx: AdaptationContext, chunk: list[int]) -> dict[int, list[dict]]:
-    """Rows of every (controller, arm) on each unit of ``chunk``: the capture units in one lockstep batch, the
-    map units in another."""
-    units = ctx.units
-    rows: dict[int, list[dict]] = {}
-    caps = [u for u in chunk if units[u].scenario == "capture"]
-    if caps:
-        index = {(e, m): k for k, (e, m) in enumerate(ctx.capture.units)}
-        local = {index[(units[u].episode, units[u].mass)]: u for u in caps}    # capture unit -> study unit
-        got, run, jobs = C.run_capture_rows(ctx.capture, list(local), keep=True, variants=ctx.variants)
-        _finish(ctx, got, run, jobs, local, rows)
-    maps = [u for u in chunk if units[u].scenario == "map"]
-    if maps:
-        draws = {u: ctx.map.draw_cell(units[u].cell, units[u].episode) for u in maps}
-        got, run, jobs = R.run_draw_rows(ctx.map, draws, ctx.variants)
-        _finish(ctx, got, run, jobs, {u: u for u in maps}, rows)
-    return rows
-
-
-def _finish(ctx: AdaptationContext, got: dict, run, jobs: list, to_unit: dict, rows: dict) -> None:
-    """The scenario rows keyed by study unit, with the arm, the learners' counts and the step time. ``got[key]``
-    holds a key's rows in job order."""
-    seen: dict = {}
-    for i, (key, method, adapt) in enumerate(jobs):
-        j = seen[key] = seen.get(key, -1) + 1
-        u = to_unit[key]
-        row = {**got[key][j], "unit": u, "scenario": ctx.units[u].scenario, "arm": ctx.arm(adapt)}
-        row |= learner_columns(run.controllers[i]) | step_columns(run.result, i)
-        rows.setdefault(u, []).append(row)

@@ -1,0 +1,141 @@
+"""The Monte Carlo study (docs/monte_carlo.md): every variant (controller x lifted model) on the same draw of
+plant, disturbance, start and reference, one row each; a unit is one episode.
+
+Variants: every controller of ``controller.methods`` on ``controller.model`` (named after the controller), then,
+on the first ``mc.ablation.episodes`` draws, every controller of ``mc.ablation.controllers`` on every model of
+``mc.ablation.models`` (named ``<controller>@<model>``).
+
+A variant that raises (a solver error, or :class:`ffsr.interfaces.NumericalFault`: a NaN or Inf in the plant
+state, a network output, the QP data or the torque) is a row with ``failed`` set and its ``reason``; its metrics
+are NaN and it counts as no success. With ``mc.batch`` > 1 the plants of several episodes' variants step in
+lockstep (``ffsr.study.lockstep``); ``mc.batch=1`` runs each variant alone, the reference path (the same rows
+within 1e-9).
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from ffsr.cases import run_controller
+from ffsr.config import ConfigError, MCSettings
+from ffsr.episode import FAULTS
+from ffsr.studies.draws import EpisodeDraw, TargetSampler, draw_episode
+from ffsr.study.lockstep import ClosedLoop, LockstepRobot, outcome
+
+log = logging.getLogger(__name__)
+METRICS = ("rmse", "itse", "itse_seconds", "isci", "isci_first_second", "attitude_disturbance", "initial_error",
+           "final_error", "settling_time", "solve_ms_mean", "solve_ms_p99", "solve_ms_max")
+
+
+@dataclass(frozen=True)
+class Variant:
+    """``name`` = the controller, or ``<controller>@<model>`` in the model ablation."""
+
+    name: str
+    method: str
+    model: str
+
+
+@dataclass
+class MonteCarlo:
+    """The study's declaration (``ffsr.study.runner.Study``)."""
+
+    loop: ClosedLoop
+    mc: MCSettings
+    name: ClassVar[str] = "monte_carlo"
+    not_hashed: ClassVar[tuple[str, ...]] = ("record", "reference")
+    _sampler: TargetSampler | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        methods = list(self.loop.setup.specs)
+        if self.mc.reference not in methods:
+            raise ConfigError(f"mc.reference: {self.mc.reference!r} is not among controller.methods {methods} "
+                              "(every variant is paired against it)")
+        missing = [c for c in self.mc.ablation.controllers if c not in methods] if self.mc.ablation.episodes else []
+        if missing:
+            raise ConfigError(f"mc.ablation.controllers: {missing} not among controller.methods {methods} "
+                              "(set mc.ablation.episodes=0, or run them)")
+
+    @property
+    def units(self) -> int:
+        return self.mc.episodes
+
+    @property
+    def sampler(self) -> TargetSampler:
+        if self._sampler is None:
+            t, lp = self.mc.targets, self.loop
+            self._sampler = TargetSampler(lp.robot, lp.plant, lp.theta_range, t, (0.0, t.box_fraction))
+        return self._sampler
+
+    def draw(self, episode: int) -> EpisodeDraw:
+        return draw_episode(self.sampler, self.loop.plant, self.mc, self.loop.seed, episode)
+
+    # -- the variants --------------------------------------------------------------------------------
+    def main_variants(self) -> list[Variant]:
+        return [Variant(m, m, self.loop.setup.settings.model) for m in self.loop.setup.specs]
+
+    def ablation_variants(self) -> list[Variant]:
+        a = self.mc.ablation
+        return [Variant(f"{c}@{m}", c, m) for c in a.controllers for m in a.models]
+
+    def variants(self, episode: int) -> list[Variant]:
+        return self.main_variants() + (self.ablation_variants() if episode < self.mc.ablation.episodes else [])
+
+    def labels(self) -> dict[str, str]:
+        specs, models = self.loop.setup.specs, self.loop.setup.model_specs
+        labels = {v.name: specs[v.method].label for v in self.main_variants()}
+        if self.mc.ablation.episodes:   # without it, the ablation's models are not loaded
+            labels |= {v.name: f"{specs[v.method].label}, {models[v.model].label}" for v in self.ablation_variants()}
+        return labels
+
+    # -- the rows ------------------------------------------------------------------------------------
+    def run(self, draw: EpisodeDraw, v: Variant):
+        """Variant ``v`` alone on ``draw`` (the reference path; a recording reruns it)."""
+        lp = self.loop
+        return run_controller(lp.setup, lp.plant, draw.path(), draw.theta0, self.mc.duration, v.method, v.model,
+                              draw.variation(), self.mc.success_window)
+
+    def _row(self, cols: dict, v: Variant, metrics: dict, reason: str, wall: float) -> dict:
+        if reason:
+            log.warning("episode %d %s failed: %s", cols["episode"], v.name, reason)
+        reached = not reason and metrics["final_error"] <= self.mc.success_tolerance
+        return {**cols, "variant": v.name, "method": v.method, "model": v.model,
+                **outcome(metrics, METRICS, "success", reached, reason, wall)}
+
+    def rows(self, chunk: list[int]) -> dict[int, list[dict]]:
+        return self.rows_alone(chunk) if self.mc.batch == 1 else self.rows_lockstep(chunk)
+
+    def rows_alone(self, chunk: list[int]) -> dict[int, list[dict]]:
+        """Each variant of each episode run alone (the reference path)."""
+        out = {}
+        for e in chunk:
+            draw = self.draw(e)
+            cols, rows = draw.columns(self.loop.robot), []
+            for v in self.variants(e):
+                run, reason = None, ""
+                try:
+                    with np.errstate(all="ignore"):
+                        run = self.run(draw, v)
+                except FAULTS as e_:
+                    reason = f"{type(e_).__name__}: {e_}"
+                rows.append(self._row(cols, v, run.metrics if run else {}, reason,
+                                      run.wall_time_s if run else float("nan")))
+            out[e] = rows
+        return out
+
+    def rows_lockstep(self, chunk: list[int]) -> dict[int, list[dict]]:
+        """Robot i is one (episode, variant), with that episode's plant, start and reference and its own controller;
+        ``wall_s`` is the batch's wall time shared equally among its robots."""
+        draws = {e: self.draw(e) for e in chunk}
+        jobs = [(draws[e], v) for e in chunk for v in self.variants(e)]
+        run = self.loop.lockstep([LockstepRobot(d.variation(), d.theta0, d.path(), v.method, v.model)
+                                  for d, v in jobs], self.mc.duration)
+        rows: dict[int, list[dict]] = {e: [] for e in chunk}
+        cols = {e: d.columns(self.loop.robot) for e, d in draws.items()}
+        for i, (d, v) in enumerate(jobs):
+            metrics, reason = run.metrics(i, self.loop.plant.dt, self.mc.success_window)
+            rows[d.episode].append(self._row(cols[d.episode], v, metrics, reason, run.wall_per_robot))
+        return rows

@@ -1,0 +1,55 @@
+"""What the study stages share with Hydra: the closed loop a study runs on, the inputs that name its store, and
+the provenance its outputs keep (the runner itself is ``ffsr.study.runner``)."""
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from ffsr.cases import load_setup
+from ffsr.config import DataGenSettings, PlantSettings, RobotParams, StageSettings, StudyRunSettings
+from ffsr.control.registry import ControllerSettings
+from ffsr.study.lockstep import ClosedLoop
+from ffsr.study.runner import Study, StudyRun, hashed_node, run_study
+from ffsr.study.store import made_from
+from pipelines._app import plain, settings
+from pipelines._plugins import run_plugins
+
+
+@dataclass
+class StudyStage:
+    """A study stage's common inputs: out_dir, the settings every closed loop needs, the loop and the plug-ins."""
+
+    cfg: DictConfig
+    out: Path
+    stage: StageSettings
+    loop: ClosedLoop
+    plugins: object
+
+    @classmethod
+    def of(cls, cfg: DictConfig, methods=None, methods_key: str = "controller.methods", extra_models=()) -> "StudyStage":
+        stage, robot, plant, gen, ctrl = settings(cfg, StageSettings, RobotParams, PlantSettings, DataGenSettings,
+                                                  ControllerSettings)
+        out = Path(stage.out_dir)
+        plugins = run_plugins(cfg)
+        setup = load_setup(out, robot, ctrl, plugins, methods=methods, methods_key=methods_key,
+                           extra_models=extra_models)
+        return cls(cfg, out, stage, ClosedLoop(robot, plant, gen.excitation.theta_range, stage.seed, setup), plugins)
+
+    def run(self, study: Study, own: str, run: StudyRunSettings, also: dict | None = None) -> tuple[StudyRun, dict]:
+        """Run ``study`` (its settings node ``own``; ``also``: other nodes that decide its numbers); the run, and the
+        provenance of its outputs (the inputs, the full node, the store's key, the controllers' and models' labels)."""
+        node = plain(self.cfg, own)
+        inputs = {"seed": self.stage.seed, **{k: plain(self.cfg, k) for k in ("robot", "sim", "controller")},
+                  **(also or {}), own: hashed_node(node, study),
+                  **made_from(self.loop.setup, self.out, Path(inspect.getfile(type(study))), self.plugins.sources)}
+        result = run_study(study, self.out, inputs, run)
+        return result, inputs | {own: node, "store_key": result.key, **self.loop.setup.describe()}
+
+
+def draws_node(cfg: DictConfig) -> dict:
+    """What of the mc node decides a capture episode (the capture and adaptation stages): its draws and targets."""
+    mc = plain(cfg, "mc")
+    return {"mc": {k: mc[k] for k in ("draws", "targets")}}
