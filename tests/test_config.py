@@ -25,7 +25,7 @@ GROUP_FILES = {
     "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings,
     "case/case2.yaml": C.CaseSettings, "robustness/default.yaml": C.RobustnessSettings,
     "capture/default.yaml": C.CaptureSettings, "adaptation/default.yaml": C.AdaptationStudySettings,
-    **{f"controller/{n}.yaml": ControllerSettings for n in ("paper", "all", *BUILTIN_NAMES)},
+    **{str(p.relative_to(CONF)): ControllerSettings for p in (CONF / "controller").glob("*.yaml")},
 }
 FREE_FORM = {"plugins/none.yaml"} | {f"dkn_study/{p.name}" for p in (CONF / "dkn_study").glob("*.yaml")}
 
@@ -183,7 +183,7 @@ def test_a_flat_key_is_replaced_in_its_sub_group(ctrl):
 def test_control_stages_compose_and_validate(stage):
     case = group(C.CaseSettings, stage)
     assert np.array_equal(case.theta0, group(C.PlantSettings, stage).theta0)  # ${sim.theta0}
-    assert group(ControllerSettings, stage).methods == BUILTIN_NAMES
+    assert group(ControllerSettings, stage).methods == ("tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc")   # the paper's
 
 
 def test_one_settings_class_at_two_paths_names_each_path():

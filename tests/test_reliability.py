@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from ffsr.control.registry import BUILTIN
 from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
 from ffsr.sim import Simulator, plant_robot, RobotVariation
 from tests.conftest import TINY_ADAPT, TINY_CAPTURE, TINY_CASE, TINY_DEN, TINY_DKN, TINY_MAP, TINY_MC
@@ -85,7 +86,7 @@ BAD_INPUTS = [
     ("control_case1", [*TINY_CASE, "controller.Qz=[1,2]"], "error: controller.Qz: expected shape (12,)"),
     ("control_case1", [*TINY_CASE, "controller.Qz=[1,1,1,1,1,1,1,1,1,1,1,-1]"], "error: controller.Qz: must lie in [0, inf)"),
     ("control_case1", [*TINY_CASE, "controller.qp_solver=cvx"], "error: controller.qp_solver: must be one of osqp, daqp"),
-    ("control_case1", [*TINY_CASE, "controller.methods=[tfo_mpc,pid]"], "error: controller.methods[1]: unknown controller 'pid' (choose: tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc)"),
+    ("control_case1", [*TINY_CASE, "controller.methods=[tfo_mpc,pid]"], f"error: controller.methods[1]: unknown controller 'pid' (choose: {', '.join(s.name for s in BUILTIN)})"),
     ("control_case1", [*TINY_CASE, "controller.methods=[]"], "error: controller.methods: need at least one controller"),
     ("control_case1", [*TINY_CASE, "controller=foo"], "error: controller: unknown option 'foo'"),
     ("control_case1", [*TINY_CASE, "controller.model=dkn_x"], "error: controller.model: unknown model 'dkn_x' (choose: dkn_d<d>[_<tag>], edmdc_poly<k>|edmdc_rbf<n>, den_l<l>, linear)"),

@@ -20,18 +20,42 @@ sys.path.insert(0, str(ROOT))
 from tools.generated import write_or_check  # noqa: E402
 from ffsr import config as C  # noqa: E402
 from ffsr import schema  # noqa: E402
-from ffsr.control.registry import ControllerSettings  # noqa: E402
 
 DOC = ROOT / "docs" / "config.md"
-# (group, the stage whose composed config shows its defaults)
-GROUPS = [
-    (C.StageSettings, "simulate"), (C.RobotParams, "simulate"), (C.PlantSettings, "simulate"),
-    (C.DataGenSettings, "simulate"), (C.RecordSettings, "simulate"), (C.DatasetSettings, "dataset"),
-    (C.DENSettings, "train_den"), (C.DKNSettings, "train_dkn"), (C.TrainModeSettings, "train_dkn"),
-    (C.PredictionSettings, "prediction"), (ControllerSettings, "control_case1"), (C.CaseSettings, "control_case1"),
-    (C.MCSettings, "monte_carlo"), (C.RobustnessSettings, "robustness"), (C.CaptureSettings, "capture"),
-    (C.AdaptationStudySettings, "adaptation"), (C.TablesSettings, "tables"), (C.BenchmarkSettings, "benchmark"),
-]
+PREFERRED = {"mc": "monte_carlo", "controller": "control_case1", "case": "control_case1", "robot": "simulate",
+             "sim": "simulate", "record": "simulate"}
+
+
+def groups() -> list[type]:
+    """Every top-level settings group the stages load: a class of ffsr.config, a controller's or a model's own
+    module, found after importing every stage (the most derived class where several share a key)."""
+    import importlib
+    import pkgutil
+
+    import pipelines
+    for m in pkgutil.iter_modules(pipelines.__path__):
+        importlib.import_module(f"pipelines.{m.name}")
+    seen, todo = [], list(C.Settings.__subclasses__())
+    while todo:
+        cls = todo.pop(0)
+        todo += cls.__subclasses__()
+        seen.append(cls)
+    top = [c for c in seen if ("." not in c.KEY and c.KEY) or (c.KEY == "" and c.SHARES_NODE)]
+    top = [c for c in top if not issubclass(c, C.ControllerGroup) and c.__module__.startswith(("ffsr", "pipelines"))]
+    return [c for c in top if not any(o is not c and issubclass(o, c) and o.KEY == c.KEY for o in top)]
+
+
+def stage_of(cls) -> str:
+    """The stage whose composed defaults the reference shows: the one named after the group, else the first that
+    composes it."""
+    from tests.stage_utils import compose_config
+
+    names = sorted(p.stem for p in (ROOT / "conf").glob("*.yaml") if p.stem != "stage")
+    key = cls.KEY or next(iter(cls.model_fields))   # a group at the root: its first key
+    for name in [PREFERRED.get(cls.KEY, ""), cls.KEY, f"train_{cls.KEY}", *names]:
+        if name in names and OmegaConf.select(compose_config(name), key) is not None:
+            return name
+    raise AssertionError(f"no stage composes {cls.KEY}")
 
 
 def type_text(ann, extra: dict) -> str:
@@ -94,7 +118,8 @@ def document() -> str:
            "current. Every key is checked when a stage starts: a bad value ends in one line `error: <key>: ... "
            "(allowed range)` and exit status 2. Defaults live only in `conf/`; the default shown is the one the "
            "named stage composes (another stage may override it, e.g. `sim.substeps` in the studies).", ""]
-    for cls, stage in GROUPS:
+    for cls in sorted(groups(), key=lambda c: (c.KEY, c.__name__)):
+        stage = stage_of(cls)
         cfg = compose_config(stage)
         node = OmegaConf.select(cfg, cls.KEY) if cls.KEY else cfg
         title = cls.KEY or "(root)"
