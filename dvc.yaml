@@ -7,6 +7,7 @@ stages:
       python -m pipelines.simulate out_dir=${out_dir} seed=${seed}
       sim.num_trajectories=${sim.num_trajectories} sim.steps=${sim.steps}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/simulate.py
       - ffsr/artifacts.py
@@ -17,6 +18,7 @@ stages:
       - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/lie.py
       - ffsr/record.py
       - ffsr/references.py
@@ -40,6 +42,7 @@ stages:
   dataset:
     cmd: python -m pipelines.dataset out_dir=${out_dir} seed=${seed} dataset.split=${dataset.split}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/dataset.py
       - ffsr/artifacts.py
@@ -47,6 +50,7 @@ stages:
       - ffsr/data.py
       - ffsr/inertia.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/robot.py
       - ffsr/schema.py
       - conf/dataset.yaml
@@ -66,6 +70,7 @@ stages:
       python -m pipelines.train_den out_dir=${out_dir} seed=${seed} den.hidden_layers=${item.l}
       den.max_epochs=${den.max_epochs}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_train.py
       - pipelines/train_den.py
@@ -74,6 +79,7 @@ stages:
       - ffsr/data.py
       - ffsr/inertia.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/data.py
       - ffsr/learn/den.py
       - ffsr/learn/evaluate.py
@@ -109,6 +115,7 @@ stages:
       python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn.d=${item.d}
       dkn.max_epochs=${dkn.max_epochs}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_train.py
       - pipelines/train_dkn.py
@@ -117,6 +124,7 @@ stages:
       - ffsr/data.py
       - ffsr/inertia.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
@@ -152,6 +160,7 @@ stages:
       dkn.objective=${dkn_multistep.objective} dkn.horizon=${dkn_multistep.horizon}
       dkn.max_epochs=${dkn_multistep.max_epochs}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_train.py
       - pipelines/train_dkn.py
@@ -160,6 +169,7 @@ stages:
       - ffsr/data.py
       - ffsr/inertia.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
@@ -194,6 +204,7 @@ stages:
       dkn.objective=${dkn_bz.objective} dkn.horizon=${dkn_bz.horizon}
       dkn.max_epochs=${dkn_bz.max_epochs}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_train.py
       - pipelines/train_dkn.py
@@ -202,6 +213,7 @@ stages:
       - ffsr/data.py
       - ffsr/inertia.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
@@ -234,6 +246,7 @@ stages:
     cmd: >-
       python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn=dmdc_multistep
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_train.py
       - pipelines/train_dkn.py
@@ -242,6 +255,7 @@ stages:
       - ffsr/data.py
       - ffsr/inertia.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
@@ -273,6 +287,7 @@ stages:
     # every lifted model of conf/prediction/default.yaml against the horizon (Table 4 extended)
     cmd: python -m pipelines.prediction out_dir=${out_dir} seed=${seed}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
       - pipelines/prediction.py
@@ -283,6 +298,7 @@ stages:
       - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/adaptive.py
       - ffsr/learn/data.py
       - ffsr/learn/edmd.py
@@ -343,6 +359,7 @@ stages:
       controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
       controller.forgetting=${controller.forgetting}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
       - pipelines/control.py
@@ -356,6 +373,7 @@ stages:
       - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
@@ -416,6 +434,7 @@ stages:
       controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
       controller.forgetting=${controller.forgetting}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
       - pipelines/control.py
@@ -429,6 +448,7 @@ stages:
       - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
@@ -492,6 +512,7 @@ stages:
       controller.forgetting=${controller.forgetting}
       mc.episodes=${mc.episodes} mc.duration=${mc.duration} mc.ablation.episodes=${mc.ablation.episodes}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
       - pipelines/_study.py
@@ -505,6 +526,7 @@ stages:
       - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
@@ -569,6 +591,7 @@ stages:
       robustness.episodes=${robustness.episodes} robustness.duration=${robustness.duration}
       robustness.heatmap.episodes=${robustness.heatmap.episodes}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
       - pipelines/_study.py
@@ -582,6 +605,7 @@ stages:
       - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
@@ -645,6 +669,7 @@ stages:
       controller.forgetting=${controller.forgetting}
       capture.episodes=${capture.episodes} capture.time=${capture.time} capture.duration=${capture.duration}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
       - pipelines/_study.py
@@ -658,6 +683,7 @@ stages:
       - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
@@ -719,6 +745,7 @@ stages:
       capture.time=${capture.time} capture.duration=${capture.duration} robustness.duration=${robustness.duration}
       adaptation.capture_episodes=${adaptation.capture_episodes} adaptation.map_episodes=${adaptation.map_episodes}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
       - pipelines/_study.py
@@ -732,6 +759,7 @@ stages:
       - ffsr/inertia.py
       - ffsr/interfaces.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
@@ -788,6 +816,7 @@ stages:
     # collects the models listed in conf/tables/default.yaml (kept equal to params.yaml's ablation; tested)
     cmd: python -m pipelines.tables out_dir=${out_dir} seed=${seed}
     deps:
+      - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/tables.py
       - ffsr/artifacts.py
@@ -795,6 +824,7 @@ stages:
       - ffsr/data.py
       - ffsr/inertia.py
       - ffsr/io.py
+      - ffsr/kernels.py
       - ffsr/plots.py
       - ffsr/report
       - ffsr/robot.py

@@ -10,10 +10,10 @@ defaults:
   - plugins: none
   - override hydra/job_logging: stdout
   - _self_
-what: sim                # which benchmark: sim | learn | train | control
+what: sim                # which benchmark: sim | learn | train | control | loop
 seconds: 3.0             # simulated time per measurement [s]
 batches: [1, 10, 20, 40] # batch sizes to time [-]
 epochs: 3                # training epochs per data-loading variant (train) [-]
-steps: 2000              # control steps per controller (control: case 1, 20 s) [-]
+steps: 2000              # control steps per controller (control, loop: case 1, 20 s) [-]
 # lifted models (ffsr/learn/registry.py names) timed per call (learn) and run by both MPCs (control)
 models: [linear, edmdc_poly2, edmdc_rbf100, dkn_d30, dkn_d30_multistep, dkn_d40_bz]

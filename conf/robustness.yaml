@@ -14,3 +14,5 @@ defaults:
   - _self_
 sim:
   substeps: 2              # RK4 step 5 ms, as the Monte Carlo study (tests/control/test_monte_carlo.py)
+controller:
+  backend: numba          # the compiled step: numpy's torques bit for bit (tests/control/test_compiled.py), faster

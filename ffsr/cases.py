@@ -16,6 +16,7 @@ import numpy as np
 
 from ffsr.config import CaseSettings, ConfigError, ControllerSettings, PlantSettings, RobotParams
 from ffsr.control import registry as controllers
+from ffsr.control.backends import compiled as compiled_backend
 from ffsr.control.registry import ControlContext, ControllerSpec
 from ffsr.episode import EpisodeResult, run_episode
 from ffsr.interfaces import Controller, JacobianModel, LiftedModel
@@ -96,6 +97,8 @@ def load_setup(out: Path, robot: RobotParams, ctrl: ControllerSettings, plugins:
     """Resolve ``methods`` (default ``controller.methods``) and load ``controller.jacobian``,
     ``controller.model`` and ``extra_models`` from ``out``; one-line errors naming the key at fault."""
     specs = controllers.resolve(ctrl.methods if methods is None else methods, plugins.controllers, methods_key)
+    if ctrl.backend == "numba":
+        compiled_backend()            # numba and numpy's OpenBLAS found before any output is written
     jac = models.resolve(ctrl.jacobian, "jacobian", plugins.models, "controller.jacobian")
     wanted = {ctrl.model: models.resolve(ctrl.model, "lifted", plugins.models, "controller.model")}
     for name in extra_models:

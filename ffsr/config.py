@@ -75,17 +75,27 @@ class BenchmarkSettings(Settings):
     """`python -m pipelines.benchmark`: what it measures and how long."""
 
     SHARES_NODE: ClassVar[bool] = True
-    what: Literal["sim", "learn", "train", "control"] = param(doc="which benchmark")
+    what: Literal["sim", "learn", "train", "control", "loop"] = param(doc="which benchmark")
     seconds: Real = param("s", gt=0, doc="simulated time per measurement")
     batches: ints(1) = param(doc="batch sizes to time")
     epochs: Int = param(ge=1, doc="training epochs per data-loading variant")
-    steps: Int = param(ge=1, doc="control steps per controller (control)")
+    steps: Int = param(ge=1, doc="control steps per controller (control, loop)")
     models: tuple[str, ...] = param(doc="lifted models timed per call (learn) and run by both MPCs beside "
                                         "controller.model (control), from out_dir")
 
     def check(self) -> None:
         if not self.batches:
             raise ConfigError(f"{self.key('batches')}: need at least one batch size >= 1")
+
+
+class VerifySettings(Settings):
+    """`python -m pipelines.verify`: this workspace's outputs against dvc.lock and the committed reference numbers."""
+
+    KEY: ClassVar[str] = "verify"
+    root: str = param(doc="the DVC project whose dvc.lock and workspace are compared ('.': this checkout)")
+    reference: str = param(doc="the folder of committed reference numbers, one JSON per stage (relative to root)")
+    refresh: Bool = param(doc="write the reference of this workspace instead of checking it (its outputs must equal "
+                              "dvc.lock's)")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -440,6 +450,8 @@ class ControllerSettings(Settings):
     model: str = param(doc="the lifted model of the learned-model controllers: dkn_d<d>, linear, or a "
                            "plug-in (ffsr/learn/registry.py)")
     jacobian: str = param(doc="the Jacobian model of the reference layer: den_l<l> (ffsr/learn/registry.py)")
+    backend: Literal["numpy", "numba"] = param(doc="the controllers' step: numpy (the reference) or compiled with numba "
+                                                   "(the same torques; ffsr/control/compiled.py)")
     reference: JointReferenceSettings = param(flat=True)
     mpc: MPCSettings = param(flat=True)
     fractional: FractionalSettings = param(flat=True)

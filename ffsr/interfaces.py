@@ -90,7 +90,7 @@ class Controller(Protocol):
     def reset(self, measurement: Measurement, reference: ReferenceSample) -> None: ...
 
     def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
-        """Commanded torque (6,) [N m]."""
+        """Commanded torque (6,) [N m]; the caller copies it (a controller may hand out a buffer it reuses)."""
         ...
 
 

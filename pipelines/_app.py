@@ -77,13 +77,14 @@ def preflight(config_name: str, argv: list[str] | None = None) -> None:
         GlobalHydra.instance().clear()
 
 
-def entry(run: Callable[[DictConfig], Any], config_name: str) -> Callable[[], None]:
-    """A stage's Hydra app on ``conf/<config_name>.yaml``: ``run`` under :func:`stage_main`."""
+def entry(run: Callable[[DictConfig], Any], config_name: str, timed: bool = True) -> Callable[[], None]:
+    """A stage's Hydra app on ``conf/<config_name>.yaml``: ``run`` under :func:`stage_main` (``timed``: its wall time
+    recorded in out_dir/timings/)."""
     import hydra
 
     @hydra.main(version_base=None, config_path=str(CONF), config_name=config_name)
     def main(cfg: DictConfig) -> None:
-        stage_main(run, cfg)
+        stage_main(run, cfg, timed)
     return main
 
 
@@ -135,14 +136,14 @@ def stage_name(run: Callable) -> str:
     return run.__module__.rsplit(".", 1)[-1]
 
 
-def stage_main(run: Callable[[DictConfig], Any], cfg: DictConfig) -> Any:
+def stage_main(run: Callable[[DictConfig], Any], cfg: DictConfig, timed: bool = True) -> Any:
     """Check the keys every stage takes, call ``run(cfg)``, record its wall time; expected failures
     become one line on stderr and exit status 2."""
     try:
         stage = settings(cfg, StageSettings)
         t0 = time.perf_counter()
         result = run(cfg)
-        if OmegaConf.select(cfg, "mode") != "evaluate":   # evaluate mode writes nothing
+        if timed and OmegaConf.select(cfg, "mode") != "evaluate":   # evaluate mode writes nothing
             write_timing(stage.out_dir, timing_name(stage_name(run), cfg), time.perf_counter() - t0)
         return result
     except (ConfigError, MissingInputError, InputDataError) as e:

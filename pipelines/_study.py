@@ -42,11 +42,14 @@ class StudyStage:
         """Run ``study`` (its settings node ``own``; ``also``: other nodes that decide its numbers); the run, and the
         provenance of its outputs (the inputs, the full node, the store's key, the controllers' and models' labels)."""
         node = plain(self.cfg, own)
-        inputs = {"seed": self.stage.seed, **{k: plain(self.cfg, k) for k in ("robot", "sim", "controller")},
+        controller = plain(self.cfg, "controller")
+        backend = controller.pop("backend")   # decides no number: the backends' torques are equal bit for bit
+        inputs = {"seed": self.stage.seed, **{k: plain(self.cfg, k) for k in ("robot", "sim")}, "controller": controller,
                   **(also or {}), own: hashed_node(node, study),
                   **made_from(self.loop.setup, self.out, Path(inspect.getfile(type(study))), self.plugins.sources)}
         result = run_study(study, self.out, inputs, run)
-        return result, inputs | {own: node, "store_key": result.key, **self.loop.setup.describe()}
+        return result, inputs | {own: node, "store_key": result.key, "controller_backend": backend,
+                                 **self.loop.setup.describe()}
 
 
 def draws_node(cfg: DictConfig) -> dict:

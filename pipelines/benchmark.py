@@ -1,4 +1,4 @@
-"""`python -m pipelines.benchmark sim|learn|train|control`: measured side by side in one run, printed as a
+"""`python -m pipelines.benchmark sim|learn|train|control|loop`: measured side by side in one run, printed as a
 table. The measurements live in ffsr/bench/ (one module each, each returning a ``BenchResult``):
 
 sim: simulator cost per robot and RK4 substep beside the bare pinocchio calls and the batched aba.
@@ -9,6 +9,9 @@ control: per-step latency of each controller (the MPCs per QP backend) over a ca
 every model of benchmark.models, then the QPs TFO-MPC met, re-solved by daqp (exact), OSQP at several
 tolerances, naive CVXPY and the uncondensed sparse OSQP problem. Reads the models of controller.jacobian /
 controller.model and benchmark.models under out_dir.
+loop: the closed-loop step split into plant, lift, Psi, QP set-up, QP solve and glue (mean, p99) and the
+simulated seconds per wall second, per controller (and the MPCs on every B(z) model of benchmark.models), the
+numpy and the numba backend side by side; then the compiled kernels' first call, compiled and from the cache.
 """
 from __future__ import annotations
 
@@ -27,13 +30,14 @@ from pipelines._plugins import run_plugins
 def measure(cfg: DictConfig) -> BenchResult:
     stage, b = settings(cfg, StageSettings, BenchmarkSettings)
     out = Path(stage.out_dir)
-    if b.what == "control":
+    if b.what in ("control", "loop"):
         from ffsr.bench.control import bench_control
+        from ffsr.bench.loop import bench_loop
         from ffsr.cases import load_setup
 
         robot, plant, case, ctrl = settings(cfg, RobotParams, PlantSettings, CaseSettings, ControllerSettings)
         setup = load_setup(out, robot, ctrl, run_plugins(cfg), extra_models=b.models, models_key="benchmark.models")
-        return bench_control(setup, plant, case, b.steps)
+        return (bench_control if b.what == "control" else bench_loop)(setup, plant, case, b.steps)
     if b.what == "train":
         from ffsr.bench.train import bench_train
         return bench_train(settings(cfg, DENSettings), out, b.epochs, stage.seed)

@@ -3,22 +3,29 @@ learned models, so the control laws are tested without training:
 - the DEN's Psi replaced by the exact generalized Jacobian of the nominal robot;
 - the DKN replaced by a least-squares linear model x+ = A x + B u (no lifting) fitted on random motion.
   With less data than 3 x 15 s the fit is poor enough that the learned-model controllers diverge.
-And a tiny trained pipeline (simulate -> dataset -> DEN l=3 -> DKN d=16), shared by the stage tests."""
-import os
+And a tiny trained pipeline (simulate -> dataset -> DEN l=3 -> DKN d=16), shared by the stage tests.
 
-import numpy as np
-import pandas as pd
-import pytest
+The kernels are pinned first, as every stage does (``ffsr.kernels``): what the tests compute in-process is what
+the stages they start compute."""
+from ffsr.kernels import pin
 
-from ffsr import data as D
-from ffsr.cases import ControlSetup
-from ffsr.config import CaseSettings, DataGenSettings, PlantSettings, RobotParams
-from ffsr.control.registry import ControllerSettings
-from ffsr.control import registry
-from ffsr.datagen import simulate_trajectories, to_columns
-from ffsr.learn.linear import LinearModel
-from ffsr.robot import build_model, generalized_jacobian
-from tests.stage_utils import TINY_SIM, compose_stage, group
+pin()
+
+import os  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+
+from ffsr import data as D  # noqa: E402
+from ffsr.cases import ControlSetup  # noqa: E402
+from ffsr.config import CaseSettings, DataGenSettings, PlantSettings, RobotParams  # noqa: E402
+from ffsr.control.registry import ControllerSettings  # noqa: E402
+from ffsr.control import registry  # noqa: E402
+from ffsr.datagen import simulate_trajectories, to_columns  # noqa: E402
+from ffsr.learn.linear import LinearModel  # noqa: E402
+from ffsr.robot import build_model, generalized_jacobian  # noqa: E402
+from tests.stage_utils import TINY_SIM, compose_stage, group  # noqa: E402
 
 os.environ.setdefault("RERUN_ANALYTICS", "off")
 
@@ -116,6 +123,16 @@ def dkn_out(data_out):
 
     metrics = train_dkn.run(compose_stage("train_dkn", data_out, TINY_DKN))
     return data_out / "models" / "dkn_d16", metrics
+
+
+@pytest.fixture(scope="session")
+def tiny_setup(data_out, den_out, dkn_out, robot):
+    """Case 1's controllers on the tiny pipeline's DEN (l = 3) and ReLU DKN (d = 16), the linear model beside."""
+    from ffsr.cases import load_setup
+    from ffsr.plugins import Plugins
+
+    ctrl = group(ControllerSettings, "control_case1").replace(model="dkn_d16", jacobian="den_l3")
+    return load_setup(data_out, robot, ctrl, Plugins(), extra_models=("linear",))
 
 
 TINY_DKN_MULTISTEP = ["dkn=multistep", *TINY_DKN, "dkn.max_epochs=3"]   # Table 4's second column, tiny: dkn_d16_multistep

@@ -4,6 +4,7 @@ import pytest
 
 from ffsr.bench.control import bench_control
 from ffsr.bench.learn import bench_learn
+from ffsr.bench.loop import PARTS, bench_loop
 from ffsr.bench.sim import bench_sim
 from ffsr.bench.train import bench_train
 from ffsr.config import DENSettings, DKNSettings
@@ -54,3 +55,17 @@ def test_control_bench_times_every_controller_and_re_solves_tfo_mpcs_qps(setup, 
     assert exact["condensed, OSQP eps 1e-08 + polish"]["max_err_Nm"] < 1e-5
     assert exact["uncondensed sparse, OSQP eps 1e-08 + polish"]["max_err_Nm"] < 1e-4
     assert exact["naive CVXPY -> OSQP, same tolerance"]["max_err_Nm"] < 1e-4
+
+
+def test_loop_bench_splits_each_step_for_both_backends(tiny_setup, uncertain_plant, case1):
+    r = bench_loop(tiny_setup, uncertain_plant, case1, steps=30)
+    assert [(row["variant"], row["backend"]) for row in r.rows] == [
+        (f"{m} @ dkn_d16", b) for m in ("tfo_mpc", "dk_mpc", "dk_fosmc") for b in ("numpy", "numba")]
+    for row in r.rows:
+        assert row["step_us"] > 0 and row["plant_us"] > 0 and row["sim_s_per_wall_s"] > 0
+        assert row["Psi_us"] > 0 and (row["QP solve_us"] > 0) == row["variant"].startswith("dk_mpc") | \
+            row["variant"].startswith("tfo_mpc")
+        assert abs(sum(row[f"{p}_us"] for p in PARTS) + row["glue_us"] - row["step_us"]) < 1e-6 * row["step_us"]
+    (first,) = r.more
+    assert [row["first call"] for row in first.rows] == ["compile (empty cache)", "load (cache written)"]
+    assert all(row["seconds"] > 0 for row in first.rows)

@@ -106,6 +106,20 @@ def test_submitit_local_shards_then_merge_recomputes_nothing(mc_out, tmp_path):
     pd.testing.assert_frame_equal(numbers(merged["frame"]), numbers(first["frame"]))
 
 
+def test_the_study_on_the_numpy_backend_is_the_same_study(mc_out, tmp_path):
+    """The stage's default backend is numba; the numpy step (the reference) gives every row bit for bit, and the
+    backend is not part of the store's key: a store either made serves both."""
+    out, first = mc_out
+    assert json.loads((A.monte_carlo_dir(out) / "provenance.json").read_text())["controller_backend"] == "numba"
+    work = inputs_only(out, tmp_path / "out")
+    ref = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "record.enabled=false",
+                                                                "controller.backend=numpy"]))
+    assert ref["computed"] == 4
+    pd.testing.assert_frame_equal(numbers(ref["frame"]), numbers(first["frame"]), check_exact=True)
+    again = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "record.enabled=false"]))
+    assert again["computed"] == 0
+
+
 def test_the_store_key_covers_the_episode_code_and_nothing_else():
     """What an episode runs is hashed; the report, the plots, the recordings and the statistics are not."""
     import ffsr.studies.monte_carlo as M

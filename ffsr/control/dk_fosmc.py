@@ -20,14 +20,36 @@ from ffsr.interfaces import LiftedModel, Measurement, ReferenceSample
 
 class DKFOSMC:
     def __init__(self, reference: LearnedJacobianReference, model: LiftedModel, fractional: FractionalSettings,
-                 sliding: SlidingSettings, dt: float):
+                 sliding: SlidingSettings, dt: float, backend: str = "numpy"):
         self.reference, self.model = reference, model
         self.CB_pinv = np.linalg.pinv(model.C @ model.B)
         self.I_minus_K = 1.0 - sliding.K
         self.tfo = TFOTerms(fractional, dt)
+        self.compiled = self.compile() if backend == "numba" else None
+
+    def compile(self):
+        """The compiled law's table (``ffsr.control.compiled.fosmc_torque``); None for a state-dependent input matrix
+        (its gain is a pseudo-inverse per step) or a reference layer that is not the DEN's."""
+        from ffsr.control.backends import compiled
+
+        K = compiled()
+
+        if self.model.state_dependent_input or not K.compilable_reference(self.reference):
+            return None
+        t = K.Table()
+        t.reference(self.reference)
+        t.den(self.reference.model)
+        t.fractional(self.tfo)
+        self._u = np.zeros(6)
+        t.set(K.T_IMK, np.ascontiguousarray(self.I_minus_K, float))
+        t.set(K.T_GAIN, np.ascontiguousarray(self.CB_pinv))
+        self.kernel = K.fosmc_torque
+        return t
 
     def reset(self, measurement: Measurement, reference: ReferenceSample) -> None:
         self.tfo.reset()
+        if self.compiled is not None:
+            self.compiled.ring(self.tfo)
 
     def gain(self, x: np.ndarray) -> np.ndarray:
         """(CB)^+ at the measured state (a constant for a constant input matrix)."""
@@ -36,6 +58,11 @@ class DKFOSMC:
         return np.linalg.pinv(self.model.C @ self.model.input_matrix(self.model.lift(x)))
 
     def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
+        if self.compiled is not None:
+            m = measurement
+            self.kernel(self.compiled.slots, m.theta, m.dtheta, m.base_quat, m.ee, reference.p, self._u)
+            self.compiled.sync(self.tfo)
+            return self._u
         x = measurement.x
         e = self.reference.desired(measurement, reference.p) - x
         self.tfo.push(e)

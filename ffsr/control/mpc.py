@@ -45,7 +45,7 @@ class KoopmanMPC:
     """Lifted-linear MPC on a :class:`ffsr.interfaces.LiftedModel` (lift, physical A, B, C); one robot."""
 
     def __init__(self, reference: LearnedJacobianReference, model: LiftedModel, s: MPCSettings, dt: float,
-                 u_max: float, adapt: AdaptSettings | None = None):
+                 u_max: float, adapt: AdaptSettings | None = None, backend: str = "numpy"):
         self.reference, self.model, self.s = reference, model, s
         self.varying_input = bool(model.state_dependent_input)
         self.adapt = adapt if adapt is not None and adapt.model else None
@@ -53,7 +53,37 @@ class KoopmanMPC:
         self.mpc = CondensedMPC(model.A, model.B, model.C, s.horizon, s.Qz, s.terminal_scale * s.Qz, s.R, u_max)
         self.qp = make_backend(s.qp_solver, self.mpc, s, varying_hessian=self.varying_input or bool(self.adapt))
         self.layout = self.mpc.layout
+        self.compiled = self.compile() if backend == "numba" else None
         self.reset(None, None)
+
+    def compile(self):
+        """The compiled step's table (``ffsr.control.compiled``), or None where this configuration has none: online
+        adaptation, a reference layer that is not the DEN's. B(z)'s input network stays numpy's (its float32 tanh is
+        numpy's own SIMD code, which no compiled tanh reproduces bit for bit); the maps it feeds are compiled."""
+        from ffsr.control.backends import compiled
+
+        K = compiled()
+        if self.adapt is not None or not K.compilable_reference(self.reference):
+            return None
+        t = K.Table()
+        t.reference(self.reference)
+        t.den(self.reference.model)
+        t.lifts = t.lift(self.model)
+        t.set(K.T_LIFTED, t.lifts)
+        d = self.model.d
+        self._zr, self._f, self._C = np.zeros(d + 12), np.zeros(self.layout.size), np.ascontiguousarray(self.model.C, float)
+        for slot, a in ((K.T_ZR, self._zr), (K.T_F, self._f), (K.T_C, self._C)):
+            t.set(slot, a)
+        if self.varying_input:           # z first, then B(z) and the QP's H, then f (the numpy step's order)
+            self._H = t.input_maps(self.mpc)
+            t.set(K.T_LIFTED, 0)
+            self.lift_kernel, self.maps_kernel = K.lift, K.input_maps
+        else:
+            t.set(K.T_M, self.mpc.M)
+        t.set(K.T_D, d)
+        t.set(K.T_NF, self.layout.size)
+        self.kernel = K.mpc_linear_term
+        return t
 
     # -- state ----------------------------------------------------------------------------------
     def reset(self, measurement: Measurement | None, reference: ReferenceSample | None) -> None:
@@ -117,6 +147,8 @@ class KoopmanMPC:
                 self.publish(*candidate)
 
     def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
+        if self.compiled is not None:
+            return self.compiled_step(measurement, reference)
         z0 = self.model.lift(measurement.x)
         if self.adapt is not None:
             self.learn(z0)
@@ -131,3 +163,25 @@ class KoopmanMPC:
             Gu = (B - self.B_const) @ u if self.varying_input else 0.0
             self._previous = (z0, u.copy(), Gu)
         return u
+
+    def compiled_step(self, m: Measurement, reference: ReferenceSample) -> np.ndarray:
+        """:meth:`step` with the compiled kernel (``ffsr.control.compiled.mpc_linear_term``) up to the QP: the same
+        torques, bit for bit."""
+        t = self.compiled
+        if not t.lifts:
+            self._zr[:self.model.d] = self.model.lift(m.x)
+        elif self.varying_input:
+            self.lift_kernel(t.slots, m.theta, m.dtheta)
+        if self.varying_input:
+            if not self.maps_kernel(t.slots, self.model.input_matrix(self._zr[:self.model.d])):
+                raise NumericalFault("non-finite input matrix from the model")
+            self.qp.update_hessian(self._H)
+        if not self.kernel(t.slots, m.theta, m.dtheta, m.base_quat, m.ee, reference.p):
+            raise NumericalFault("non-finite QP data (the lift, the reference layer or the fractional term)")
+        res = self.qp.solve(self._f)
+        if res.ok:
+            self.plan = res.U
+        else:
+            self.qp_failures += 1
+            self.plan = self.layout.shifted(self.plan)
+        return self.layout.first(self.plan)

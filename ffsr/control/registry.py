@@ -78,16 +78,18 @@ class ControllerSpec:
 
 def _tfo_mpc(c: ControlContext) -> Controller:
     s = c.settings
-    return TFOMPC(c.learned_reference(adaptive=True), c.model, s.mpc, s.fractional, c.own, c.dt, c.u_max, s.adaptation)
+    return TFOMPC(c.learned_reference(adaptive=True), c.model, s.mpc, s.fractional, c.own, c.dt, c.u_max, s.adaptation,
+                  s.backend)
 
 
 def _dk_mpc(c: ControlContext) -> Controller:
-    return DKMPC(c.learned_reference(adaptive=True), c.model, c.settings.mpc, c.dt, c.u_max, c.settings.adaptation)
+    return DKMPC(c.learned_reference(adaptive=True), c.model, c.settings.mpc, c.dt, c.u_max, c.settings.adaptation,
+                 c.settings.backend)
 
 
 def _dk_fosmc(c: ControlContext) -> Controller:
     s = c.settings
-    return DKFOSMC(c.learned_reference(), c.model, s.fractional, s.sliding, c.dt)
+    return DKFOSMC(c.learned_reference(), c.model, s.fractional, s.sliding, c.dt, s.backend)
 
 
 def _exp_ctfosmc(c: ControlContext) -> Controller:

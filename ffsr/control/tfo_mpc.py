@@ -32,14 +32,33 @@ class TFOMPCSettings(ControllerGroup):
 
 class TFOMPC(KoopmanMPC):
     def __init__(self, reference, model, mpc: MPCSettings, fractional: FractionalSettings, own: TFOMPCSettings,
-                 dt: float, u_max: float, adapt: AdaptSettings | None = None):
+                 dt: float, u_max: float, adapt: AdaptSettings | None = None, backend: str = "numpy"):
         self.tfo = TFOTerms(fractional, dt)
         self.own = own
-        super().__init__(reference, model, mpc, dt, u_max, adapt)
+        super().__init__(reference, model, mpc, dt, u_max, adapt, backend)
+
+    def compile(self):
+        """The compiled step of the frozen horizon (the fixed-point one stays the numpy step)."""
+        from ffsr.control.backends import compiled
+
+        K = compiled()
+
+        t = super().compile() if self.own.fractional_horizon == "frozen" else None
+        if t is not None:
+            t.set(K.T_TFO, 1)
+            t.fractional(self.tfo)
+        return t
 
     def reset(self, measurement, reference) -> None:
         super().reset(measurement, reference)
         self.tfo.reset()
+        if self.compiled is not None:
+            self.compiled.ring(self.tfo)
+
+    def compiled_step(self, m, reference) -> np.ndarray:
+        u = super().compiled_step(m, reference)
+        self.compiled.sync(self.tfo)          # the numpy memory stays the compiled one's
+        return u
 
     def offsets(self, x_d: np.ndarray, z0: np.ndarray, plan: np.ndarray) -> np.ndarray:
         """(Np, 12) c_i of the fixed-point reading, from the errors predicted by ``plan``."""

@@ -1,0 +1,221 @@
+"""Where a closed-loop step's time goes, per controller and per ``controller.backend``, side by side in one run.
+
+Each (controller, model, backend) runs case 1 twice from the same start with the garbage collector off:
+
+- **clean**: nothing added; the controller's step (mean, p99), the plant's time per step (the episode's wall
+  time less the controllers') and the simulated seconds per wall second.
+- **profiled**: the step's parts timed where they run. numpy backend: ``model.lift``, the DEN's ``psi``, the
+  QP set-up (the rest of the reference layer, the targets with the fractional term, the linear term f, and for
+  B(z) the input matrix, the condensed maps and the QP's new H), ``qp.solve``. numba backend: the kernels in the
+  loop (lift, Psi, set-up in one call for a constant B), split by timing ``lift`` and ``Psi`` again, hot,
+  right after each step on the same state (they are idempotent), and ``qp.solve``.
+
+glue is the clean step's mean less the parts' means: the Python between the parts (and, for numpy, the cache
+misses the parts do not show). The timers themselves cost about 0.2 us a call; they are not in the clean run.
+"""
+from __future__ import annotations
+
+import gc
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from ffsr.bench.result import BenchResult
+from ffsr.cases import ControlSetup
+from ffsr.config import CaseSettings, PlantSettings
+from ffsr.episode import run_episode
+from ffsr.references import EEPath
+from ffsr.sim import Simulator
+
+PARTS = ("lift", "Psi", "QP set-up", "QP solve")
+BACKENDS = ("numpy", "numba")
+LOOP_METHODS = ("tfo_mpc", "dk_mpc", "dk_fosmc")
+
+
+class Clock:
+    """Per-step totals [s] of named parts; ``close()`` ends a step."""
+
+    def __init__(self):
+        self.now: dict[str, float] = defaultdict(float)
+        self.steps: dict[str, list[float]] = defaultdict(list)
+
+    def add(self, part: str, seconds: float) -> None:
+        self.now[part] += seconds
+
+    def close(self, parts) -> None:
+        for p in parts:
+            self.steps[p].append(self.now.get(p, 0.0))
+        self.now.clear()
+
+    def timed(self, fn, part: str, minus: str | None = None):
+        """fn, its time added to ``part`` (and subtracted from ``minus``: a part timed inside it)."""
+        def wrapper(*args, **kwargs):
+            before = self.now.get(minus, 0.0) if minus else 0.0
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            inner = (self.now.get(minus, 0.0) - before) if minus else 0.0
+            self.add(part, time.perf_counter() - t0 - inner)
+            return out
+        return wrapper
+
+
+class Proxy:
+    """``inner`` with some methods replaced (a shared model stays untouched)."""
+
+    def __init__(self, inner, **methods):
+        self._inner, self._methods = inner, methods
+
+    def __getattr__(self, name):
+        return self._methods[name] if name in self._methods else getattr(self._inner, name)
+
+
+def instrument(c, backend: str, clock: Clock):
+    """Timers on controller ``c``'s parts; returns what to call after each step (the numba split's replay)."""
+    ref = c.reference
+    if c.compiled is None or backend == "numpy":
+        psi = clock.timed(ref.model.psi, "Psi")
+        ref.model = Proxy(ref.model, psi=psi)
+        ref.desired = clock.timed(ref.desired, "QP set-up", minus="Psi")
+        if hasattr(c, "qp"):
+            c.model = Proxy(c.model, lift=clock.timed(c.model.lift, "lift"))
+            c.qp = Proxy(c.qp, solve=clock.timed(c.qp.solve, "QP solve"),
+                         update_hessian=clock.timed(c.qp.update_hessian, "QP set-up"))
+            for name in ("targets", "solve", "freeze_input"):
+                inner = "QP solve" if name == "solve" else None
+                setattr(c, name, clock.timed(getattr(c, name), "QP set-up", minus=inner))
+        else:
+            c.tfo.push = clock.timed(c.tfo.push, "QP set-up")
+        return lambda m: None
+    from ffsr.control import compiled as K
+
+    t = c.compiled
+    c.kernel = clock.timed(c.kernel, "QP set-up")
+    if hasattr(c, "qp"):
+        c.qp = Proxy(c.qp, solve=clock.timed(c.qp.solve, "QP solve"),
+                     update_hessian=clock.timed(c.qp.update_hessian, "QP set-up"))
+        if c.varying_input:
+            c.maps_kernel = clock.timed(c.maps_kernel, "QP set-up")
+            c.model = Proxy(c.model, input_matrix=clock.timed(c.model.input_matrix, "QP set-up"))
+            if t.lifts:
+                c.lift_kernel = clock.timed(c.lift_kernel, "lift")
+    if not t.lifts and hasattr(c, "qp"):
+        c.model = Proxy(c.model, lift=clock.timed(c.model.lift, "lift"))
+    replay_lift = t.lifts and not getattr(c, "varying_input", False)
+    z = np.zeros(c.model.d) if replay_lift else None
+
+    def replay(m):
+        """Psi and the lift again on the step's state: their share of the kernel."""
+        t0 = time.perf_counter()
+        K._psi_of(t.slots, m.base_quat, m.theta)
+        t1 = time.perf_counter()
+        clock.add("Psi", t1 - t0)
+        clock.add("QP set-up", -(t1 - t0))
+        if replay_lift:
+            K._lift_of(t.slots, m.theta, m.dtheta, z)
+            dt = time.perf_counter() - t1
+            clock.add("lift", dt)
+            clock.add("QP set-up", -dt)
+    return replay
+
+
+class Profiled:
+    """A controller whose parts are timed each step."""
+
+    def __init__(self, c, backend: str):
+        self.inner, self.clock = c, Clock()
+        self.after = instrument(c, backend, self.clock)
+
+    def reset(self, m, r):
+        self.inner.reset(m, r)
+
+    def step(self, m, r):
+        u = self.inner.step(m, r)
+        self.after(m)
+        self.clock.close(PARTS)
+        return u
+
+
+def _episode(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, method, model, steps, wrap=None):
+    sim = Simulator.of(setup.nominal, plant)
+    sim.reset(case.theta0)
+    c = setup.build(method, plant, model)
+    c = wrap(c) if wrap else c
+    gc.collect()
+    gc.disable()
+    try:
+        t0 = time.perf_counter()
+        res = run_episode(sim, c, EEPath.from_case(case), steps)
+        wall = time.perf_counter() - t0
+    finally:
+        gc.enable()
+    return res, wall, c
+
+
+def _us(x) -> tuple[float, float]:
+    a = 1e6 * np.asarray(x)
+    return float(a.mean()), float(np.percentile(a, 99))
+
+
+def variants(setup: ControlSetup) -> list[tuple[str, str | None]]:
+    """(controller, lifted model or None for controller.model): the loop's controllers, then the MPCs on every
+    lifted model with a state-dependent input matrix."""
+    out = [(m, None) for m in LOOP_METHODS if m in setup.specs]
+    out += [(m, name) for name, model in setup.lifted.items() if model.state_dependent_input
+            and name != setup.settings.model for m in ("tfo_mpc", "dk_mpc") if m in setup.specs]
+    return out
+
+
+def bench_loop(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, steps: int) -> BenchResult:
+    rows = []
+    for method, model in variants(setup):
+        for backend in BACKENDS:
+            s = setup.with_settings(setup.settings.replace(backend=backend))
+            _episode(s, plant, case, method, model, 5)                # the kernels loaded, the caches warm
+            res, wall, _ = _episode(s, plant, case, method, model, steps)
+            _, _, prof = _episode(s, plant, case, method, model, steps, lambda c: Profiled(c, backend))
+            step_mean, step_p99 = _us(res.controller_time[:, 0])
+            plant_us = 1e6 * (wall - res.controller_time.sum()) / steps
+            row = {"variant": f"{method} @ {model or s.settings.model}", "backend": backend,
+                   "plant_us": plant_us}
+            parts = 0.0
+            for p in PARTS:
+                mean, p99 = _us(prof.clock.steps[p])
+                row[f"{p}_us"], row[f"{p}_p99"] = mean, p99
+                parts += mean
+            row |= {"glue_us": step_mean - parts, "step_us": step_mean, "step_p99": step_p99,
+                    "sim_s_per_wall_s": steps * plant.dt / wall}
+            rows.append(row)
+    by = {(r["variant"], r["backend"]): r for r in rows}
+    for r in rows:
+        r["speedup"] = by[(r["variant"], "numpy")]["step_us"] / r["step_us"]
+    title = (f"closed-loop step on case {case.id}, {steps} steps, QP {setup.settings.mpc.qp_solver}, gc off [us per step; "
+             "mean and p99; speedup = numpy's step / this step]")
+    return BenchResult(title, rows, "variant", [compile_times()])
+
+
+_FIRST_CALL = """
+import time, numpy as np
+t0 = time.perf_counter()
+from ffsr.control import compiled as K
+K.warm()
+print(time.perf_counter() - t0)
+"""
+
+
+def compile_times() -> BenchResult:
+    """The kernels' first call in a fresh process: compiled (an empty numba cache), then loaded from the cache
+    that run wrote (what every later process, a Monte Carlo worker too, pays)."""
+    rows = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for label in ("compile (empty cache)", "load (cache written)"):
+            out = subprocess.run([sys.executable, "-c", _FIRST_CALL], env=env, capture_output=True, text=True,
+                                 cwd=Path(__file__).resolve().parents[2], check=True)
+            rows.append({"first call": label, "seconds": float(out.stdout.split()[-1])})
+    return BenchResult("the compiled kernels' first call in a fresh process (import included) [s]", rows, "first call")

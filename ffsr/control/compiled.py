@@ -1,0 +1,484 @@
+"""The controllers' step compiled with numba (``controller.backend=numba``): the numpy step's arithmetic operation by
+operation, its matrix products made by the very BLAS functions numpy calls (numpy's OpenBLAS, through their
+addresses), so the torques are numpy's bit for bit (tests/control/test_compiled.py; docs/control.md says why numba).
+
+Compiled per step: the DEN's Psi (an ELU MLP), the ReLU DKN's lift, the reference layer of eqs. 22-23, the error,
+the fractional memory and its GL sums, and the QP's linear term f for TFO-MPC and DK-MPC (daqp then solves the QP as
+before); DK-FOSMC's whole law. A model without a compiled lift (EDMDc, a SiLU encoder, a plug-in) is lifted by its
+own numpy code and the rest compiled. The kernels see every array through an int64 table of addresses (``Table``),
+so a call unboxes a few arguments, and make no Python object: every array is allocated once, with the controller.
+They are cached on disk (numba ``cache=True``): a process after the first loads them instead of compiling.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+from functools import cache
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from ffsr.config import ConfigError
+
+ROW, TRANS, NOTRANS, UPPER = 101, 112, 111, 121     # cblas.h
+_NAMES = ("cblas_sgemv", "cblas_dgemv", "cblas_dsyrk", "cblas_dgemm")
+SGEMV, DGEMV, DSYRK, DGEMM = range(4)                # their slots at the head of every table
+
+
+class CompiledBackendError(ConfigError):
+    """The compiled backend cannot run here: numpy's BLAS is not the OpenBLAS it calls."""
+
+
+@cache
+def blas() -> tuple[int, ...]:
+    """Addresses of numpy's own OpenBLAS functions (SGEMV, DGEMV, DSYRK, DGEMM; the 64-bit interface of numpy's build):
+    the kernels call what numpy's matmul calls, so their products are numpy's to the bit."""
+    from threadpoolctl import threadpool_info
+
+    libs = [i for i in threadpool_info() if i.get("internal_api") == "openblas" and "numpy" in i.get("filepath", "")]
+    if not libs:
+        raise CompiledBackendError("controller.backend: numba needs numpy's OpenBLAS, which this numpy does not load; "
+                                   "controller.backend=numpy runs here")
+    lib = ctypes.CDLL(libs[0]["filepath"])
+    out = []
+    for name in _NAMES:
+        sym = next((getattr(lib, s) for s in (f"scipy_{name}64_", f"{name}64_") if hasattr(lib, s)), None)
+        if sym is None:
+            raise CompiledBackendError(f"controller.backend: numpy's OpenBLAS has no 64-bit {name}")
+        out.append(ctypes.cast(sym, ctypes.c_void_p).value)
+    return tuple(out)
+
+
+# -- the three calls into BLAS, and views of the tables' buffers ---------------------------------------------
+
+def _gemv_codegen(real):
+    def codegen(context, builder, signature, args):
+        fn, trans, m, n, a, x, y = args
+        i32, i64, i8p = ir.IntType(32), ir.IntType(64), ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.VoidType(), [i32, i32, i64, i64, real, i8p, i64, i8p, i64, real, i8p, i64])
+        p = lambda v: builder.inttoptr(v, i8p)   # noqa: E731
+        builder.call(builder.inttoptr(fn, fnty.as_pointer()),
+                     [ir.Constant(i32, ROW), builder.trunc(trans, i32), m, n, ir.Constant(real, 1.0), p(a), n, p(x),
+                      ir.Constant(i64, 1), ir.Constant(real, 0.0), p(y), ir.Constant(i64, 1)])
+        return context.get_dummy_value()
+    return codegen
+
+
+@intrinsic
+def _sgemv(typingctx, fn, trans, m, n, a, x, y):
+    """y = op(A) x, A (m, n) row-major float32: cblas_sgemv(RowMajor, trans, m, n, 1, A, n, x, 1, 0, y, 1)."""
+    return types.void(fn, trans, m, n, a, x, y), _gemv_codegen(ir.FloatType())
+
+
+@intrinsic
+def _dgemv(typingctx, fn, trans, m, n, a, x, y):
+    """y = op(A) x, A (m, n) row-major float64."""
+    return types.void(fn, trans, m, n, a, x, y), _gemv_codegen(ir.DoubleType())
+
+
+@intrinsic
+def _dsyrk(typingctx, fn, n, k, a, c):
+    """C (n, n; its upper triangle) = A A', A (n, k): cblas_dsyrk(RowMajor, Upper, NoTrans, ...), as numpy's A @ A.T."""
+    def codegen(context, builder, signature, args):
+        fn_, n_, k_, a_, c_ = args
+        i32, i64, i8p, dbl = ir.IntType(32), ir.IntType(64), ir.IntType(8).as_pointer(), ir.DoubleType()
+        fnty = ir.FunctionType(ir.VoidType(), [i32, i32, i32, i64, i64, dbl, i8p, i64, dbl, i8p, i64])
+        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
+                     [ir.Constant(i32, ROW), ir.Constant(i32, UPPER), ir.Constant(i32, NOTRANS), n_, k_,
+                      ir.Constant(dbl, 1.0), builder.inttoptr(a_, i8p), k_, ir.Constant(dbl, 0.0),
+                      builder.inttoptr(c_, i8p), n_])
+        return context.get_dummy_value()
+    return types.void(fn, n, k, a, c), codegen
+
+
+@intrinsic
+def _dgemm(typingctx, fn, m, n, k, a, b, c):
+    """C (m, n) = A (m, k) B (k, n), all row-major float64: cblas_dgemm(RowMajor, NoTrans, NoTrans, ...), as numpy's
+    A @ B."""
+    def codegen(context, builder, signature, args):
+        fn_, m_, n_, k_, a_, b_, c_ = args
+        i32, i8p, dbl = ir.IntType(32), ir.IntType(8).as_pointer(), ir.DoubleType()
+        i64 = ir.IntType(64)
+        fnty = ir.FunctionType(ir.VoidType(), [i32, i32, i32, i64, i64, i64, dbl, i8p, i64, i8p, i64, dbl, i8p, i64])
+        p = lambda v: builder.inttoptr(v, i8p)   # noqa: E731
+        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
+                     [ir.Constant(i32, ROW), ir.Constant(i32, NOTRANS), ir.Constant(i32, NOTRANS), m_, n_, k_,
+                      ir.Constant(dbl, 1.0), p(a_), k_, p(b_), n_, ir.Constant(dbl, 0.0), p(c_), n_])
+        return context.get_dummy_value()
+    return types.void(fn, m, n, k, a, b, c), codegen
+
+
+def _view(dtype):
+    @intrinsic
+    def view(typingctx, addr, n):
+        """The 1-D array of ``n`` elements at ``addr`` (a buffer its table's owner allocated and keeps alive)."""
+        arr = types.Array(dtype, 1, "C")
+
+        def codegen(context, builder, signature, args):
+            addr_, n_ = args
+            ary = context.make_array(arr)(context, builder)
+            size = context.get_constant(types.intp, context.get_abi_sizeof(context.get_data_type(dtype)))
+            context.populate_array(ary, data=builder.inttoptr(addr_, context.get_data_type(dtype).as_pointer()),
+                                   shape=cgutils.pack_array(builder, [n_]), strides=cgutils.pack_array(builder, [size]),
+                                   itemsize=size, meminfo=None)
+            return ary._getvalue()
+        return arr(addr, n), codegen
+    return view
+
+
+_f32, _f64 = _view(types.float32), _view(types.float64)
+
+
+# -- the kernels (each mirrors a numpy function, named beside it) --------------------------------------------
+
+@njit(cache=True, nogil=True)
+def _bias(y_addr, b_addr, n):
+    y, b = _f32(y_addr, n), _f32(b_addr, n)
+    for j in range(n):
+        y[j] = y[j] + b[j]
+
+
+@njit(cache=True, nogil=True)
+def _relu(addr, n):
+    """np.maximum(h, 0, out=h): NaN propagates, -0.0 stays."""
+    h = _f32(addr, n)
+    for j in range(n):
+        v = h[j]
+        h[j] = v if (v >= 0 or v != v) else np.float32(0.0)
+
+
+@njit(cache=True, nogil=True)
+def _psi(t, o, quat, theta):
+    """``ExportedDEN.psi``: [quat, theta] in float32, then per layer ELU of the previous output (max(h, 0) +
+    expm1(min(h, 0))) and W h + b. ``t[o:]`` = [x, tmp, n_layers, (W, rows, cols, b, out) * n]; returns the address
+    of the last output (Psi, 18 floats)."""
+    x = _f32(t[o], 10)
+    for j in range(4):
+        x[j] = np.float32(quat[j])
+    for j in range(6):
+        x[4 + j] = np.float32(theta[j])
+    tmp_addr, n = t[o + 1], t[o + 2]
+    h_addr, h_len = t[o], 10
+    for i in range(n):
+        w, rows, cols, b, out = t[o + 3 + 5 * i], t[o + 4 + 5 * i], t[o + 5 + 5 * i], t[o + 6 + 5 * i], t[o + 7 + 5 * i]
+        if i:
+            h, tmp = _f32(h_addr, h_len), _f32(tmp_addr, h_len)
+            for j in range(h_len):
+                v = h[j]
+                tmp[j] = v if (v <= 0 or v != v) else np.float32(0.0)
+                tmp[j] = np.float32(math.expm1(tmp[j]))
+                h[j] = (v if (v >= 0 or v != v) else np.float32(0.0)) + tmp[j]
+        _sgemv(t[SGEMV], NOTRANS, rows, cols, w, h_addr, out)
+        _bias(out, b, rows)
+        h_addr, h_len = out, rows
+    return h_addr
+
+
+@njit(cache=True, nogil=True)
+def _lift(t, o, theta, dtheta, z):
+    """``ExportedDKN.lift`` of a ReLU encoder into z: x itself, then Phi(x) (``_phi_relu``: relu(W0 x + b0), the residual
+    blocks h + relu(W h + b), W_out h). ``t[o:]`` = [x, t, n_blocks, (W0, rows, cols, b0, h), (W, rows, cols, b, -) *
+    n_blocks, (W_out, rows, cols, -, out)]."""
+    x = _f32(t[o], 12)
+    for j in range(6):
+        x[j], x[6 + j] = np.float32(theta[j]), np.float32(dtheta[j])
+        z[j], z[6 + j] = theta[j], dtheta[j]
+    tt, blocks = t[o + 1], t[o + 2]
+    w, rows, cols, b, h = t[o + 3], t[o + 4], t[o + 5], t[o + 6], t[o + 7]
+    _sgemv(t[SGEMV], NOTRANS, rows, cols, w, t[o], h)
+    _bias(h, b, rows)
+    _relu(h, rows)
+    hv, tv = _f32(h, rows), _f32(tt, rows)
+    for k in range(blocks):
+        q = o + 8 + 5 * k
+        _sgemv(t[SGEMV], NOTRANS, t[q + 1], t[q + 2], t[q], h, tt)
+        _bias(tt, t[q + 3], rows)
+        _relu(tt, rows)
+        for j in range(rows):
+            hv[j] = hv[j] + tv[j]
+    q = o + 8 + 5 * blocks
+    _sgemv(t[SGEMV], NOTRANS, t[q + 1], t[q + 2], t[q], h, t[q + 4])
+    phi = _f32(t[q + 4], t[q + 1])
+    for j in range(t[q + 1]):
+        z[12 + j] = np.float64(phi[j])
+
+
+@njit(cache=True, nogil=True)
+def _desired(t, w, quat, theta, ee, p_ref, x_d):
+    """``joint_reference.desired_state`` on J = Psi: G = J J' (syrk, as numpy's J @ J.T), G^-1 (p_ref - p_e) by the
+    adjugate, dtheta_d = k_p J' w, x_d = [theta + dtheta_d dT; dtheta_d]. ``w`` = the float64 work array."""
+    psi = _f32(_psi(t, t[T_DEN], quat, theta), 18)
+    jac = w[W_JAC:W_JAC + 18]
+    for j in range(18):
+        jac[j] = np.float64(psi[j])
+    g = w[W_G:W_G + 9]
+    _dsyrk(t[DSYRK], 3, 6, jac.ctypes.data, g.ctypes.data)
+    a, b, c, d, e, f = g[0], g[1], g[2], g[4], g[5], g[8]
+    x, y, zz = p_ref[0] - ee[0], p_ref[1] - ee[1], p_ref[2] - ee[2]
+    A, B, C, D, E, F = d * f - e * e, c * e - b * f, b * e - c * d, a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * A + b * B + c * C
+    w3, dth = w[W_W3:W_W3 + 3], w[W_DTH:W_DTH + 6]
+    w3[0], w3[1], w3[2] = (A * x + B * y + C * zz) / det, (B * x + D * y + E * zz) / det, (C * x + E * y + F * zz) / det
+    _dgemv(t[DGEMV], TRANS, 3, 6, jac.ctypes.data, w3.ctypes.data, dth.ctypes.data)
+    kp, dt = w[W_KP], w[W_DT]
+    for j in range(6):
+        dth[j] = kp * dth[j]
+    for j in range(6):
+        x_d[j] = theta[j] + dth[j] * dt
+        x_d[6 + j] = dth[j]
+
+
+@njit(cache=True, nogil=True)
+def _push_and_sum(t, w, e, lag, out):
+    """``TFOTerms.push(e)`` (FractionalMemory.push of sign(e) |e|^lambda, numpy's power fast paths kept) when lag is
+    0, then ``current()`` (lag 0) or ``delayed()`` (lag 1): xi (w_r . window)."""
+    n, lam = t[T_RING], w[W_LAM]
+    mem = _f64(t[T_MEM], 2 * n * 12)
+    if lag == 0:
+        p = (t[T_POS] + 1) % n
+        t[T_POS] = p
+        for j in range(12):
+            a = abs(e[j])
+            pw = math.sqrt(a) if lam == 0.5 else a if lam == 1.0 else a * a if lam == 2.0 else a ** lam
+            v = np.sign(e[j]) * pw
+            mem[12 * p + j] = v
+            mem[12 * (p + n) + j] = v
+    start = t[T_POS] + 1 + (1 - lag)
+    _dgemv(t[DGEMV], TRANS, n - 1, 12, t[T_MEM] + 8 * 12 * start, t[T_WR], out.ctypes.data)
+    xi = _f64(t[T_XI], 12)
+    for j in range(12):
+        out[j] = xi[j] * out[j]
+
+
+@njit(cache=True, nogil=True)
+def mpc_linear_term(t, theta, dtheta, quat, ee, p_ref):
+    """``KoopmanMPC.step`` up to the QP: z0 (lifted here when t[T_LIFTED], else already in the zr buffer), x_d, e =
+    x_d - C z0, the targets (TFO-MPC, t[T_TFO]: x_d + xi D^(alpha-1)[e]^lambda; DK-MPC: x_d) and f = M [z0; r] into
+    the f buffer. False where f is not finite (the step's NumericalFault)."""
+    w = _f64(t[T_WORK], W_SIZE)
+    d = t[T_D]
+    zr = _f64(t[T_ZR], d + 12)
+    z, r = zr[:d], zr[d:]
+    if t[T_LIFTED]:
+        _lift(t, t[T_LIFT], theta, dtheta, z)
+    _desired(t, w, quat, theta, ee, p_ref, r)
+    e = w[W_E:W_E + 12]
+    _dgemv(t[DGEMV], NOTRANS, 12, d, t[T_C], zr.ctypes.data, e.ctypes.data)
+    for j in range(12):
+        e[j] = r[j] - e[j]
+    if t[T_TFO]:
+        cur = w[W_CUR:W_CUR + 12]
+        _push_and_sum(t, w, e, 0, cur)
+        for j in range(12):
+            r[j] = r[j] + cur[j]
+    nf = t[T_NF]
+    _dgemv(t[DGEMV], NOTRANS, nf, d + 12, t[T_M], zr.ctypes.data, t[T_F])
+    f = _f64(t[T_F], nf)
+    total = 0.0
+    for j in range(nf):
+        total += f[j]
+    return math.isfinite(total)
+
+
+@njit(cache=True, nogil=True)
+def fosmc_torque(t, theta, dtheta, quat, ee, p_ref, u):
+    """``DKFOSMC.step``: e = x_d - x, push, bracket = e + xi D[e(k)] - (I - K)(e + xi D[e(k-1)]), u = (CB)^+ bracket."""
+    w = _f64(t[T_WORK], W_SIZE)
+    x_d, e = w[W_XD:W_XD + 12], w[W_E:W_E + 12]
+    _desired(t, w, quat, theta, ee, p_ref, x_d)
+    for j in range(6):
+        e[j] = x_d[j] - theta[j]
+        e[6 + j] = x_d[6 + j] - dtheta[j]
+    cur, dly, br = w[W_CUR:W_CUR + 12], w[W_DLY:W_DLY + 12], w[W_BR:W_BR + 12]
+    _push_and_sum(t, w, e, 0, cur)
+    _push_and_sum(t, w, e, 1, dly)
+    imk = _f64(t[T_IMK], 12)
+    for j in range(12):
+        br[j] = (e[j] + cur[j]) - imk[j] * (e[j] + dly[j])
+    _dgemv(t[DGEMV], NOTRANS, 6, 12, t[T_GAIN], br.ctypes.data, u.ctypes.data)
+
+
+@njit(cache=True, nogil=True)
+def lift(t, theta, dtheta):
+    """``ExportedDKN.lift`` into the z buffer (a model whose input matrix is taken at z before the targets)."""
+    _lift(t, t[T_LIFT], theta, dtheta, _f64(t[T_ZR], t[T_D]))
+
+
+@njit(cache=True, nogil=True)
+def input_maps(t, B):
+    """``CondensedMPC.set_input(B)`` for B = B(z(k)) (d, 6): the blocks C A^k B, Su, H = 2 (Su' Qbar Su + Rbar) made
+    symmetric into the H buffer, the map M = [F_z, -G] into the M buffer. False where B is not finite."""
+    d, hz = t[T_D], t[T_NP]
+    total = 0.0
+    for i in range(d):
+        for j in range(6):
+            total += B[i, j]
+    if not math.isfinite(total):
+        return False
+    blocks = _f64(t[T_BLOCKS], (hz + 1) * 72)          # C A^k B (12, 6) for k < Np, then the zero block
+    for k in range(hz):
+        _dgemm(t[DGEMM], 12, 6, d, t[T_CP] + 8 * 12 * d * k, B.ctypes.data, t[T_BLOCKS] + 8 * 72 * k)
+    rows, cols = 12 * hz, 6 * hz
+    su, suq, q = _f64(t[T_SU], rows * cols), _f64(t[T_SUQ], cols * rows), _f64(t[T_Q], rows)
+    for i in range(hz):
+        for j in range(hz):
+            blk = 72 * (i - j if i >= j else hz)
+            for a in range(12):
+                for b in range(6):
+                    su[(12 * i + a) * cols + 6 * j + b] = blocks[blk + 6 * a + b]
+    for c in range(cols):
+        for r in range(rows):
+            suq[c * rows + r] = su[r * cols + c] * q[r]
+    h, hs, rbar = _f64(t[T_HRAW], cols * cols), _f64(t[T_H], cols * cols), _f64(t[T_RBAR], cols * cols)
+    _dgemm(t[DGEMM], cols, cols, rows, t[T_SUQ], t[T_SU], t[T_HRAW])
+    for j in range(cols * cols):
+        h[j] = 2.0 * (h[j] + rbar[j])
+    for i in range(cols):
+        for j in range(cols):
+            hs[i * cols + j] = 0.5 * (h[i * cols + j] + h[j * cols + i])
+    fr = _f64(t[T_FR], cols * rows)
+    for j in range(cols * rows):
+        fr[j] = 2.0 * suq[j]
+    fz = _f64(t[T_FZ], cols * d)
+    _dgemm(t[DGEMM], cols, d, rows, t[T_FR], t[T_SX], t[T_FZ])
+    m = _f64(t[T_M], cols * (d + 12))
+    for c in range(cols):
+        for j in range(d):
+            m[c * (d + 12) + j] = fz[c * d + j]
+        for a in range(12):
+            g = fr[c * rows + a]
+            for i in range(1, hz):
+                g += fr[c * rows + 12 * i + a]
+            m[c * (d + 12) + d + a] = -g
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _psi_of(t, quat, theta):
+    """Psi alone (the loop benchmark's split of a kernel)."""
+    return _psi(t, t[T_DEN], quat, theta)
+
+
+@njit(cache=True, nogil=True)
+def _lift_of(t, theta, dtheta, z):
+    """The lift alone into ``z`` (the loop benchmark's split)."""
+    _lift(t, t[T_LIFT], theta, dtheta, z)
+
+
+def warm() -> None:
+    """Every kernel compiled, or loaded from numba's cache, for the argument types a controller's step passes
+    (contiguous float64 vectors; a process pays this once, at its first compiled controller)."""
+    vec, tab = types.float64[::1], types.int64[::1]
+    for kernel, sig in ((mpc_linear_term, (tab, vec, vec, vec, vec, vec)),
+                        (fosmc_torque, (tab, vec, vec, vec, vec, vec, vec)), (lift, (tab, vec, vec)),
+                        (input_maps, (tab, types.float64[:, ::1])), (_psi_of, (tab, vec, vec)),
+                        (_lift_of, (tab, vec, vec, vec))):
+        kernel.compile(sig)
+
+
+# the table's slots (after the four BLAS addresses) and the float64 work array's
+(T_WORK, T_D, T_ZR, T_LIFTED, T_LIFT, T_DEN, T_TFO, T_C, T_M, T_F, T_NF, T_MEM, T_RING, T_POS, T_WR, T_XI, T_IMK,
+ T_GAIN, T_NP, T_CP, T_BLOCKS, T_SU, T_SUQ, T_Q, T_HRAW, T_H, T_RBAR, T_FR, T_FZ, T_SX, T_HEAD) = range(4, 35)
+W_KP, W_DT, W_LAM, W_JAC, W_G, W_W3, W_DTH, W_E, W_CUR, W_DLY, W_BR, W_XD, W_SIZE = (
+    0, 1, 2, 3, 21, 30, 33, 39, 51, 63, 75, 87, 99)
+
+
+# -- the Python side: a controller's table, built once from its own numpy objects ------------------------------
+
+def _addr(a: np.ndarray) -> int:
+    assert a.flags.c_contiguous, "a compiled step reads C-contiguous buffers"
+    return a.ctypes.data
+
+
+class Table:
+    """The int64 table a kernel reads (BLAS addresses, sizes, the addresses of the arrays it works on) and the arrays
+    themselves, kept alive here."""
+
+    def __init__(self):
+        self.slots = np.zeros(T_HEAD, np.int64)
+        self.slots[:4] = blas()
+        self.lifts = False
+        self.keep: list[np.ndarray] = []
+        self.work = np.zeros(W_SIZE)
+        self.set(T_WORK, self.work)
+
+    def set(self, slot: int, value) -> None:
+        if isinstance(value, np.ndarray):
+            self.keep.append(value)
+            value = _addr(value)
+        self.slots[slot] = int(value)
+
+    def extend(self, values: list) -> int:
+        """Append a section (arrays become their addresses); its offset."""
+        at = len(self.slots)
+        self.keep += [v for v in values if isinstance(v, np.ndarray)]
+        self.slots = np.concatenate([self.slots, np.array([_addr(v) if isinstance(v, np.ndarray) else int(v)
+                                                           for v in values], np.int64)])
+        return at
+
+    def den(self, den) -> None:
+        """The DEN export's section (its folded first layer, its layers and work arrays)."""
+        x, hidden, tmp = den._bufs
+        layers = [v for (W, b), out in zip(den._layers, hidden) for v in (W, W.shape[0], W.shape[1], b, out)]
+        self.set(T_DEN, self.extend([x, tmp, len(den._layers), *layers]))
+
+    def lift(self, dkn) -> bool:
+        """The ReLU DKN's section; False for a model the kernels cannot lift (it lifts itself)."""
+        from ffsr.learn.export import ExportedDKN
+
+        if not isinstance(dkn, ExportedDKN) or dkn.activation != "relu" or not len(dkn.w_in):
+            return False
+        x, outs, tmp = dkn._bufs
+        blocks = [v for W, b in zip(dkn.w_blocks, dkn.b_blocks) for v in (W, W.shape[0], W.shape[1], b, 0)]
+        self.set(T_LIFT, self.extend([x, tmp, len(dkn.w_blocks), dkn._W0, dkn._W0.shape[0], dkn._W0.shape[1], dkn._b0,
+                                      outs[0], *blocks, dkn.w_out, dkn.w_out.shape[0], dkn.w_out.shape[1], 0, outs[-1]]))
+        return True
+
+    def reference(self, reference) -> None:
+        self.work[W_KP], self.work[W_DT] = reference.kp, reference.dt
+
+    def fractional(self, tfo) -> None:
+        """The fractional memory's ring (refreshed by :meth:`ring` after each reset) and its weights."""
+        self.work[W_LAM] = tfo.lam
+        m = tfo.memory
+        self.set(T_WR, m._wr)
+        self.set(T_XI, np.ascontiguousarray(tfo.xi, float))
+        self.set(T_RING, m.n)
+        self.ring(tfo)
+
+    def input_maps(self, mpc) -> np.ndarray:
+        """The buffers of ``CondensedMPC.set_input`` for a state-dependent input matrix: what depends on A and C
+        (C A^k, Sx, the weights) read from ``mpc``, what depends on B written by :func:`input_maps`; returns
+        the H buffer (the QP takes it each step) and points the f map at the M buffer."""
+        hz, d = mpc.layout.horizon, mpc.A.shape[0]
+        rows, cols = 12 * hz, 6 * hz
+        self.set(T_NP, hz)
+        for slot, a in ((T_CP, np.ascontiguousarray(mpc._CP)), (T_Q, np.ascontiguousarray(mpc._q, float)),
+                        (T_RBAR, np.ascontiguousarray(mpc._R, float)), (T_SX, np.ascontiguousarray(mpc.Sx)),
+                        (T_BLOCKS, np.zeros((hz + 1) * 72)), (T_SU, np.zeros(rows * cols)),
+                        (T_SUQ, np.zeros(cols * rows)), (T_HRAW, np.zeros(cols * cols)), (T_FR, np.zeros(cols * rows)),
+                        (T_FZ, np.zeros(cols * d)), (T_M, np.zeros(cols * (d + 12)))):
+            self.set(slot, a)
+        H = np.zeros((cols, cols))
+        self.set(T_H, H)
+        return H
+
+    def sync(self, tfo) -> None:
+        """The numpy memory's position after a compiled push (its buffer is the one the kernel wrote)."""
+        tfo.memory._p = int(self.slots[T_POS])
+
+    def ring(self, tfo) -> None:
+        """The memory's buffer after a reset (``FractionalMemory.reset`` makes a new one) and its position."""
+        self.mem = tfo.memory._buf
+        self.slots[T_MEM] = _addr(self.mem)
+        self.slots[T_POS] = tfo.memory._p
+
+
+def compilable_reference(reference) -> bool:
+    """The reference layer's Jacobian model is a DEN export and it adapts nothing (the kernels compute its Psi)."""
+    from ffsr.learn.export import ExportedDEN
+
+    return isinstance(reference.model, ExportedDEN) and reference.correction is None

@@ -1,0 +1,127 @@
+"""The compiled step (``controller.backend=numba``) against the numpy step it mirrors: whole case-1 episodes on
+trained models, every torque and every state bitwise equal."""
+import numpy as np
+import pytest
+
+from ffsr.cases import load_setup
+from ffsr.config import CaseSettings, ConfigError, PlantSettings
+from ffsr.control.registry import ControllerSettings
+from ffsr.episode import SERIES, run_episode
+from ffsr.plugins import Plugins
+from ffsr.references import EEPath
+from ffsr.sim import Simulator
+from tests.conftest import TINY_DKN
+from tests.stage_utils import compose_stage, group, run_cli
+
+pytest.importorskip("numba")
+
+
+@pytest.fixture(scope="module")
+def trained(tiny_setup):
+    return tiny_setup
+
+
+@pytest.fixture(scope="module")
+def trained_bz(data_out, trained):
+    """A tiny state-dependent input matrix B(z) = B + G(theta) (dkn=input_network, d = 16)."""
+    from pipelines import train_dkn
+
+    train_dkn.run(compose_stage("train_dkn", data_out, ["dkn=input_network", *TINY_DKN, "dkn.input_width=32",
+                                                        "dkn.horizon=5"]))
+    return load_setup(data_out, trained.nominal, trained.settings, Plugins(), extra_models=("dkn_d16_bz",))
+
+
+def case1_run(setup, method, backend, model, seconds=3.0, **changes):
+    plant, case = group(PlantSettings, "control_case1"), group(CaseSettings, "control_case1")
+    s = setup.with_settings(setup.settings.replace(backend=backend, **changes))
+    sim = Simulator.of(s.nominal, plant)
+    sim.reset(case.theta0)
+    c = s.build(method, plant, model)
+    return run_episode(sim, c, EEPath.from_case(case), int(round(seconds / plant.dt))), c
+
+
+@pytest.mark.parametrize("model", ["dkn_d16", "linear"])
+@pytest.mark.parametrize("method", ["tfo_mpc", "dk_mpc", "dk_fosmc"])
+def test_compiled_step_is_the_numpy_step_bit_for_bit(trained, method, model):
+    ref, _ = case1_run(trained, method, "numpy", model)
+    got, c = case1_run(trained, method, "numba", model)
+    assert c.compiled is not None                       # the compiled kernel ran, not the numpy fallback
+    moved = np.abs(np.diff(got.ee[:, 0], axis=0)).sum()
+    assert moved > 0.05, "the episode must go somewhere for the comparison to mean anything"
+    for name in SERIES:
+        if name != "controller_time":
+            a, b = getattr(ref, name), getattr(got, name)
+            assert np.array_equal(a, b, equal_nan=True), (name, np.nanmax(np.abs(a - b)))
+
+
+@pytest.mark.parametrize("qp", ["daqp", "osqp"])
+@pytest.mark.parametrize("method", ["tfo_mpc", "dk_mpc"])
+def test_compiled_step_on_a_state_dependent_input_matrix(trained_bz, method, qp):
+    """B(z): the condensed maps and H rebuilt each step by the kernel (B(z)'s own network stays numpy's)."""
+    ref, _ = case1_run(trained_bz, method, "numpy", "dkn_d16_bz", 1.0, qp_solver=qp)
+    got, c = case1_run(trained_bz, method, "numba", "dkn_d16_bz", 1.0, qp_solver=qp)
+    assert c.compiled is not None and c.varying_input
+    model = trained_bz.lifted["dkn_d16_bz"]
+    z = model.lift(np.concatenate([got.theta[50, 0], got.dtheta[50, 0]]))
+    assert np.abs(model.input_matrix(z) - model.B).max() > 1e-6 * np.abs(model.B).max()   # B(z) is not B
+    assert np.array_equal(ref.u_cmd, got.u_cmd) and np.array_equal(ref.theta, got.theta)
+
+
+def test_compiled_step_with_daqp_and_another_fractional_order(trained):
+    """daqp behind the compiled f, and lambda = 0.75 (numpy's general power, not a fast path)."""
+    ref, _ = case1_run(trained, "tfo_mpc", "numpy", "dkn_d16", 1.0, qp_solver="daqp", lam=0.75)
+    got, _ = case1_run(trained, "tfo_mpc", "numba", "dkn_d16", 1.0, qp_solver="daqp", lam=0.75)
+    assert np.array_equal(ref.u_cmd, got.u_cmd) and np.array_equal(ref.theta, got.theta)
+
+
+def test_configurations_without_a_kernel_run_the_numpy_step(trained):
+    """The fixed-point horizon and online adaptation have no compiled step: the same controller, numpy inside."""
+    for method, changes in (("tfo_mpc", {"fractional_horizon": "fixed_point"}), ("dk_mpc", {"adapt": "rls"})):
+        ref, _ = case1_run(trained, method, "numpy", "dkn_d16", 0.5, **changes)
+        got, c = case1_run(trained, method, "numba", "dkn_d16", 0.5, **changes)
+        assert c.compiled is None and np.array_equal(ref.u_cmd, got.u_cmd)
+
+
+def test_a_reused_controller_is_the_numpy_one_too(trained):
+    """Two episodes of one controller (reset between them; the QP's warm start carries over in both backends): the
+    compiled memory ring is refreshed at each reset as the numpy one is."""
+    plant, case = group(PlantSettings, "control_case1"), group(CaseSettings, "control_case1")
+    second = {}
+    for backend in ("numpy", "numba"):
+        c = trained.with_settings(trained.settings.replace(backend=backend)).build("tfo_mpc", plant, "dkn_d16")
+        for _ in range(2):
+            sim = Simulator.of(trained.nominal, plant)
+            sim.reset(case.theta0)
+            second[backend] = run_episode(sim, c, EEPath.from_case(case), 100).u_cmd
+    assert np.array_equal(second["numpy"], second["numba"])
+
+
+def test_unknown_backend_is_one_line(tmp_path):
+    r = run_cli("pipelines.control_case1", f"out_dir={tmp_path}", "controller.backend=fortran")
+    assert r.returncode == 2 and "controller.backend" in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_missing_library_is_a_config_error(trained, monkeypatch):
+    """numpy's OpenBLAS not found (another numpy build): a ConfigError naming the key, which a stage prints as one
+    line and exits 2 with (pipelines/_app.py)."""
+    from ffsr.control import compiled
+
+    monkeypatch.setattr(compiled, "blas", lambda: (_ for _ in ()).throw(
+        compiled.CompiledBackendError("controller.backend: numba needs numpy's OpenBLAS, which this numpy does not load")))
+    plant = group(PlantSettings, "control_case1")
+    with pytest.raises(ConfigError, match="controller.backend"):
+        trained.with_settings(trained.settings.replace(backend="numba")).build("tfo_mpc", plant, "dkn_d16")
+
+
+def test_warm_covers_the_argument_types_of_a_step(trained):
+    """``compiled.warm()`` (what the loop benchmark times) compiles what a step then calls: no further
+    specialisation appears in an episode."""
+    from ffsr.control import compiled as K
+
+    K.warm()
+    kernels = (K.mpc_linear_term, K.fosmc_torque, K.lift, K.input_maps)
+    before = [len(k.signatures) for k in kernels]
+    for method in ("tfo_mpc", "dk_fosmc"):
+        case1_run(trained, method, "numba", "dkn_d16", 0.2)
+    assert [len(k.signatures) for k in kernels] == before

@@ -1,0 +1,114 @@
+"""`python -m pipelines.verify` on a small DVC project of the tiny pipeline's outputs (its dvc.lock committed by
+`dvc commit`, its reference written by `verify.refresh=true`): identical as committed; one number moved by 1e-6
+relative: that stage differs; the simulate stage rerun on other kernels (last-bit noise): equal within tolerance;
+bad input: one line, exit 2."""
+import json
+import shutil
+import subprocess
+
+import pandas as pd
+import pytest
+
+from tests.conftest import TINY_DATA
+from tests.stage_utils import TINY_SIM, run_cli
+
+DVC_YAML = """stages:
+  simulate:
+    cmd: "true"
+    outs: [outputs/sim, outputs/recordings/simulate]
+  dataset:
+    cmd: "true"
+    outs: [outputs/dataset]
+  train_den:
+    matrix:
+      l: [3]
+    cmd: "true"
+    outs: ["outputs/models/den_l${item.l}/den.npz"]
+    metrics: ["outputs/models/den_l${item.l}/metrics.json"]
+"""
+
+
+def verify(root, *args):
+    res = run_cli("pipelines.verify", f"verify.root={root}", *args)
+    return res.returncode, res.stdout + res.stderr
+
+
+@pytest.fixture(scope="module")
+def committed(tmp_path_factory, data_out, den_out):
+    root = tmp_path_factory.mktemp("verify") / "project"
+    for part in ("sim", "dataset", "models/den_l3", "recordings/simulate"):
+        if (data_out / part).exists():
+            shutil.copytree(data_out / part, root / "outputs" / part)
+    (root / "outputs" / "recordings" / "simulate").mkdir(parents=True, exist_ok=True)
+    (root / "outputs" / "recordings" / "simulate" / "traj000.rrd").write_bytes(b"a recording")
+    (root / "dvc.yaml").write_text(DVC_YAML)
+    for cmd in (["dvc", "init", "--no-scm", "-q"], ["dvc", "config", "core.analytics", "false"],
+                ["dvc", "commit", "-f", "-q"]):
+        subprocess.run(cmd, cwd=root, check=True, capture_output=True)
+    code, out = verify(root, "verify.refresh=true")
+    assert code == 0 and (root / "reference" / "train_den@3.json").is_file(), out
+    return root
+
+
+@pytest.fixture
+def project(committed, tmp_path):
+    shutil.copytree(committed, tmp_path / "p", symlinks=True)
+    return tmp_path / "p"
+
+
+def lines(out: str) -> dict[str, str]:
+    return {l.split()[0]: l.split(None, 1)[1] for l in out.strip().splitlines() if l and not l.startswith("error")}
+
+
+@pytest.mark.slow
+def test_the_committed_run_is_identical_and_a_new_recording_changes_nothing(project):
+    (project / "outputs" / "recordings" / "simulate" / "traj000.rrd").write_bytes(b"another recording")
+    code, out = verify(project)
+    assert code == 0 and lines(out) == {"simulate": "identical", "dataset": "identical", "train_den@3": "identical"}, out
+
+
+@pytest.mark.slow
+def test_one_number_moved_by_a_millionth_is_named(project):
+    path = project / "outputs" / "models" / "den_l3" / "metrics.json"
+    m = json.loads(path.read_text())
+    m["test_rmse_one_step"] *= 1 + 1e-6
+    path.write_text(json.dumps(m, indent=2, sort_keys=True) + "\n")
+    code, out = verify(project)
+    got = lines(out)
+    assert code == 1 and got["simulate"] == "identical" and got["train_den@3"].startswith("differs"), out
+    assert "metrics.json:test_rmse_one_step" in got["train_den@3"] and "relative 1.0e-06" in got["train_den@3"]
+
+
+@pytest.mark.slow
+def test_last_bit_noise_of_other_kernels_is_equal_within_tolerance(project):
+    """The simulate stage rerun on OpenBLAS's SSE3 kernels, unpinned: other bytes, the same numbers to 1e-9."""
+    res = run_cli("pipelines.simulate", f"out_dir={project / 'outputs'}", *TINY_SIM, *TINY_DATA,
+                  env={"FFSR_KERNELS": "native", "OPENBLAS_CORETYPE": "Prescott"})
+    assert res.returncode == 0, res.stderr
+    code, out = verify(project)
+    got = lines(out)
+    assert code == 0 and got["simulate"].startswith("equal within tolerance (largest relative difference"), out
+    assert got["dataset"] == "identical"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("damage, start", [
+    ("no_outputs", "error: missing input"),
+    ("no_reference", "error: missing input"),
+    ("corrupt_parquet", "error: "),
+])
+def test_bad_input_is_one_line(project, damage, start):
+    if damage == "no_outputs":
+        shutil.rmtree(project / "outputs")
+        start = f"error: no outputs of dvc.lock in {project.resolve()}"
+    elif damage == "no_reference":
+        (project / "reference" / "dataset.json").unlink()
+        pd.read_parquet(project / "outputs" / "dataset" / "train.parquet").iloc[:-1].to_parquet(
+            project / "outputs" / "dataset" / "train.parquet")
+        start = f"error: missing input {project.resolve() / 'reference' / 'dataset.json'}"
+    else:
+        (project / "outputs" / "dataset" / "test.parquet").write_text("not parquet")
+        start = f"error: {project.resolve() / 'outputs' / 'dataset' / 'test.parquet'}: not readable"
+    code, out = verify(project)
+    err = [l for l in out.splitlines() if l.startswith("error")]
+    assert code == 2 and len(err) == 1 and err[0].startswith(start) and "Traceback" not in out, out
