@@ -94,6 +94,7 @@ stages:
       - conf/den/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - conf/train_den.yaml
       - ${out_dir}/dataset
     params:
@@ -138,6 +139,7 @@ stages:
       - ffsr/schema.py
       - conf/dkn/default.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - conf/train_dkn.yaml
       - ${out_dir}/dataset
     params:
@@ -184,6 +186,7 @@ stages:
       - conf/dkn/default.yaml
       - conf/dkn/multistep.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - conf/train_dkn.yaml
       - ${out_dir}/dataset
     params:
@@ -228,6 +231,7 @@ stages:
       - conf/dkn/default.yaml
       - conf/dkn/input_network.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - conf/train_dkn.yaml
       - ${out_dir}/dataset
     params:
@@ -270,6 +274,7 @@ stages:
       - conf/dkn/default.yaml
       - conf/dkn/dmdc_multistep.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - conf/train_dkn.yaml
       - ${out_dir}/dataset
     params:
@@ -398,6 +403,7 @@ stages:
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
@@ -473,6 +479,7 @@ stages:
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
@@ -555,6 +562,7 @@ stages:
       - conf/robot/ffsr6.yaml
       - conf/sim/default.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
       - ${out_dir}/models/dkn_d30_multistep/dkn.npz
@@ -632,6 +640,7 @@ stages:
       - conf/robustness/default.yaml
       - conf/sim/default.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
@@ -713,6 +722,7 @@ stages:
       - conf/robot/ffsr6.yaml
       - conf/sim/default.yaml
       - conf/stage.yaml
+      - conf/train/default.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
@@ -812,8 +822,492 @@ stages:
     metrics:
       - ${out_dir}/adaptation/metrics.json
 
+  # -- training seeds (docs/seeds.md): the rows of train.den_layers / train.dkn_dims again, for every seed of
+  # train.seeds (seed 0 is the stages above), then the closed loop on each seed's models
+  train_den_seeds:
+    matrix:
+      seed: ${train.seeds}
+      l: ${train.den_layers}
+    cmd: >-
+      python -m pipelines.train_den out_dir=${out_dir} seed=${seed} den.hidden_layers=${item.l}
+      den.max_epochs=${den.max_epochs} train.seed=${item.seed}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_train.py
+      - pipelines/train_den.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/inertia.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/data.py
+      - ffsr/learn/den.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/learn/linear.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - conf/den/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - conf/train_den.yaml
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - den
+    outs:
+      - ${out_dir}/models/den_l${item.l}_seed${item.seed}/den.npz
+      - ${out_dir}/models/den_l${item.l}_seed${item.seed}/model.ckpt
+      - ${out_dir}/models/den_l${item.l}_seed${item.seed}/prediction.png
+      - ${out_dir}/models/den_l${item.l}_seed${item.seed}/logs
+      - ${out_dir}/recordings/train/den_l${item.l}_seed${item.seed}
+    metrics:
+      - ${out_dir}/models/den_l${item.l}_seed${item.seed}/metrics.json
+
+  train_dkn_seeds:
+    matrix:
+      seed: ${train.seeds}
+      d: ${train.dkn_dims}
+    cmd: >-
+      python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn.d=${item.d}
+      dkn.max_epochs=${dkn.max_epochs} train.seed=${item.seed}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_train.py
+      - pipelines/train_dkn.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/inertia.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/data.py
+      - ffsr/learn/dkn.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/learn/linear.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - conf/dkn/default.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - conf/train_dkn.yaml
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - dkn
+    outs:
+      - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/dkn.npz
+      - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/model.ckpt
+      - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/rollout.png
+      - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/logs
+      - ${out_dir}/recordings/train/dkn_d${item.d}_seed${item.seed}
+    metrics:
+      - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/metrics.json
+
+  train_dkn_multistep_seeds:
+    matrix:
+      seed: ${train.seeds}
+      d: ${train.dkn_dims}
+    cmd: >-
+      python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn=multistep dkn.d=${item.d}
+      dkn.objective=${dkn_multistep.objective} dkn.horizon=${dkn_multistep.horizon}
+      dkn.max_epochs=${dkn_multistep.max_epochs} train.seed=${item.seed}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_train.py
+      - pipelines/train_dkn.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/inertia.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/data.py
+      - ffsr/learn/dkn.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/learn/linear.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - conf/dkn/default.yaml
+      - conf/dkn/multistep.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - conf/train_dkn.yaml
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - dkn_multistep
+    outs:
+      - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/dkn.npz
+      - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/model.ckpt
+      - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/rollout.png
+      - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/logs
+      - ${out_dir}/recordings/train/dkn_d${item.d}_multistep_seed${item.seed}
+    metrics:
+      - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/metrics.json
+
+  control_case1_seeds:
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed} train.seed=${item.seed}
+      record.enabled=false
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/control.py
+      - pipelines/control_case1.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - conf/case/case1.yaml
+      - conf/control_case1.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/seeds/seed${item.seed}/control/case1
+      - ${out_dir}/seeds/seed${item.seed}/recordings/control/case1
+
+  control_case2_seeds:
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed} train.seed=${item.seed}
+      record.enabled=false
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/control.py
+      - pipelines/control_case2.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - conf/case/case2.yaml
+      - conf/control_case2.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/seeds/seed${item.seed}/control/case2
+      - ${out_dir}/seeds/seed${item.seed}/recordings/control/case2
+
+  monte_carlo_seeds:
+    # the ablation without the B(z) model, which trains only for seed 0 (docs/seeds.md)
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.monte_carlo out_dir=${out_dir} seed=${seed} train.seed=${item.seed} record.enabled=false
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+      mc.episodes=${mc.episodes} mc.duration=${mc.duration} mc.ablation.episodes=${mc.ablation.episodes}
+      mc.ablation.models=[linear,edmdc_poly2,dkn_d30_multistep]
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/monte_carlo.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/studies/draws.py
+      - ffsr/studies/monte_carlo.py
+      - ffsr/study
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/mc/default.yaml
+      - conf/monte_carlo.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/models/dkn_d30_multistep_seed${item.seed}/dkn.npz
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - controller
+      - mc
+    outs:
+      - ${out_dir}/seeds/seed${item.seed}/monte_carlo
+      - ${out_dir}/seeds/seed${item.seed}/recordings/monte_carlo
+
+  robustness_seeds:
+    # the map's nominal cell and its heaviest plant on every seed's models
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.robustness out_dir=${out_dir} seed=${seed} train.seed=${item.seed}
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+      robustness.episodes=${robustness.episodes} robustness.duration=${robustness.duration}
+      robustness.heatmap.episodes=0 robustness.axes.spread=[0.2] robustness.axes.heavier=[1.0,3.0]
+      robustness.axes.disturbance=[1.0] robustness.axes.distance=[inside]
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/robustness.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/studies/draws.py
+      - ffsr/studies/robustness.py
+      - ffsr/study
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/robustness.yaml
+      - conf/robustness/default.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - controller
+      - robustness.episodes
+      - robustness.duration
+    outs:
+      - ${out_dir}/seeds/seed${item.seed}/robustness
+
+  capture_seeds:
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.capture out_dir=${out_dir} seed=${seed} train.seed=${item.seed} capture.record_episode=-1
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+      capture.episodes=${capture.episodes} capture.time=${capture.time} capture.duration=${capture.duration}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/capture.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/studies/capture.py
+      - ffsr/studies/draws.py
+      - ffsr/study
+      - conf/capture.yaml
+      - conf/capture/default.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/mc/default.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - controller
+      - capture
+    outs:
+      - ${out_dir}/seeds/seed${item.seed}/capture
+      - ${out_dir}/seeds/seed${item.seed}/recordings/capture
+
   tables:
     # collects the models listed in conf/tables/default.yaml (kept equal to params.yaml's ablation; tested)
+    # the seeds it counts are conf/train/default.yaml's (kept equal to params.yaml's train; tested)
     cmd: python -m pipelines.tables out_dir=${out_dir} seed=${seed}
     deps:
       - pipelines/__init__.py
@@ -825,14 +1319,20 @@ stages:
       - ffsr/inertia.py
       - ffsr/io.py
       - ffsr/kernels.py
+      - ffsr/learn/export.py
       - ffsr/plots.py
       - ffsr/report
       - ffsr/robot.py
       - ffsr/schema.py
+      - ffsr/studies/seeds.py
       - ffsr/study/stats.py
+      - conf/robot/ffsr6.yaml
       - conf/stage.yaml
       - conf/tables.yaml
       - conf/tables/default.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models          # every seed's models (train.seeds): their metrics.json
+      - ${out_dir}/seeds           # every seed's closed-loop outputs
       - ${out_dir}/models/den_l1/metrics.json
       - ${out_dir}/models/den_l2/metrics.json
       - ${out_dir}/models/den_l3/metrics.json

@@ -2,6 +2,7 @@
 # study (mc.draws, mc.targets), on their own stream.
 defaults:
   - stage
+  - train: default         # training seeds (docs/seeds.md)
   - robot: ffsr6
   - plant: default
   - sim: default           # sim.excitation.theta_range: the box the models were trained on

@@ -1,5 +1,6 @@
 defaults:
   - stage
+  - train: default         # training seeds (docs/seeds.md)
   - robot: ffsr6
   - plant: uncertain
   - case: case1

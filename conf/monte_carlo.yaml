@@ -3,6 +3,7 @@
 # cluster), then `python -m pipelines.monte_carlo` to merge (finished episodes are not recomputed).
 defaults:
   - stage
+  - train: default         # training seeds (docs/seeds.md)
   - robot: ffsr6
   - plant: default         # nominal plant; each episode scales every body and draws Delta_m
   - sim: default           # sim.excitation.theta_range: the box the models were trained on

@@ -3,6 +3,7 @@
 # a cluster), then `python -m pipelines.robustness` to merge (finished units are not recomputed).
 defaults:
   - stage
+  - train: default         # training seeds (docs/seeds.md)
   - robot: ffsr6
   - plant: default         # nominal plant; each cell scales the bodies and sets Delta_m
   - sim: default           # sim.excitation.theta_range: the box the models were trained on

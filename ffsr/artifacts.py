@@ -45,6 +45,18 @@ def dkn_name(d: int) -> str:
     return f"dkn_d{d}"
 
 
+def seeded(name: str, seed: int) -> str:
+    """A trained model's name for training seed ``seed``: the name itself for seed 0 (the pipeline's own models,
+    whose paths never change), ``<name>_seed<k>`` for another."""
+    return name if seed == 0 else f"{name}_seed{seed}"
+
+
+def seed_root(out: PathLike, seed: int) -> Path:
+    """Where the closed-loop stages write what they ran on training seed ``seed``'s models: ``out`` itself for
+    seed 0, ``out/seeds/seed<k>`` (the same layout: control/, monte_carlo/, ...) for another."""
+    return Path(out) if seed == 0 else Path(out) / "seeds" / f"seed{seed}"
+
+
 def models_dir(out: PathLike) -> Path:
     return Path(out) / "models"
 

@@ -71,6 +71,33 @@ class TrainModeSettings(Settings):
                                                    "write nothing")
 
 
+class TrainSeedSettings(Settings):
+    """Training seeds (docs/seeds.md). Seed 0 is the pipeline's own models (train_den, train_dkn); every seed of
+    ``seeds`` trains the rows below again (models/<name>_seed<k>) and the closed-loop stages run on them
+    (out_dir/seeds/seed<k>/); the tables and the claims count all S = 1 + len(seeds)."""
+
+    KEY: ClassVar[str] = "train"
+    seed: Int = param(ge=0, doc="this run's training seed: what a training stage trains, whose models a closed-loop "
+                                "stage runs on")
+    seeds: ints(0) = param(doc="the training seeds beside 0 that the tables and the claims count")
+    den_layers: ints(1) = param(doc="the DEN rows (den.hidden_layers) trained for every seed of seeds")
+    dkn_dims: ints(1) = param(doc="the DKN rows (dkn.d: the paper's DKN and its multi-step variant) trained for "
+                                  "every seed of seeds")
+
+    def check(self) -> None:
+        if 0 in self.seeds:
+            raise ConfigError(f"{self.key('seeds')}: 0 is the pipeline's own models and always counted; list the "
+                              f"other seeds, got {list(self.seeds)}")
+        if len(set(self.seeds)) != len(self.seeds):
+            twice = sorted({k for k in self.seeds if self.seeds.count(k) > 1})
+            raise ConfigError(f"{self.key('seeds')}: seed {twice[0]} repeated in {list(self.seeds)}")
+
+    @property
+    def all(self) -> tuple[int, ...]:
+        """Every counted seed, 0 first."""
+        return (0, *self.seeds)
+
+
 class BenchmarkSettings(Settings):
     """`python -m pipelines.benchmark`: what it measures and how long."""
 

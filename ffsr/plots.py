@@ -67,6 +67,27 @@ def ablation(path: Path, x: list[int], ours: list[float], paper: list[float], xl
     plt.close(fig)
 
 
+def seed_points(path: Path, panels: dict[str, dict[str, dict[int, float]]], ylabel: str, title: str) -> None:
+    """One panel per key of ``panels`` (e.g. a metric), one column per group (a controller, a table row), one point
+    per training seed (seed 0 filled, the others open): the spread a single run hides."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.6), squeeze=False)
+    for ax, (name, groups) in zip(axes[0], panels.items()):
+        for i, (group, per_seed) in enumerate(groups.items()):
+            seeds = sorted(per_seed)
+            y = np.array([per_seed[k] for k in seeds], float)
+            x = i + np.linspace(-0.15, 0.15, len(seeds)) if len(seeds) > 1 else np.array([float(i)])
+            ax.scatter(x[1:], y[1:], facecolors="none", edgecolors="C0", zorder=3)
+            ax.scatter(x[:1], y[:1], color="C3", zorder=4, label="seed 0" if i == 0 else None)
+        ax.set_xticks(range(len(groups)))
+        ax.set_xticklabels(list(groups), rotation=20, ha="right", fontsize=8)
+        ax.set_yscale("log")
+        ax.set_title(name, fontsize=9)
+        ax.set_ylabel(ylabel)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    _save(fig, path)
+
+
 # -- closed loop (Figs. 9-17) -------------------------------------------------------------------
 
 def _err(res) -> np.ndarray:

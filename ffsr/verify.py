@@ -100,7 +100,7 @@ def flat(by_file: dict[str, dict[str, float]]) -> dict[str, float]:
 @dataclass(frozen=True)
 class Verdict:
     stage: str
-    state: str        # identical | equal within tolerance | differs | missing
+    state: str        # identical | equal within tolerance | differs | not verified
     detail: str = ""
 
     def line(self, width: int) -> str:

@@ -9,7 +9,8 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from ffsr.cases import load_setup
-from ffsr.config import DataGenSettings, PlantSettings, RobotParams, StageSettings, StudyRunSettings
+from ffsr import artifacts as A
+from ffsr.config import DataGenSettings, PlantSettings, RobotParams, StageSettings, StudyRunSettings, TrainSeedSettings
 from ffsr.control.registry import ControllerSettings
 from ffsr.study.lockstep import ClosedLoop
 from ffsr.study.runner import Study, StudyRun, hashed_node, run_study
@@ -20,23 +21,31 @@ from pipelines._plugins import run_plugins
 
 @dataclass
 class StudyStage:
-    """A study stage's common inputs: out_dir, the settings every closed loop needs, the loop and the plug-ins."""
+    """A study stage's common inputs: out_dir, the settings every closed loop needs, the loop and the plug-ins;
+    ``root``, where its outputs go (out_dir, or out_dir/seeds/seed<k> for training seed k's models)."""
 
     cfg: DictConfig
     out: Path
     stage: StageSettings
     loop: ClosedLoop
     plugins: object
+    train_seed: int = 0
+
+    @property
+    def root(self) -> Path:
+        return A.seed_root(self.out, self.train_seed)
 
     @classmethod
     def of(cls, cfg: DictConfig, methods=None, methods_key: str = "controller.methods", extra_models=()) -> "StudyStage":
         stage, robot, plant, gen, ctrl = settings(cfg, StageSettings, RobotParams, PlantSettings, DataGenSettings,
                                                   ControllerSettings)
+        seed = settings(cfg, TrainSeedSettings).seed if "train" in cfg else 0
         out = Path(stage.out_dir)
         plugins = run_plugins(cfg)
         setup = load_setup(out, robot, ctrl, plugins, methods=methods, methods_key=methods_key,
-                           extra_models=extra_models)
-        return cls(cfg, out, stage, ClosedLoop(robot, plant, gen.excitation.theta_range, stage.seed, setup), plugins)
+                           extra_models=extra_models, train_seed=seed)
+        return cls(cfg, out, stage, ClosedLoop(robot, plant, gen.excitation.theta_range, stage.seed, setup), plugins,
+                   seed)
 
     def run(self, study: Study, own: str, run: StudyRunSettings, also: dict | None = None) -> tuple[StudyRun, dict]:
         """Run ``study`` (its settings node ``own``; ``also``: other nodes that decide its numbers); the run, and the
@@ -49,6 +58,7 @@ class StudyStage:
                   **made_from(self.loop.setup, self.out, Path(inspect.getfile(type(study))), self.plugins.sources)}
         result = run_study(study, self.out, inputs, run)
         return result, inputs | {own: node, "store_key": result.key, "controller_backend": backend,
+                                 **({"train_seed": self.train_seed} if self.train_seed else {}),
                                  **self.loop.setup.describe()}
 
 

@@ -55,7 +55,7 @@ def run(cfg: DictConfig) -> dict:
     labels = {m: spec.label for m, spec in setup.specs.items()}
     cells = {c.name: AD.cell_label(c, rob) for c in AD.map_cells(s, rob)} if s.map_episodes else {}
     masses = [float(m) for m in cap.masses] if s.capture_episodes else []
-    with atomic_dirs(A.adaptation_dir(st.out), A.recordings_dir(st.out, "adaptation")) as (d, rec_dir):
+    with atomic_dirs(A.adaptation_dir(st.root), A.recordings_dir(st.root, "adaptation")) as (d, rec_dir):
         frame.to_parquet(d / "units.parquet", index=False, compression="zstd")
         table.to_csv(d / "paired.csv", index=False, float_format="%.6g")
         write_json(d / "metrics.json", dvc_metrics(table, cells))

@@ -45,7 +45,7 @@ def run(cfg: DictConfig) -> dict:
                             s.bootstrap_resamples, st.stage.seed)
     labels = {m: spec.label for m, spec in st.loop.setup.specs.items()}
     table = recovery_table(summary)
-    with atomic_dirs(A.capture_dir(st.out), A.recordings_dir(st.out, "capture")) as (d, rec_dir):
+    with atomic_dirs(A.capture_dir(st.root), A.recordings_dir(st.root, "capture")) as (d, rec_dir):
         frame.to_parquet(d / "units.parquet", index=False, compression="zstd")
         summary.to_csv(d / "summary.csv", index=False, float_format="%.6g")
         table.to_csv(d / "recovery.csv", index=False, float_format="%.6g")

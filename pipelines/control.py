@@ -7,7 +7,8 @@ conf/plant/uncertain.yaml) and writes out_dir/control/case{id}/ (metrics.json pe
 metrics`, metrics.csv with a failed flag and reason per controller, timing.csv (wall clock), error.csv,
 provenance.json (the set-up and every controller's label and paper column, for the report),
 timeseries_<method>.parquet, the figures) and out_dir/recordings/control/case{id}/ (<method>.rrd and
-comparison.rrd, every controller in one file).
+comparison.rrd, every controller in one file). ``train.seed=k`` (k > 0) runs on training seed k's models and
+writes the same under out_dir/seeds/seed{k}/ (docs/seeds.md).
 """
 from __future__ import annotations
 
@@ -23,8 +24,7 @@ from ffsr import artifacts as A
 from ffsr import plots
 from ffsr.cases import ControlSetup, check_reachable, load_setup, run_case
 from ffsr.control.registry import ControllerSettings
-from ffsr.config import (CaseSettings, PlantSettings, RecordSettings, RobotParams,
-                         StageSettings)
+from ffsr.config import CaseSettings, PlantSettings, RecordSettings, RobotParams, StageSettings, TrainSeedSettings
 from ffsr.interfaces import NumericalFault
 from ffsr.io import atomic_dirs, write_json
 from ffsr.metrics import ee_error
@@ -92,11 +92,12 @@ def record(rec_dir: Path, robot: RobotParams, runs: dict, setup: ControlSetup, c
 
 
 def run(cfg: DictConfig) -> pd.DataFrame:
-    stage, robot, plant, case, ctrl, rec = settings(cfg, StageSettings, RobotParams, PlantSettings, CaseSettings,
-                                                    ControllerSettings, RecordSettings)
+    stage, robot, plant, case, ctrl, rec, tr = settings(cfg, StageSettings, RobotParams, PlantSettings, CaseSettings,
+                                                        ControllerSettings, RecordSettings, TrainSeedSettings)
     out = Path(stage.out_dir)
+    root = A.seed_root(out, tr.seed)
     check_reachable(robot, case)
-    setup = load_setup(out, robot, ctrl, run_plugins(cfg))
+    setup = load_setup(out, robot, ctrl, run_plugins(cfg), train_seed=tr.seed)
     runs, rows = {}, []
     for m in setup.specs:
         try:
@@ -108,8 +109,8 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     table = pd.DataFrame(rows).reindex(columns=METRIC_COLUMNS)
     timing = pd.DataFrame(rows).reindex(columns=TIMING_COLUMNS)
     provenance = {"case": plain(cfg, "case"), "sim": plain(cfg, "sim"), "controller": plain(cfg, "controller"),
-                  **setup.describe()}
-    with atomic_dirs(A.control_dir(out, case.id), A.recordings_dir(out, "control", f"case{case.id}")) as (d, rec_dir):
+                  **({"train_seed": tr.seed} if tr.seed else {}), **setup.describe()}
+    with atomic_dirs(A.control_dir(root, case.id), A.recordings_dir(root, "control", f"case{case.id}")) as (d, rec_dir):
         table.to_csv(d / "metrics.csv", index=False, float_format="%.6g")
         write_json(d / "metrics.json", dvc_metrics(table))
         write_json(d / "provenance.json", provenance)

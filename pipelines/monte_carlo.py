@@ -45,7 +45,7 @@ def run(cfg: DictConfig) -> dict:
                 "store": str(result.store)}
     frame = result.frame
     summary = summarize(frame, mc.confidence, mc.bootstrap_resamples, st.stage.seed, mc.reference, mc.ablation.episodes)
-    write_outputs(st.out, frame, summary, study, rec, provenance)
+    write_outputs(st.root, frame, summary, study, rec, provenance)
     print(summary_text(summary, mc.reference))
     return {"summary": summary, "frame": frame, "computed": result.computed}
 

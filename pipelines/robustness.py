@@ -42,7 +42,7 @@ def run(cfg: DictConfig) -> dict:
     methods = list(st.loop.setup.specs)
     tables = summarize(result.frame, s, methods, st.stage.seed)
     labels = {m: spec.label for m, spec in st.loop.setup.specs.items()}
-    write_outputs(st.out, tables, provenance, labels, s.success_level)
+    write_outputs(st.root, tables, provenance, labels, s.success_level)
     print(wide(tables["sweep"], "heavier").to_string(index=False, float_format=lambda v: f"{v:.2f}"))
     return tables | {"computed": result.computed}
 

@@ -19,12 +19,12 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from ffsr import artifacts as A
-from ffsr.config import StageSettings, TablesSettings
+from ffsr.config import RobotParams, StageSettings, TablesSettings, TrainSeedSettings
 from ffsr.io import atomic_dir, atomic_write_text
 from ffsr.plots import ablation
-from ffsr.report import adaptation, capture, document, learning, robustness
+from ffsr.report import adaptation, capture, document, learning, robustness, seeds
 from ffsr.report import tables as T
-from ffsr.report.claims import claims_json
+from ffsr.report.claims import Section, claims_json
 from ffsr.report.inputs import read_csv, read_json
 from pipelines._app import entry, launch, settings
 
@@ -37,38 +37,63 @@ def tracked_csv(path: Path, producer: str):
     return read_csv(path, producer) if path.is_file() else None
 
 
-def run(cfg: DictConfig) -> dict:
-    stage, s = settings(cfg, StageSettings, TablesSettings)
-    out = Path(stage.out_dir)
-    den_m = {l: A.load_metrics(A.den_dir(out, l) / "metrics.json", f"train_den den.hidden_layers={l}",
-                               T.TABLE3_METRICS) for l in s.den_layers}
-    dkn_m = {d: A.load_metrics(A.dkn_dir(out, d) / "metrics.json", f"train_dkn dkn.d={d}", T.TABLE4_METRICS)
-             for d in s.dkn_dims}
+def learned_tables(out: Path, s: TablesSettings, seed: int = 0):
+    """Tables 3 and 4 of training seed ``seed``'s models (the DMDc row is the prediction stage's: not trained)."""
+    def metrics(name: str, producer: str, keys):
+        return A.load_metrics(A.model_dir(out, A.seeded(name, seed)) / "metrics.json",
+                              producer + (f" train.seed={seed}" if seed else ""), keys)
+    den_m = {l: metrics(A.den_name(l), f"train_den den.hidden_layers={l}", T.TABLE3_METRICS) for l in s.den_layers}
+    dkn_m = {d: metrics(A.dkn_name(d), f"train_dkn dkn.d={d}", T.TABLE4_METRICS) for d in s.dkn_dims}
     second = {} if not s.dkn_second else {
-        d: A.load_metrics(A.model_dir(out, f"dkn_d{d}_{s.dkn_second}") / "metrics.json",
-                          f"train_dkn dkn={s.dkn_second} dkn.d={d}", T.TABLE4_METRICS) for d in s.dkn_dims}
+        d: metrics(f"dkn_d{d}_{s.dkn_second}", f"train_dkn dkn={s.dkn_second} dkn.d={d}", T.TABLE4_METRICS)
+        for d in s.dkn_dims}
+    dmdc = read_json(A.prediction_dir(out) / "dmdc.json", "prediction")
+    return T.table3(den_m, s.paper_table3), T.table4(dkn_m, s.paper_table4, dmdc, second, s.dkn_second)
+
+
+def case_sections(root: Path, s: TablesSettings, seed: int = 0):
+    """Per case of ``tables.cases``: its table, section and provenance, from ``root`` (a seed's outputs)."""
+    tables, sections, provs = {}, [], []
+    for c in s.cases:
+        d = A.control_dir(root, c)
+        producer = f"control_case{c}" + (f" train.seed={seed}" if seed else "")
+        prov = read_json(d / "provenance.json", producer)
+        tables[c] = T.case_table(read_csv(d / "metrics.csv", producer), getattr(s, f"paper_table{T.CASE_TABLE[c]}"),
+                                 prov["controllers"])
+        sections.append(document.case_section(c, tables[c], prov["controllers"]))
+        provs.append((c, prov))
+    return tables, sections, provs
+
+
+def mc_outputs(root: Path, seed: int = 0):
+    """The Monte Carlo summary and provenance of ``root`` (a seed's outputs)."""
+    producer = "monte_carlo" + (f" train.seed={seed}" if seed else "")
+    d = A.monte_carlo_dir(root)
+    return read_csv(d / "summary.csv", producer), read_json(d / "provenance.json", producer)
+
+
+def mc_table(summary, provenance, s: TablesSettings):
+    return T.table_mc(summary, {"fixed": s.paper_table5, "circle": s.paper_table6}, provenance["controllers"])
+
+
+def run(cfg: DictConfig) -> dict:
+    stage, s, tr, robot = settings(cfg, StageSettings, TablesSettings, TrainSeedSettings, RobotParams)
+    out = Path(stage.out_dir)
+    t3, t4 = learned_tables(out, s)
     pred_dir = A.prediction_dir(out)
     horizon, pred = read_csv(pred_dir / "horizon.csv", "prediction"), read_json(pred_dir / "provenance.json", "prediction")
-    t3 = T.table3(den_m, s.paper_table3)
-    t4 = T.table4(dkn_m, s.paper_table4, read_json(pred_dir / "dmdc.json", "prediction"), second, s.dkn_second)
     learned = learning.sections(t3, t4, s.flat_tolerance, horizon, list(pred["horizons"]), pred["split"],
                                 tracked_csv(DOCS / "dkn_study.csv", "dkn_study"))
-    case_tables, cases, case_prov = {}, [], []
-    for c in s.cases:
-        d = A.control_dir(out, c)
-        prov = read_json(d / "provenance.json", f"control_case{c}")
-        case_tables[c] = T.case_table(read_csv(d / "metrics.csv", f"control_case{c}"),
-                                      getattr(s, f"paper_table{T.CASE_TABLE[c]}"), prov["controllers"])
-        cases.append(document.case_section(c, case_tables[c], prov["controllers"]))
-        case_prov.append((c, prov))
-    mc_dir = A.monte_carlo_dir(out)
-    summary, mc_prov = read_csv(mc_dir / "summary.csv", "monte_carlo"), read_json(mc_dir / "provenance.json", "monte_carlo")
-    t_mc = T.table_mc(summary, {"fixed": s.paper_table5, "circle": s.paper_table6}, mc_prov["controllers"])
+    case_tables, cases, case_prov = case_sections(out, s)
+    summary, mc_prov = mc_outputs(out)
+    t_mc = mc_table(summary, mc_prov, s)
     mc_sections, t_abl = document.monte_carlo_sections(summary, t_mc, mc_prov, horizon, s.significance)
     sections = [document.setup_section(case_prov, mc_prov), document.choices_section(), *learned, *cases,
                 *mc_sections, robustness.section(A.robustness_dir(out), s.significance),
-                capture.section(A.capture_dir(out)), adaptation.section(A.adaptation_dir(out), s.significance),
-                *document.studies_sections(tracked_csv(DOCS / "split_study.csv", "split_study"), out / "timings")]
+                capture.section(A.capture_dir(out)), adaptation.section(A.adaptation_dir(out), s.significance)]
+    over = seeds.over_seeds(out, s, tr, claims_json(sections), lambda k: seed_claims(out, s, tr, k), robot)
+    sections += [*over.sections,
+                 *document.studies_sections(tracked_csv(DOCS / "split_study.csv", "split_study"), out / "timings")]
     claims = claims_json(sections)
     with atomic_dir(A.tables_dir(out)) as d:
         t3.to_csv(d / "table3_den.csv", index=False, float_format="%.6g")
@@ -79,17 +104,36 @@ def run(cfg: DictConfig) -> dict:
         learning.horizon_table(horizon, list(pred["horizons"])).to_csv(d / "table4_models.csv", index=False,
                                                                         float_format="%.6g")
         t_abl.to_csv(d / "table_mc_ablation.csv", index=False, float_format="%.6g")
-        (d / "report.md").write_text(document.tables_report(learned[0], cases))
+        for name, table in over.tables.items():
+            table.to_csv(d / f"{name}.csv", index=False, float_format="%.6g")
+        (d / "report.md").write_text(document.tables_report(learned[0], cases, over.sections))
         atomic_write_text(A.claims_path(out), json.dumps(claims, indent=2, sort_keys=False) + "\n")
         atomic_write_text(A.report_path(out), document.full_report(sections))   # last: a failure leaves both as they were
         ablation(d / "table3_den.png", list(s.den_layers), list(t3.rmse_ours_m), list(t3.rmse_paper_m),
                  "hidden layers l", "one-step RMSE of $p_e$ [m]", "Table 3: DEN")
         ablation(d / "table4_dkn.png", list(s.dkn_dims), list(t4.rmse_ours), list(t4.rmse_paper),
                  "Koopman dimension d", f"{int(t4.eval_steps.iloc[0])}-step RMSE of x", "Table 4: DKN")
+        over.figures(d)
     held = sum(bool(c["holds"]) for c in claims.values() if c["holds"] is not None)
     print(f"{len(claims)} claims, {held} hold: {A.claims_path(out)}, {A.report_path(out)}")
     return {"table3": t3.to_dict("records"), "table4": t4.to_dict("records"), "claims": claims,
+            "seeds": {k: t.to_dict("records") for k, t in over.tables.items()},
             **{f"case{c}": t.to_dict("records") for c, t in case_tables.items()}}
+
+
+def seed_claims(out: Path, s: TablesSettings, tr: TrainSeedSettings, seed: int) -> dict:
+    """The claims training seed ``seed``'s outputs can test, named as seed 0's are: Tables 3-4 where every row of
+    them was trained for the seed, Tables 5-6, the Monte Carlo study and its ablation (the open-loop prediction
+    column is seed 0's, so its claims are left to seed 0)."""
+    root = A.seed_root(out, seed)
+    sections = []
+    if set(s.den_layers) <= set(tr.den_layers) and set(s.dkn_dims) <= set(tr.dkn_dims):
+        t3, t4 = learned_tables(out, s, seed)
+        sections.append(Section("learning", "", learning.learning_claims(t3, t4, s.flat_tolerance)))
+    sections += case_sections(root, s, seed)[1]
+    summary, prov = mc_outputs(root, seed)
+    sections += document.monte_carlo_sections(summary, mc_table(summary, prov, s), prov, None, s.significance)[0]
+    return claims_json(sections)
 
 
 main = entry(run, "tables")

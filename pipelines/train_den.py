@@ -1,7 +1,8 @@
 """Stage `train_den`: the DEN of eqs. 15-16 (Table 3 ablation over den.hidden_layers).
 
 Reads out_dir/dataset/; writes out_dir/models/den_l{l}/ (model.ckpt, den.npz, metrics.json, logs/,
-prediction.png) and out_dir/recordings/train/den_l{l}/train.rrd. ``mode=evaluate`` recomputes the
+prediction.png) and out_dir/recordings/train/den_l{l}/train.rrd; with ``train.seed=k`` (k > 0) the same model of
+training seed k, models/den_l{l}_seed{k}/ (docs/seeds.md). ``mode=evaluate`` recomputes the
 test metrics from an existing checkpoint and prints them, writing nothing. The analytic floor uses the
 composed robot group, so ``robot.*`` overrides reach it.
 """
@@ -17,13 +18,13 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.config import DENSettings, RobotParams, StageSettings, TrainModeSettings
+from ffsr.config import DENSettings, RobotParams, StageSettings, TrainModeSettings, TrainSeedSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.learn.data import DENData, control_period
 from ffsr.learn.den import DEN
 from ffsr.learn.evaluate import analytic_dp, den_metrics
 from ffsr.learn.export import ExportedDEN
-from ffsr.learn.fit import fit, seed_everything
+from ffsr.learn.fit import fit, seed_everything, training_seed
 from ffsr.metrics import rmse
 from ffsr.plots import den_prediction
 from ffsr.record import Recorder, training_blueprint
@@ -56,16 +57,18 @@ def plot_prediction(path: Path, den: DEN, data: DENData, robot_model, title: str
 
 
 def run(cfg: DictConfig) -> dict:
-    stage, robot, s, mode = settings(cfg, StageSettings, RobotParams, DENSettings, TrainModeSettings)
-    out, seed = Path(stage.out_dir), stage.seed
+    stage, robot, s, mode, tr = settings(cfg, StageSettings, RobotParams, DENSettings, TrainModeSettings,
+                                         TrainSeedSettings)
+    out, seed = Path(stage.out_dir), training_seed(stage.seed, tr.seed)
     splits, norm = A.load_dataset(out)
     mean, std = norm.arrays(D.BASE_QUAT + D.THETA)
     data = DENData(splits, s.batch_size, seed)
     robot_model = build_model(robot)
-    name = A.den_name(s.hidden_layers)
-    target = A.den_dir(out, s.hidden_layers)
+    name = A.seeded(A.den_name(s.hidden_layers), tr.seed)
+    target = A.model_dir(out, name)
     if mode.mode == "evaluate":
-        den = A.load_checkpoint(DEN, target / "model.ckpt", f"train_den den.hidden_layers={s.hidden_layers}")
+        den = A.load_checkpoint(DEN, target / "model.ckpt", f"train_den den.hidden_layers={s.hidden_layers}"
+                                + (f" train.seed={tr.seed}" if tr.seed else ""))
         metrics = evaluate(den, data, robot_model)
         print(json.dumps(metrics, indent=2, sort_keys=True))
         return metrics
@@ -78,10 +81,12 @@ def run(cfg: DictConfig) -> dict:
         metrics = evaluate(res.module, data, robot_model)
         metrics.update(epochs=res.epochs, hidden_layers=s.hidden_layers,
                        width=s.width, parameters=sum(p.numel() for p in res.module.parameters()),
-                       train_samples=len(data.arrays["train"]), seed=seed)
+                       train_samples=len(data.arrays["train"]), seed=seed,
+                       **({"train_seed": tr.seed} if tr.seed else {}))
         ExportedDEN.from_module(res.module).save(stage_dir / "den.npz")
         plot_prediction(stage_dir / "prediction.png", res.module, data, robot_model,
-                        f"DEN l={s.hidden_layers}: one-step EE prediction, test trajectory")
+                        f"DEN l={s.hidden_layers}" + (f", training seed {tr.seed}" if tr.seed else "")
+                        + ": one-step EE prediction, test trajectory")
         with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}", training_blueprint(res.history)) as rec:
             rec.log_history(res.history)
         write_json(stage_dir / "metrics.json", metrics)

@@ -2,7 +2,8 @@
 variants: other objectives, the state-dependent input matrix, no lifting (``dkn=state|input_network|
 dmdc_multistep``, docs/learning.md).
 
-Reads out_dir/dataset/; writes out_dir/models/<name>/ (``dkn.name``: dkn_d{d}[_<objective>][_bz][_<tag>];
+Reads out_dir/dataset/; writes out_dir/models/<name>/ (``dkn.name``: dkn_d{d}[_<objective>][_bz][_<tag>], then
+``_seed<k>`` with ``train.seed=k``, docs/seeds.md;
 model.ckpt, dkn.npz, metrics.json with the lift's diagnostics, logs/,
 rollout.png) and out_dir/recordings/train/dkn_d{d}/{train.rrd (loss curves), rollout.rrd (test predictions)}. ``mode=evaluate`` recomputes the test
 metrics from an existing checkpoint and prints them, writing nothing.
@@ -19,13 +20,13 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.config import ConfigError, DKNSettings, StageSettings, TrainModeSettings
+from ffsr.config import ConfigError, DKNSettings, StageSettings, TrainModeSettings, TrainSeedSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.learn.data import DKNData, DKNWindows
 from ffsr.learn.dkn import DKN
 from ffsr.learn.evaluate import dkn_metrics
 from ffsr.learn.export import ExportedDKN
-from ffsr.learn.fit import fit, seed_everything
+from ffsr.learn.fit import fit, seed_everything, training_seed
 from ffsr.learn.linear import LinearModel
 from ffsr.plots import dkn_rollout
 from ffsr.record import Recorder, rollout_blueprint, training_blueprint
@@ -72,16 +73,17 @@ def check_windows(splits: dict, s: DKNSettings) -> None:
 
 
 def run(cfg: DictConfig) -> dict:
-    stage, s, mode = settings(cfg, StageSettings, DKNSettings, TrainModeSettings)
-    out, seed = Path(stage.out_dir), stage.seed
+    stage, s, mode, tr = settings(cfg, StageSettings, DKNSettings, TrainModeSettings, TrainSeedSettings)
+    out, seed = Path(stage.out_dir), training_seed(stage.seed, tr.seed)
     splits, norm = A.load_dataset(out)
     check_windows(splits, s)
     x_mean, x_std = norm.arrays(X_COLS)
     _, u_std = norm.arrays(D.TORQUE)
-    name = s.name
+    name = A.seeded(s.name, tr.seed)
     target = A.model_dir(out, name)
     if mode.mode == "evaluate":
-        dkn = A.load_checkpoint(DKN, target / "model.ckpt", f"train_dkn (the settings of {name})")
+        dkn = A.load_checkpoint(DKN, target / "model.ckpt", f"train_dkn (the settings of {name})"
+                                + (f" train.seed={tr.seed}" if tr.seed else ""))
         metrics = evaluate(dkn, splits, s, x_std)
         print(json.dumps(metrics, indent=2, sort_keys=True))
         return metrics
@@ -102,6 +104,7 @@ def run(cfg: DictConfig) -> dict:
         metrics.update(epochs=res.epochs, d=s.d, horizon=s.horizon, objective=s.objective, input=s.input,
                        parameters=sum(p.numel() for p in res.module.parameters()),
                        train_windows=len(data.windows["train"]), seed=seed,
+                       **({"train_seed": tr.seed} if tr.seed else {}),
                        **res.module.lift_diagnostics(test_x))
         ExportedDKN.from_module(res.module).save(stage_dir / "dkn.npz")
         t, x_true, x_ahead, x_open = rollout_traces(res.module, splits["test"], s.eval_steps)

@@ -6,13 +6,19 @@
 
 DVC says which outputs' hashes differ from dvc.lock (``dvc status``); where they do, the stage's numbers
 (``ffsr.verify.numbers``) are compared with the committed ``reference/<stage>.json`` at ``ffsr.verify.RTOL``.
-Exit status 0 when every stage reproduced (identically or within tolerance), 1 when one differs, 2 for bad
-input (no outputs, a missing reference, an unreadable output). ``verify.refresh=true`` writes the reference of a
+Exit status 0 when every stage reproduced (identically or within tolerance), 1 when one differs or has other
+bytes and no reference to compare with ("not verified"), 2 for bad input (no outputs, an unreadable output). ``verify.refresh=true`` writes the reference of a
 workspace whose outputs equal dvc.lock's (after a `dvc repro` that is to be committed).
+
+"The committed run" is git's ``HEAD:dvc.lock`` where the workspace is a git clone: ``dvc repro`` rewrites the
+workspace's dvc.lock with the hashes of what it just made, so that file alone would call every rerun identical.
+An output differs when its hash in the workspace's dvc.lock is not the committed one, or when DVC finds the file
+itself changed since.
 """
 from __future__ import annotations
 
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -27,13 +33,36 @@ from pipelines._app import entry, launch, settings
 NOT_NUMBERS = ("recordings/",)   # outputs that change every run by design (their ids); they count as identical
 
 
-def locked_outs(root: Path) -> dict[str, list[str]]:
-    """stage -> its outputs (paths relative to ``root``), in dvc.lock's order."""
+def committed_lock(root: Path) -> str:
+    """The committed dvc.lock: git's HEAD version in a git work tree that tracks it, else the file itself."""
+    git = subprocess.run(["git", "-C", str(root), "show", "HEAD:./dvc.lock"], capture_output=True, text=True)
+    return git.stdout if git.returncode == 0 else workspace_lock(root)
+
+
+def workspace_lock(root: Path) -> str:
     lock = root / "dvc.lock"
     if not lock.is_file():
         raise MissingInputError(f"missing input {lock} (the committed run: nothing to verify against)")
-    stages = yaml.safe_load(lock.read_text()).get("stages", {})
-    return {name: [o["path"] for o in st.get("outs", [])] for name, st in stages.items()}
+    return lock.read_text()
+
+
+def out_hashes(lock_text: str) -> dict[str, dict[str, str | None]]:
+    """stage -> {output path (relative to the project root): its md5}, in the lock's order."""
+    stages = (yaml.safe_load(lock_text) or {}).get("stages", {})
+    return {name: {o["path"]: o.get("md5") for o in st.get("outs", [])} for name, st in stages.items()}
+
+
+def locked_outs(root: Path) -> dict[str, list[str]]:
+    """stage -> its outputs (paths relative to ``root``), in the committed dvc.lock's order."""
+    return {name: list(outs) for name, outs in out_hashes(committed_lock(root)).items()}
+
+
+def relocked_outs(root: Path) -> dict[str, dict[str, str]]:
+    """stage -> {output: "rerun with other bytes"} where the workspace's dvc.lock holds another hash than the
+    committed one (what ``dvc repro`` leaves behind after a run that did not reproduce the bytes)."""
+    committed, here = out_hashes(committed_lock(root)), out_hashes(workspace_lock(root))
+    return {st: {o: "rerun with other bytes" for o, h in outs.items() if here.get(st, {}).get(o, h) != h}
+            for st, outs in committed.items() if any(here.get(st, {}).get(o, h) != h for o, h in outs.items())}
 
 
 def changed_outs(root: Path) -> dict[str, dict[str, str]]:
@@ -60,8 +89,8 @@ def verdict(root: Path, stage: str, outs: list[str], changed: dict[str, str], re
         return Verdict(stage, "identical")
     ref_file = reference / f"{stage}.json"
     if not ref_file.is_file():
-        raise MissingInputError(f"missing input {ref_file} (the reference numbers of {stage}: "
-                                "python -m pipelines.verify verify.refresh=true on the committed run)")
+        return Verdict(stage, "not verified", f"other bytes than dvc.lock's, and no {ref_file.relative_to(root)} "
+                                              "to compare the numbers with")
     ok, detail = compare(json.loads(ref_file.read_text()), numbers(root, outs))
     return Verdict(stage, "equal within tolerance" if ok else "differs", detail)
 
@@ -70,16 +99,20 @@ def run(cfg: DictConfig) -> list[Verdict]:
     s = settings(cfg, VerifySettings)
     root = Path(s.root).resolve()
     reference = root / s.reference
-    stages = locked_outs(root)
+    # the reference is written from the run about to be committed: the workspace's own dvc.lock
+    stages = {st: list(outs) for st, outs in out_hashes(workspace_lock(root)).items()} if s.refresh \
+        else locked_outs(root)
     if not any((root / o).exists() for outs in stages.values() for o in outs):
         raise MissingInputError(f"no outputs of dvc.lock in {root} (run `dvc repro` first)")
     changed = changed_outs(root)
     if s.refresh:
         return refresh(root, stages, changed, reference)
+    for st, outs in relocked_outs(root).items():
+        changed.setdefault(st, {}).update({o: how for o, how in outs.items() if o not in changed[st]})
     verdicts = [verdict(root, st, outs, changed.get(st, {}), reference) for st, outs in stages.items()]
     width = max(len(v.stage) for v in verdicts)
     print("\n".join(v.line(width) for v in verdicts))
-    if any(v.state == "differs" for v in verdicts):
+    if any(v.state in ("differs", "not verified") for v in verdicts):
         sys.exit(1)
     return verdicts
 

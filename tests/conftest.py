@@ -157,7 +157,7 @@ def prediction_out(data_out, dkn_out, dkn_multistep_out):
 
 
 # what `tables` collects from the tiny pipeline: DEN l=3, DKN d=16 and its multi-step variant
-TINY_TABLES = ["tables.den_layers=[3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1"]
+TINY_TABLES = ["tables.den_layers=[3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1", "train.seeds=[]"]
 
 
 TINY_MC = ["controller.model=dkn_d16", "mc.episodes=4", "mc.duration=0.5", "mc.success_window=0.2",

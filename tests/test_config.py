@@ -25,7 +25,7 @@ GROUP_FILES = {
     "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings,
     "case/case2.yaml": C.CaseSettings, "robustness/default.yaml": C.RobustnessSettings,
     "capture/default.yaml": C.CaptureSettings, "adaptation/default.yaml": C.AdaptationStudySettings,
-    "verify/default.yaml": C.VerifySettings,
+    "verify/default.yaml": C.VerifySettings, "train/default.yaml": C.TrainSeedSettings,
     **{str(p.relative_to(CONF)): ControllerSettings for p in (CONF / "controller").glob("*.yaml")},
 }
 FREE_FORM = {"plugins/none.yaml"} | {f"dkn_study/{p.name}" for p in (CONF / "dkn_study").glob("*.yaml")}

@@ -5,6 +5,7 @@ pipelines/, and its config dependencies from the defaults lists its primary conf
 (tools/dvc_deps.py, which writes them into dvc.yaml). dvc.yaml must list every one of them (a folder covers
 what is under it) and nothing that is not one of them.
 """
+import itertools
 import re
 import subprocess
 import sys
@@ -37,9 +38,32 @@ def covers(dep: str, f: str) -> bool:
     return f == dep or f.startswith(dep.rstrip("/") + "/")
 
 
+def _fill(text: str, item: dict) -> str:
+    for k, v in item.items():
+        text = text.replace("${item.%s}" % k, str(v))
+    return text
+
+
 def _outs(st: dict, item: dict) -> list[str]:
-    return [o.replace("${item.l}", str(item.get("l", ""))).replace("${item.d}", str(item.get("d", "")))
-            for o in st.get("outs", []) + st.get("metrics", [])]
+    return [_fill(o, item) for o in st.get("outs", []) + st.get("metrics", [])]
+
+
+def param(value):
+    """A matrix's values: a list, or ``${a.b}`` naming one in params.yaml."""
+    if isinstance(value, str) and value.startswith("${"):
+        node = PARAMS
+        for part in value[2:-1].split("."):
+            node = node[part]
+        return node
+    return value
+
+
+def matrix_items(st: dict) -> list[dict]:
+    """Every entry of a stage's matrix (DVC's: the product of its keys' values)."""
+    if "matrix" not in st:
+        return [{}]
+    keys = list(st["matrix"])
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(param(st["matrix"][k]) for k in keys))]
 
 
 def test_every_data_dependency_is_an_earlier_stages_output():
@@ -47,12 +71,28 @@ def test_every_data_dependency_is_an_earlier_stages_output():
     written by a stage above it (a matrix stage by one of its entries)."""
     written: list[str] = []
     for name, st in STAGES.items():
-        items = [{k: v for k, v in zip(st["matrix"], combo)} for combo in zip(*(
-            PARAMS["ablation"][{"l": "den_layers", "d": "dkn_dims"}[k]] for k in st["matrix"]))] if "matrix" in st else [{}]
-        for dep in (d for d in st["deps"] if d.startswith(OUT)):
-            assert any(covers(o, dep) or covers(dep, o) for o in written), (name, dep)
+        items = matrix_items(st)
+        for item in items:
+            for dep in (_fill(d, item) for d in st["deps"] if d.startswith(OUT)):
+                assert any(covers(o, dep) or covers(dep, o) for o in written), (name, dep)
         for item in items:
             written += _outs(st, item)
+
+
+def test_the_seed_stages_count_the_seeds_the_tables_count():
+    """dvc.yaml's seed matrices read params.yaml's train node, the tables stage conf/train/default.yaml: equal."""
+    conf = yaml.safe_load((ROOT / "conf" / "train" / "default.yaml").read_text())
+    assert {k: conf[k] for k in PARAMS["train"]} == PARAMS["train"] and conf["seed"] == 0
+    entries = matrix_items(STAGES["monte_carlo_seeds"])
+    assert [e["seed"] for e in entries] == conf["seeds"]
+    ctrl = group(ControllerSettings, "control_case1")
+    for stage in ("control_case1_seeds", "monte_carlo_seeds", "robustness_seeds", "capture_seeds"):
+        deps = STAGES[stage]["deps"]
+        for name, kind in ((ctrl.jacobian, "jacobian"), (ctrl.model, "lifted")):
+            for f in models.resolve(name, kind).for_seed(7).inputs(OUT):
+                assert _fill(str(f), {}).replace("seed7", "seed${item.seed}") in deps, (stage, f)
+        assert any(o.startswith(str(A.seed_root(OUT, 7)).replace("seed7", "seed${item.seed}"))
+                   for o in STAGES[stage]["outs"])
 
 
 @pytest.mark.parametrize("name", list(STAGES))
@@ -190,4 +230,4 @@ def test_every_param_a_stage_declares_reaches_its_command(name):
     passed = set(re.findall(r"[a-z_.]+=\$\{([a-z_.]+)\}", st["cmd"]))
     wanted = {k for p in declared for k, _ in (flat(PARAMS[p], p) if isinstance(PARAMS.get(p), dict)
                                                 else [(p, None)])}
-    assert wanted == passed - {"out_dir", "seed", "item.l", "item.d"}, name
+    assert wanted == passed - {"out_dir", "seed", "item.l", "item.d", "item.seed"}, name

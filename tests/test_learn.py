@@ -135,7 +135,7 @@ def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out,
     train_den.run(compose_stage("train_den", work, [*TINY_DEN, "den.hidden_layers=1"]))
     res = tables.run(compose_stage("tables", work, [
         "tables.den_layers=[1,3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1", "tables.cases=[]",
-        "tables.dkn_second=multistep"]))
+        "tables.dkn_second=multistep", "train.seeds=[]"]))
     t3 = pd.read_csv(work / "tables" / "table3_den.csv")
     t4 = pd.read_csv(work / "tables" / "table4_dkn.csv")
     assert list(t3.l) == [1, 3] and list(t3.rmse_paper_m) == [9.87e-5, 6.65e-5]
@@ -145,7 +145,7 @@ def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out,
     assert "Analytic generalized-Jacobian floor" in (work / "tables" / "report.md").read_text()
     with pytest.raises(ConfigError, match=r"^tables\.paper_table4: no paper value for \[16\]"):
         tables.run(compose_stage("tables", work, ["tables.den_layers=[1,3]", "tables.dkn_dims=[16]",
-                                                      "tables.cases=[]"]))
+                                                      "tables.cases=[]", "train.seeds=[]"]))
 
 
 @pytest.mark.slow

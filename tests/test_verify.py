@@ -92,20 +92,42 @@ def test_last_bit_noise_of_other_kernels_is_equal_within_tolerance(project):
 
 
 @pytest.mark.slow
+def test_other_bytes_without_a_reference_are_not_verified(project):
+    """A stage whose bytes moved and whose reference is not committed is named, the others still listed; exit 1."""
+    (project / "reference" / "dataset.json").unlink()
+    train = project / "outputs" / "dataset" / "train.parquet"
+    pd.read_parquet(train).iloc[:-1].to_parquet(train)
+    code, out = verify(project)
+    got = lines(out)
+    assert code == 1 and got["simulate"] == "identical" and got["train_den@3"] == "identical", out
+    assert got["dataset"].startswith("not verified (other bytes than dvc.lock's, and no reference/dataset.json"), out
+
+
+@pytest.mark.slow
+def test_a_rerun_that_rewrote_dvc_lock_is_checked_against_the_committed_lock(project):
+    """`dvc repro` rewrites the workspace's dvc.lock with what it made; git's HEAD:dvc.lock is the committed run."""
+    for cmd in (["git", "init", "-q"], ["git", "add", "dvc.lock", "dvc.yaml"],
+                ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "run"]):
+        subprocess.run(cmd, cwd=project, check=True, capture_output=True)
+    path = project / "outputs" / "models" / "den_l3" / "metrics.json"
+    m = json.loads(path.read_text())
+    m["test_rmse_one_step"] *= 1 + 1e-6
+    path.write_text(json.dumps(m, indent=2, sort_keys=True) + "\n")
+    subprocess.run(["dvc", "commit", "-f", "-q"], cwd=project, check=True, capture_output=True)
+    code, out = verify(project)
+    got = lines(out)
+    assert code == 1 and got["train_den@3"].startswith("differs") and got["simulate"] == "identical", out
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("damage, start", [
     ("no_outputs", "error: missing input"),
-    ("no_reference", "error: missing input"),
     ("corrupt_parquet", "error: "),
 ])
 def test_bad_input_is_one_line(project, damage, start):
     if damage == "no_outputs":
         shutil.rmtree(project / "outputs")
         start = f"error: no outputs of dvc.lock in {project.resolve()}"
-    elif damage == "no_reference":
-        (project / "reference" / "dataset.json").unlink()
-        pd.read_parquet(project / "outputs" / "dataset" / "train.parquet").iloc[:-1].to_parquet(
-            project / "outputs" / "dataset" / "train.parquet")
-        start = f"error: missing input {project.resolve() / 'reference' / 'dataset.json'}"
     else:
         (project / "outputs" / "dataset" / "test.parquet").write_text("not parquet")
         start = f"error: {project.resolve() / 'outputs' / 'dataset' / 'test.parquet'}: not readable"

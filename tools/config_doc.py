@@ -123,7 +123,7 @@ def document() -> str:
         cfg = compose_config(stage)
         node = OmegaConf.select(cfg, cls.KEY) if cls.KEY else cfg
         title = cls.KEY or "(root)"
-        doc = (cls.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
+        doc = " ".join((cls.__doc__ or "").strip().split("\n\n")[0].split())
         out += [f"## `{title}` ({cls.__name__}, defaults of `{stage}`)", "", doc, "",
                 "| key | type | allowed | unit | default | meaning |", "|---|---|---|---|---|---|"]
         out += [f"| `{k}` | {t} | {r} | {u} | {d} | {cell(m)} |" for k, t, r, u, d, m in rows(cls, node, cls.KEY)]

@@ -12,6 +12,7 @@ Each (controller, model, backend) runs case 1 twice from the same start with the
 
 glue is the clean step's mean less the parts' means: the Python between the parts (and, for numpy, the cache
 misses the parts do not show). The timers themselves cost about 0.2 us a call; they are not in the clean run.
+The two runs differ by the machine's noise too: on a busy or noisy machine glue can come out negative.
 """
 from __future__ import annotations
 

@@ -256,10 +256,11 @@ def _load(cls, path: Path, what: str):
         raise InputDataError(f"{path}: not a readable {what} export ({type(e).__name__}: {e})") from None
 
 
-def load_den(out: A.PathLike, layers: int) -> ExportedDEN:
-    """The DEN export of ``train_den den.hidden_layers=<layers>`` under ``out``; one-line errors."""
-    return _load(ExportedDEN, require_file(A.den_dir(out, layers) / "den.npz", f"train_den den.hidden_layers={layers}"),
-                 "DEN")
+def load_den(out: A.PathLike, layers: int, seed: int = 0) -> ExportedDEN:
+    """The DEN export of ``train_den den.hidden_layers=<layers> train.seed=<seed>`` under ``out``; one-line errors."""
+    producer = f"train_den den.hidden_layers={layers}" + (f" train.seed={seed}" if seed else "")
+    path = A.model_dir(out, A.seeded(A.den_name(layers), seed)) / "den.npz"
+    return _load(ExportedDEN, require_file(path, producer), "DEN")
 
 
 def load_dkn(out: A.PathLike, d: int, name: str | None = None, producer: str | None = None) -> ExportedDKN:

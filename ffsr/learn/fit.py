@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import lightning as L
+import numpy as np
 import torch
 from lightning.pytorch.callbacks import Callback, EarlyStopping, ModelCheckpoint
 from lightning.pytorch.loggers import CSVLogger
@@ -80,6 +81,14 @@ def adam(params, lr: float, weight_decay: float) -> torch.optim.Optimizer:
     if weight_decay > 0:
         return torch.optim.AdamW(params, lr=lr, weight_decay=weight_decay)
     return torch.optim.Adam(params, lr=lr)
+
+
+def training_seed(stage_seed: int, train_seed: int) -> int:
+    """The RNG seed of a training run: the stage's seed itself for training seed 0 (the pipeline's own models, as
+    they always were), else one drawn from (stage seed, training seed), unrelated to any other pair's."""
+    if train_seed == 0:
+        return stage_seed
+    return int(np.random.SeedSequence([stage_seed, train_seed]).generate_state(1)[0])
 
 
 def seed_everything(seed: int) -> None:

@@ -8,7 +8,8 @@ and ``edmdc_rbf<n>`` (EDMDc with a fixed dictionary, fitted on the training spli
 ``ffsr.learn.edmd``); ``den_l<l>`` (the DEN of ``train_den den.hidden_layers=<l>``); and the plug-ins a run
 declares (``ffsr.plugins``). ``controller.model`` names a
 ``lifted`` model (``ffsr.interfaces.LiftedModel``), ``controller.jacobian`` a ``jacobian`` one
-(``ffsr.interfaces.JacobianModel``). The files each model is made from are named by ``ffsr.artifacts``;
+(``ffsr.interfaces.JacobianModel``). A trained model of another training seed is ``<name>_seed<k>`` (docs/seeds.md).
+The files each model is made from are named by ``ffsr.artifacts``;
 ``inputs`` lists them (the Monte Carlo store hashes them).
 
 To add a built-in family: one :class:`Family` below. From outside the package: a plug-in returning a
@@ -41,9 +42,15 @@ class ModelSpec:
     load: Callable[[Path], object]
     inputs: Callable[[Path], list[Path]]
     settings: type | None = None
+    seeded: Callable[[int], "ModelSpec"] | None = None   # a trained model: its spec for another training seed
 
     def describe(self) -> dict:
         return {"label": self.label, "kind": self.kind}
+
+    def for_seed(self, seed: int) -> "ModelSpec":
+        """This model trained with training seed ``seed`` (models/<name>_seed<k>; seed 0: the model's own name); itself
+        for a model no training seed decides (a least-squares fit, a plug-in)."""
+        return self if self.seeded is None else self.seeded(seed)
 
 
 # loaders are module-level functions (partials of them), so a spec pickles into the Monte Carlo workers
@@ -57,21 +64,32 @@ def _dkn_inputs(out: Path, name: str) -> list[Path]:
     return [A.model_dir(out, name) / "dkn.npz"]
 
 
-def _load_den(out: Path, layers: int):
+def _load_den(out: Path, layers: int, seed: int = 0):
     from ffsr.learn.export import load_den
-    return load_den(out, layers)
+    return load_den(out, layers, seed)
 
 
-def _den_inputs(out: Path, layers: int) -> list[Path]:
-    return [A.den_dir(out, layers) / "den.npz"]
+def _den_inputs(out: Path, layers: int, seed: int = 0) -> list[Path]:
+    return [A.model_dir(out, A.seeded(A.den_name(layers), seed)) / "den.npz"]
+
+
+def _seeded(pattern: str, make: Callable, name: str, seed: int) -> "ModelSpec":
+    """Family ``make``'s spec of ``name`` for training seed ``seed`` (a name, not a match: a spec pickles)."""
+    return make(re.fullmatch(pattern, name), seed)
+
+
+def _seed_producer(producer: str, seed: int) -> str:
+    return f"{producer} train.seed={seed}" if seed else producer
 
 
 DKN_NAME = r"dkn_d(\d+)(?:_([A-Za-z0-9-]+))?"
+DEN_NAME = r"den_l(\d+)"
 DKN_VARIANTS = {"multistep": ("multistep", "multi-step objective"), "bz": ("input_network", "B(z) = B + G(theta)")}
 
 
-def _dkn(m: re.Match) -> ModelSpec:
-    """The paper's DKN (dkn_d<d>) or a variant (dkn_d<d>_<tag>: ``ffsr.config.DKNSettings.name``)."""
+def _dkn(m: re.Match, seed: int = 0) -> ModelSpec:
+    """The paper's DKN (dkn_d<d>) or a variant (dkn_d<d>_<tag>: ``ffsr.config.DKNSettings.name``), of training seed
+    ``seed``."""
     d, tag = int(m.group(1)), m.group(2)
     group, what = DKN_VARIANTS.get(tag, (None, tag))
     producer = f"train_dkn dkn.d={d}" if not tag else (
@@ -80,9 +98,10 @@ def _dkn(m: re.Match) -> ModelSpec:
     if d == 12:
         label = "DMDc on the multi-step loss" if tag == "multistep" else f"no lifting, {what}"
         producer = "train_dkn dkn=dmdc_multistep" if tag == "multistep" else producer
-    name = m.group(0)
-    return ModelSpec(name, "lifted", label, partial(_load_dkn, d=d, name=name, producer=producer),
-                     partial(_dkn_inputs, name=name))
+    name = A.seeded(m.group(0), seed)
+    label += f", training seed {seed}" if seed else ""
+    return ModelSpec(name, "lifted", label, partial(_load_dkn, d=d, name=name, producer=_seed_producer(producer, seed)),
+                     partial(_dkn_inputs, name=name), seeded=partial(_seeded, DKN_NAME, _dkn, m.group(0)))
 
 
 def _load_edmdc(out: Path, kind: str, size: int):
@@ -96,10 +115,12 @@ def _edmdc(m: re.Match) -> ModelSpec:
     return ModelSpec(m.group(0), "lifted", label, partial(_load_edmdc, kind=kind, size=size), _train_split)
 
 
-def _den(m: re.Match) -> ModelSpec:
+def _den(m: re.Match, seed: int = 0) -> ModelSpec:
     layers = int(m.group(1))
-    return ModelSpec(A.den_name(layers), "jacobian", f"DEN l={layers}", partial(_load_den, layers=layers),
-                     partial(_den_inputs, layers=layers))
+    return ModelSpec(A.seeded(A.den_name(layers), seed), "jacobian",
+                     f"DEN l={layers}" + (f", training seed {seed}" if seed else ""),
+                     partial(_load_den, layers=layers, seed=seed), partial(_den_inputs, layers=layers, seed=seed),
+                     seeded=partial(_seeded, DEN_NAME, _den, m.group(0)))
 
 
 def _fit_linear(out: Path):
@@ -127,7 +148,7 @@ class Family:
 FAMILIES: tuple[Family, ...] = (
     Family(DKN_NAME, "dkn_d<d>[_<tag>]", _dkn),
     Family(r"edmdc_(poly|rbf)([1-9]\d*)", "edmdc_poly<k>|edmdc_rbf<n>", _edmdc),
-    Family(r"den_l(\d+)", "den_l<l>", _den),
+    Family(DEN_NAME, "den_l<l>", _den),
 )
 FIXED: tuple[ModelSpec, ...] = (LINEAR,)
 
@@ -138,7 +159,16 @@ def choices(plugins: Mapping[str, ModelSpec] | None = None) -> list[str]:
 
 def resolve(name: str, kind: str, plugins: Mapping[str, ModelSpec] | None = None,
             key: str = "controller.model") -> ModelSpec:
-    """The spec of model ``name``; a ConfigError naming ``key`` for an unknown name or a model of another kind."""
+    """The spec of model ``name`` (``<name>_seed<k>``: that model of training seed k); a ConfigError naming ``key`` for
+    an unknown name, a model of another kind, or a seed of a model no training seed decides."""
+    seeded = re.fullmatch(r"(.+)_seed(\d+)", name)
+    if seeded and int(seeded.group(2)) == 0:
+        raise ConfigError(f"{key}: training seed 0 is the model's own name, {seeded.group(1)} (not {name})")
+    if seeded:
+        base = resolve(seeded.group(1), kind, plugins, key)
+        if base.seeded is None:
+            raise ConfigError(f"{key}: {seeded.group(1)} is not trained, so it has no training seed ({name})")
+        return base.for_seed(int(seeded.group(2)))
     spec = (plugins or {}).get(name) or next((s for s in FIXED if s.name == name), None)
     if spec is None:
         for fam in FAMILIES:

@@ -99,9 +99,10 @@ def full_report(sections: list[Section]) -> str:
     return "\n".join(head + render(sections)) + "\n"
 
 
-def tables_report(learning: Section, cases: list[Section]) -> str:
-    """out_dir/tables/report.md: Tables 3-6 with the paper's claims tested on them."""
-    return "\n".join(["# Tables 3-6 and the paper's claims against our numbers", *render([learning, *cases])]) + "\n"
+def tables_report(learning: Section, cases: list[Section], seeds: list[Section] = ()) -> str:
+    """out_dir/tables/report.md: Tables 3-6 with the paper's claims tested on them, then the same over seeds."""
+    return "\n".join(["# Tables 3-6 and the paper's claims against our numbers",
+                      *render([learning, *cases, *seeds[:1]])]) + "\n"
 
 
 def choices_section() -> Section:
