@@ -220,3 +220,19 @@ def test_seeds_train_as_a_multirun_through_submitit(data_out, tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     for k in (1, 2):
         assert (A.model_dir(work, f"den_l3_seed{k}") / "den.npz").is_file()
+
+
+def test_the_map_and_capture_over_seeds_keep_the_points_every_seed_ran():
+    from ffsr.report.seeds import _per_seed
+
+    s0 = pd.DataFrame({"mass": [50.0, 50.0, 100.0], "method": ["tfo_mpc", "dk_fosmc", "tfo_mpc"],
+                       "recovered_rate": [1.0, 0.5, 0.9]})
+    s1 = pd.DataFrame({"mass": [50.0, 100.0, 50.0], "method": ["dk_fosmc", "tfo_mpc", "tfo_mpc"],
+                       "recovered_rate": [0.25, 0.8, 1.0]})
+    s2 = pd.DataFrame({"mass": [50.0], "method": ["tfo_mpc"], "recovered_rate": [0.75]})
+    t = _per_seed({0: s0, 1: s1}, ["mass", "method"], "recovered_rate")
+    assert t.to_dict("records") == [{"mass": 50.0, "method": "dk_fosmc", "seed0": 0.5, "seed1": 0.25},
+                                    {"mass": 50.0, "method": "tfo_mpc", "seed0": 1.0, "seed1": 1.0},
+                                    {"mass": 100.0, "method": "tfo_mpc", "seed0": 0.9, "seed1": 0.8}]
+    assert _per_seed({0: s0, 2: s2}, ["mass", "method"], "recovered_rate").to_dict("records") == [
+        {"mass": 50.0, "method": "tfo_mpc", "seed0": 1.0, "seed2": 0.75}]

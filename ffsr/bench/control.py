@@ -10,21 +10,16 @@ own MPC example does).
 """
 from __future__ import annotations
 
-import gc
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
-from ffsr.bench.result import BenchResult, stats_ms, timed
+from ffsr.bench.result import BenchResult, stats_ms, timed, timed_episode
 from ffsr.cases import ControlSetup
 from ffsr.config import CaseSettings, PlantSettings
 from ffsr.control.mpc import QPRecord
 from ffsr.control.qp import CondensedMPC, DAQPBackend, OSQPBackend, stdout_silenced
-from ffsr.episode import run_episode
-from ffsr.references import EEPath
-from ffsr.sim import Simulator
 
 
 @dataclass
@@ -50,17 +45,8 @@ def controller_latency(setup: ControlSetup, plant: PlantSettings, case: CaseSett
     latency stats; and per variant the controller and its QPs."""
     rows, captured = [], {}
     for label, name, ctrl, model in variants:
-        sim = Simulator.of(setup.nominal, plant)
-        sim.reset(case.theta0)
         c = QPLog(setup.with_settings(ctrl or setup.settings).build(name, plant, model))
-        gc.collect()
-        gc.disable()
-        try:
-            t0 = time.perf_counter()
-            res = run_episode(sim, c, EEPath.from_case(case), steps)
-            wall = time.perf_counter() - t0
-        finally:
-            gc.enable()
+        res, wall = timed_episode(setup.nominal, plant, case, c, steps)
         simulated = steps * plant.dt
         ctrl_total = float(res.controller_time.sum())
         rows.append({"variant": label, **stats_ms(res.controller_time[:, 0]),

@@ -16,7 +16,6 @@ The two runs differ by the machine's noise too: on a busy or noisy machine glue 
 """
 from __future__ import annotations
 
-import gc
 import os
 import subprocess
 import sys
@@ -27,12 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ffsr.bench.result import BenchResult
+from ffsr.bench.result import BenchResult, timed_episode
 from ffsr.cases import ControlSetup
 from ffsr.config import CaseSettings, PlantSettings
-from ffsr.episode import run_episode
-from ffsr.references import EEPath
-from ffsr.sim import Simulator
 
 PARTS = ("lift", "Psi", "QP set-up", "QP solve")
 BACKENDS = ("numpy", "numba")
@@ -143,18 +139,9 @@ class Profiled:
 
 
 def _episode(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, method, model, steps, wrap=None):
-    sim = Simulator.of(setup.nominal, plant)
-    sim.reset(case.theta0)
     c = setup.build(method, plant, model)
     c = wrap(c) if wrap else c
-    gc.collect()
-    gc.disable()
-    try:
-        t0 = time.perf_counter()
-        res = run_episode(sim, c, EEPath.from_case(case), steps)
-        wall = time.perf_counter() - t0
-    finally:
-        gc.enable()
+    res, wall = timed_episode(setup.nominal, plant, case, c, steps)
     return res, wall, c
 
 

@@ -63,3 +63,22 @@ def timed(solve: Callable, items) -> tuple[list, np.ndarray]:
     finally:
         gc.enable()
     return out, np.array(times)
+
+
+def timed_episode(nominal, plant, case, controller, steps: int):
+    """One closed-loop episode of ``case`` on a fresh plant from its start, timed with the garbage collector off:
+    (the EpisodeResult, its wall time [s])."""
+    from ffsr.episode import run_episode
+    from ffsr.references import EEPath
+    from ffsr.sim import Simulator
+
+    sim = Simulator.of(nominal, plant)
+    sim.reset(case.theta0)
+    gc.collect()
+    gc.disable()
+    try:
+        t0 = time.perf_counter()
+        res = run_episode(sim, controller, EEPath.from_case(case), steps)
+        return res, time.perf_counter() - t0
+    finally:
+        gc.enable()

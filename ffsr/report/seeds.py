@@ -267,6 +267,14 @@ def _knife_edge(out: Path, s, seeds, res: OverSeeds, robot) -> Section:
     return Section("knife_edge", "Why DK-FOSMC settles on one seed and not another", lines)
 
 
+def _per_seed(frames: dict[int, pd.DataFrame], key: list[str], value: str) -> pd.DataFrame:
+    """``value`` per seed (columns seed<k>) at every ``key`` point that every seed's frame has, sorted."""
+    common = set.intersection(*(set(map(tuple, f[key].to_numpy())) for f in frames.values()))
+    return pd.DataFrame([{**dict(zip(key, point)), **{f"seed{k}": float(f.set_index(key).loc[point, value])
+                                                     for k, f in frames.items()}} for point in sorted(common)],
+                        columns=[*key, *(f"seed{k}" for k in frames)])
+
+
 def _span(x: pd.Series) -> str:
     return f"{x.min():.4g}" if x.min() == x.max() else f"{x.min():.4g}-{x.max():.4g}"
 
@@ -276,12 +284,8 @@ def _map_and_capture(out: Path, seeds, res: OverSeeds) -> Section:
     lines: list[Block] = []
     sweeps = {k: A.robustness_dir(A.seed_root(out, k)) / "cells.csv" for k in seeds}
     if all(p.is_file() for p in sweeps.values()):
-        cells = {k: read_csv(p, _producer("robustness", k)) for k, p in sweeps.items()}
-        key = ["cell", "method"]
-        common = set.intersection(*(set(map(tuple, c[key].to_numpy())) for c in cells.values()))
-        rows = [{"cell": cell, "method": m, **{f"seed{k}": float(c.set_index(key).loc[(cell, m), "success_rate"])
-                                               for k, c in cells.items()}} for cell, m in sorted(common)]
-        t = pd.DataFrame(rows)
+        t = _per_seed({k: read_csv(p, _producer("robustness", k)) for k, p in sweeps.items()},
+                      ["cell", "method"], "success_rate")
         res.tables["robustness_over_seeds"] = t
         lines += ["**The map's cells every seed ran** (success rate per seed; tables/robustness_over_seeds.csv):", "",
                   markdown(t), ""]
@@ -289,12 +293,8 @@ def _map_and_capture(out: Path, seeds, res: OverSeeds) -> Section:
         lines.append("- The map ran on seed 0 alone (run `robustness train.seed=<k>` per seed: docs/seeds.md).")
     caps = {k: A.capture_dir(A.seed_root(out, k)) / "summary.csv" for k in seeds}
     if all(p.is_file() for p in caps.values()):
-        summ = {k: read_csv(p, _producer("capture", k)) for k, p in caps.items()}
-        key = ["mass", "method"]
-        common = set.intersection(*(set(map(tuple, c[key].to_numpy())) for c in summ.values()))
-        rows = [{"mass_kg": mass, "method": m, **{f"seed{k}": float(c.set_index(key).loc[(mass, m), "recovered_rate"])
-                                                  for k, c in summ.items()}} for mass, m in sorted(common)]
-        t = pd.DataFrame(rows)
+        t = _per_seed({k: read_csv(p, _producer("capture", k)) for k, p in caps.items()},
+                      ["mass", "method"], "recovered_rate").rename(columns={"mass": "mass_kg"})
         res.tables["capture_over_seeds"] = t
         lines += ["**The capture over seeds** (share of episodes that recover, per seed; tables/capture_over_seeds.csv):",
                   "", markdown(t), ""]
