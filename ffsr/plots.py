@@ -76,7 +76,8 @@ def seed_points(path: Path, panels: dict[str, dict[str, dict[int, float]]], ylab
             seeds = sorted(per_seed)
             y = np.array([per_seed[k] for k in seeds], float)
             x = i + np.linspace(-0.15, 0.15, len(seeds)) if len(seeds) > 1 else np.array([float(i)])
-            ax.scatter(x[1:], y[1:], facecolors="none", edgecolors="C0", zorder=3)
+            ax.scatter(x[1:], y[1:], facecolors="none", edgecolors="C0", zorder=3,
+                       label="the other seeds" if i == 0 and len(seeds) > 1 else None)
             ax.scatter(x[:1], y[:1], color="C3", zorder=4, label="seed 0" if i == 0 else None)
         ax.set_xticks(range(len(groups)))
         ax.set_xticklabels(list(groups), rotation=20, ha="right", fontsize=8)
