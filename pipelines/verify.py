@@ -7,8 +7,9 @@
 DVC says which outputs' hashes differ from dvc.lock (``dvc status``); where they do, the stage's numbers
 (``ffsr.verify.numbers``) are compared with the committed ``reference/<stage>.json`` at ``ffsr.verify.RTOL``.
 Exit status 0 when every stage reproduced (identically or within tolerance), 1 when one differs or has other
-bytes and no reference to compare with ("not verified"), 2 for bad input (no outputs, an unreadable output). ``verify.refresh=true`` writes the reference of a
-workspace whose outputs equal dvc.lock's (after a `dvc repro` that is to be committed).
+bytes and no reference to compare with ("not verified"), 2 for bad input (no outputs, an unreadable output).
+``verify.refresh=true`` writes the reference of a workspace whose outputs equal dvc.lock's (after a `dvc repro`
+that is to be committed).
 
 "The committed run" is git's ``HEAD:dvc.lock`` where the workspace is a git clone: ``dvc repro`` rewrites the
 workspace's dvc.lock with the hashes of what it just made, so that file alone would call every rerun identical.
@@ -52,17 +53,15 @@ def out_hashes(lock_text: str) -> dict[str, dict[str, str | None]]:
     return {name: {o["path"]: o.get("md5") for o in st.get("outs", [])} for name, st in stages.items()}
 
 
-def locked_outs(root: Path) -> dict[str, list[str]]:
-    """stage -> its outputs (paths relative to ``root``), in the committed dvc.lock's order."""
-    return {name: list(outs) for name, outs in out_hashes(committed_lock(root)).items()}
-
-
-def relocked_outs(root: Path) -> dict[str, dict[str, str]]:
-    """stage -> {output: "rerun with other bytes"} where the workspace's dvc.lock holds another hash than the
-    committed one (what ``dvc repro`` leaves behind after a run that did not reproduce the bytes)."""
-    committed, here = out_hashes(committed_lock(root)), out_hashes(workspace_lock(root))
-    return {st: {o: "rerun with other bytes" for o, h in outs.items() if here.get(st, {}).get(o, h) != h}
-            for st, outs in committed.items() if any(here.get(st, {}).get(o, h) != h for o, h in outs.items())}
+def relocked_outs(committed: dict, here: dict) -> dict[str, dict[str, str]]:
+    """stage -> {output: "rerun with other bytes"} where the workspace's dvc.lock (``here``) holds another hash than
+    the committed one (what ``dvc repro`` leaves behind after a run that did not reproduce the bytes)."""
+    out: dict[str, dict[str, str]] = {}
+    for st, outs in committed.items():
+        for o, h in outs.items():
+            if here.get(st, {}).get(o, h) != h:
+                out.setdefault(st, {})[o] = "rerun with other bytes"
+    return out
 
 
 def changed_outs(root: Path) -> dict[str, dict[str, str]]:
@@ -100,15 +99,16 @@ def run(cfg: DictConfig) -> list[Verdict]:
     root = Path(s.root).resolve()
     reference = root / s.reference
     # the reference is written from the run about to be committed: the workspace's own dvc.lock
-    stages = {st: list(outs) for st, outs in out_hashes(workspace_lock(root)).items()} if s.refresh \
-        else locked_outs(root)
+    here = out_hashes(workspace_lock(root))
+    committed = here if s.refresh else out_hashes(committed_lock(root))
+    stages = {st: list(outs) for st, outs in committed.items()}
     if not any((root / o).exists() for outs in stages.values() for o in outs):
         raise MissingInputError(f"no outputs of dvc.lock in {root} (run `dvc repro` first)")
     changed = changed_outs(root)
     if s.refresh:
         return refresh(root, stages, changed, reference)
-    for st, outs in relocked_outs(root).items():
-        changed.setdefault(st, {}).update({o: how for o, how in outs.items() if o not in changed[st]})
+    for st, outs in relocked_outs(committed, here).items():
+        changed[st] = outs | changed.get(st, {})      # DVC's own word first where it has one
     verdicts = [verdict(root, st, outs, changed.get(st, {}), reference) for st, outs in stages.items()]
     width = max(len(v.stage) for v in verdicts)
     print("\n".join(v.line(width) for v in verdicts))
