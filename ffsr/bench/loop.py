@@ -8,7 +8,9 @@ Each (controller, model, backend) runs case 1 twice from the same start with the
   QP set-up (the rest of the reference layer, the targets with the fractional term, the linear term f, and for
   B(z) the input matrix, the condensed maps and the QP's new H), ``qp.solve``. numba backend: the kernels in the
   loop (lift, Psi, set-up in one call for a constant B), split by timing ``lift`` and ``Psi`` again, hot,
-  right after each step on the same state (they are idempotent), and ``qp.solve``.
+  right after each step on the same state (they are idempotent), and ``qp.solve``; where daqp solves inside the
+  kernel (``controller.qp_solver=daqp``), QP solve is daqp's own clock of ``daqp_solve`` (its result's
+  solve_time) and the rest of the kernel is the set-up.
 
 glue is the clean step's mean less the parts' means: the Python between the parts (and, for numpy, the cache
 misses the parts do not show). The timers themselves cost about 0.2 us a call; they are not in the clean run.
@@ -90,6 +92,7 @@ def instrument(c, backend: str, clock: Clock):
             c.tfo.push = clock.timed(c.tfo.push, "QP set-up")
         return lambda m: None
     from ffsr.control import compiled as K
+    from ffsr.control import compiled_qp as QP
 
     t = c.compiled
     c.kernel = clock.timed(c.kernel, "QP set-up")
@@ -105,9 +108,14 @@ def instrument(c, backend: str, clock: Clock):
         c.model = Proxy(c.model, lift=clock.timed(c.model.lift, "lift"))
     replay_lift = t.lifts and not getattr(c, "varying_input", False)
     z = np.zeros(c.model.d) if replay_lift else None
+    in_kernel = getattr(c, "solves_in_kernel", False)
 
     def replay(m):
-        """Psi and the lift again on the step's state: their share of the kernel."""
+        """Psi and the lift again on the step's state: their share of the kernel; daqp's own clock of its solve."""
+        if in_kernel:
+            solve = float(c.qp.result.view(np.float64)[QP.R_SOLVE_TIME // 8])
+            clock.add("QP solve", solve)
+            clock.add("QP set-up", -solve)
         t0 = time.perf_counter()
         K._psi_of(t.slots, m.base_quat, m.theta)
         t1 = time.perf_counter()

@@ -3,8 +3,9 @@ operation, its matrix products made by the very BLAS functions numpy calls (nump
 addresses), so the torques are numpy's bit for bit (tests/control/test_compiled.py; docs/control.md says why numba).
 
 Compiled per step: the DEN's Psi (an ELU MLP), the ReLU DKN's lift, the reference layer of eqs. 22-23, the error,
-the fractional memory and its GL sums, and the QP's linear term f for TFO-MPC and DK-MPC (daqp then solves the QP as
-before); DK-FOSMC's whole law. A model without a compiled lift (EDMDc, a SiLU encoder, a plug-in) is lifted by its
+the fractional memory and its GL sums, and the QP's linear term f for TFO-MPC and DK-MPC; with daqp the QP too, by
+daqp's own C functions (``mpc_step``, ``ffsr.control.compiled_qp``), else OSQP solves it as before; DK-FOSMC's whole
+law. A model without a compiled lift (EDMDc, a SiLU encoder, a plug-in) is lifted by its
 own numpy code and the rest compiled. The kernels see every array through an int64 table of addresses (``Table``),
 so a call unboxes a few arguments, and make no Python object: every array is allocated once, with the controller.
 They are cached on disk (numba ``cache=True``): a process after the first loads them instead of compiling.
@@ -22,6 +23,12 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ffsr.config import ConfigError
+from ffsr.control import compiled_qp as QP
+
+# daqp's struct layout (``ffsr.control.compiled_qp``) as the kernels' constants
+QP_PROBLEM_WORDS, QP_WORK_WORDS, QP_RESULT_INTS = QP.PROBLEM_BYTES // 8, QP.WORK_BYTES // 8, QP.RESULT_BYTES // 4
+QP_P_SENSE, QP_W_SENSE, QP_R_EXITFLAG = QP.P_SENSE, QP.W_SENSE // 8, QP.R_EXITFLAG // 4
+QP_MASK_HESSIAN, QP_MASK_LINEAR = QP.MASK_HESSIAN, QP.MASK_LINEAR
 
 ROW, TRANS, NOTRANS, UPPER = 101, 112, 111, 121     # cblas.h
 _NAMES = ("cblas_sgemv", "cblas_dgemv", "cblas_dsyrk", "cblas_dgemm")
@@ -129,7 +136,33 @@ def _view(dtype):
     return view
 
 
-_f32, _f64 = _view(types.float32), _view(types.float64)
+_f32, _f64, _i32, _i64 = _view(types.float32), _view(types.float64), _view(types.int32), _view(types.int64)
+
+
+@intrinsic
+def _daqp_update(typingctx, fn, mask, work, problem):
+    """daqp_update_ldp(mask, work, problem): what daqp.Model.update passes on."""
+    def codegen(context, builder, signature, args):
+        fn_, mask_, work_, problem_ = args
+        i32, i8p = ir.IntType(32), ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(i32, [i32, i8p, i8p])
+        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
+                     [builder.trunc(mask_, i32), builder.inttoptr(work_, i8p), builder.inttoptr(problem_, i8p)])
+        return context.get_dummy_value()
+    return types.void(fn, mask, work, problem), codegen
+
+
+@intrinsic
+def _daqp_solve(typingctx, fn, result, work):
+    """daqp_solve(result, work): what daqp.Model.solve calls."""
+    def codegen(context, builder, signature, args):
+        fn_, result_, work_ = args
+        i8p = ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i8p])
+        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
+                     [builder.inttoptr(result_, i8p), builder.inttoptr(work_, i8p)])
+        return context.get_dummy_value()
+    return types.void(fn, result, work), codegen
 
 
 # -- the kernels (each mirrors a numpy function, named beside it) --------------------------------------------
@@ -284,6 +317,55 @@ def mpc_linear_term(t, theta, dtheta, quat, ee, p_ref):
 
 
 @njit(cache=True, nogil=True)
+def _qp_hessian(t):
+    """``DAQPBackend.update_hessian(H)`` on the kernel's daqp (``ffsr.control.compiled_qp``): the H buffer the maps
+    kernel wrote, the sense daqp.Model passes with it."""
+    prob, work = _i64(t[T_QP_PROB], QP_PROBLEM_WORDS), _i64(t[T_QP_WORK], QP_WORK_WORDS)
+    prob[QP_P_SENSE] = work[QP_W_SENSE] if _i64(t[T_QP_SOLVED], 1)[0] else t[T_QP_SENSE0]
+    _daqp_update(t[T_QP_UPDATE], QP_MASK_HESSIAN, t[T_QP_WORK], t[T_QP_PROB])
+
+
+@njit(cache=True, nogil=True)
+def _qp_plan(t):
+    """``DAQPBackend.solve(f)`` then ``KoopmanMPC``'s plan: daqp's solution if optimal and finite (1), else the last
+    plan shifted by one step (0)."""
+    _daqp_update(t[T_QP_UPDATE], QP_MASK_LINEAR, t[T_QP_WORK], t[T_QP_PROB])
+    _daqp_solve(t[T_QP_SOLVE], t[T_QP_RES], t[T_QP_WORK])
+    _i64(t[T_QP_SOLVED], 1)[0] = 1
+    n = t[T_NF]
+    x, plan = _f64(t[T_QP_X], n), _f64(t[T_PLAN], n)
+    ok = _i32(t[T_QP_RES], QP_RESULT_INTS)[QP_R_EXITFLAG] >= 1
+    for j in range(n):
+        ok = ok and math.isfinite(x[j])
+    if ok:
+        for j in range(n):
+            plan[j] = x[j]
+        return 1
+    for j in range(n - 6):
+        plan[j] = plan[j + 6]
+    return 0
+
+
+@njit(cache=True, nogil=True)
+def mpc_step(t, theta, dtheta, quat, ee, p_ref):
+    """``KoopmanMPC.step`` whole, the QP solved by daqp in the same call: 1 the plan is the QP's, 0 the QP failed (the
+    plan shifted), -1 non-finite QP data (nothing solved). The torque is the plan's first 6."""
+    if not mpc_linear_term(t, theta, dtheta, quat, ee, p_ref):
+        return -1
+    return _qp_plan(t)
+
+
+@njit(cache=True, nogil=True)
+def mpc_step_input(t, B, theta, dtheta, quat, ee, p_ref):
+    """:func:`mpc_step` for B = B(z(k)) (d, 6) of the lifted z already in the z buffer: the maps and H (-2 where B is
+    not finite), daqp's new H, then the step."""
+    if not input_maps(t, B):
+        return -2
+    _qp_hessian(t)
+    return mpc_step(t, theta, dtheta, quat, ee, p_ref)
+
+
+@njit(cache=True, nogil=True)
 def fosmc_torque(t, theta, dtheta, quat, ee, p_ref, u):
     """``DKFOSMC.step``: e = x_d - x, push, bracket = e + xi D[e(k)] - (I - K)(e + xi D[e(k-1)]), u = (CB)^+ bracket."""
     w = _f64(t[T_WORK], W_SIZE)
@@ -374,14 +456,18 @@ def warm() -> None:
     vec, tab = types.float64[::1], types.int64[::1]
     for kernel, sig in ((mpc_linear_term, (tab, vec, vec, vec, vec, vec)),
                         (fosmc_torque, (tab, vec, vec, vec, vec, vec, vec)), (lift, (tab, vec, vec)),
-                        (input_maps, (tab, types.float64[:, ::1])), (_psi_of, (tab, vec, vec)),
+                        (input_maps, (tab, types.float64[:, ::1])), (mpc_step, (tab, vec, vec, vec, vec, vec)),
+                        (mpc_step_input, (tab, types.float64[:, ::1], vec, vec, vec, vec, vec)),
+                        (_psi_of, (tab, vec, vec)),
                         (_lift_of, (tab, vec, vec, vec))):
         kernel.compile(sig)
 
 
 # the table's slots (after the four BLAS addresses) and the float64 work array's
 (T_WORK, T_D, T_ZR, T_LIFTED, T_LIFT, T_DEN, T_TFO, T_C, T_M, T_F, T_NF, T_MEM, T_RING, T_POS, T_WR, T_XI, T_IMK,
- T_GAIN, T_NP, T_CP, T_BLOCKS, T_SU, T_SUQ, T_Q, T_HRAW, T_H, T_RBAR, T_FR, T_FZ, T_SX, T_HEAD) = range(4, 35)
+ T_GAIN, T_NP, T_CP, T_BLOCKS, T_SU, T_SUQ, T_Q, T_HRAW, T_H, T_RBAR, T_FR, T_FZ, T_SX,
+ T_QP_UPDATE, T_QP_SOLVE, T_QP_WORK, T_QP_PROB, T_QP_RES, T_QP_X, T_QP_SOLVED, T_QP_SENSE0, T_PLAN,
+ T_HEAD) = range(4, 44)
 W_KP, W_DT, W_LAM, W_JAC, W_G, W_W3, W_DTH, W_E, W_CUR, W_DLY, W_BR, W_XD, W_SIZE = (
     0, 1, 2, 3, 21, 30, 33, 39, 51, 63, 75, 87, 99)
 
@@ -465,6 +551,15 @@ class Table:
         H = np.zeros((cols, cols))
         self.set(T_H, H)
         return H
+
+    def daqp(self, qp, plan: np.ndarray) -> None:
+        """The QP solved in the kernel (``mpc_step``) by ``qp`` (a ``compiled_qp.KernelDAQP``): the kernel writes f into
+        its f buffer, reads its solution and keeps the plan in ``plan``."""
+        update, solve = qp.function_addresses()
+        for slot, value in ((T_QP_UPDATE, update), (T_QP_SOLVE, solve), (T_QP_WORK, qp.work), (T_QP_PROB, qp.problem),
+                            (T_QP_RES, qp.result), (T_QP_X, qp.x), (T_QP_SOLVED, qp.solved),
+                            (T_QP_SENSE0, qp.setup_sense), (T_F, qp.f), (T_PLAN, plan)):
+            self.set(slot, value)
 
     def sync(self, tfo) -> None:
         """The numpy memory's position after a compiled push (its buffer is the one the kernel wrote)."""

@@ -24,10 +24,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffsr.config import AdaptSettings, MPCSettings
+from ffsr.control import compiled_qp as QP
 from ffsr.control.joint_reference import LearnedJacobianReference
 from ffsr.control.qp import CondensedMPC, QPResult, make_backend
 from ffsr.interfaces import LiftedModel, Measurement, NumericalFault, ReferenceSample
 from ffsr.learn.adaptive import RLSModel
+
+NONFINITE_INPUT = "non-finite input matrix from the model"
+NONFINITE_QP = "non-finite QP data (the lift, the reference layer or the fractional term)"
 
 
 @dataclass(frozen=True)
@@ -53,6 +57,7 @@ class KoopmanMPC:
         self.mpc = CondensedMPC(model.A, model.B, model.C, s.horizon, s.Qz, s.terminal_scale * s.Qz, s.R, u_max)
         self.qp = make_backend(s.qp_solver, self.mpc, s, varying_hessian=self.varying_input or bool(self.adapt))
         self.layout = self.mpc.layout
+        self.solves_in_kernel = False
         self.compiled = self.compile() if backend == "numba" else None
         self.reset(None, None)
 
@@ -83,11 +88,23 @@ class KoopmanMPC:
         t.set(K.T_D, d)
         t.set(K.T_NF, self.layout.size)
         self.kernel = K.mpc_linear_term
+        self.solves_in_kernel = self.s.qp_solver == "daqp" and QP.available()
+        if self.solves_in_kernel:        # daqp called from the kernel: f, the solve and the plan in one call
+            self.qp = QP.KernelDAQP(self.mpc.H, self.mpc.lb, self.mpc.ub, iter_limit=self.s.qp_max_iter)
+            self._f = self.qp.f
+            self._plan = np.zeros(self.layout.size)
+            t.daqp(self.qp, self._plan)
+            if self.varying_input:
+                self.qp.point_hessian(self._H)
+            self.kernel = K.mpc_step_input if self.varying_input else K.mpc_step
         return t
 
     # -- state ----------------------------------------------------------------------------------
     def reset(self, measurement: Measurement | None, reference: ReferenceSample | None) -> None:
         self.plan = np.zeros(self.layout.size)     # the last applied plan U
+        if self.compiled is not None and self.solves_in_kernel:
+            self._plan[:] = 0.0
+            self.plan = self._plan                 # the kernel's: it updates the plan in place
         self.qp_failures = 0
         self.last: QPRecord | None = None
         self.reference.reset()
@@ -106,7 +123,7 @@ class KoopmanMPC:
     def solve(self, z0: np.ndarray, r: np.ndarray) -> np.ndarray:
         f = self.mpc.linear_term(z0, r) if r.ndim == 1 else self.mpc.linear_term_stack(z0, r)
         if not np.isfinite(f.sum()):      # one reduction: a NaN or an Inf anywhere reaches the sum
-            raise NumericalFault("non-finite QP data (the lift, the reference layer or the fractional term)")
+            raise NumericalFault(NONFINITE_QP)
         res = self.qp.solve(f)
         self.last = QPRecord(z0, r, f, res)
         if res.ok:
@@ -123,7 +140,7 @@ class KoopmanMPC:
         adaptation, the adapted constant part replaces the trained one. Returns B(z(k))."""
         B = self.model.input_matrix(z0)
         if not np.all(np.isfinite(B)):
-            raise NumericalFault("non-finite input matrix from the model")
+            raise NumericalFault(NONFINITE_INPUT)
         if self.adapt is not None:
             B = B - self.model.B + self.B_const
         self.mpc.set_input(B)
@@ -172,12 +189,21 @@ class KoopmanMPC:
             self._zr[:self.model.d] = self.model.lift(m.x)
         elif self.varying_input:
             self.lift_kernel(t.slots, m.theta, m.dtheta)
+        if self.solves_in_kernel:
+            if self.varying_input:
+                status = self.kernel(t.slots, self.model.input_matrix(self._zr[:self.model.d]), m.theta, m.dtheta,
+                                     m.base_quat, m.ee, reference.p)
+            else:
+                status = self.kernel(t.slots, m.theta, m.dtheta, m.base_quat, m.ee, reference.p)
+            if status < 1:
+                self.fault_or_failure(status)
+            return self._plan[:6].copy()
         if self.varying_input:
             if not self.maps_kernel(t.slots, self.model.input_matrix(self._zr[:self.model.d])):
-                raise NumericalFault("non-finite input matrix from the model")
+                raise NumericalFault(NONFINITE_INPUT)
             self.qp.update_hessian(self._H)
         if not self.kernel(t.slots, m.theta, m.dtheta, m.base_quat, m.ee, reference.p):
-            raise NumericalFault("non-finite QP data (the lift, the reference layer or the fractional term)")
+            raise NumericalFault(NONFINITE_QP)
         res = self.qp.solve(self._f)
         if res.ok:
             self.plan = res.U
@@ -185,3 +211,13 @@ class KoopmanMPC:
             self.qp_failures += 1
             self.plan = self.layout.shifted(self.plan)
         return self.layout.first(self.plan)
+
+    def fault_or_failure(self, status: int) -> None:
+        """A kernel step's status below 1 (``ffsr.control.compiled.mpc_step``): a QP failure is counted (the kernel
+        shifted the plan), non-finite data is the numpy step's NumericalFault."""
+        if status == 0:
+            self.qp_failures += 1
+        elif status == -2:
+            raise NumericalFault(NONFINITE_INPUT)
+        else:
+            raise NumericalFault(NONFINITE_QP)

@@ -61,6 +61,7 @@ def test_compiled_step_on_a_state_dependent_input_matrix(trained_bz, method, qp)
     ref, _ = case1_run(trained_bz, method, "numpy", "dkn_d16_bz", 1.0, qp_solver=qp)
     got, c = case1_run(trained_bz, method, "numba", "dkn_d16_bz", 1.0, qp_solver=qp)
     assert c.compiled is not None and c.varying_input
+    assert c.solves_in_kernel == (qp == "daqp")          # daqp: the whole step one kernel call
     model = trained_bz.lifted["dkn_d16_bz"]
     z = model.lift(np.concatenate([got.theta[50, 0], got.dtheta[50, 0]]))
     assert np.abs(model.input_matrix(z) - model.B).max() > 1e-6 * np.abs(model.B).max()   # B(z) is not B
@@ -68,10 +69,34 @@ def test_compiled_step_on_a_state_dependent_input_matrix(trained_bz, method, qp)
 
 
 def test_compiled_step_with_daqp_and_another_fractional_order(trained):
-    """daqp behind the compiled f, and lambda = 0.75 (numpy's general power, not a fast path)."""
+    """daqp solving inside the kernel, and lambda = 0.75 (numpy's general power, not a fast path)."""
     ref, _ = case1_run(trained, "tfo_mpc", "numpy", "dkn_d16", 1.0, qp_solver="daqp", lam=0.75)
-    got, _ = case1_run(trained, "tfo_mpc", "numba", "dkn_d16", 1.0, qp_solver="daqp", lam=0.75)
+    got, c = case1_run(trained, "tfo_mpc", "numba", "dkn_d16", 1.0, qp_solver="daqp", lam=0.75)
+    assert c.solves_in_kernel
     assert np.array_equal(ref.u_cmd, got.u_cmd) and np.array_equal(ref.theta, got.theta)
+
+
+@pytest.mark.parametrize("method", ["tfo_mpc", "dk_mpc"])
+def test_a_failing_qp_in_the_kernel_falls_back_as_the_numpy_step_does(trained, method):
+    """daqp at an iteration limit of 2 fails on many steps: the kernel shifts the plan and the step counts the
+    failure exactly where the numpy step does."""
+    ref, a = case1_run(trained, method, "numpy", "dkn_d16", 1.0, qp_solver="daqp", qp_max_iter=2)
+    got, b = case1_run(trained, method, "numba", "dkn_d16", 1.0, qp_solver="daqp", qp_max_iter=2)
+    assert b.solves_in_kernel and 0 < a.qp_failures < len(ref.t)
+    assert b.qp_failures == a.qp_failures
+    assert np.array_equal(ref.u_cmd, got.u_cmd) and np.array_equal(ref.theta, got.theta)
+
+
+def test_another_daqp_release_solves_outside_the_kernel(trained, monkeypatch):
+    """A daqp whose structs are not the known layout (``compiled_qp.ABI``): the kernel makes f, daqp's Python
+    model solves, the torques are the same."""
+    from ffsr.control import compiled_qp
+
+    monkeypatch.setattr(compiled_qp, "available", lambda: False)
+    ref, _ = case1_run(trained, "tfo_mpc", "numpy", "dkn_d16", 0.5, qp_solver="daqp")
+    got, c = case1_run(trained, "tfo_mpc", "numba", "dkn_d16", 0.5, qp_solver="daqp")
+    assert c.compiled is not None and not c.solves_in_kernel
+    assert np.array_equal(ref.u_cmd, got.u_cmd)
 
 
 def test_configurations_without_a_kernel_run_the_numpy_step(trained):
@@ -120,8 +145,9 @@ def test_warm_covers_the_argument_types_of_a_step(trained):
     from ffsr.control import compiled as K
 
     K.warm()
-    kernels = (K.mpc_linear_term, K.fosmc_torque, K.lift, K.input_maps)
+    kernels = (K.mpc_linear_term, K.fosmc_torque, K.lift, K.input_maps, K.mpc_step)
     before = [len(k.signatures) for k in kernels]
     for method in ("tfo_mpc", "dk_fosmc"):
         case1_run(trained, method, "numba", "dkn_d16", 0.2)
+    case1_run(trained, "dk_mpc", "numba", "dkn_d16", 0.2, qp_solver="daqp")
     assert [len(k.signatures) for k in kernels] == before
