@@ -139,3 +139,16 @@ def test_bad_link_inertia_is_named_with_its_index(params):
     bad["links"]["inertia"][2] = [1, 1, 5, 0, 0, 0]
     with pytest.raises(ConfigError, match=r"^robot\.links\.inertia\[2\]: principal moments"):
         load(RobotParams, bad)
+
+
+def test_mass_matrix_is_crbas_upper_triangle_mirrored_to_the_bit(model):
+    """``mass_matrix`` fills the lower triangle with one ``np.where``: the same numbers as the two-``np.triu`` sum it
+    replaced, symmetric, and J_g given that matrix is J_g computing its own."""
+    rng = np.random.default_rng(3)
+    data = model.createData()
+    for _ in range(20):
+        q = random_q(model, rng)
+        upper = pin.crba(model, data, q).copy()
+        M = mass_matrix(model, data, q)
+        assert np.array_equal(M, np.triu(upper) + np.triu(upper, 1).T) and np.array_equal(M, M.T)
+        assert np.array_equal(generalized_jacobian(model, data, q, M), generalized_jacobian(model, data, q))

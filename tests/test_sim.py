@@ -281,3 +281,20 @@ def test_a_retired_robot_is_held_and_the_others_go_on(robot, plant):
         ref.step(np.full((1, 6), 3.0))
     assert np.array_equal(sim.state.q[1], held) and np.all(sim.state.v[1] == 0)
     assert np.allclose(sim.state.q[0], ref.state.q[0], atol=1e-13)
+
+
+def test_one_rotation_on_floats_is_the_batched_rotation_to_the_bit():
+    """``quat_rotate_array`` rotates one vector on Python floats and a batch on numpy arrays: the same IEEE
+    operations, so the same bits; and both are the rotation matrix's product to round-off (an independent route)."""
+    from scipy.spatial.transform import Rotation
+
+    from ffsr.lie import quat_rotate_array
+
+    rng = np.random.default_rng(5)
+    q = rng.normal(size=(50, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    v = rng.normal(size=(50, 3))
+    batched = quat_rotate_array(q, v)
+    one = np.array([quat_rotate_array(q[i], v[i]) for i in range(50)])
+    assert np.array_equal(one, batched)
+    assert np.allclose(one, Rotation.from_quat(q).apply(v), rtol=0, atol=1e-14)

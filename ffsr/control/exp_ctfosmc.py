@@ -22,13 +22,14 @@ import pinocchio as pin
 
 from ffsr.config import ControllerGroup, FractionalSettings, RobotParams, SlidingSettings
 from ffsr.control.gl import TFOTerms
-from ffsr.control.joint_reference import LearnedJacobianReference
+from ffsr.control.joint_reference import ExplicitJacobianReference, LearnedJacobianReference
 from ffsr.interfaces import Measurement, ReferenceSample
 from ffsr.lie import quat_rotate_array
 from ffsr.robot import build_model, mass_matrix
 from ffsr.schema import Array, array, param
 
 N = 6
+TO_BASE = np.array([-1.0, -1.0, -1.0, 1.0])     # a base-to-world quaternion (xyzw) times this: world to base
 
 
 class ExpCTFOSMCSettings(ControllerGroup):
@@ -48,10 +49,11 @@ def acceleration_map(dt: float, form: str) -> np.ndarray:
     return np.linalg.pinv(G if form == "literal" else G / dt)
 
 
-def computed_torque_terms(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray):
+def computed_torque_terms(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, M: np.ndarray | None = None):
     """(H*, c*) of eq. 33 on ``model`` at configuration q (13,) and velocity v (12,), base twist in the
-    base frame: the arm's joint-space inertia and bias under zero external wrench on the base."""
-    M = mass_matrix(model, data, q)
+    base frame: the arm's joint-space inertia and bias under zero external wrench on the base. ``M``: the mass
+    matrix at q, where the caller has it already."""
+    M = mass_matrix(model, data, q) if M is None else M
     c = pin.nonLinearEffects(model, data, q, v)
     Hb, Hbm = M[:6, :6], M[:6, 6:]
     X = np.linalg.solve(Hb, np.column_stack([Hbm, c[:6]]))     # Hb^-1 [Hbm, cb]
@@ -66,7 +68,9 @@ class ExpCTFOSMC:
         self.drift = np.vstack([(dt if own.exp_form == "literal" else 1.0) * np.eye(N), np.zeros((N, N))])
         self.Kv, self.I_minus_K = own.Kv, 1.0 - sliding.K
         self.tfo = TFOTerms(fractional, dt)
-        self._model = build_model(nominal)
+        # the explicit reference layer has just computed the nominal mass matrix at this step's configuration
+        self.shares_inertia = isinstance(reference, ExplicitJacobianReference) and reference.nominal is nominal
+        self._model = reference._model if self.shares_inertia else build_model(nominal)
         self._data = self._model.createData()
 
     def reset(self, measurement: Measurement, reference: ReferenceSample) -> None:
@@ -78,8 +82,9 @@ class ExpCTFOSMC:
         self.tfo.push(e)
         bracket = self.Kv * e - self.drift @ m.dtheta + self.tfo.current() - self.I_minus_K * self.tfo.delayed()
         v_dot = self.G_pinv @ bracket
-        quat_inv = m.base_quat * np.array([-1.0, -1.0, -1.0, 1.0])  # world -> base
+        quat_inv = m.base_quat * TO_BASE
         v = np.concatenate([quat_rotate_array(quat_inv, m.base_velocity),
                             quat_rotate_array(quat_inv, m.base_omega), m.dtheta])
-        H, c = computed_torque_terms(self._model, self._data, m.q, v)
+        H, c = computed_torque_terms(self._model, self._data, m.q, v,
+                                     self.reference.inertia if self.shares_inertia else None)
         return H @ v_dot + c

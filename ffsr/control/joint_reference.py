@@ -16,7 +16,7 @@ import numpy as np
 from ffsr.config import AdaptSettings, JointReferenceSettings, RobotParams
 from ffsr.interfaces import JacobianModel, Measurement
 from ffsr.learn.adaptive import JacobianCorrection
-from ffsr.robot import build_model, generalized_jacobian
+from ffsr.robot import build_model, generalized_jacobian, mass_matrix
 
 
 def desired_state(theta: np.ndarray, J: np.ndarray, p_err: np.ndarray, kp: float, dt: float) -> np.ndarray:
@@ -56,12 +56,17 @@ class LearnedJacobianReference:
 
 
 class ExplicitJacobianReference(LearnedJacobianReference):
-    """x_d from the explicit generalized Jacobian of the nominal robot."""
+    """x_d from the explicit generalized Jacobian of the nominal robot. ``inertia`` keeps the nominal mass matrix at
+    the last measurement's configuration, which Exp-CTFOSMC's computed torque takes at the same configuration."""
 
     def __init__(self, nominal: RobotParams, s: JointReferenceSettings, dt: float):
         super().__init__(None, s, dt)
+        self.nominal = nominal
         self._model = build_model(nominal)
         self._data = self._model.createData()
+        self.inertia: np.ndarray | None = None
 
     def jacobian(self, m: Measurement) -> np.ndarray:
-        return generalized_jacobian(self._model, self._data, m.q)
+        q = m.q
+        self.inertia = mass_matrix(self._model, self._data, q)
+        return generalized_jacobian(self._model, self._data, q, self.inertia)
