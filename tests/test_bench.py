@@ -57,6 +57,7 @@ def test_control_bench_times_every_controller_and_re_solves_tfo_mpcs_qps(setup, 
     assert exact["naive CVXPY -> OSQP, same tolerance"]["max_err_Nm"] < 1e-4
 
 
+@pytest.mark.slow
 def test_loop_bench_splits_each_step_for_both_backends(tiny_setup, uncertain_plant, case1):
     r = bench_loop(tiny_setup, uncertain_plant, case1, steps=30)
     assert [(row["variant"], row["backend"]) for row in r.rows] == [

@@ -55,6 +55,7 @@ def test_outputs(mc_out):
     assert prov["models"]["linear"]["kind"] == "lifted"
 
 
+@pytest.mark.slow
 def test_workers_and_resume_give_the_same_numbers(mc_out, tmp_path):
     out, first = mc_out
     work = inputs_only(out, tmp_path / "out")

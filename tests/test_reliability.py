@@ -302,7 +302,9 @@ def test_an_interrupted_monte_carlo_resumes_without_redoing_episodes(mc_out, tmp
     from tests.stage_utils import compose_stage
 
     out, first = mc_out
-    args = [*TINY_MC, "record.enabled=false"]
+    # one episode per lockstep run: episodes finish one by one, so the signal lands with work left (in one batch of
+    # all four they are stored within milliseconds of each other, and the run could end before the signal did)
+    args = [*TINY_MC, "record.enabled=false", "mc.batch=1"]
     work = inputs_only(out, tmp_path / "out")
     store = lambda: list((work / ".cache" / "monte_carlo").glob("*/episode_*.parquet"))  # noqa: E731
     code, _ = _kill_after_start("pipelines.monte_carlo", [f"out_dir={work}", *args], sig, lambda _: len(store()) >= 1)
