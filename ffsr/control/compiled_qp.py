@@ -1,7 +1,8 @@
 """daqp called from the compiled step: the solver's own C functions (``daqp_update_ldp``, ``daqp_solve``), found in
 daqp's Python extension, on a workspace set up the way ``daqp.Model.setup`` sets up its own. The kernel then solves
 the QP in the same call that built it: no Python between the linear term and the torque. Same library, same calls
-in the same order as ``ffsr.control.qp.DAQPBackend`` -> the same plan bit for bit (tests/control/test_compiled.py).
+in the same order as ``ffsr.control.qp.DAQPBackend`` -> the same plan bit for bit (tests/control/test_compiled_qp.py,
+tests/control/test_compiled.py).
 
 The workspace, problem and result structs are daqp's C structs; their layout is that of the daqp release named in
 ``ABI`` (read off its ``csrc/include/types.h`` and ``api.h``). Another release is not guessed at: ``available()``
@@ -16,7 +17,7 @@ from importlib import metadata
 
 import numpy as np
 
-from ffsr.control.qp import QPResult
+from ffsr.control.qp import QPResult, daqp_result
 
 ABI = "0.11.0"
 WORK_BYTES, PROBLEM_BYTES, RESULT_BYTES = 328, 80, 64      # sizeof(DAQPWorkspace), (DAQPProblem), (DAQPResult)
@@ -128,8 +129,5 @@ class KernelDAQP:
         self._update(MASK_LINEAR, self.work.ctypes.data, self.problem.ctypes.data)
         self._solve(self.result.ctypes.data, self.work.ctypes.data)
         self.solved[0] = 1
-        dt = time.perf_counter() - t0
         flags = self.result.view(np.int32)
-        exitflag, iterations = int(flags[R_EXITFLAG // 4]), int(flags[R_ITER // 4])
-        ok = exitflag >= 1 and np.all(np.isfinite(self.x))
-        return QPResult(self.x.copy(), bool(ok), f"daqp exitflag {exitflag}", iterations, dt)
+        return daqp_result(self.x, int(flags[R_EXITFLAG // 4]), int(flags[R_ITER // 4]), time.perf_counter() - t0)

@@ -153,9 +153,13 @@ class DAQPBackend:
         t0 = time.perf_counter()
         self._model.update(f=np.ascontiguousarray(f))
         x, _, exitflag, info = self._model.solve()
-        dt = time.perf_counter() - t0
-        ok = exitflag >= 1 and np.all(np.isfinite(x))
-        return QPResult(np.array(x, float), bool(ok), f"daqp exitflag {exitflag}", int(info["iterations"]), dt)
+        return daqp_result(x, exitflag, info["iterations"], time.perf_counter() - t0)
+
+
+def daqp_result(x: np.ndarray, exitflag: int, iterations: int, seconds: float) -> QPResult:
+    """A daqp solve as a QPResult (x copied): optimal where daqp says so (exitflag >= 1) and x is finite."""
+    ok = exitflag >= 1 and np.all(np.isfinite(x))
+    return QPResult(np.array(x, float), bool(ok), f"daqp exitflag {exitflag}", int(iterations), seconds)
 
 
 _LIBC = ctypes.CDLL(None)
