@@ -36,7 +36,7 @@ controller:              # the scalar controller knobs of conf/controller/paper.
   lam: 0.6
   terminal_scale: 10.0
   gl_memory: 500
-  qp_solver: osqp
+  qp_solver: daqp
   fractional_horizon: frozen
   adapt: none            # online self-learning in the MPCs: none (the paper) | rls | rls_model | rls_jacobian
   adapt_every: 10

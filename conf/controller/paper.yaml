@@ -13,7 +13,7 @@ horizon: 9               # N_p [steps]
 Qz: [20, 20, 20, 20, 20, 20, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]               # diag(20 I6, 0.2 I6) [-]
 terminal_scale: 10.0     # Q_N = 10 Q_z [-]
 R: [0.001, 0.001, 0.001, 0.01, 0.01, 0.1]                               # diag(0.001 I3, 0.01 I2, 0.1) [-]
-qp_solver: osqp          # osqp | daqp
+qp_solver: daqp          # daqp (exact, the studies 1.6-1.8x faster: docs/control.md) | osqp
 osqp_eps: 1.0e-8         # OSQP eps_abs = eps_rel [-]; 1e-3 (OSQP's default) is off by N m here
 qp_max_iter: 20000       # iteration limit of the QP backend [-]
 # fractional term (eq. 25): TFO-MPC, DK-FOSMC, Exp-CTFOSMC

@@ -149,17 +149,19 @@ def test_fixed_point_uses_the_predicted_errors_of_the_plan(setup, ctrl, plant, c
     assert not np.allclose(r[-1], r[0])
 
 
-def test_a_failed_qp_falls_back_to_the_shifted_plan(setup, ctrl, plant, case1):
+@pytest.mark.parametrize("solver, status", [("osqp", "maximum iterations"), ("daqp", "daqp exitflag -4")])
+def test_a_failed_qp_falls_back_to_the_shifted_plan(setup, ctrl, plant, case1, solver, status):
+    ctrl = ctrl.replace(qp_solver=solver)
     sim, good, ref = start("tfo_mpc", setup, ctrl, plant, case1)
     m = sim.measure().robot(0)
     u0 = good.step(m, ref.sample(m))
     plan = good.plan.copy()
     sim.step(u0)
-    failing = setup.with_settings(ctrl.replace(qp_max_iter=1)).build("tfo_mpc", plant)  # OSQP: iteration limit
+    failing = setup.with_settings(ctrl.replace(qp_max_iter=1)).build("tfo_mpc", plant)  # the iteration limit
     failing.plan = plan
     m = sim.measure().robot(0)
     u1 = failing.step(m, ref.sample(m))
-    assert failing.qp_failures == 1 and "maximum iterations" in failing.last.result.status
+    assert failing.qp_failures == 1 and status in failing.last.result.status
     assert np.array_equal(u1, plan[6:12])
     res, c, _ = episode("tfo_mpc", setup, ctrl, plant, case1, 0.5, qp_max_iter=1)
     assert c.qp_failures == len(res.t) and np.all(np.isfinite(res.u))  # never crashes the run
