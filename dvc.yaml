@@ -25,6 +25,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - conf/plant/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
@@ -393,6 +394,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - conf/case/case1.yaml
       - conf/control_case1.yaml
       - conf/controller/all.yaml
@@ -469,6 +471,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - conf/case/case2.yaml
       - conf/control_case2.yaml
       - conf/controller/all.yaml
@@ -549,6 +552,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - ffsr/studies/draws.py
       - ffsr/studies/monte_carlo.py
       - ffsr/study
@@ -628,6 +632,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - ffsr/studies/draws.py
       - ffsr/studies/robustness.py
       - ffsr/study
@@ -708,6 +713,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - ffsr/studies/capture.py
       - ffsr/studies/draws.py
       - ffsr/study
@@ -785,6 +791,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - ffsr/studies/adaptation.py
       - ffsr/studies/capture.py
       - ffsr/studies/draws.py
@@ -1008,6 +1015,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - conf/case/case1.yaml
       - conf/control_case1.yaml
       - conf/controller/all.yaml
@@ -1072,6 +1080,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - conf/case/case2.yaml
       - conf/control_case2.yaml
       - conf/controller/all.yaml
@@ -1139,6 +1148,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - ffsr/studies/draws.py
       - ffsr/studies/monte_carlo.py
       - ffsr/study
@@ -1211,6 +1221,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - ffsr/studies/draws.py
       - ffsr/studies/robustness.py
       - ffsr/study
@@ -1279,6 +1290,7 @@ stages:
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
+      - ffsr/sim_compiled.py
       - ffsr/studies/capture.py
       - ffsr/studies/draws.py
       - ffsr/study

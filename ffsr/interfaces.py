@@ -51,7 +51,8 @@ class Measurement:
 
     def robot(self, b: int) -> "Measurement":
         """Robot b's measurement, arrays (n,) (views, no copy)."""
-        return Measurement(self.t, *(getattr(self, name)[b] for name in SENSORS))
+        return Measurement(self.t, self.theta[b], self.dtheta[b], self.base_position[b], self.base_quat[b],
+                           self.base_velocity[b], self.base_omega[b], self.ee[b])
 
     @property
     def q(self) -> np.ndarray:

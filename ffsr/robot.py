@@ -139,8 +139,8 @@ def free_floating_inertia(model: pin.Model, data: pin.Data, q: np.ndarray) -> np
 
 def ee_position(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
     """End-effector position in the world frame [m]."""
-    pin.framesForwardKinematics(model, data, q)
-    return data.oMf[model.getFrameId(EE_FRAME)].translation.copy()
+    pin.forwardKinematics(model, data, q)
+    return pin.updateFramePlacement(model, data, model.getFrameId(EE_FRAME)).translation.copy()
 
 
 def generalized_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, M: np.ndarray | None = None) -> np.ndarray:
@@ -150,15 +150,19 @@ def generalized_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, M: np.
     where the caller has it already.
     """
     M = mass_matrix(model, data, q) if M is None else M
-    J_ee_world = pin.computeFrameJacobian(model, data, q, model.getFrameId(EE_FRAME),
-                                          pin.LOCAL_WORLD_ALIGNED)[:3]
+    J_ee_world = ee_jacobian(model, data, q)[:3]
     return J_ee_world[:, 6:] - J_ee_world[:, :6] @ np.linalg.solve(M[:6, :6], M[:6, 6:])
+
+
+def ee_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """The EE point's Jacobian (6, 12) in the world-aligned frame: rows linear [m] then angular, columns base twist
+    (base frame) then joints."""
+    return pin.computeFrameJacobian(model, data, q, model.getFrameId(EE_FRAME), pin.LOCAL_WORLD_ALIGNED)
 
 
 def momentum(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Total momentum (linear [N s], angular about the system CM [N m s]) in the world frame."""
-    pin.computeCentroidalMomentum(model, data, q, v)
-    return np.concatenate([data.hg.linear, data.hg.angular])
+    return pin.computeCentroidalMomentum(model, data, q, v).vector.copy()   # [linear; angular], pinocchio's order
 
 
 def payload_inertia(model: pin.Model, mass: float, radius: float) -> pin.Inertia:

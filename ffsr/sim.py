@@ -32,11 +32,13 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
+from ffsr import sim_compiled as K
 from ffsr.config import PlantSettings, RobotParams
 from ffsr.interfaces import Measurement, PlantDiagnostics
 from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate, quat_rotate_array
 from ffsr.robot import (N_BODIES, N_JOINTS, build_model, ee_position, grasp, momentum as robot_momentum,
                         payload_inertia, scaled, zero_momentum_base_twist)
+from ffsr.sim_compiled import Work as RKWork
 
 NQ, NV = 7 + N_JOINTS, 6 + N_JOINTS
 
@@ -134,16 +136,17 @@ class PlantModel:
 @dataclass
 class PlantData:
     """Per-process scratch of a :class:`PlantModel`: a pinocchio Data per model, the thread pool of a shared model,
-    the torque buffer."""
+    the torque buffer, the RK4 step's buffers."""
 
     datas: list
     pool: object
     tau: np.ndarray
+    rk: RKWork
 
     @classmethod
     def of(cls, model: PlantModel) -> "PlantData":
         pool = pin.ModelPool(model.models[0], model.batch) if len(model.models) == 1 else None
-        return cls([m.createData() for m in model.models], pool, np.zeros((model.batch, NV)))
+        return cls([m.createData() for m in model.models], pool, np.zeros((model.batch, NV)), RKWork(model.batch))
 
     def robot(self, b: int):
         return self.datas[0 if len(self.datas) == 1 else b]
@@ -233,7 +236,38 @@ def _rates(model, data, q, v, rot, u, t, active):
 def rkmk4_step(model: PlantModel, data: PlantData, q0: np.ndarray, v0: np.ndarray, u: np.ndarray, t: float,
                h: float, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """One Runge-Kutta-Munthe-Kaas step of order 4 and length h [s] from (q0, v0) (B, 13), (B, 12) with constant
-    torque u (B, 6) [N m]: the base's rotation integrated in its Lie algebra, everything else in R^n."""
+    torque u (B, 6) [N m]: the base's rotation integrated in its Lie algebra, everything else in R^n. The arithmetic
+    between the dynamics' calls is compiled (``ffsr.sim_compiled``): :func:`rkmk4_step_numpy`'s states bit for bit."""
+    w, single = data.rk, len(q0) == 1
+    qs, vs, accs = [q0, *w.q], [v0, *w.v], []
+    cs, times = (0.5 * h, 0.5 * h, h), (t, t + 0.5 * h, t + 0.5 * h, t + h)
+    for i in range(4):
+        accs.append(accelerations(model, data, qs[i], vs[i], u, times[i], active))
+        K.rates(qs[i], vs[i], w.rot[i], w.dp[i], w.drot[i])
+        if i < 3:
+            K.rotation(cs[i], w.drot[i], w.rot[i + 1], w.y, w.half)
+            _half_angle_trig(w, single)
+            K.stage(q0, v0, cs[i], w.dp[i], w.rot[i + 1], w.sin_y, w.y, w.cos_half, vs[i], 6, accs[i], single,
+                    qs[i + 1], vs[i + 1])
+    K.combine(w.dp, w.drot, *vs, *accs, w.dp_c, w.drot_c, w.dj_c, w.dv_c)
+    K.rotation(h, w.drot_c, w.theta_c, w.y, w.half)
+    _half_angle_trig(w, single)
+    q, v = np.empty_like(q0), np.empty_like(v0)
+    K.stage(q0, v0, h, w.dp_c, w.theta_c, w.sin_y, w.y, w.cos_half, w.dj_c, 0, w.dv_c, single, q, v)
+    return q, v
+
+
+def _half_angle_trig(w, single: bool) -> None:
+    """numpy's sine of the sinc argument and cosine of the half angle, for a batch (``lie._half_angle_terms``)."""
+    if not single:
+        np.sin(w.y, out=w.sin_y)
+        np.cos(w.half, out=w.cos_half)
+
+
+def rkmk4_step_numpy(model: PlantModel, data: PlantData, q0: np.ndarray, v0: np.ndarray, u: np.ndarray, t: float,
+                     h: float, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`rkmk4_step` written on ``ffsr.lie``'s components (numpy columns for a batch, Python floats for one robot):
+    the reference the compiled step is tested against."""
     base0 = _cols(q0[:, :7])
     p0, quat0 = base0[:3], base0[3:]
     k1 = _rates(model, data, q0, v0, (0.0, 0.0, 0.0), u, t, active)

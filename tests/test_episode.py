@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ffsr.episode import run_episode
-from ffsr.interfaces import Measurement, NumericalFault, ReferenceSample
+from ffsr.interfaces import SENSORS, Measurement, NumericalFault, ReferenceSample
 from ffsr.metrics import control_metrics
 from ffsr.sim import Simulator
 
@@ -52,6 +52,17 @@ def test_time_major_arrays(episode):
         assert getattr(res, name).shape == (7, 2, n), name
     assert res.controller_time.shape == (7, 2) and np.all(res.controller_time > 0)
     assert res.robot(1).theta.shape == (7, 1, 6) and res.q.shape == (7, 2, 13)
+
+
+def test_one_robots_measurement_is_its_row_of_every_sensor():
+    rng = np.random.default_rng(0)
+    sizes = {"theta": 6, "dtheta": 6, "base_position": 3, "base_quat": 4, "base_velocity": 3, "base_omega": 3, "ee": 3}
+    m = Measurement(1.5, **{name: rng.normal(size=(3, n)) for name, n in sizes.items()})
+    one = m.robot(2)
+    assert one.t == 1.5 and set(sizes) == set(SENSORS)
+    for name in SENSORS:
+        assert np.shares_memory(getattr(one, name), getattr(m, name))            # a view, no copy
+        assert np.array_equal(getattr(one, name), getattr(m, name)[2]), name
 
 
 def test_each_robot_gets_its_own_controller_reference_and_measurement(episode):

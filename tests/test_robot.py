@@ -101,6 +101,29 @@ def test_zero_momentum_twist_gives_zero_momentum(model):
     assert np.abs(v[:6]).max() > 1e-3  # the base does move
 
 
+def test_momentum_is_the_bodies_momenta_summed_linear_first(model):
+    """[sum m_i v_ci; sum (R_i I_i R_i' w_i + m_i (c_i - c) x v_ci)] over the bodies, each body's velocity from the
+    forward kinematics: linear first, angular about the system CM, world frame."""
+    data = model.createData()
+    rng = np.random.default_rng(5)
+    q, v = random_q(model, rng), rng.normal(size=12)
+    pin.forwardKinematics(model, data, q, v)
+    masses, centres, velocities, spins = [], [], [], []
+    for i in range(1, model.njoints):
+        body, pose = model.inertias[i], data.oMi[i]
+        twist = pose.act(data.v[i])                 # spatial velocity, world frame, at the world origin
+        c = pose.act(body.lever)
+        masses.append(body.mass)
+        centres.append(c)
+        velocities.append(twist.linear + np.cross(twist.angular, c))
+        spins.append(pose.rotation @ body.inertia @ pose.rotation.T @ twist.angular)
+    m, c, vc = np.array(masses), np.array(centres), np.array(velocities)
+    cm = m @ c / m.sum()
+    linear = m @ vc
+    angular = np.sum(spins, axis=0) + np.sum(m[:, None] * np.cross(c - cm, vc), axis=0)
+    assert np.allclose(momentum(model, data, q, v), np.concatenate([linear, angular]), rtol=1e-12, atol=1e-12)
+
+
 def test_generalized_jacobian_is_ee_velocity_under_zero_momentum(model):
     data = model.createData()
     rng = np.random.default_rng(4)

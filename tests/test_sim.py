@@ -92,6 +92,32 @@ def test_the_integrator_alone_is_order_four(robot, plant):
     assert np.all((ratios > 24) & (ratios < 40)), ratios
 
 
+@pytest.mark.parametrize("batch", [1, 3])
+def test_the_compiled_integrator_is_the_numpy_one_to_the_bit(robot, plant, batch):
+    """``rkmk4_step`` (its arithmetic compiled) against ``rkmk4_step_numpy`` (``ffsr.lie`` on numpy columns, or on Python
+    floats for one robot) from fast, tumbling states: every state of 300 steps byte-equal, with a disturbance, distinct
+    models, a step size where the small-angle branch of one robot's quat_exp is taken, and a retired robot."""
+    from ffsr.sim import PlantData, PlantModel, RobotVariation, rest_state, rkmk4_step, rkmk4_step_numpy
+    rng = np.random.default_rng(7)
+    variations = [RobotVariation(rng.uniform(0.7, 1.3, 7), rng.uniform(0.7, 1.3, 7), 0.05 * (b + 1), 0.1 * b)
+                  for b in range(batch)]
+    model = PlantModel.build(robot, plant, variations)
+    data_c, data_n = PlantData.of(model), PlantData.of(model)
+    x0 = rest_state(model, data_c, plant.theta0 + rng.normal(0, 0.3, (batch, 6)), rng.uniform(-3, 3, (batch, 6)))
+    active = np.ones(batch, bool)
+    for h, steps in ((5e-3, 300), (1e-9, 3)):
+        qc, vc, qn, vn = x0.q, x0.v, x0.q, x0.v
+        for k in range(steps):
+            if batch > 1 and k == 150:
+                active[1] = False
+            u = rng.uniform(-5, 5, (batch, 6))
+            on = None if active.all() else active
+            qc, vc = rkmk4_step(model, data_c, qc, vc, u, k * h, h, on)
+            qn, vn = rkmk4_step_numpy(model, data_n, qn, vn, u, k * h, h, on)
+            assert qc.tobytes() == qn.tobytes() and vc.tobytes() == vn.tobytes(), (h, k)
+        assert np.abs(qc[:, 3:7] - x0.q[:, 3:7]).max() > (0.05 if h > 1e-6 else 0.0)   # the base has turned
+
+
 def test_a_grasp_returns_a_new_plant_model(robot, plant):
     """The plant model is immutable: a grasp gives a new one whose robot b carries the payload (link 6 heavier by the
     payload's mass), and leaves the model it came from and the other robots as they were."""

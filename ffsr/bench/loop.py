@@ -198,15 +198,17 @@ def bench_loop(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, st
 _FIRST_CALL = """
 import time, numpy as np
 t0 = time.perf_counter()
+from ffsr import sim_compiled
 from ffsr.control import compiled as K
 K.warm()
+sim_compiled.warm()
 print(time.perf_counter() - t0)
 """
 
 
 def compile_times() -> BenchResult:
-    """The kernels' first call in a fresh process: compiled (an empty numba cache), then loaded from the cache
-    that run wrote (what every later process, a Monte Carlo worker too, pays)."""
+    """The kernels' first call in a fresh process (the controllers' and the plant's integrator's): compiled (an empty
+    numba cache), then loaded from the cache that run wrote (what every later process, a Monte Carlo worker too, pays)."""
     rows = []
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}

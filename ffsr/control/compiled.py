@@ -31,8 +31,8 @@ QP_P_SENSE, QP_W_SENSE, QP_R_EXITFLAG = QP.P_SENSE, QP.W_SENSE // 8, QP.R_EXITFL
 QP_MASK_HESSIAN, QP_MASK_LINEAR = QP.MASK_HESSIAN, QP.MASK_LINEAR
 
 ROW, TRANS, NOTRANS, UPPER = 101, 112, 111, 121     # cblas.h
-_NAMES = ("cblas_sgemv", "cblas_dgemv", "cblas_dsyrk", "cblas_dgemm")
-SGEMV, DGEMV, DSYRK, DGEMM = range(4)                # their slots at the head of every table
+_NAMES = ("cblas_sgemv", "cblas_dgemv", "cblas_dsyrk", "cblas_dgemm", "dgesv_")
+SGEMV, DGEMV, DSYRK, DGEMM, DGESV = range(5)         # their slots at the head of every table
 
 
 class CompiledBackendError(ConfigError):
@@ -41,8 +41,9 @@ class CompiledBackendError(ConfigError):
 
 @cache
 def blas() -> tuple[int, ...]:
-    """Addresses of numpy's own OpenBLAS functions (SGEMV, DGEMV, DSYRK, DGEMM; the 64-bit interface of numpy's build):
-    the kernels call what numpy's matmul calls, so their products are numpy's to the bit."""
+    """Addresses of numpy's own OpenBLAS functions (SGEMV, DGEMV, DSYRK, DGEMM and LAPACK's DGESV; the 64-bit interface
+    of numpy's build): the kernels call what numpy's matmul and ``linalg.solve`` call, so their results are numpy's to
+    the bit."""
     from threadpoolctl import threadpool_info
 
     libs = [i for i in threadpool_info() if i.get("internal_api") == "openblas" and "numpy" in i.get("filepath", "")]
@@ -116,6 +117,54 @@ def _dgemm(typingctx, fn, m, n, k, a, b, c):
                       ir.Constant(dbl, 1.0), p(a_), k_, p(b_), n_, ir.Constant(dbl, 0.0), p(c_), n_])
         return context.get_dummy_value()
     return types.void(fn, m, n, k, a, b, c), codegen
+
+
+@intrinsic
+def _dgemm_ld(typingctx, fn, transa, transb, m, n, k, a, lda, b, ldb, c):
+    """C (m, n, row-major) = op(A) op(B), A and B read with leading dimensions lda, ldb: cblas_dgemm(RowMajor, ...), the
+    call numpy's matmul makes for a transposed or a sliced operand."""
+    def codegen(context, builder, signature, args):
+        fn_, ta, tb, m_, n_, k_, a_, lda_, b_, ldb_, c_ = args
+        i32, i64, i8p, dbl = ir.IntType(32), ir.IntType(64), ir.IntType(8).as_pointer(), ir.DoubleType()
+        fnty = ir.FunctionType(ir.VoidType(), [i32, i32, i32, i64, i64, i64, dbl, i8p, i64, i8p, i64, dbl, i8p, i64])
+        p = lambda v: builder.inttoptr(v, i8p)   # noqa: E731
+        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
+                     [ir.Constant(i32, ROW), builder.trunc(ta, i32), builder.trunc(tb, i32), m_, n_, k_,
+                      ir.Constant(dbl, 1.0), p(a_), lda_, p(b_), ldb_, ir.Constant(dbl, 0.0), p(c_), n_])
+        return context.get_dummy_value()
+    return types.void(fn, transa, transb, m, n, k, a, lda, b, ldb, c), codegen
+
+
+@intrinsic
+def _dgemv_ld(typingctx, fn, trans, m, n, a, lda, x, incx, y):
+    """y = op(A) x, A (m, n) row-major with leading dimension lda, x with stride incx: numpy's matmul of a transposed
+    slice and a column."""
+    def codegen(context, builder, signature, args):
+        fn_, trans_, m_, n_, a_, lda_, x_, incx_, y_ = args
+        i32, i64, i8p, dbl = ir.IntType(32), ir.IntType(64), ir.IntType(8).as_pointer(), ir.DoubleType()
+        fnty = ir.FunctionType(ir.VoidType(), [i32, i32, i64, i64, dbl, i8p, i64, i8p, i64, dbl, i8p, i64])
+        p = lambda v: builder.inttoptr(v, i8p)   # noqa: E731
+        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
+                     [ir.Constant(i32, ROW), builder.trunc(trans_, i32), m_, n_, ir.Constant(dbl, 1.0), p(a_), lda_,
+                      p(x_), incx_, ir.Constant(dbl, 0.0), p(y_), ir.Constant(i64, 1)])
+        return context.get_dummy_value()
+    return types.void(fn, trans, m, n, a, lda, x, incx, y), codegen
+
+
+@intrinsic
+def _dgesv(typingctx, fn, ints, a, ipiv, b):
+    """LAPACK dgesv_(n, nrhs, A, lda, ipiv, B, ldb, info), its integers read from and info written to ``ints`` (the
+    address of [n, nrhs, lda, ldb, info], int64): what numpy's ``linalg.solve`` calls on column-major copies."""
+    def codegen(context, builder, signature, args):
+        fn_, ints_, a_, ipiv_, b_ = args
+        i8p, i64 = ir.IntType(8).as_pointer(), ir.IntType(64)
+        fnty = ir.FunctionType(ir.VoidType(), [i8p] * 8)
+        at = lambda k: builder.inttoptr(builder.add(ints_, ir.Constant(i64, 8 * k)), i8p)   # noqa: E731
+        p = lambda v: builder.inttoptr(v, i8p)   # noqa: E731
+        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
+                     [at(0), at(1), p(a_), at(2), p(ipiv_), p(b_), at(3), at(4)])
+        return context.get_dummy_value()
+    return types.void(fn, ints, a, ipiv, b), codegen
 
 
 def _view(dtype):
@@ -241,12 +290,20 @@ def _lift(t, o, theta, dtheta, z):
 
 @njit(cache=True, nogil=True)
 def _desired(t, w, quat, theta, ee, p_ref, x_d):
-    """``joint_reference.desired_state`` on J = Psi: G = J J' (syrk, as numpy's J @ J.T), G^-1 (p_ref - p_e) by the
-    adjugate, dtheta_d = k_p J' w, x_d = [theta + dtheta_d dT; dtheta_d]. ``w`` = the float64 work array."""
+    """``joint_reference.desired_state`` on J = Psi (``_desired_at``)."""
     psi = _f32(_psi(t, t[T_DEN], quat, theta), 18)
     jac = w[W_JAC:W_JAC + 18]
     for j in range(18):
         jac[j] = np.float64(psi[j])
+    _desired_at(t, w, theta, ee, p_ref, x_d)
+
+
+@njit(cache=True, nogil=True)
+def _desired_at(t, w, theta, ee, p_ref, x_d):
+    """``joint_reference.desired_state`` on the Jacobian J (3, 6) in w[W_JAC:]: G = J J' (syrk, as numpy's J @ J.T),
+    G^-1 (p_ref - p_e) by the adjugate, dtheta_d = k_p J' w, x_d = [theta + dtheta_d dT; dtheta_d]. ``w`` = the
+    float64 work array."""
+    jac = w[W_JAC:W_JAC + 18]
     g = w[W_G:W_G + 9]
     _dsyrk(t[DSYRK], 3, 6, jac.ctypes.data, g.ctypes.data)
     a, b, c, d, e, f = g[0], g[1], g[2], g[4], g[5], g[8]
@@ -384,6 +441,77 @@ def fosmc_torque(t, theta, dtheta, quat, ee, p_ref, u):
 
 
 @njit(cache=True, nogil=True)
+def _solve_base(t, M, c, nrhs, ex, ints):
+    """``np.linalg.solve(M[:6, :6], B)`` for B = M[:6, 6:] (nrhs 6) or [M[:6, 6:], c[:6]] (nrhs 7), as numpy solves it:
+    dgesv on column-major copies; the solution (6, nrhs) row-major into ex[E_X:]. Returns dgesv's info (> 0:
+    singular)."""
+    a, b, x = ex[E_A:E_A + 36], ex[E_B:E_B + 42], ex[E_X:E_X + 42]
+    for j in range(6):
+        for i in range(6):
+            a[i + 6 * j] = M[i, j]
+            b[i + 6 * j] = M[i, 6 + j]
+    if nrhs == 7:
+        for i in range(6):
+            b[36 + i] = c[i]
+    ints[0], ints[1], ints[2], ints[3], ints[4] = 6, nrhs, 6, 6, 0
+    _dgesv(t[DGESV], ints.ctypes.data, a.ctypes.data, ints.ctypes.data + 40, b.ctypes.data)
+    for i in range(6):
+        for j in range(nrhs):
+            x[nrhs * i + j] = b[i + 6 * j]
+    return ints[4]
+
+
+@njit(cache=True, nogil=True)
+def exp_torque(t, M, J, c, quat, theta, dtheta, ee, p_ref, u):
+    """``ExpCTFOSMC.step`` after its pinocchio calls (M: the nominal mass matrix, J: the EE frame's Jacobian (6, 12),
+    world-aligned, c: the nonlinear effects at the measured v): x_d from the explicit J_g (``robot.generalized_jacobian``:
+    J[:3, 6:] - J[:3, :6] Hb^-1 Hbm) where t[T_EXPLICIT], else from the DEN's Psi; e = x_d - x; the fractional terms;
+    v_dot = G^+ [K_v e - drift theta_dot + xi D[e(k)] - (I - K) xi D[e(k-1)]]; (H*, c*) of eq. 33
+    (``computed_torque_terms``); u = H* v_dot + c*. Returns 0, or 1 / 2 where the J_g / the torque's Hb was singular."""
+    w, ex, ints = _f64(t[T_WORK], W_SIZE), _f64(t[T_EXP], E_SIZE), _i64(t[T_EXP_INT], 11)
+    x, C = ex[E_X:E_X + 42], ex[E_C:E_C + 36]
+    x_d, e = w[W_XD:W_XD + 12], w[W_E:W_E + 12]
+    if t[T_EXPLICIT]:
+        if _solve_base(t, M, c, 6, ex, ints) != 0:
+            return 1
+        _dgemm_ld(t[DGEMM], NOTRANS, NOTRANS, 3, 6, 6, J.ctypes.data, 12, x.ctypes.data, 6, C.ctypes.data)
+        jac = w[W_JAC:W_JAC + 18]
+        for i in range(3):
+            for j in range(6):
+                jac[6 * i + j] = J[i, 6 + j] - C[6 * i + j]
+        _desired_at(t, w, theta, ee, p_ref, x_d)
+    else:
+        _desired(t, w, quat, theta, ee, p_ref, x_d)
+    for j in range(6):
+        e[j] = x_d[j] - theta[j]
+        e[6 + j] = x_d[6 + j] - dtheta[j]
+    cur, dly, br = w[W_CUR:W_CUR + 12], w[W_DLY:W_DLY + 12], w[W_BR:W_BR + 12]
+    _push_and_sum(t, w, e, 0, cur)
+    _push_and_sum(t, w, e, 1, dly)
+    drift, vdot = ex[E_T12:E_T12 + 12], ex[E_VDOT:E_VDOT + 6]
+    _dgemv(t[DGEMV], NOTRANS, 12, 6, t[T_DRIFT], dtheta.ctypes.data, drift.ctypes.data)
+    kv, imk = _f64(t[T_KV], 12), _f64(t[T_IMK], 12)
+    for j in range(12):
+        br[j] = kv[j] * e[j] - drift[j] + cur[j] - imk[j] * dly[j]
+    _dgemv(t[DGEMV], NOTRANS, 6, 12, t[T_GAIN], br.ctypes.data, vdot.ctypes.data)
+    if _solve_base(t, M, c, 7, ex, ints) != 0:
+        return 2
+    hbm = M.ctypes.data + 48                    # M[:6, 6:], row stride 12
+    _dgemm_ld(t[DGEMM], TRANS, NOTRANS, 6, 6, 6, hbm, 12, x.ctypes.data, 7, C.ctypes.data)
+    H, cv, hv = ex[E_H:E_H + 36], ex[E_CV:E_CV + 6], ex[E_HV:E_HV + 6]
+    for i in range(6):
+        for j in range(6):
+            H[6 * i + j] = M[6 + i, 6 + j] - C[6 * i + j]
+    _dgemv_ld(t[DGEMV], TRANS, 6, 6, hbm, 12, x.ctypes.data + 48, 7, cv.ctypes.data)
+    for j in range(6):
+        cv[j] = c[6 + j] - cv[j]
+    _dgemv(t[DGEMV], NOTRANS, 6, 6, H.ctypes.data, vdot.ctypes.data, hv.ctypes.data)
+    for j in range(6):
+        u[j] = hv[j] + cv[j]
+    return 0
+
+
+@njit(cache=True, nogil=True)
 def lift(t, theta, dtheta):
     """``ExportedDKN.lift`` into the z buffer (a model whose input matrix is taken at z before the targets)."""
     _lift(t, t[T_LIFT], theta, dtheta, _f64(t[T_ZR], t[T_D]))
@@ -458,6 +586,8 @@ def warm() -> None:
                         (fosmc_torque, (tab, vec, vec, vec, vec, vec, vec)), (lift, (tab, vec, vec)),
                         (input_maps, (tab, types.float64[:, ::1])), (mpc_step, (tab, vec, vec, vec, vec, vec)),
                         (mpc_step_input, (tab, types.float64[:, ::1], vec, vec, vec, vec, vec)),
+                        (exp_torque, (tab, types.float64[:, ::1], types.float64[:, ::1], vec, vec, vec, vec, vec, vec,
+                                      vec)),
                         (_psi_of, (tab, vec, vec)),
                         (_lift_of, (tab, vec, vec, vec))):
         kernel.compile(sig)
@@ -467,9 +597,12 @@ def warm() -> None:
 (T_WORK, T_D, T_ZR, T_LIFTED, T_LIFT, T_DEN, T_TFO, T_C, T_M, T_F, T_NF, T_MEM, T_RING, T_POS, T_WR, T_XI, T_IMK,
  T_GAIN, T_NP, T_CP, T_BLOCKS, T_SU, T_SUQ, T_Q, T_HRAW, T_H, T_RBAR, T_FR, T_FZ, T_SX,
  T_QP_UPDATE, T_QP_SOLVE, T_QP_WORK, T_QP_PROB, T_QP_RES, T_QP_X, T_QP_SOLVED, T_QP_SENSE0, T_PLAN,
- T_HEAD) = range(4, 44)
+ T_EXP, T_EXP_INT, T_KV, T_DRIFT, T_EXPLICIT,
+ T_HEAD) = range(5, 50)
 W_KP, W_DT, W_LAM, W_JAC, W_G, W_W3, W_DTH, W_E, W_CUR, W_DLY, W_BR, W_XD, W_SIZE = (
     0, 1, 2, 3, 21, 30, 33, 39, 51, 63, 75, 87, 99)
+# Exp-CTFOSMC's float64 work (``exp_torque``): dgesv's A and B, the solution, a product, the drift term, v_dot, H*, c*
+E_A, E_B, E_X, E_C, E_T12, E_VDOT, E_H, E_CV, E_HV, E_SIZE = 0, 36, 78, 120, 156, 168, 174, 210, 216, 222
 
 
 # -- the Python side: a controller's table, built once from its own numpy objects ------------------------------
@@ -485,7 +618,7 @@ class Table:
 
     def __init__(self):
         self.slots = np.zeros(T_HEAD, np.int64)
-        self.slots[:4] = blas()
+        self.slots[:len(_NAMES)] = blas()
         self.lifts = False
         self.keep: list[np.ndarray] = []
         self.work = np.zeros(W_SIZE)
@@ -560,6 +693,14 @@ class Table:
                             (T_QP_RES, qp.result), (T_QP_X, qp.x), (T_QP_SOLVED, qp.solved),
                             (T_QP_SENSE0, qp.setup_sense), (T_F, qp.f), (T_PLAN, plan)):
             self.set(slot, value)
+
+    def exp(self, own_kv: np.ndarray, drift: np.ndarray, gain: np.ndarray, explicit: bool) -> None:
+        """Exp-CTFOSMC's gains and buffers (``exp_torque``); ``explicit``: J_g from the nominal model, else the DEN's Psi."""
+        for slot, a in ((T_KV, own_kv), (T_DRIFT, drift), (T_GAIN, gain)):
+            self.set(slot, np.ascontiguousarray(a, float))
+        self.set(T_EXP, np.zeros(E_SIZE))
+        self.set(T_EXP_INT, np.zeros(11, np.int64))
+        self.set(T_EXPLICIT, int(explicit))
 
     def sync(self, tfo) -> None:
         """The numpy memory's position after a compiled push (its buffer is the one the kernel wrote)."""

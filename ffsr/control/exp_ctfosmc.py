@@ -62,7 +62,7 @@ def computed_torque_terms(model: pin.Model, data: pin.Data, q: np.ndarray, v: np
 
 class ExpCTFOSMC:
     def __init__(self, reference: LearnedJacobianReference, nominal: RobotParams, fractional: FractionalSettings,
-                 sliding: SlidingSettings, own: ExpCTFOSMCSettings, dt: float):
+                 sliding: SlidingSettings, own: ExpCTFOSMCSettings, dt: float, backend: str = "numpy"):
         self.reference, self.dt = reference, dt
         self.G_pinv = acceleration_map(dt, own.exp_form)
         self.drift = np.vstack([(dt if own.exp_form == "literal" else 1.0) * np.eye(N), np.zeros((N, N))])
@@ -70,21 +70,64 @@ class ExpCTFOSMC:
         self.tfo = TFOTerms(fractional, dt)
         # the explicit reference layer has just computed the nominal mass matrix at this step's configuration
         self.shares_inertia = isinstance(reference, ExplicitJacobianReference) and reference.nominal is nominal
-        self._model = reference._model if self.shares_inertia else build_model(nominal)
+        self._model = reference.nominal_model if self.shares_inertia else build_model(nominal)
         self._data = self._model.createData()
+        self.compiled = self.compile() if backend == "numba" else None
+
+    def compile(self):
+        """The compiled law's table (``ffsr.control.compiled.exp_torque``; pinocchio's crba, frame Jacobian and
+        nonlinear effects stay calls from here), or None for a reference layer that is neither the explicit nominal
+        one nor the DEN's."""
+        from ffsr.control.backends import compiled
+
+        K = compiled()
+        learned = not self.shares_inertia
+        if learned and not K.compilable_reference(self.reference):
+            return None
+        t = K.Table()
+        t.reference(self.reference)
+        if learned:
+            t.den(self.reference.model)
+        t.fractional(self.tfo)
+        t.set(K.T_IMK, np.ascontiguousarray(self.I_minus_K, float))
+        t.exp(np.asarray(self.Kv, float), self.drift, self.G_pinv, explicit=not learned)
+        self._u, self._no_jacobian = np.zeros(N), np.zeros((6, 2 * N))
+        self.kernel = K.exp_torque
+        return t
 
     def reset(self, measurement: Measurement, reference: ReferenceSample) -> None:
         self.tfo.reset()
+        if self.compiled is not None:
+            self.compiled.ring(self.tfo)
+
+    def base_frame_velocity(self, m: Measurement) -> np.ndarray:
+        """v (12,) in pinocchio's convention: the base twist rotated into the base frame, then the joint rates."""
+        quat_inv = m.base_quat * TO_BASE
+        return np.concatenate([quat_rotate_array(quat_inv, m.base_velocity),
+                               quat_rotate_array(quat_inv, m.base_omega), m.dtheta])
 
     def step(self, measurement: Measurement, reference: ReferenceSample) -> np.ndarray:
         m = measurement
+        if self.compiled is not None:
+            return self.compiled_step(m, reference)
         e = self.reference.desired(m, reference.p) - m.x
         self.tfo.push(e)
         bracket = self.Kv * e - self.drift @ m.dtheta + self.tfo.current() - self.I_minus_K * self.tfo.delayed()
         v_dot = self.G_pinv @ bracket
-        quat_inv = m.base_quat * TO_BASE
-        v = np.concatenate([quat_rotate_array(quat_inv, m.base_velocity),
-                            quat_rotate_array(quat_inv, m.base_omega), m.dtheta])
-        H, c = computed_torque_terms(self._model, self._data, m.q, v,
-                                     self.reference.inertia if self.shares_inertia else None)
+        q, M = (self.reference.configuration, self.reference.inertia) if self.shares_inertia else (m.q, None)
+        H, c = computed_torque_terms(self._model, self._data, q, self.base_frame_velocity(m), M)
         return H @ v_dot + c
+
+    def compiled_step(self, m: Measurement, reference: ReferenceSample) -> np.ndarray:
+        """The numpy step's torque, bit for bit: the pinocchio calls here, the rest in one compiled call."""
+        q = m.q
+        if self.shares_inertia:
+            M, J = self.reference.nominal_terms(q)
+        else:
+            M, J = mass_matrix(self._model, self._data, q), self._no_jacobian
+        c = pin.nonLinearEffects(self._model, self._data, q, self.base_frame_velocity(m))
+        status = self.kernel(self.compiled.slots, M, J, c, m.base_quat, m.theta, m.dtheta, m.ee, reference.p, self._u)
+        self.compiled.sync(self.tfo)
+        if status:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return self._u

@@ -16,7 +16,7 @@ import numpy as np
 from ffsr.config import AdaptSettings, JointReferenceSettings, RobotParams
 from ffsr.interfaces import JacobianModel, Measurement
 from ffsr.learn.adaptive import JacobianCorrection
-from ffsr.robot import build_model, generalized_jacobian, mass_matrix
+from ffsr.robot import build_model, ee_jacobian, generalized_jacobian, mass_matrix
 
 
 def desired_state(theta: np.ndarray, J: np.ndarray, p_err: np.ndarray, kp: float, dt: float) -> np.ndarray:
@@ -56,17 +56,23 @@ class LearnedJacobianReference:
 
 
 class ExplicitJacobianReference(LearnedJacobianReference):
-    """x_d from the explicit generalized Jacobian of the nominal robot. ``inertia`` keeps the nominal mass matrix at
-    the last measurement's configuration, which Exp-CTFOSMC's computed torque takes at the same configuration."""
+    """x_d from the explicit generalized Jacobian of the nominal robot (``nominal_model``). ``configuration`` and
+    ``inertia`` keep the last measurement's q (13,) and the nominal mass matrix there, which Exp-CTFOSMC's computed
+    torque takes at the same configuration."""
 
     def __init__(self, nominal: RobotParams, s: JointReferenceSettings, dt: float):
         super().__init__(None, s, dt)
         self.nominal = nominal
-        self._model = build_model(nominal)
-        self._data = self._model.createData()
+        self.nominal_model = build_model(nominal)
+        self._data = self.nominal_model.createData()
+        self.configuration: np.ndarray | None = None
         self.inertia: np.ndarray | None = None
 
+    def nominal_terms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The nominal mass matrix and EE Jacobian (6, 12) at q, what J_g is made of (``robot.generalized_jacobian``)."""
+        return mass_matrix(self.nominal_model, self._data, q), ee_jacobian(self.nominal_model, self._data, q)
+
     def jacobian(self, m: Measurement) -> np.ndarray:
-        q = m.q
-        self.inertia = mass_matrix(self._model, self._data, q)
-        return generalized_jacobian(self._model, self._data, q, self.inertia)
+        self.configuration = q = m.q
+        self.inertia = mass_matrix(self.nominal_model, self._data, q)
+        return generalized_jacobian(self.nominal_model, self._data, q, self.inertia)

@@ -96,7 +96,7 @@ def _exp_ctfosmc(c: ControlContext) -> Controller:
     s = c.settings
     ref = (ExplicitJacobianReference(c.nominal, s.reference, c.dt) if c.own.exp_reference == "jacobian"
            else c.learned_reference())
-    return ExpCTFOSMC(ref, c.nominal, s.fractional, s.sliding, c.own, c.dt)
+    return ExpCTFOSMC(ref, c.nominal, s.fractional, s.sliding, c.own, c.dt, s.backend)
 
 
 BUILTIN: tuple[ControllerSpec, ...] = (

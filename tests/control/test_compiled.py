@@ -1,6 +1,7 @@
 """The compiled step (``controller.backend=numba``) against the numpy step it mirrors: whole case-1 episodes on
 trained models, every torque and every state bitwise equal."""
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from ffsr.cases import load_setup
@@ -52,6 +53,38 @@ def test_compiled_step_is_the_numpy_step_bit_for_bit(trained, method, model):
         if name != "controller_time":
             a, b = getattr(ref, name), getattr(got, name)
             assert np.array_equal(a, b, equal_nan=True), (name, np.nanmax(np.abs(a - b)))
+
+
+@pytest.mark.parametrize("changes", [{}, {"exp_reference": "den"}, {"exp_form": "literal"}, {"lam": 0.75}])
+def test_compiled_exp_ctfosmc_is_the_numpy_step_bit_for_bit(trained, changes):
+    """The explicit baseline: pinocchio's calls from Python, the rest (J_g's and the computed torque's solves by numpy's
+    own dgesv, the products by its BLAS) in the kernel; on the explicit J_g (default) or the DEN's Psi, both forms of
+    eq. 32 (the literal one diverges: every series until and after it must still agree, NaN where numpy's is)."""
+    seconds = 0.3 if changes.get("exp_form") == "literal" else 3.0
+    ref, _ = case1_run(trained, "exp_ctfosmc", "numpy", None, seconds, **changes)
+    got, c = case1_run(trained, "exp_ctfosmc", "numba", None, seconds, **changes)
+    assert c.compiled is not None
+    assert np.abs(np.diff(got.ee[:, 0], axis=0)).sum() > 0.01
+    for name in SERIES:
+        if name != "controller_time":
+            a, b = getattr(ref, name), getattr(got, name)
+            assert np.array_equal(a, b, equal_nan=True), (name, np.nanmax(np.abs(a - b)))
+
+
+def test_a_singular_base_inertia_is_numpys_linalg_error(trained):
+    """A singular mass matrix in the compiled law raises what np.linalg.solve raises: the loop's fault for that robot."""
+    plant, case = group(PlantSettings, "control_case1"), group(CaseSettings, "control_case1")
+    for backend in ("numpy", "numba"):
+        c = trained.with_settings(trained.settings.replace(backend=backend)).build("exp_ctfosmc", plant)
+        sim = Simulator.of(trained.nominal, plant)
+        sim.reset(case.theta0)
+        m, path = sim.measure().robot(0), EEPath.from_case(case)
+        c.reset(m, path.sample(m))
+        model = c.reference.nominal_model
+        for i in range(model.njoints):                        # massless bodies: M = 0
+            model.inertias[i] = pin.Inertia.Zero()
+        with pytest.raises(np.linalg.LinAlgError, match="Singular matrix"):
+            c.step(m, path.sample(m))
 
 
 @pytest.mark.parametrize("qp", ["daqp", "osqp"])
@@ -140,14 +173,17 @@ def test_missing_library_is_a_config_error(trained, monkeypatch):
 
 
 def test_warm_covers_the_argument_types_of_a_step(trained):
-    """``compiled.warm()`` (what the loop benchmark times) compiles what a step then calls: no further
-    specialisation appears in an episode."""
+    """``compiled.warm()`` and ``sim_compiled.warm()`` (what the loop benchmark times) compile what a step then calls:
+    no further specialisation appears in an episode, the plant's integrator's included."""
+    from ffsr import sim_compiled as P
     from ffsr.control import compiled as K
 
     K.warm()
-    kernels = (K.mpc_linear_term, K.fosmc_torque, K.lift, K.input_maps, K.mpc_step)
+    P.warm()
+    kernels = (K.mpc_linear_term, K.fosmc_torque, K.lift, K.input_maps, K.mpc_step, K.exp_torque, P.rates, P.rotation,
+               P.combine, P.stage)
     before = [len(k.signatures) for k in kernels]
-    for method in ("tfo_mpc", "dk_fosmc"):
+    for method in ("tfo_mpc", "dk_fosmc", "exp_ctfosmc"):
         case1_run(trained, method, "numba", "dkn_d16", 0.2)
     case1_run(trained, "dk_mpc", "numba", "dkn_d16", 0.2, qp_solver="daqp")
     assert [len(k.signatures) for k in kernels] == before
