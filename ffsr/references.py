@@ -66,7 +66,7 @@ class EEPath:
 
     def at(self, t: np.ndarray | float) -> np.ndarray:
         """p_ref at time(s) t [s]: (3,) or (T, 3)."""
-        w = self.omega * (float(t) if np.ndim(t) == 0 else np.asarray(t, float)[..., None])   # a time per step: no broadcast
+        w = self.omega * (float(t) if np.ndim(t) == 0 else np.asarray(t, float)[..., None])   # one time: no broadcast
         return self.target + self.a * np.cos(w) + self.b * np.sin(w)
 
     def reset(self, measurement: Measurement) -> None:

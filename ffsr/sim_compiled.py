@@ -36,7 +36,9 @@ def rates(q, v, rot, dp, drot):
         ox, oy, oz = v[b, 3], v[b, 4], v[b, 5]
         cx, cy, cz = ry * oz - rz * oy, rz * ox - rx * oz, rx * oy - ry * ox
         ccx, ccy, ccz = ry * cz - rz * cy, rz * cx - rx * cz, rx * cy - ry * cx
-        drot[b, 0], drot[b, 1], drot[b, 2] = ox + 0.5 * cx + ccx / 12.0, oy + 0.5 * cy + ccy / 12.0, oz + 0.5 * cz + ccz / 12.0
+        drot[b, 0] = ox + 0.5 * cx + ccx / 12.0
+        drot[b, 1] = oy + 0.5 * cy + ccy / 12.0
+        drot[b, 2] = oz + 0.5 * cz + ccz / 12.0
 
 
 @njit(cache=True, nogil=True)

@@ -208,7 +208,8 @@ print(time.perf_counter() - t0)
 
 def compile_times() -> BenchResult:
     """The kernels' first call in a fresh process (the controllers' and the plant's integrator's): compiled (an empty
-    numba cache), then loaded from the cache that run wrote (what every later process, a Monte Carlo worker too, pays)."""
+    numba cache), then loaded from the cache that run wrote (what every later process, a Monte Carlo worker too,
+    pays)."""
     rows = []
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}

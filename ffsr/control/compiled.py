@@ -103,26 +103,10 @@ def _dsyrk(typingctx, fn, n, k, a, c):
 
 
 @intrinsic
-def _dgemm(typingctx, fn, m, n, k, a, b, c):
-    """C (m, n) = A (m, k) B (k, n), all row-major float64: cblas_dgemm(RowMajor, NoTrans, NoTrans, ...), as numpy's
-    A @ B."""
-    def codegen(context, builder, signature, args):
-        fn_, m_, n_, k_, a_, b_, c_ = args
-        i32, i8p, dbl = ir.IntType(32), ir.IntType(8).as_pointer(), ir.DoubleType()
-        i64 = ir.IntType(64)
-        fnty = ir.FunctionType(ir.VoidType(), [i32, i32, i32, i64, i64, i64, dbl, i8p, i64, i8p, i64, dbl, i8p, i64])
-        p = lambda v: builder.inttoptr(v, i8p)   # noqa: E731
-        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
-                     [ir.Constant(i32, ROW), ir.Constant(i32, NOTRANS), ir.Constant(i32, NOTRANS), m_, n_, k_,
-                      ir.Constant(dbl, 1.0), p(a_), k_, p(b_), n_, ir.Constant(dbl, 0.0), p(c_), n_])
-        return context.get_dummy_value()
-    return types.void(fn, m, n, k, a, b, c), codegen
-
-
-@intrinsic
-def _dgemm_ld(typingctx, fn, transa, transb, m, n, k, a, lda, b, ldb, c):
+def _dgemm(typingctx, fn, transa, transb, m, n, k, a, lda, b, ldb, c):
     """C (m, n, row-major) = op(A) op(B), A and B read with leading dimensions lda, ldb: cblas_dgemm(RowMajor, ...), the
-    call numpy's matmul makes for a transposed or a sliced operand."""
+    call numpy's matmul makes (NoTrans and the row lengths for C-contiguous operands; a transpose flag and the parent's
+    row length for a transposed or sliced one)."""
     def codegen(context, builder, signature, args):
         fn_, ta, tb, m_, n_, k_, a_, lda_, b_, ldb_, c_ = args
         i32, i64, i8p, dbl = ir.IntType(32), ir.IntType(64), ir.IntType(8).as_pointer(), ir.DoubleType()
@@ -423,17 +407,25 @@ def mpc_step_input(t, B, theta, dtheta, quat, ee, p_ref):
 
 
 @njit(cache=True, nogil=True)
-def fosmc_torque(t, theta, dtheta, quat, ee, p_ref, u):
-    """``DKFOSMC.step``: e = x_d - x, push, bracket = e + xi D[e(k)] - (I - K)(e + xi D[e(k-1)]), u = (CB)^+ bracket."""
-    w = _f64(t[T_WORK], W_SIZE)
+def _sliding_terms(t, w, theta, dtheta):
+    """The sliding laws' shared start: e = x_d - x (x_d in the work array), pushed, then xi D[e(k)] and xi D[e(k-1)]
+    (``TFOTerms.push``, ``current``, ``delayed``). Returns the work array's e, current, delayed and bracket views."""
     x_d, e = w[W_XD:W_XD + 12], w[W_E:W_E + 12]
-    _desired(t, w, quat, theta, ee, p_ref, x_d)
     for j in range(6):
         e[j] = x_d[j] - theta[j]
         e[6 + j] = x_d[6 + j] - dtheta[j]
-    cur, dly, br = w[W_CUR:W_CUR + 12], w[W_DLY:W_DLY + 12], w[W_BR:W_BR + 12]
+    cur, dly = w[W_CUR:W_CUR + 12], w[W_DLY:W_DLY + 12]
     _push_and_sum(t, w, e, 0, cur)
     _push_and_sum(t, w, e, 1, dly)
+    return e, cur, dly, w[W_BR:W_BR + 12]
+
+
+@njit(cache=True, nogil=True)
+def fosmc_torque(t, theta, dtheta, quat, ee, p_ref, u):
+    """``DKFOSMC.step``: e = x_d - x, push, bracket = e + xi D[e(k)] - (I - K)(e + xi D[e(k-1)]), u = (CB)^+ bracket."""
+    w = _f64(t[T_WORK], W_SIZE)
+    _desired(t, w, quat, theta, ee, p_ref, w[W_XD:W_XD + 12])
+    e, cur, dly, br = _sliding_terms(t, w, theta, dtheta)
     imk = _f64(t[T_IMK], 12)
     for j in range(12):
         br[j] = (e[j] + cur[j]) - imk[j] * (e[j] + dly[j])
@@ -464,17 +456,17 @@ def _solve_base(t, M, c, nrhs, ex, ints):
 @njit(cache=True, nogil=True)
 def exp_torque(t, M, J, c, quat, theta, dtheta, ee, p_ref, u):
     """``ExpCTFOSMC.step`` after its pinocchio calls (M: the nominal mass matrix, J: the EE frame's Jacobian (6, 12),
-    world-aligned, c: the nonlinear effects at the measured v): x_d from the explicit J_g (``robot.generalized_jacobian``:
-    J[:3, 6:] - J[:3, :6] Hb^-1 Hbm) where t[T_EXPLICIT], else from the DEN's Psi; e = x_d - x; the fractional terms;
-    v_dot = G^+ [K_v e - drift theta_dot + xi D[e(k)] - (I - K) xi D[e(k-1)]]; (H*, c*) of eq. 33
-    (``computed_torque_terms``); u = H* v_dot + c*. Returns 0, or 1 / 2 where the J_g / the torque's Hb was singular."""
+    world-aligned, c: the nonlinear effects at the measured v): x_d from the explicit J_g
+    (``robot.generalized_jacobian``: J[:3, 6:] - J[:3, :6] Hb^-1 Hbm) where t[T_EXPLICIT], else from the DEN's Psi;
+    e = x_d - x; the fractional terms; v_dot = G^+ [K_v e - drift theta_dot + xi D[e(k)] - (I - K) xi D[e(k-1)]];
+    (H*, c*) of eq. 33 (``computed_torque_terms``); u = H* v_dot + c*. Returns 0, or 1 / 2 where the J_g / the
+    torque's Hb was singular."""
     w, ex, ints = _f64(t[T_WORK], W_SIZE), _f64(t[T_EXP], E_SIZE), _i64(t[T_EXP_INT], 11)
-    x, C = ex[E_X:E_X + 42], ex[E_C:E_C + 36]
-    x_d, e = w[W_XD:W_XD + 12], w[W_E:W_E + 12]
+    x, C, x_d = ex[E_X:E_X + 42], ex[E_C:E_C + 36], w[W_XD:W_XD + 12]
     if t[T_EXPLICIT]:
         if _solve_base(t, M, c, 6, ex, ints) != 0:
             return 1
-        _dgemm_ld(t[DGEMM], NOTRANS, NOTRANS, 3, 6, 6, J.ctypes.data, 12, x.ctypes.data, 6, C.ctypes.data)
+        _dgemm(t[DGEMM], NOTRANS, NOTRANS, 3, 6, 6, J.ctypes.data, 12, x.ctypes.data, 6, C.ctypes.data)
         jac = w[W_JAC:W_JAC + 18]
         for i in range(3):
             for j in range(6):
@@ -482,12 +474,7 @@ def exp_torque(t, M, J, c, quat, theta, dtheta, ee, p_ref, u):
         _desired_at(t, w, theta, ee, p_ref, x_d)
     else:
         _desired(t, w, quat, theta, ee, p_ref, x_d)
-    for j in range(6):
-        e[j] = x_d[j] - theta[j]
-        e[6 + j] = x_d[6 + j] - dtheta[j]
-    cur, dly, br = w[W_CUR:W_CUR + 12], w[W_DLY:W_DLY + 12], w[W_BR:W_BR + 12]
-    _push_and_sum(t, w, e, 0, cur)
-    _push_and_sum(t, w, e, 1, dly)
+    e, cur, dly, br = _sliding_terms(t, w, theta, dtheta)
     drift, vdot = ex[E_T12:E_T12 + 12], ex[E_VDOT:E_VDOT + 6]
     _dgemv(t[DGEMV], NOTRANS, 12, 6, t[T_DRIFT], dtheta.ctypes.data, drift.ctypes.data)
     kv, imk = _f64(t[T_KV], 12), _f64(t[T_IMK], 12)
@@ -497,7 +484,7 @@ def exp_torque(t, M, J, c, quat, theta, dtheta, ee, p_ref, u):
     if _solve_base(t, M, c, 7, ex, ints) != 0:
         return 2
     hbm = M.ctypes.data + 48                    # M[:6, 6:], row stride 12
-    _dgemm_ld(t[DGEMM], TRANS, NOTRANS, 6, 6, 6, hbm, 12, x.ctypes.data, 7, C.ctypes.data)
+    _dgemm(t[DGEMM], TRANS, NOTRANS, 6, 6, 6, hbm, 12, x.ctypes.data, 7, C.ctypes.data)
     H, cv, hv = ex[E_H:E_H + 36], ex[E_CV:E_CV + 6], ex[E_HV:E_HV + 6]
     for i in range(6):
         for j in range(6):
@@ -530,7 +517,8 @@ def input_maps(t, B):
         return False
     blocks = _f64(t[T_BLOCKS], (hz + 1) * 72)          # C A^k B (12, 6) for k < Np, then the zero block
     for k in range(hz):
-        _dgemm(t[DGEMM], 12, 6, d, t[T_CP] + 8 * 12 * d * k, B.ctypes.data, t[T_BLOCKS] + 8 * 72 * k)
+        _dgemm(t[DGEMM], NOTRANS, NOTRANS, 12, 6, d, t[T_CP] + 8 * 12 * d * k, d, B.ctypes.data, 6,
+               t[T_BLOCKS] + 8 * 72 * k)
     rows, cols = 12 * hz, 6 * hz
     su, suq, q = _f64(t[T_SU], rows * cols), _f64(t[T_SUQ], cols * rows), _f64(t[T_Q], rows)
     for i in range(hz):
@@ -543,7 +531,7 @@ def input_maps(t, B):
         for r in range(rows):
             suq[c * rows + r] = su[r * cols + c] * q[r]
     h, hs, rbar = _f64(t[T_HRAW], cols * cols), _f64(t[T_H], cols * cols), _f64(t[T_RBAR], cols * cols)
-    _dgemm(t[DGEMM], cols, cols, rows, t[T_SUQ], t[T_SU], t[T_HRAW])
+    _dgemm(t[DGEMM], NOTRANS, NOTRANS, cols, cols, rows, t[T_SUQ], rows, t[T_SU], cols, t[T_HRAW])
     for j in range(cols * cols):
         h[j] = 2.0 * (h[j] + rbar[j])
     for i in range(cols):
@@ -553,7 +541,7 @@ def input_maps(t, B):
     for j in range(cols * rows):
         fr[j] = 2.0 * suq[j]
     fz = _f64(t[T_FZ], cols * d)
-    _dgemm(t[DGEMM], cols, d, rows, t[T_FR], t[T_SX], t[T_FZ])
+    _dgemm(t[DGEMM], NOTRANS, NOTRANS, cols, d, rows, t[T_FR], rows, t[T_SX], d, t[T_FZ])
     m = _f64(t[T_M], cols * (d + 12))
     for c in range(cols):
         for j in range(d):
@@ -695,7 +683,8 @@ class Table:
             self.set(slot, value)
 
     def exp(self, own_kv: np.ndarray, drift: np.ndarray, gain: np.ndarray, explicit: bool) -> None:
-        """Exp-CTFOSMC's gains and buffers (``exp_torque``); ``explicit``: J_g from the nominal model, else the DEN's Psi."""
+        """Exp-CTFOSMC's gains and buffers (``exp_torque``); ``explicit``: J_g from the nominal model, else the DEN's
+        Psi."""
         for slot, a in ((T_KV, own_kv), (T_DRIFT, drift), (T_GAIN, gain)):
             self.set(slot, np.ascontiguousarray(a, float))
         self.set(T_EXP, np.zeros(E_SIZE))

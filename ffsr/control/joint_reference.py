@@ -69,7 +69,8 @@ class ExplicitJacobianReference(LearnedJacobianReference):
         self.inertia: np.ndarray | None = None
 
     def nominal_terms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The nominal mass matrix and EE Jacobian (6, 12) at q, what J_g is made of (``robot.generalized_jacobian``)."""
+        """The nominal mass matrix and the EE Jacobian (6, 12) at q: what J_g is made of
+        (``robot.generalized_jacobian``)."""
         return mass_matrix(self.nominal_model, self._data, q), ee_jacobian(self.nominal_model, self._data, q)
 
     def jacobian(self, m: Measurement) -> np.ndarray:

@@ -72,7 +72,8 @@ def test_compiled_exp_ctfosmc_is_the_numpy_step_bit_for_bit(trained, changes):
 
 
 def test_a_singular_base_inertia_is_numpys_linalg_error(trained):
-    """A singular mass matrix in the compiled law raises what np.linalg.solve raises: the loop's fault for that robot."""
+    """A singular mass matrix in the compiled law raises what np.linalg.solve raises (the loop's fault for that
+    robot)."""
     plant, case = group(PlantSettings, "control_case1"), group(CaseSettings, "control_case1")
     for backend in ("numpy", "numba"):
         c = trained.with_settings(trained.settings.replace(backend=backend)).build("exp_ctfosmc", plant)
