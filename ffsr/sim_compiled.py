@@ -1,10 +1,11 @@
 """The plant's integrator with its arithmetic compiled (numba): :func:`ffsr.sim.rkmk4_step_numpy`, operation by
 operation and in its order, so the states are the numpy step's bit for bit (tests/test_sim.py).
 
-The numpy step spends most of a substep's glue on some sixty numpy calls on (B,) columns. Here one call per RK stage
-does a stage's rates (the base's world-frame velocity, the rotation vector's rate) and one more builds the next
-stage's state. What numpy computes with its own SIMD code stays numpy's: for a batch, the sine and cosine of the
-rotation's half angle (``np.sinc``'s sine, ``np.cos``) are numpy calls between the two kernels; a single robot, which
+The numpy step spends most of a substep's glue on some sixty numpy calls on (B,) columns. Here three calls per RK
+stage do the same: its rates (the base's world-frame velocity, the rotation vector's rate), the next stage's rotation
+increment, and the next stage's state (``combine`` makes the RK4 weights once per step). What numpy computes with
+its own SIMD code stays numpy's: for a batch, the sine and cosine of the rotation's half angle (``np.sinc``'s sine,
+``np.cos``) are numpy calls between ``rotation`` and ``stage``; a single robot, which
 the numpy step integrates on Python floats with ``math.sin`` and ``math.cos`` (libm), takes libm's from the kernel.
 
 Arrays: q (B, 13), v (B, 12) in pinocchio's convention; per-stage rates dp (B, 3) (world), drot (B, 3) (the rotation

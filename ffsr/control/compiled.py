@@ -63,14 +63,20 @@ def blas() -> tuple[int, ...]:
 # -- the three calls into BLAS, and views of the tables' buffers ---------------------------------------------
 
 def _gemv_codegen(real):
+    """cblas_?gemv(RowMajor, trans, m, n, 1, A, lda, x, incx, 0, y, 1), from (fn, trans, m, n, a, x, y) with lda = n and
+    incx = 1, or from (fn, trans, m, n, a, lda, x, incx, y)."""
     def codegen(context, builder, signature, args):
-        fn, trans, m, n, a, x, y = args
         i32, i64, i8p = ir.IntType(32), ir.IntType(64), ir.IntType(8).as_pointer()
+        if len(args) == 7:
+            fn, trans, m, n, a, x, y = args
+            lda, incx = n, ir.Constant(i64, 1)
+        else:
+            fn, trans, m, n, a, lda, x, incx, y = args
         fnty = ir.FunctionType(ir.VoidType(), [i32, i32, i64, i64, real, i8p, i64, i8p, i64, real, i8p, i64])
         p = lambda v: builder.inttoptr(v, i8p)   # noqa: E731
         builder.call(builder.inttoptr(fn, fnty.as_pointer()),
-                     [ir.Constant(i32, ROW), builder.trunc(trans, i32), m, n, ir.Constant(real, 1.0), p(a), n, p(x),
-                      ir.Constant(i64, 1), ir.Constant(real, 0.0), p(y), ir.Constant(i64, 1)])
+                     [ir.Constant(i32, ROW), builder.trunc(trans, i32), m, n, ir.Constant(real, 1.0), p(a), lda, p(x),
+                      incx, ir.Constant(real, 0.0), p(y), ir.Constant(i64, 1)])
         return context.get_dummy_value()
     return codegen
 
@@ -123,16 +129,7 @@ def _dgemm(typingctx, fn, transa, transb, m, n, k, a, lda, b, ldb, c):
 def _dgemv_ld(typingctx, fn, trans, m, n, a, lda, x, incx, y):
     """y = op(A) x, A (m, n) row-major with leading dimension lda, x with stride incx: numpy's matmul of a transposed
     slice and a column."""
-    def codegen(context, builder, signature, args):
-        fn_, trans_, m_, n_, a_, lda_, x_, incx_, y_ = args
-        i32, i64, i8p, dbl = ir.IntType(32), ir.IntType(64), ir.IntType(8).as_pointer(), ir.DoubleType()
-        fnty = ir.FunctionType(ir.VoidType(), [i32, i32, i64, i64, dbl, i8p, i64, i8p, i64, dbl, i8p, i64])
-        p = lambda v: builder.inttoptr(v, i8p)   # noqa: E731
-        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
-                     [ir.Constant(i32, ROW), builder.trunc(trans_, i32), m_, n_, ir.Constant(dbl, 1.0), p(a_), lda_,
-                      p(x_), incx_, ir.Constant(dbl, 0.0), p(y_), ir.Constant(i64, 1)])
-        return context.get_dummy_value()
-    return types.void(fn, trans, m, n, a, lda, x, incx, y), codegen
+    return types.void(fn, trans, m, n, a, lda, x, incx, y), _gemv_codegen(ir.DoubleType())
 
 
 @intrinsic
