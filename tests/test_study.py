@@ -42,6 +42,17 @@ class Counting:
         return {u: [{"unit": u, "x": float(u)}] for u in chunk}
 
 
+@dataclass
+class BlasThreads(Counting):
+    """A toy study whose rows say how many threads its process's BLAS runs."""
+
+    def rows(self, chunk):
+        from threadpoolctl import threadpool_info
+
+        threads = max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+        return {u: [{"unit": u, "threads": threads}] for u in chunk}
+
+
 def run_settings(**changes) -> StudyRunSettings:
     base = dict(batch=2, workers=1, shard=-1, num_shards=1, confidence=0.95, bootstrap_resamples=100)
     return StudyRunSettings(**(base | changes))
@@ -85,6 +96,15 @@ class NaNAfter:
     def sample(self, m):
         r = self.inner.sample(m)
         return ReferenceSample(p=r.p * np.nan) if m.t > self.t else r
+
+
+def test_the_workers_share_the_cores_for_blas(tmp_path):
+    """Two workers on n cores: each one's BLAS runs on n // 2 threads, not n (n workers x n threads spin on n
+    cores)."""
+    import os
+
+    frame = run_study(BlasThreads(4), tmp_path, {}, run_settings(batch=1, workers=2)).frame
+    assert frame["threads"].tolist() == [max(1, os.cpu_count() // 2)] * 4
 
 
 def test_a_fault_in_one_robot_of_a_lockstep_batch_stops_it_alone(loop):

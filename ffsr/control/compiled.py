@@ -1,6 +1,7 @@
 """The controllers' step compiled with numba (``controller.backend=numba``): the numpy step's arithmetic operation by
 operation, its matrix products made by the very BLAS functions numpy calls (numpy's OpenBLAS, through their
-addresses), so the torques are numpy's bit for bit (tests/control/test_compiled.py; docs/control.md says why numba).
+addresses) and its expm1 and power by numpy's own inner loops (``ufunc_loop``), so the torques are numpy's bit for
+bit on whatever SIMD code numpy dispatches to (tests/control/test_compiled.py; docs/control.md says why numba).
 
 Compiled per step: the DEN's Psi (an ELU MLP), the ReLU DKN's lift, the reference layer of eqs. 22-23, the error,
 the fractional memory and its GL sums, and the QP's linear term f for TFO-MPC and DK-MPC; with daqp the QP too, by
@@ -32,7 +33,8 @@ QP_MASK_HESSIAN, QP_MASK_LINEAR = QP.MASK_HESSIAN, QP.MASK_LINEAR
 
 ROW, TRANS, NOTRANS, UPPER = 101, 112, 111, 121     # cblas.h
 _NAMES = ("cblas_sgemv", "cblas_dgemv", "cblas_dsyrk", "cblas_dgemm", "dgesv_")
-SGEMV, DGEMV, DSYRK, DGEMM, DGESV = range(5)         # their slots at the head of every table
+_LOOPS = ((np.expm1, np.float32), (np.power, np.float64))   # the numpy inner loops the kernels call
+SGEMV, DGEMV, DSYRK, DGEMM, DGESV, EXPM1_F32, POWER_F64 = range(7)   # their slots at the head of every table
 
 
 class CompiledBackendError(ConfigError):
@@ -60,7 +62,36 @@ def blas() -> tuple[int, ...]:
     return tuple(out)
 
 
-# -- the three calls into BLAS, and views of the tables' buffers ---------------------------------------------
+class _UFuncHead(ctypes.Structure):
+    """The head of numpy's PyUFuncObject (numpy/ufuncobject.h, the same in numpy 1.x and 2.x): its legacy loops, one
+    per type signature."""
+
+    _fields_ = [("ob_refcnt", ctypes.c_ssize_t), ("ob_type", ctypes.c_void_p), ("nin", ctypes.c_int),
+                ("nout", ctypes.c_int), ("nargs", ctypes.c_int), ("identity", ctypes.c_int),
+                ("functions", ctypes.POINTER(ctypes.c_void_p)), ("data", ctypes.POINTER(ctypes.c_void_p)),
+                ("ntypes", ctypes.c_int), ("reserved1", ctypes.c_int), ("name", ctypes.c_char_p),
+                ("types", ctypes.POINTER(ctypes.c_char))]
+
+
+def ufunc_loop(ufunc: np.ufunc, dtype) -> int:
+    """The address of ``ufunc``'s inner loop on ``dtype`` (every operand of that type): the function numpy runs for
+    ``ufunc(x)`` on such arrays, chosen at import among its SIMD variants for this CPU (SVML's expm1 and pow on
+    AVX-512 when the kernels are not pinned, libm's otherwise). A kernel calling it gets numpy's values on any CPU."""
+    head = _UFuncHead.from_address(id(ufunc))
+    code = bytes([np.dtype(dtype).num])
+    for i in range(head.ntypes):
+        if all(head.types[i * head.nargs + k] == code for k in range(head.nargs)) and not head.data[i]:
+            return int(head.functions[i])
+    raise CompiledBackendError(f"controller.backend: numpy's {ufunc.__name__} has no plain {np.dtype(dtype)} loop")
+
+
+@cache
+def loops() -> tuple[int, ...]:
+    """Addresses of numpy's loops of np.expm1 on float32 (the DEN's ELU) and np.power on float64 ([e]^lambda)."""
+    return tuple(ufunc_loop(u, dt) for u, dt in _LOOPS)
+
+
+# -- the calls into BLAS and numpy's loops, and views of the tables' buffers ---------------------------------------------
 
 def _gemv_codegen(real):
     """cblas_?gemv(RowMajor, trans, m, n, 1, A, lda, x, incx, 0, y, 1), from (fn, trans, m, n, a, x, y) with lda = n and
@@ -148,6 +179,21 @@ def _dgesv(typingctx, fn, ints, a, ipiv, b):
     return types.void(fn, ints, a, ipiv, b), codegen
 
 
+@intrinsic
+def _ufunc_loop(typingctx, fn, args, dims, steps):
+    """numpy's inner loop fn(char **args, npy_intp *dimensions, npy_intp *steps, NULL) on the operand addresses at
+    ``args``, the length at ``dims`` and the strides at ``steps`` (int64 words)."""
+    def codegen(context, builder, signature, args_):
+        fn_, a_, d_, s_ = args_
+        i8p = ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i8p, i8p, i8p])
+        builder.call(builder.inttoptr(fn_, fnty.as_pointer()),
+                     [builder.inttoptr(a_, i8p), builder.inttoptr(d_, i8p), builder.inttoptr(s_, i8p),
+                      ir.Constant(i8p, None)])
+        return context.get_dummy_value()
+    return types.void(fn, args, dims, steps), codegen
+
+
 def _view(dtype):
     @intrinsic
     def view(typingctx, addr, n):
@@ -198,6 +244,25 @@ def _daqp_solve(typingctx, fn, result, work):
 # -- the kernels (each mirrors a numpy function, named beside it) --------------------------------------------
 
 @njit(cache=True, nogil=True)
+def _loop1(t, which, x, x_step, y, y_step, n):
+    """y = ufunc(x) by numpy's loop in slot ``which``, n elements at byte strides x_step, y_step."""
+    a = t[T_LOOP:T_LOOP + 6]
+    a[0], a[1], a[2], a[3], a[4] = x, y, n, x_step, y_step
+    base = t.ctypes.data + 8 * T_LOOP
+    _ufunc_loop(t[which], base, base + 16, base + 24)
+
+
+@njit(cache=True, nogil=True)
+def _loop2(t, which, x, x_step, c, y, y_step, n):
+    """y = ufunc(x, c) by numpy's loop in slot ``which``: c one element broadcast (stride 0), as numpy passes a scalar
+    operand."""
+    a = t[T_LOOP:T_LOOP + 7]
+    a[0], a[1], a[2], a[3], a[4], a[5], a[6] = x, c, y, n, x_step, 0, y_step
+    base = t.ctypes.data + 8 * T_LOOP
+    _ufunc_loop(t[which], base, base + 24, base + 32)
+
+
+@njit(cache=True, nogil=True)
 def _bias(y_addr, b_addr, n):
     y, b = _f32(y_addr, n), _f32(b_addr, n)
     for j in range(n):
@@ -232,7 +297,9 @@ def _psi(t, o, quat, theta):
             for j in range(h_len):
                 v = h[j]
                 tmp[j] = v if (v <= 0 or v != v) else np.float32(0.0)
-                tmp[j] = np.float32(math.expm1(tmp[j]))
+            _loop1(t, EXPM1_F32, tmp_addr, 4, tmp_addr, 4, h_len)
+            for j in range(h_len):
+                v = h[j]
                 h[j] = (v if (v >= 0 or v != v) else np.float32(0.0)) + tmp[j]
         _sgemv(t[SGEMV], NOTRANS, rows, cols, w, h_addr, out)
         _bias(out, b, rows)
@@ -311,10 +378,16 @@ def _push_and_sum(t, w, e, lag, out):
     if lag == 0:
         p = (t[T_POS] + 1) % n
         t[T_POS] = p
+        a, pw = w[W_ABS:W_ABS + 12], w[W_POW:W_POW + 12]
         for j in range(12):
-            a = abs(e[j])
-            pw = math.sqrt(a) if lam == 0.5 else a if lam == 1.0 else a * a if lam == 2.0 else a ** lam
-            v = np.sign(e[j]) * pw
+            a[j] = abs(e[j])
+        if lam == 0.5 or lam == 1.0 or lam == 2.0:      # numpy's fast paths of array ** scalar
+            for j in range(12):
+                pw[j] = math.sqrt(a[j]) if lam == 0.5 else a[j] if lam == 1.0 else a[j] * a[j]
+        else:
+            _loop2(t, POWER_F64, a.ctypes.data, 8, t[T_WORK] + 8 * W_LAM, pw.ctypes.data, 8, 12)
+        for j in range(12):
+            v = np.sign(e[j]) * pw[j]
             mem[12 * p + j] = v
             mem[12 * (p + n) + j] = v
     start = t[T_POS] + 1 + (1 - lag)
@@ -578,14 +651,15 @@ def warm() -> None:
         kernel.compile(sig)
 
 
-# the table's slots (after the four BLAS addresses) and the float64 work array's
+# the table's slots (after the five BLAS addresses and numpy's two loops) and the float64 work array's
 (T_WORK, T_D, T_ZR, T_LIFTED, T_LIFT, T_DEN, T_TFO, T_C, T_M, T_F, T_NF, T_MEM, T_RING, T_POS, T_WR, T_XI, T_IMK,
  T_GAIN, T_NP, T_CP, T_BLOCKS, T_SU, T_SUQ, T_Q, T_HRAW, T_H, T_RBAR, T_FR, T_FZ, T_SX,
  T_QP_UPDATE, T_QP_SOLVE, T_QP_WORK, T_QP_PROB, T_QP_RES, T_QP_X, T_QP_SOLVED, T_QP_SENSE0, T_PLAN,
  T_EXP, T_EXP_INT, T_KV, T_DRIFT, T_EXPLICIT,
- T_HEAD) = range(5, 50)
-W_KP, W_DT, W_LAM, W_JAC, W_G, W_W3, W_DTH, W_E, W_CUR, W_DLY, W_BR, W_XD, W_SIZE = (
-    0, 1, 2, 3, 21, 30, 33, 39, 51, 63, 75, 87, 99)
+ T_LOOP) = range(7, 52)
+T_HEAD = T_LOOP + 7              # T_LOOP: a numpy loop's operand addresses, length and strides (``_loop1``, ``_loop2``)
+W_KP, W_DT, W_LAM, W_JAC, W_G, W_W3, W_DTH, W_E, W_CUR, W_DLY, W_BR, W_XD, W_ABS, W_POW, W_SIZE = (
+    0, 1, 2, 3, 21, 30, 33, 39, 51, 63, 75, 87, 99, 111, 123)
 # Exp-CTFOSMC's float64 work (``exp_torque``): dgesv's A and B, the solution, a product, the drift term, v_dot, H*, c*
 E_A, E_B, E_X, E_C, E_T12, E_VDOT, E_H, E_CV, E_HV, E_SIZE = 0, 36, 78, 120, 156, 168, 174, 210, 216, 222
 
@@ -604,6 +678,7 @@ class Table:
     def __init__(self):
         self.slots = np.zeros(T_HEAD, np.int64)
         self.slots[:len(_NAMES)] = blas()
+        self.slots[len(_NAMES):len(_NAMES) + len(_LOOPS)] = loops()
         self.lifts = False
         self.keep: list[np.ndarray] = []
         self.work = np.zeros(W_SIZE)

@@ -1,5 +1,11 @@
 """The compiled step (``controller.backend=numba``) against the numpy step it mirrors: whole case-1 episodes on
 trained models, every torque and every state bitwise equal."""
+import ctypes
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -11,6 +17,7 @@ from ffsr.episode import SERIES, run_episode
 from ffsr.plugins import Plugins
 from ffsr.references import EEPath
 from ffsr.sim import Simulator
+from ffsr.kernels import PINNED
 from tests.conftest import TINY_DKN
 from tests.stage_utils import compose_stage, group, run_cli
 
@@ -153,6 +160,39 @@ def test_a_reused_controller_is_the_numpy_one_too(trained):
             sim.reset(case.theta0)
             second[backend] = run_episode(sim, c, EEPath.from_case(case), 100).u_cmd
     assert np.array_equal(second["numpy"], second["numba"])
+
+
+def test_the_kernels_run_numpys_own_loops_of_expm1_and_power():
+    """``ufunc_loop`` is the loop numpy runs (its values to the bit, on this CPU's dispatch), and a ufunc with no loop
+    of one type throughout is a one-line configuration error."""
+    from ffsr.control import compiled as K
+
+    loop = ctypes.CFUNCTYPE(None, *[ctypes.c_void_p] * 4)
+    rng = np.random.default_rng(0)
+    for ufunc, dtype, x, c in ((np.expm1, np.float32, -np.abs(rng.standard_normal(100_000) * 3), None),
+                               (np.power, np.float64, np.abs(rng.standard_normal(100_000)) * 1e-2, 0.6)):
+        x = x.astype(dtype)
+        y = np.empty_like(x)
+        ops = [x] + ([np.array([c])] if c is not None else []) + [y]
+        args = (ctypes.c_void_p * len(ops))(*[a.ctypes.data for a in ops])
+        steps = (ctypes.c_ssize_t * len(ops))(*[0 if a.size == 1 else a.itemsize for a in ops])
+        loop(K.ufunc_loop(ufunc, dtype))(args, ctypes.addressof(ctypes.c_ssize_t(x.size)), steps, None)
+        assert np.array_equal(y, ufunc(x) if c is None else x ** c)
+    with pytest.raises(ConfigError, match="isnan"):
+        K.ufunc_loop(np.isnan, np.float32)
+
+
+@pytest.mark.slow
+def test_the_compiled_step_is_numpys_on_numpys_native_simd_too():
+    """FFSR_KERNELS=native: on an AVX-512 CPU numpy takes SVML's expm1 and pow, whose last bit differs from libm's for
+    5-25 % of the inputs; the kernels call numpy's own loops, so the episodes stay bitwise equal. (Where numpy has no
+    such variant, its loops are libm's and this passes either way.)"""
+    env = {k: v for k, v in os.environ.items() if k not in PINNED} | {"FFSR_KERNELS": "native"}
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", __file__, "-k",
+                        "numpy_step_bit_for_bit and (dkn_d16 or changes0 or changes1)"], env=env, capture_output=True, text=True,
+                       cwd=Path(__file__).resolve().parents[2])
+    assert r.returncode == 0, r.stdout[-3000:]
+    assert r.stdout.splitlines()[-1].startswith("5 passed"), r.stdout[-500:]
 
 
 def test_unknown_backend_is_one_line(tmp_path):
