@@ -33,8 +33,8 @@ QP_MASK_HESSIAN, QP_MASK_LINEAR = QP.MASK_HESSIAN, QP.MASK_LINEAR
 
 ROW, TRANS, NOTRANS, UPPER = 101, 112, 111, 121     # cblas.h
 _NAMES = ("cblas_sgemv", "cblas_dgemv", "cblas_dsyrk", "cblas_dgemm", "dgesv_")
-_LOOPS = ((np.expm1, np.float32), (np.power, np.float64))   # the numpy inner loops the kernels call
-SGEMV, DGEMV, DSYRK, DGEMM, DGESV, EXPM1_F32, POWER_F64 = range(7)   # their slots at the head of every table
+_LOOPS = ((np.expm1, np.float32), (np.power, np.float64), (np.tanh, np.float32))   # the numpy loops the kernels call
+SGEMV, DGEMV, DSYRK, DGEMM, DGESV, EXPM1_F32, POWER_F64, TANH_F32 = range(8)   # their slots at the head of a table
 
 
 class CompiledBackendError(ConfigError):
@@ -87,7 +87,8 @@ def ufunc_loop(ufunc: np.ufunc, dtype) -> int:
 
 @cache
 def loops() -> tuple[int, ...]:
-    """Addresses of numpy's loops of np.expm1 on float32 (the DEN's ELU) and np.power on float64 ([e]^lambda)."""
+    """Addresses of numpy's loops of np.expm1 on float32 (the DEN's ELU), np.power on float64 ([e]^lambda) and
+    np.tanh on float32 (B(z)'s input network)."""
     return tuple(ufunc_loop(u, dt) for u, dt in _LOOPS)
 
 
@@ -575,10 +576,36 @@ def lift(t, theta, dtheta):
 
 
 @njit(cache=True, nogil=True)
+def _input_matrix(t, o, z, B):
+    """``ExportedDKN.input_matrix``: B(z) = B + G(theta), G the float32 tanh MLP of z[:6] (``_mlp_np``: W h + b, numpy's
+    tanh after every layer but the last), added to the float64 B. ``t[o:]`` = [x, n_layers, (W, rows, cols, b, out) *
+    n]."""
+    x = _f32(t[o], 6)
+    for j in range(6):
+        x[j] = np.float32(z[j])
+    n, h = t[o + 1], t[o]
+    for i in range(n):
+        w, rows, cols, b, out = t[o + 2 + 5 * i], t[o + 3 + 5 * i], t[o + 4 + 5 * i], t[o + 5 + 5 * i], t[o + 6 + 5 * i]
+        _sgemv(t[SGEMV], NOTRANS, rows, cols, w, h, out)
+        _bias(out, b, rows)
+        if i < n - 1:
+            _loop1(t, TANH_F32, out, 4, out, 4, rows)
+        h = out
+    d = t[T_D]
+    g, b0 = _f32(h, 6 * d), _f64(t[T_B0], 6 * d)
+    for i in range(d):
+        for j in range(6):
+            B[i, j] = b0[6 * i + j] + np.float64(g[6 * i + j])
+
+
+@njit(cache=True, nogil=True)
 def input_maps(t, B):
     """``CondensedMPC.set_input(B)`` for B = B(z(k)) (d, 6): the blocks C A^k B, Su, H = 2 (Su' Qbar Su + Rbar) made
-    symmetric into the H buffer, the map M = [F_z, -G] into the M buffer. False where B is not finite."""
+    symmetric into the H buffer, the map M = [F_z, -G] into the M buffer. False where B is not finite. Where the table
+    has the model's input network (t[T_GNET]), B is first written here: B(z) of the z in the z buffer."""
     d, hz = t[T_D], t[T_NP]
+    if t[T_GNET]:
+        _input_matrix(t, t[T_GNET], _f64(t[T_ZR], d), B)
     total = 0.0
     for i in range(d):
         for j in range(6):
@@ -651,12 +678,12 @@ def warm() -> None:
         kernel.compile(sig)
 
 
-# the table's slots (after the five BLAS addresses and numpy's two loops) and the float64 work array's
+# the table's slots (after the five BLAS addresses and numpy's three loops) and the float64 work array's
 (T_WORK, T_D, T_ZR, T_LIFTED, T_LIFT, T_DEN, T_TFO, T_C, T_M, T_F, T_NF, T_MEM, T_RING, T_POS, T_WR, T_XI, T_IMK,
  T_GAIN, T_NP, T_CP, T_BLOCKS, T_SU, T_SUQ, T_Q, T_HRAW, T_H, T_RBAR, T_FR, T_FZ, T_SX,
  T_QP_UPDATE, T_QP_SOLVE, T_QP_WORK, T_QP_PROB, T_QP_RES, T_QP_X, T_QP_SOLVED, T_QP_SENSE0, T_PLAN,
- T_EXP, T_EXP_INT, T_KV, T_DRIFT, T_EXPLICIT,
- T_LOOP) = range(7, 52)
+ T_EXP, T_EXP_INT, T_KV, T_DRIFT, T_EXPLICIT, T_GNET, T_B0,
+ T_LOOP) = range(8, 55)
 T_HEAD = T_LOOP + 7              # T_LOOP: a numpy loop's operand addresses, length and strides (``_loop1``, ``_loop2``)
 W_KP, W_DT, W_LAM, W_JAC, W_G, W_W3, W_DTH, W_E, W_CUR, W_DLY, W_BR, W_XD, W_ABS, W_POW, W_SIZE = (
     0, 1, 2, 3, 21, 30, 33, 39, 51, 63, 75, 87, 99, 111, 123)
@@ -715,6 +742,23 @@ class Table:
         self.set(T_LIFT, self.extend([x, tmp, len(dkn.w_blocks), dkn._W0, dkn._W0.shape[0], dkn._W0.shape[1], dkn._b0,
                                       outs[0], *blocks, dkn.w_out, dkn.w_out.shape[0], dkn.w_out.shape[1], 0, outs[-1]]))
         return True
+
+    def input_network(self, dkn) -> np.ndarray | None:
+        """B(z)'s section: its input network (float32 layers) and B, and the (d, 6) buffer the kernels write B(z)
+        into (returned); None where the model has no such network (its B(z) comes from its own numpy code)."""
+        from ffsr.learn.export import ExportedDKN
+
+        if not isinstance(dkn, ExportedDKN) or not dkn.g_weights or any(
+                W.dtype != np.float32 or b.dtype != np.float32 for W, b in zip(dkn.g_weights, dkn.g_biases)):
+            return None
+        layers = [v for W, b in zip(dkn.g_weights, dkn.g_biases)
+                  for v in (np.ascontiguousarray(W), W.shape[0], W.shape[1], np.ascontiguousarray(b),
+                            np.zeros(W.shape[0], np.float32))]
+        self.set(T_GNET, self.extend([np.zeros(6, np.float32), len(dkn.g_weights), *layers]))
+        self.set(T_B0, np.ascontiguousarray(dkn.B, float))
+        out = np.zeros((dkn.d, 6))
+        self.keep.append(out)
+        return out
 
     def reference(self, reference) -> None:
         self.work[W_KP], self.work[W_DT] = reference.kp, reference.dt

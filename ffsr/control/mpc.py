@@ -63,8 +63,8 @@ class KoopmanMPC:
 
     def compile(self):
         """The compiled step's table (``ffsr.control.compiled``), or None where this configuration has none: online
-        adaptation, a reference layer that is not the DEN's. B(z)'s input network stays numpy's (its float32 tanh is
-        numpy's own SIMD code, which no compiled tanh reproduces bit for bit); the maps it feeds are compiled."""
+        adaptation, a reference layer that is not the DEN's. B(z)'s input network is compiled too (its tanh by numpy's
+        own loop), and the maps it feeds."""
         from ffsr.control.backends import compiled
 
         K = compiled()
@@ -81,6 +81,7 @@ class KoopmanMPC:
             t.set(slot, a)
         if self.varying_input:           # z first, then B(z) and the QP's H, then f (the numpy step's order)
             self._H = t.input_maps(self.mpc)
+            self._B = t.input_network(self.model)      # None: B(z) from the model's numpy code
             t.set(K.T_LIFTED, 0)
             self.lift_kernel, self.maps_kernel = K.lift, K.input_maps
         else:
@@ -191,15 +192,14 @@ class KoopmanMPC:
             self.lift_kernel(t.slots, m.theta, m.dtheta)
         if self.solves_in_kernel:
             if self.varying_input:
-                status = self.kernel(t.slots, self.model.input_matrix(self._zr[:self.model.d]), m.theta, m.dtheta,
-                                     m.base_quat, m.ee, reference.p)
+                status = self.kernel(t.slots, self.input_matrix(), m.theta, m.dtheta, m.base_quat, m.ee, reference.p)
             else:
                 status = self.kernel(t.slots, m.theta, m.dtheta, m.base_quat, m.ee, reference.p)
             if status < 1:
                 self.fault_or_failure(status)
             return self._plan[:6].copy()
         if self.varying_input:
-            if not self.maps_kernel(t.slots, self.model.input_matrix(self._zr[:self.model.d])):
+            if not self.maps_kernel(t.slots, self.input_matrix()):
                 raise NumericalFault(NONFINITE_INPUT)
             self.qp.update_hessian(self._H)
         if not self.kernel(t.slots, m.theta, m.dtheta, m.base_quat, m.ee, reference.p):
@@ -211,6 +211,11 @@ class KoopmanMPC:
             self.qp_failures += 1
             self.plan = self.layout.shifted(self.plan)
         return self.layout.first(self.plan)
+
+    def input_matrix(self) -> np.ndarray:
+        """What the compiled step hands its maps kernel: the buffer it writes B(z) into itself, or B(z) of the z buffer
+        from the model's numpy code."""
+        return self._B if self._B is not None else self.model.input_matrix(self._zr[:self.model.d])
 
     def fault_or_failure(self, status: int) -> None:
         """A kernel step's status below 1 (``ffsr.control.compiled.mpc_step``): a QP failure is counted (the kernel

@@ -185,14 +185,14 @@ def test_the_kernels_run_numpys_own_loops_of_expm1_and_power():
 @pytest.mark.slow
 def test_the_compiled_step_is_numpys_on_numpys_native_simd_too():
     """FFSR_KERNELS=native: on an AVX-512 CPU numpy takes SVML's expm1 and pow, whose last bit differs from libm's for
-    5-25 % of the inputs; the kernels call numpy's own loops, so the episodes stay bitwise equal. (Where numpy has no
-    such variant, its loops are libm's and this passes either way.)"""
+    5-25 % of the inputs, and its AVX-512 tanh; the kernels call numpy's own loops, so the episodes stay bitwise equal,
+    B(z)'s too. (Where numpy has no such variant, its loops are libm's and this passes either way.)"""
     env = {k: v for k, v in os.environ.items() if k not in PINNED} | {"FFSR_KERNELS": "native"}
     r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", __file__, "-k",
-                        "numpy_step_bit_for_bit and (dkn_d16 or changes0 or changes1)"], env=env, capture_output=True, text=True,
+                        "(numpy_step_bit_for_bit and (dkn_d16 or changes0 or changes1)) or state_dependent"], env=env, capture_output=True, text=True,
                        cwd=Path(__file__).resolve().parents[2])
     assert r.returncode == 0, r.stdout[-3000:]
-    assert r.stdout.splitlines()[-1].startswith("5 passed"), r.stdout[-500:]
+    assert r.stdout.splitlines()[-1].startswith("9 passed"), r.stdout[-500:]
 
 
 def test_unknown_backend_is_one_line(tmp_path):
