@@ -6,7 +6,8 @@ dispatch each choose their code by the CPU they find at run time: on this projec
 its SkylakeX kernels, on an AVX2 machine its Haswell ones, and the simulate stage's parquet already differs in the
 last bits (measured: docs/reproducibility.md). :func:`pin` makes them all take the AVX2 (x86-64-v3) code, which
 every x86-64 CPU since 2013 (Haswell, Zen) runs, and MKL's strict conditional numerical reproducibility, which also
-makes its results independent of the thread count. It only sets environment variables, so it must run before the
+makes its results independent of the thread count. OpenBLAS has no such mode: its thread count, the machine's cores
+by default, changes the bits of a large least-squares fit (EDMDc's), so it runs on one thread. It only sets environment variables, so it must run before the
 libraries load: ``pipelines/__init__.py`` calls it first thing, and the study workers inherit the environment.
 
 ``FFSR_KERNELS=native`` leaves every library to its own choice (faster on some CPUs, other bytes). A CPU without
@@ -28,6 +29,7 @@ PINNED = {
     "ATEN_CPU_CAPABILITY": "avx2",              # torch's own kernels
     "ONEDNN_MAX_CPU_ISA": "AVX2",               # torch's oneDNN
     "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",   # numpy's SIMD dispatch beyond x86-64-v3
+    "OPENBLAS_NUM_THREADS": "1",                # OpenBLAS splits a product by its thread count (= the cores)
 }
 _SAID = "FFSR_KERNELS_SAID"       # set once the line is printed, so the workers stay quiet
 

@@ -2,6 +2,9 @@
 emulated on this one by forcing each library's choice, give byte-identical data and models once the stages pin
 them; without the pin the same two choices give other bytes (so the emulation is real)."""
 import hashlib
+import os
+import subprocess
+import sys
 
 import pytest
 
@@ -37,6 +40,29 @@ def test_without_the_pin_the_kernel_choice_changes_the_bytes(tmp_path):
     a = chain(tmp_path / "a", native | CPU_A, ("simulate",))
     b = chain(tmp_path / "b", native | CPU_B, ("simulate",))
     assert a["sim/trajectories.parquet"] != b["sim/trajectories.parquet"]
+
+
+LSTSQ = ("import pipelines, hashlib, numpy as np; r = np.random.default_rng(0); "
+         "a, b = r.standard_normal((20000, 97)), r.standard_normal((20000, 91)); "
+         "print(hashlib.sha256(np.linalg.lstsq(a, b, rcond=1e-10)[0].tobytes()).hexdigest())")
+
+
+def lstsq_digest(env: dict) -> str:
+    """A least-squares fit of EDMDc's size (``np.linalg.lstsq``, numpy's OpenBLAS) in a fresh process."""
+    clean = {k: v for k, v in os.environ.items() if k not in kernels.PINNED and k != "FFSR_KERNELS"}
+    r = subprocess.run([sys.executable, "-c", LSTSQ], env=clean | env, capture_output=True, text=True, check=True)
+    return r.stdout.strip()
+
+
+@pytest.mark.skipif(kernels.state() != "pinned", reason="this CPU cannot run the pinned AVX2 kernels")
+def test_the_blas_thread_count_the_user_set_changes_no_bit_once_pinned():
+    """OpenBLAS splits a product by its thread count: natively one thread and two give other bits (on a machine with
+    two cores or more); pinned, both run on one thread."""
+    assert lstsq_digest({"OPENBLAS_NUM_THREADS": "1"}) == lstsq_digest({"OPENBLAS_NUM_THREADS": "2"})
+    if (os.cpu_count() or 1) >= 2:
+        native = {"FFSR_KERNELS": "native"}
+        assert (lstsq_digest(native | {"OPENBLAS_NUM_THREADS": "1"})
+                != lstsq_digest(native | {"OPENBLAS_NUM_THREADS": "2"}))
 
 
 def test_the_pin_needs_avx2_and_fma_and_says_so_once(capsys):

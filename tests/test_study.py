@@ -98,13 +98,11 @@ class NaNAfter:
         return ReferenceSample(p=r.p * np.nan) if m.t > self.t else r
 
 
-def test_the_workers_share_the_cores_for_blas(tmp_path):
-    """Two workers on n cores: each one's BLAS runs on n // 2 threads, not n (n workers x n threads spin on n
-    cores)."""
-    import os
-
+def test_the_workers_run_blas_on_the_pinned_single_thread(tmp_path):
+    """A spawned worker inherits the pinned kernels (``ffsr.kernels``): its BLAS runs on one thread, as an in-process
+    run's does, whatever the cores and the workers (the thread count changes a least-squares fit's bits)."""
     frame = run_study(BlasThreads(4), tmp_path, {}, run_settings(batch=1, workers=2)).frame
-    assert frame["threads"].tolist() == [max(1, os.cpu_count() // 2)] * 4
+    assert frame["threads"].tolist() == [1] * 4
 
 
 def test_a_fault_in_one_robot_of_a_lockstep_batch_stops_it_alone(loop):

@@ -73,13 +73,8 @@ def chunks(units: list[int], size: int, workers: int) -> list[list[int]]:
 _WORKER: dict = {}
 
 
-def _init(study: Study, where: Path, workers: int) -> None:
-    """A worker's state, and its share of the cores for BLAS: OpenBLAS would otherwise run each product on as many
-    threads as there are cores, in every worker at once (the spun-up threads' results are the same bits)."""
-    from threadpoolctl import threadpool_limits
-
+def _init(study: Study, where: Path) -> None:
     _WORKER["study"], _WORKER["store"] = study, where
-    threadpool_limits(max(1, (os.cpu_count() or 1) // workers), user_api="blas")
 
 
 def _job(chunk: list[int]) -> int:
@@ -113,9 +108,8 @@ def run_study(study: Study, out: Path, inputs: dict, run: StudyRunSettings) -> S
                 _write(study, where, c)
                 bar.update(len(c))
         else:
-            n = min(workers, len(parts))
-            with ProcessPoolExecutor(n, mp_context=mp.get_context("spawn"), initializer=_init,
-                                     initargs=(study, where, n)) as pool:
+            with ProcessPoolExecutor(min(workers, len(parts)), mp_context=mp.get_context("spawn"),
+                                     initializer=_init, initargs=(study, where)) as pool:
                 for f in as_completed([pool.submit(_job, c) for c in parts]):
                     bar.update(f.result())
     finally:
