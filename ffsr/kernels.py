@@ -7,8 +7,9 @@ its SkylakeX kernels, on an AVX2 machine its Haswell ones, and the simulate stag
 last bits (measured: docs/reproducibility.md). :func:`pin` makes them all take the AVX2 (x86-64-v3) code, which
 every x86-64 CPU since 2013 (Haswell, Zen) runs, and MKL's strict conditional numerical reproducibility, which also
 makes its results independent of the thread count. OpenBLAS has no such mode: its thread count, the machine's cores
-by default, changes the bits of a large least-squares fit (EDMDc's), so it runs on one thread. It only sets environment variables, so it must run before the
-libraries load: ``pipelines/__init__.py`` calls it first thing, and the study workers inherit the environment.
+by default, changes the bits of a large least-squares fit (EDMDc's), so it runs on one thread. It only sets
+environment variables, so it must run before the libraries load: ``pipelines/__init__.py`` calls it first thing,
+and the study workers inherit the environment.
 
 ``FFSR_KERNELS=native`` leaves every library to its own choice (faster on some CPUs, other bytes). A CPU without
 AVX2 and FMA (or not x86-64) cannot run the pinned code: the stages then run natively after one line on stderr

@@ -1,7 +1,7 @@
 """The controllers' step compiled with numba (``controller.backend=numba``): the numpy step's arithmetic operation by
 operation, its matrix products made by the very BLAS functions numpy calls (numpy's OpenBLAS, through their
-addresses) and its expm1 and power by numpy's own inner loops (``ufunc_loop``), so the torques are numpy's bit for
-bit on whatever SIMD code numpy dispatches to (tests/control/test_compiled.py; docs/control.md says why numba).
+addresses) and its expm1, power and tanh by numpy's own inner loops (``ufunc_loop``), so the torques are numpy's
+bit for bit on whatever SIMD code numpy dispatches to (tests/control/test_compiled.py; docs/control.md says why numba).
 
 Compiled per step: the DEN's Psi (an ELU MLP), the ReLU DKN's lift, the reference layer of eqs. 22-23, the error,
 the fractional memory and its GL sums, and the QP's linear term f for TFO-MPC and DK-MPC; with daqp the QP too, by
@@ -75,8 +75,9 @@ class _UFuncHead(ctypes.Structure):
 
 def ufunc_loop(ufunc: np.ufunc, dtype) -> int:
     """The address of ``ufunc``'s inner loop on ``dtype`` (every operand of that type): the function numpy runs for
-    ``ufunc(x)`` on such arrays, chosen at import among its SIMD variants for this CPU (SVML's expm1 and pow on
-    AVX-512 when the kernels are not pinned, libm's otherwise). A kernel calling it gets numpy's values on any CPU."""
+    ``ufunc(x)`` on such arrays, chosen at import among its SIMD variants for this CPU (e.g. SVML's expm1 and pow
+    on AVX-512 when the kernels are not pinned, libm's when they are). A kernel calling it gets numpy's values on
+    any CPU."""
     head = _UFuncHead.from_address(id(ufunc))
     code = bytes([np.dtype(dtype).num])
     for i in range(head.ntypes):
@@ -92,7 +93,7 @@ def loops() -> tuple[int, ...]:
     return tuple(ufunc_loop(u, dt) for u, dt in _LOOPS)
 
 
-# -- the calls into BLAS and numpy's loops, and views of the tables' buffers ---------------------------------------------
+# -- the calls into BLAS and numpy's loops, and views of the tables' buffers ------------------------------
 
 def _gemv_codegen(real):
     """cblas_?gemv(RowMajor, trans, m, n, 1, A, lda, x, incx, 0, y, 1), from (fn, trans, m, n, a, x, y) with lda = n and
