@@ -107,6 +107,8 @@ class BenchmarkSettings(Settings):
     batches: ints(1) = param(doc="batch sizes to time")
     epochs: Int = param(ge=1, doc="training epochs per data-loading variant")
     steps: Int = param(ge=1, doc="control steps per controller (control, loop)")
+    repeats: Int = param(ge=1, doc="clean episodes per controller and backend, interleaved; their medians are "
+                                   "printed (loop)")
     models: tuple[str, ...] = param(doc="lifted models timed per call (learn) and run by both MPCs beside "
                                         "controller.model (control), from out_dir")
 

@@ -11,7 +11,10 @@ tolerances, naive CVXPY and the uncondensed sparse OSQP problem. Reads the model
 controller.model and benchmark.models under out_dir.
 loop: the closed-loop step split into plant, lift, Psi, QP set-up, QP solve and glue (mean, p99) and the
 simulated seconds per wall second, per controller (and the MPCs on every B(z) model of benchmark.models), the
-numpy and the numba backend side by side; then the compiled kernels' first call, compiled and from the cache.
+numpy and the numba backend side by side (medians of benchmark.repeats interleaved runs); then the compiled step
+back to back beside the same step after the plant's step, after as long a spin and after a cache flush; then the
+compiled kernels' first call, compiled and from the cache.
+Every benchmark ends with the CPU steal of the run (on Linux): the share of the machine other guests took.
 """
 from __future__ import annotations
 
@@ -19,7 +22,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from ffsr.bench.result import BenchResult
+from ffsr.bench.result import BenchResult, CpuSteal
 from ffsr.control.registry import ControllerSettings
 from ffsr.config import (BenchmarkSettings, CaseSettings, DENSettings, DKNSettings,
                          PlantSettings, RobotParams, StageSettings)
@@ -37,7 +40,9 @@ def measure(cfg: DictConfig) -> BenchResult:
 
         robot, plant, case, ctrl = settings(cfg, RobotParams, PlantSettings, CaseSettings, ControllerSettings)
         setup = load_setup(out, robot, ctrl, run_plugins(cfg), extra_models=b.models, models_key="benchmark.models")
-        return (bench_control if b.what == "control" else bench_loop)(setup, plant, case, b.steps)
+        if b.what == "loop":
+            return bench_loop(setup, plant, case, b.steps, b.repeats)
+        return bench_control(setup, plant, case, b.steps)
     if b.what == "train":
         from ffsr.bench.train import bench_train
         return bench_train(settings(cfg, DENSettings), out, b.epochs, stage.seed)
@@ -52,7 +57,9 @@ def measure(cfg: DictConfig) -> BenchResult:
 
 
 def run(cfg: DictConfig) -> BenchResult:
-    result = measure(cfg)
+    with CpuSteal() as steal:
+        result = measure(cfg)
+    result.notes += steal.note()
     print(result.text())
     return result
 

@@ -4,7 +4,7 @@ import pytest
 
 from ffsr.bench.control import bench_control
 from ffsr.bench.learn import bench_learn
-from ffsr.bench.loop import PARTS, bench_loop
+from ffsr.bench.loop import BETWEEN, PARTS, bench_loop
 from ffsr.bench.sim import bench_sim
 from ffsr.bench.train import bench_train
 from ffsr.config import DENSettings, DKNSettings
@@ -59,14 +59,45 @@ def test_control_bench_times_every_controller_and_re_solves_tfo_mpcs_qps(setup, 
 
 @pytest.mark.slow
 def test_loop_bench_splits_each_step_for_both_backends(tiny_setup, uncertain_plant, case1):
-    r = bench_loop(tiny_setup, uncertain_plant, case1, steps=30)
+    r = bench_loop(tiny_setup, uncertain_plant, case1, steps=30, repeats=2)
     assert [(row["variant"], row["backend"]) for row in r.rows] == [
         (f"{m} @ dkn_d16", b) for m in ("tfo_mpc", "dk_mpc", "dk_fosmc") for b in ("numpy", "numba")]
     for row in r.rows:
-        assert row["step_us"] > 0 and row["plant_us"] > 0 and row["sim_s_per_wall_s"] > 0
+        assert row["step_us"] > 0 and row["plant_us"] > 0 and row["sim_s_per_wall_s"] > 0 and row["spread"] >= 0
         assert row["Psi_us"] > 0 and (row["QP solve_us"] > 0) == row["variant"].startswith("dk_mpc") | \
             row["variant"].startswith("tfo_mpc")
         assert abs(sum(row[f"{p}_us"] for p in PARTS) + row["glue_us"] - row["step_us"]) < 1e-6 * row["step_us"]
-    (first,) = r.more
+    between, first = r.more
+    assert [row["controller"] for row in between.rows] == ["tfo_mpc", "dk_mpc", "dk_fosmc"]
+    assert all(row[f"{k}_us"] > 0 for row in between.rows for k in BETWEEN)
     assert [row["first call"] for row in first.rows] == ["compile (empty cache)", "load (cache written)"]
     assert all(row["seconds"] > 0 for row in first.rows)
+
+
+def test_loop_bench_rows_are_the_medians_of_the_clean_runs():
+    from types import SimpleNamespace
+
+    import numpy as np
+    from ffsr.bench.loop import _runs_row
+    runs = [(SimpleNamespace(controller_time=np.full((10, 1), t)), w) for t, w in ((1e-4, 0.03), (3e-4, 0.05),
+                                                                                 (2e-4, 0.02))]
+    row = _runs_row(runs, steps=10, dt=0.01)
+    assert row["step_us"] == pytest.approx(200) and row["step_p99"] == pytest.approx(200)
+    assert row["spread"] == pytest.approx((300 - 100) / 200)
+    assert row["plant_us"] == pytest.approx(2900)   # (wall - 10 steps) / 10: 2900, 4700, 1800 us
+    assert row["sim_s_per_wall_s"] == pytest.approx(0.1 / 0.03)
+    assert "spread" not in _runs_row(runs[:1], steps=10, dt=0.01)
+
+
+def test_cpu_steal_is_the_steal_ticks_share_of_the_busy_ones_and_silent_without_proc_stat(tmp_path):
+    from ffsr.bench.result import CpuSteal
+    stat = tmp_path / "stat"
+    #                 user nice system idle iowait irq softirq steal guest
+    stat.write_text("cpu  100 0 20 900 5 0 0 10 0 0\ncpu0 1 2 3\n")
+    with CpuSteal(str(stat)) as steal:
+        stat.write_text("cpu  160 0 30 1900 9 0 0 40 0 0\n")
+    assert steal.share == pytest.approx(30 / (60 + 10 + 30))
+    assert "30.0 % of the busy time" in steal.note()[0]
+    with CpuSteal(str(tmp_path / "absent")) as none:
+        pass
+    assert none.share is None and none.note() == []

@@ -1,9 +1,11 @@
 """Where a closed-loop step's time goes, per controller and per ``controller.backend``, side by side in one run.
 
-Each (controller, model, backend) runs case 1 twice from the same start with the garbage collector off:
+Each (controller, model, backend) runs case 1 from the same start with the garbage collector off:
 
-- **clean**: nothing added; the controller's step (mean, p99), the plant's time per step (the episode's wall
-  time less the controllers') and the simulated seconds per wall second.
+- **clean**, ``repeats`` times, the two backends interleaved run by run: nothing added; the controller's step (mean,
+  p99), the plant's time per step (the episode's wall time less the controllers') and the simulated seconds per
+  wall second, each the median over the runs; with ``spread`` the range of the runs' mean steps over their median
+  (what the machine's noise did to this row).
 - **profiled**: the step's parts timed where they run. numpy backend: ``model.lift``, the DEN's ``psi``, the
   QP set-up (the rest of the reference layer, the targets with the fractional term, the linear term f, and for
   B(z) the input matrix, the condensed maps and the QP's new H), ``qp.solve``. numba backend: the kernels in the
@@ -14,7 +16,10 @@ Each (controller, model, backend) runs case 1 twice from the same start with the
 
 glue is the clean step's mean less the parts' means: the Python between the parts (and, for numpy, the cache
 misses the parts do not show). The timers themselves cost about 0.2 us a call; they are not in the clean run.
-The two runs differ by the machine's noise too: on a busy or noisy machine glue can come out negative.
+The runs differ by the machine's noise too: on a busy or noisy machine glue can come out negative.
+
+A second table (``bench_between``) times the compiled step on one state after each of what can run between two
+steps, to show what the loop's step pays beyond the same step back to back.
 """
 from __future__ import annotations
 
@@ -167,32 +172,108 @@ def variants(setup: ControlSetup) -> list[tuple[str, str | None]]:
     return out
 
 
-def bench_loop(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, steps: int) -> BenchResult:
+def _runs_row(runs, steps: int, dt: float) -> dict:
+    """The clean runs' medians (each run: its EpisodeResult and wall time) and the spread of their mean steps."""
+    means = [1e6 * r.controller_time[:, 0].mean() for r, _ in runs]
+    med = lambda xs: float(np.median(xs))  # noqa: E731
+    row = {"plant_us": med([1e6 * (w - r.controller_time.sum()) / steps for r, w in runs]),
+           "step_us": med(means), "step_p99": med([_us(r.controller_time[:, 0])[1] for r, _ in runs]),
+           "sim_s_per_wall_s": med([steps * dt / w for _, w in runs])}
+    if len(runs) > 1:
+        row["spread"] = (max(means) - min(means)) / row["step_us"]
+    return row
+
+
+def bench_loop(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, steps: int,
+               repeats: int = 1) -> BenchResult:
+    """Per variant: ``repeats`` clean episodes per backend, the backends interleaved run by run (a slow phase of the
+    machine hits both), their medians; then one profiled episode per backend for the split."""
     rows = []
     for method, model in variants(setup):
-        for backend in BACKENDS:
-            s = setup.with_settings(setup.settings.replace(backend=backend))
+        setups = {b: setup.with_settings(setup.settings.replace(backend=b)) for b in BACKENDS}
+        for s in setups.values():
             _episode(s, plant, case, method, model, 5)                # the kernels loaded, the caches warm
-            res, wall, _ = _episode(s, plant, case, method, model, steps)
+        runs = {b: [] for b in BACKENDS}
+        for _ in range(repeats):
+            for b, s in setups.items():
+                runs[b].append(_episode(s, plant, case, method, model, steps)[:2])
+        for backend, s in setups.items():
             _, _, prof = _episode(s, plant, case, method, model, steps, lambda c: Profiled(c, backend))
-            step_mean, step_p99 = _us(res.controller_time[:, 0])
-            plant_us = 1e6 * (wall - res.controller_time.sum()) / steps
+            clean = _runs_row(runs[backend], steps, plant.dt)
             row = {"variant": f"{method} @ {model or s.settings.model}", "backend": backend,
-                   "plant_us": plant_us}
+                   "plant_us": clean.pop("plant_us")}
             parts = 0.0
             for p in PARTS:
                 mean, p99 = _us(prof.clock.steps[p])
                 row[f"{p}_us"], row[f"{p}_p99"] = mean, p99
                 parts += mean
-            row |= {"glue_us": step_mean - parts, "step_us": step_mean, "step_p99": step_p99,
-                    "sim_s_per_wall_s": steps * plant.dt / wall}
-            rows.append(row)
+            rows.append(row | {"glue_us": clean["step_us"] - parts} | clean)
     by = {(r["variant"], r["backend"]): r for r in rows}
     for r in rows:
         r["speedup"] = by[(r["variant"], "numpy")]["step_us"] / r["step_us"]
     title = (f"closed-loop step on case {case.id}, {steps} steps, QP {setup.settings.mpc.qp_solver}, gc off [us per step; "
-             "mean and p99; speedup = numpy's step / this step]")
-    return BenchResult(title, rows, "variant", [compile_times()])
+             f"mean and p99, medians of {repeats} clean run{'s' * (repeats > 1)} per backend, interleaved"
+             f"{'; spread = (max - min) / median of their means' if repeats > 1 else ''}; speedup = numpy's step / "
+             "this step]")
+    return BenchResult(title, rows, "variant", [bench_between(setup, plant, case), compile_times()])
+
+
+BETWEEN = ("back to back", "after the plant's step", "after as long a spin", "after a 64 MiB rewrite")
+
+
+def bench_between(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, blocks: int = 60,
+                  backend: str = "numba") -> BenchResult:
+    """Why the loop's step costs more than the same step back to back: each controller steps one state (case 1 after
+    300 steps) right after each of: nothing, the plant's step (what the loop runs between two steps), a busy wait as
+    long as that step (time passing, none of our memory touched), a rewrite of 64 MiB (every cache emptied). The
+    four are interleaved block by block; median and min [us]. Where the spin costs as much as the plant's step,
+    what the step pays in the loop is the time between steps (the weights leaving the cache to other work, on a
+    shared machine the neighbours'), not the plant's memory traffic."""
+    from ffsr.references import EEPath
+    from ffsr.sim import Simulator
+
+    s = setup.with_settings(setup.settings.replace(backend=backend))
+    flush = np.zeros(8 << 20)
+    rows = []
+    for method in (m for m in LOOP_METHODS if m in s.specs):
+        c = s.build(method, plant)
+        timed_episode(s.nominal, plant, case, c, 300)
+        sim = Simulator.of(s.nominal, plant)
+        sim.reset(case.theta0)
+        m = sim.measure().robot(0)
+        ref = EEPath.from_case(case)
+        ref.reset(m)
+        r = ref.sample(m)
+        plant_sim = Simulator.of(s.nominal, plant)
+        plant_sim.reset(case.theta0)
+        tau = np.zeros((1, 6))
+        plant_s = float(np.median([_seconds(lambda: plant_sim.step(tau)) for _ in range(20)]))
+
+        def spin(until):
+            while time.perf_counter() < until:
+                pass
+        before = {"back to back": lambda: None, "after the plant's step": lambda: plant_sim.step(tau),
+                  "after as long a spin": lambda: spin(time.perf_counter() + plant_s),
+                  "after a 64 MiB rewrite": lambda: flush.__iadd__(1.0)}
+        c.step(m, r)
+        times = {k: [] for k in BETWEEN}
+        for _ in range(blocks):
+            for k in BETWEEN:
+                before[k]()
+                times[k].append(_seconds(lambda: c.step(m, r)))
+        row = {"controller": method, "plant step_us": 1e6 * plant_s}
+        for k in BETWEEN:
+            row[f"{k}_us"] = 1e6 * float(np.median(times[k]))
+        row["min back to back_us"] = 1e6 * min(times["back to back"])
+        rows.append(row)
+    return BenchResult(f"the {backend} step on one state of case {case.id}, after what runs between two steps "
+                       f"[us; median of {blocks} interleaved blocks]", rows, "controller")
+
+
+def _seconds(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
 _FIRST_CALL = """

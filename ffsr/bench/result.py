@@ -17,6 +17,7 @@ class BenchResult:
     rows: list[dict]
     first: str
     more: list["BenchResult"] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
     def text(self) -> str:
         cols = list(dict.fromkeys(k for r in self.rows for k in r if k != self.first))
@@ -27,7 +28,48 @@ class BenchResult:
             cells = "".join(f"{r[c]:>{w[c]}.4g}" if isinstance(r.get(c), float) else f"{str(r.get(c, '')):>{w[c]}}"
                             for c in cols)
             lines.append(f"{str(r[self.first]):<{width}}" + cells)
-        return "\n\n".join(["\n".join(lines)] + [m.text() for m in self.more])
+        return "\n\n".join(["\n".join(lines)] + [m.text() for m in self.more] + self.notes)
+
+
+_STAT = "/proc/stat"
+_BUSY = (0, 1, 2, 5, 6, 7)   # user nice system irq softirq steal: the busy fields of /proc/stat's "cpu" line
+
+
+def _cpu_ticks(path: str = _STAT) -> np.ndarray | None:
+    try:
+        with open(path) as f:
+            fields = f.readline().split()
+    except OSError:
+        return None
+    return np.array([int(v) for v in fields[1:9]], dtype=np.int64) if fields[:1] == ["cpu"] else None
+
+
+class CpuSteal:
+    """While the block runs: the share of this machine's busy CPU time that the hypervisor gave to other guests
+    (Linux's "steal" ticks of /proc/stat over its busy ticks). On a shared VM that share is how far the timings
+    of the block are the neighbours' too; ``share`` stays None where /proc/stat is missing."""
+
+    def __init__(self, path: str = _STAT):
+        self.path, self.share = path, None
+
+    def __enter__(self) -> "CpuSteal":
+        self.before = _cpu_ticks(self.path)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        after = _cpu_ticks(self.path)
+        if self.before is None or after is None:
+            return
+        d = after - self.before
+        busy = int(d[list(_BUSY)].sum())
+        self.share = float(d[7]) / busy if busy > 0 else 0.0
+
+    def note(self) -> list[str]:
+        if self.share is None:
+            return []
+        return [f"CPU steal during this run: {100 * self.share:.1f} % of the busy time went to other guests of this "
+                "machine (/proc/stat); above a few per cent the timings carry their load, so compare only the ratios "
+                "measured side by side"]
 
 
 def best_of(fn: Callable[[], None], repeats: int = 3) -> float:
