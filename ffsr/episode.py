@@ -12,7 +12,7 @@ Contract (do-mpc's roles, with the state explicit; the types are ``ffsr.interfac
 :func:`run_episode` returns an :class:`EpisodeResult` of time-major arrays and computes no metrics
 (``ffsr.metrics`` does). Row k holds the measurement at t_k and the torque held over [t_k, t_k + dt).
 Arrays are (T, B, n). Momentum and disturbance come from the plant's optional ``diagnostics()`` (NaN
-for a plant without them).
+for a plant without them, or where the caller asks for none: a study whose rows read neither).
 
 The loop owns the events: ``events[k]`` are called with the plant at step k, after the controllers have
 answered the measurement at t_k and before the plant is stepped (a grasp: the payload joins during that period).
@@ -118,12 +118,14 @@ SERIES = tuple(f.name for f in fields(EpisodeResult) if f.name != "faults")
 
 def run_episode(plant: Plant, controllers: Controller | Sequence[Controller],
                 references: Reference | Sequence[Reference], steps: int, isolate_faults: bool = False,
-                events: Mapping[int, Sequence[Callable[[Plant], None]]] | None = None) -> EpisodeResult:
+                events: Mapping[int, Sequence[Callable[[Plant], None]]] | None = None,
+                diagnostics: bool = True) -> EpisodeResult:
     """Run ``steps`` control periods from the plant's current (reset) state, robot b under ``controllers[b]``
     tracking ``references[b]`` (a single controller and reference for a plant of one robot). A non-finite
     torque or plant state raises :class:`ffsr.interfaces.NumericalFault` naming what and when; nothing
     non-finite is ever stepped. With ``isolate_faults`` a fault retires only its robot; ``events`` (module
-    docstring) change the plant at given steps."""
+    docstring) change the plant at given steps; ``diagnostics=False`` leaves momentum and disturbance NaN
+    without asking the plant (ground truth only records read)."""
     if steps < 1:
         raise ValueError(f"steps must be >= 1, got {steps}")
     if isolate_faults and not hasattr(plant, "retire"):
@@ -132,7 +134,7 @@ def run_episode(plant: Plant, controllers: Controller | Sequence[Controller],
     B = m.batch
     ctrls, refs = _per_robot(controllers, B, "controllers"), _per_robot(references, B, "references")
     nan3, nan6 = np.full(3, np.nan), np.full(6, np.nan)
-    diagnosed = isinstance(plant, Diagnosed)
+    diagnosed = diagnostics and isinstance(plant, Diagnosed)
     rows: dict[str, list] = {name: [] for name in SERIES}
     faults, failed_at = [""] * B, np.full(B, steps)
 
@@ -180,9 +182,6 @@ def run_episode(plant: Plant, controllers: Controller | Sequence[Controller],
             diag = plant.diagnostics()
             rows["momentum"].append(diag.momentum)
             rows["disturbance"].append(diag.disturbance)
-        else:
-            rows["momentum"].append(np.full((B, 6), np.nan))
-            rows["disturbance"].append(np.full((B, 6), np.nan))
         rows["u_cmd"].append(u_cmd.copy())
         for event in (events or {}).get(k, ()):
             event(plant)
@@ -196,6 +195,8 @@ def run_episode(plant: Plant, controllers: Controller | Sequence[Controller],
         if isolate_faults and not finite.all():
             m = plant.measure()   # the retired robots' held state
     out = {k: np.array(v, dtype=float) for k, v in rows.items()}
+    if not diagnosed:
+        out["momentum"], out["disturbance"] = np.full((steps, B, 6), np.nan), np.full((steps, B, 6), np.nan)
     for b in np.flatnonzero(failed_at < steps):   # a retired robot's series end at its fault
         for name in SERIES:
             if name != "t":

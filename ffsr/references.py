@@ -57,6 +57,7 @@ class EEPath:
     def __init__(self, target: np.ndarray, axis_a: np.ndarray, axis_b: np.ndarray, omega: float):
         self.target, self.a, self.b, self.omega = (np.asarray(target, float), np.asarray(axis_a, float),
                                                    np.asarray(axis_b, float), float(omega))
+        self._rows = tuple(zip(self.target.tolist(), self.a.tolist(), self.b.tolist()))
 
     @classmethod
     def from_case(cls, case) -> "EEPath":
@@ -65,8 +66,13 @@ class EEPath:
         return cls(case.target, case.axis_a, case.axis_b, case.omega)
 
     def at(self, t: np.ndarray | float) -> np.ndarray:
-        """p_ref at time(s) t [s]: (3,) or (T, 3)."""
-        w = self.omega * (float(t) if np.ndim(t) == 0 else np.asarray(t, float)[..., None])   # one time: no broadcast
+        """p_ref at time(s) t [s]: (3,) or (T, 3). One time is summed on Python floats (numpy's cosine and sine):
+        the same IEEE operations in the same order as on the arrays, at a fraction of their calls' cost."""
+        if np.ndim(t) == 0:
+            w = self.omega * float(t)
+            c, s = float(np.cos(w)), float(np.sin(w))
+            return np.array([p + a * c + b * s for p, a, b in self._rows])
+        w = self.omega * np.asarray(t, float)[..., None]
         return self.target + self.a * np.cos(w) + self.b * np.sin(w)
 
     def reset(self, measurement: Measurement) -> None:

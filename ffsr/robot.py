@@ -137,10 +137,12 @@ def free_floating_inertia(model: pin.Model, data: pin.Data, q: np.ndarray) -> np
     return M[6:, 6:] - M[:6, 6:].T @ np.linalg.solve(M[:6, :6], M[:6, 6:])
 
 
-def ee_position(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
-    """End-effector position in the world frame [m]."""
+def ee_position(model: pin.Model, data: pin.Data, q: np.ndarray, frame: int | None = None) -> np.ndarray:
+    """End-effector position in the world frame [m]; ``frame``: the EE frame's id in ``model``, where the caller
+    has it (its lookup by name costs as much as the kinematics)."""
     pin.forwardKinematics(model, data, q)
-    return pin.updateFramePlacement(model, data, model.getFrameId(EE_FRAME)).translation.copy()
+    frame = model.getFrameId(EE_FRAME) if frame is None else frame
+    return pin.updateFramePlacement(model, data, frame).translation.copy()
 
 
 def generalized_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, M: np.ndarray | None = None) -> np.ndarray:

@@ -35,8 +35,8 @@ import pinocchio as pin
 from ffsr import sim_compiled as K
 from ffsr.config import PlantSettings, RobotParams
 from ffsr.interfaces import Measurement, PlantDiagnostics
-from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate, quat_rotate_array
-from ffsr.robot import (N_BODIES, N_JOINTS, build_model, ee_position, grasp, momentum as robot_momentum,
+from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate
+from ffsr.robot import (EE_FRAME, N_BODIES, N_JOINTS, build_model, ee_position, grasp, momentum as robot_momentum,
                         payload_inertia, scaled, zero_momentum_base_twist)
 from ffsr.sim_compiled import Work as RKWork
 
@@ -117,6 +117,11 @@ class PlantModel:
     def robot(self, b: int) -> pin.Model:
         return self.models[0 if len(self.models) == 1 else b]
 
+    @cached_property
+    def ee_frames(self) -> tuple[int, ...]:
+        """The EE frame's id in each robot's model."""
+        return tuple(self.robot(b).getFrameId(EE_FRAME) for b in range(self.batch))
+
     def grasp(self, b: int, mass: float, radius: float) -> "PlantModel":
         """The same batch with robot b's link 6 carrying a solid sphere of ``mass`` [kg] and ``radius`` [m] centred on
         the EE point (every robot then has a model of its own)."""
@@ -173,9 +178,11 @@ class State:
         return self.q[:, 3:7]
 
     def base_twist_world(self) -> tuple[np.ndarray, np.ndarray]:
-        """Base CM linear [m/s] and angular [rad/s] velocity in the world frame, (B, 3) each."""
-        Q = self.base_quat
-        return quat_rotate_array(Q, self.v[:, :3]), quat_rotate_array(Q, self.v[:, 3:6])
+        """Base CM linear [m/s] and angular [rad/s] velocity in the world frame, (B, 3) each (compiled:
+        ``quat_rotate_array``'s numbers bit for bit, tests/test_sim.py)."""
+        lin, ang = np.empty((len(self.q), 3)), np.empty((len(self.q), 3))
+        K.twist_world(self.q, self.v, lin, ang)
+        return lin, ang
 
     def copy(self) -> "State":
         return State(self.t, self.q.copy(), self.v.copy())
@@ -294,7 +301,9 @@ def measure(model: PlantModel, data: PlantData, st: State) -> Measurement:
     """What the robots' sensors report: joint encoders, base pose and twist (world frame), EE position (world
     frame). Arrays are (B, n)."""
     v_world, w_world = st.base_twist_world()
-    ee = np.stack([ee_position(model.robot(b), data.robot(b), st.q[b]) for b in range(model.batch)])
+    ee = np.empty((model.batch, 3))
+    for b, frame in enumerate(model.ee_frames):
+        ee[b] = ee_position(model.robot(b), data.robot(b), st.q[b], frame)
     return Measurement(t=st.t, theta=st.theta.copy(), dtheta=st.dtheta.copy(), base_position=st.q[:, :3].copy(),
                        base_quat=st.base_quat.copy(), base_velocity=v_world, base_omega=w_world, ee=ee)
 

@@ -43,6 +43,21 @@ def rates(q, v, rot, dp, drot):
 
 
 @njit(cache=True, nogil=True)
+def twist_world(q, v, lin, ang):
+    """``State.base_twist_world``: the base twist v[:, :6] (base frame) rotated into the world frame by each robot's
+    quaternion, ``lie.quat_rotate``'s operations in its order."""
+    for b in range(q.shape[0]):
+        ux, uy, uz, w = q[b, 3], q[b, 4], q[b, 5], q[b, 6]
+        for k in range(2):
+            vx, vy, vz = v[b, 3 * k], v[b, 3 * k + 1], v[b, 3 * k + 2]
+            tx, ty, tz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            tx, ty, tz = 2.0 * tx, 2.0 * ty, 2.0 * tz
+            cx, cy, cz = uy * tz - uz * ty, uz * tx - ux * tz, ux * ty - uy * tx
+            out = lin if k == 0 else ang
+            out[b, 0], out[b, 1], out[b, 2] = vx + w * tx + cx, vy + w * ty + cy, vz + w * tz + cz
+
+
+@njit(cache=True, nogil=True)
 def rotation(c, drot, theta, y, half):
     """theta = c drot (the next stage's rotation increment), its sinc argument y = pi (angle / 2 pi) (EPS for 0)
     and half angle, as ``quat_exp`` and ``np.sinc`` compute them."""
@@ -115,6 +130,7 @@ def warm() -> None:
 
     v1, v2, v3, f = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1], types.float64
     rates.compile((v2, v2, v2, v2, v2))
+    twist_world.compile((v2, v2, v2, v2))
     rotation.compile((f, v2, v2, v1, v1))
     combine.compile((v3, v3, *(v2,) * 8, v2, v2, v2, v2))
     stage.compile((v2, v2, f, v2, v2, v1, v1, v1, v2, types.int64, v2, types.boolean, v2, v2))

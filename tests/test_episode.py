@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ffsr.episode import run_episode
+from ffsr.episode import SERIES, run_episode
 from ffsr.interfaces import SENSORS, Measurement, NumericalFault, ReferenceSample
 from ffsr.metrics import control_metrics
 from ffsr.sim import Simulator
@@ -52,6 +52,21 @@ def test_time_major_arrays(episode):
         assert getattr(res, name).shape == (7, 2, n), name
     assert res.controller_time.shape == (7, 2) and np.all(res.controller_time > 0)
     assert res.robot(1).theta.shape == (7, 1, 6) and res.q.shape == (7, 2, 13)
+
+
+def test_without_diagnostics_only_momentum_and_disturbance_are_left_out(robot, plant, episode):
+    """``diagnostics=False`` (the lockstep studies) asks the plant for no ground truth: those two series are NaN and
+    every other series is the same as with them."""
+    full, _, _, _ = episode
+    sim = Simulator.of(robot, plant, batch=2)
+    sim.reset()
+    lean = run_episode(sim, [Scripted(), Scripted()], [FixedPoint([0.5, 0.0, 0.5]), FixedPoint([0.4, 0.0, 0.5])], 7,
+                       diagnostics=False)
+    assert np.all(np.isnan(lean.momentum)) and np.all(np.isnan(lean.disturbance)) and lean.momentum.shape == (7, 2, 6)
+    assert np.isfinite(full.momentum).all()
+    for name in SERIES:
+        if name not in ("momentum", "disturbance", "controller_time"):
+            assert np.array_equal(getattr(lean, name), getattr(full, name), equal_nan=True), name
 
 
 def test_one_robots_measurement_is_its_row_of_every_sensor():

@@ -114,6 +114,18 @@ def test_capture_metrics_by_hand():
     assert capture_metrics(fake_result(np.zeros(10)), 0.1, 0, 2, 0.01)["recovery_time"] == 0.0
 
 
+def test_one_time_of_the_path_is_its_array_form_to_the_bit():
+    """``EEPath.at`` sums one time on Python floats and many on arrays: the same IEEE operations, so the same bits,
+    for a circle and for a fixed point."""
+    ts = np.random.default_rng(3).uniform(0.0, 40.0, 400)
+    for path in (EEPath(np.array([0.5, -0.1, 0.45]), np.array([0.07, 0.0, 0.01]), np.array([0.0, 0.07, -0.02]),
+                        np.pi / 20), EEPath(np.array([-0.0, 0.3, 0.5]), np.zeros(3), np.zeros(3), 0.0)):
+        one = np.array([path.at(float(t)) for t in ts])
+        assert np.array_equal(one, path.at(ts)) and path.at(ts[0]).shape == (3,)
+        w = path.omega * ts[:, None]
+        assert np.array_equal(one, path.target + path.a * np.cos(w) + path.b * np.sin(w))
+
+
 def test_the_reference_holds_the_grasp_point():
     path = EEPath(np.array([0.5, 0.0, 0.5]), np.array([0.05, 0, 0]), np.array([0, 0.05, 0]), 1.0)
     hold = HoldAfter(path, 0.3)

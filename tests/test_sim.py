@@ -214,6 +214,8 @@ def test_measurement_is_the_sensors(robot, plant):
     m = sim.measure()
     model = build_model(robot)  # kinematics do not depend on the masses
     assert np.allclose(m.ee[1], ee_position(model, model.createData(), sim.state.q[1]), atol=1e-14)
+    plant_model = sim.model.robot(1)    # the frame id the plant keeps gives what the lookup by name gives
+    assert np.array_equal(m.ee[1], ee_position(plant_model, plant_model.createData(), sim.state.q[1]))
     assert m.q.shape == (2, 13) and m.x.shape == (2, 12) and np.allclose(m.dtheta, 0.3)
     assert np.linalg.norm(m.base_omega) > 0  # the base reacts
     # what a controller is shown is the sensors and nothing else: no mass, inertia or model in a Measurement
@@ -324,3 +326,17 @@ def test_one_rotation_on_floats_is_the_batched_rotation_to_the_bit():
     one = np.array([quat_rotate_array(q[i], v[i]) for i in range(50)])
     assert np.array_equal(one, batched)
     assert np.allclose(one, Rotation.from_quat(q).apply(v), rtol=0, atol=1e-14)
+
+
+def test_the_compiled_base_twist_is_the_rotation_on_numpy_to_the_bit():
+    """``State.base_twist_world`` (compiled, ``sim_compiled.twist_world``) gives ``quat_rotate_array``'s bits for the
+    linear and the angular part of every robot's base twist."""
+    from ffsr.lie import quat_rotate_array
+    from ffsr.sim import State
+
+    rng = np.random.default_rng(6)
+    q, v = rng.normal(size=(40, 13)), rng.normal(size=(40, 12))
+    q[:, 3:7] /= np.linalg.norm(q[:, 3:7], axis=1, keepdims=True)
+    lin, ang = State(0.0, q, v).base_twist_world()
+    assert np.array_equal(lin, quat_rotate_array(q[:, 3:7], v[:, :3]))
+    assert np.array_equal(ang, quat_rotate_array(q[:, 3:7], v[:, 3:6]))

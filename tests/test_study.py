@@ -121,7 +121,7 @@ def test_a_fault_in_one_robot_of_a_lockstep_batch_stops_it_alone(loop):
     assert 0.3 < hit.result.t[k] <= 0.32 and np.isnan(hit.result.ee[k:, 2]).all()
     for i in (0, 1, 3, 4, 5):
         a, b = clean.result.robot(i), hit.result.robot(i)
-        for name in ("theta", "dtheta", "ee", "u", "base_quat", "momentum"):
+        for name in ("theta", "dtheta", "ee", "u", "base_quat", "base_velocity", "base_omega"):
             assert np.array_equal(getattr(a, name), getattr(b, name)), (i, name)
     assert hit.metrics(2, loop.plant.dt, 0.1) == ({}, hit.result.faults[2])
 

@@ -90,7 +90,8 @@ class ClosedLoop:
 
 def run_lockstep(setup, plant: PlantSettings, robots: list[LockstepRobot], duration: float) -> Lockstep:
     """Every robot for ``duration`` [s], their plants stepped as one batch, each with its own controller built by
-    ``setup`` (``ffsr.cases.ControlSetup``) from the nominal robot (faults isolated per robot)."""
+    ``setup`` (``ffsr.cases.ControlSetup``) from the nominal robot (faults isolated per robot). The series hold no
+    momentum and disturbance (NaN): no study's row reads them, and a recording reruns its episode alone."""
     order = sorted(range(len(robots)), key=lambda i: (robots[i].method, robots[i].model, robots[i].adapt or ""))
     inner = [robots[i] for i in order]
     sim = Simulator.of(setup.nominal, plant, [r.variation for r in inner])
@@ -103,7 +104,8 @@ def run_lockstep(setup, plant: PlantSettings, robots: list[LockstepRobot], durat
     steps = int(round(duration / plant.dt))
     t0 = time.perf_counter()
     with np.errstate(all="ignore"):
-        res = run_episode(sim, controllers, [r.reference for r in inner], steps, isolate_faults=True, events=events)
+        res = run_episode(sim, controllers, [r.reference for r in inner], steps, isolate_faults=True, events=events,
+                          diagnostics=False)
     wall = (time.perf_counter() - t0) / len(robots)
     back = np.argsort(order)
     return Lockstep(res.robots(back), [controllers[i] for i in back], wall)
