@@ -91,7 +91,7 @@ class ClosedLoop:
 def run_lockstep(setup, plant: PlantSettings, robots: list[LockstepRobot], duration: float) -> Lockstep:
     """Every robot for ``duration`` [s], their plants stepped as one batch, each with its own controller built by
     ``setup`` (``ffsr.cases.ControlSetup``) from the nominal robot (faults isolated per robot). The series hold no
-    momentum and disturbance (NaN): no study's row reads them, and a recording reruns its episode alone."""
+    momentum and disturbance (NaN): no study's row reads them, nor a closed-loop recording."""
     order = sorted(range(len(robots)), key=lambda i: (robots[i].method, robots[i].model, robots[i].adapt or ""))
     inner = [robots[i] for i in order]
     sim = Simulator.of(setup.nominal, plant, [r.variation for r in inner])
