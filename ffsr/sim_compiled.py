@@ -23,16 +23,22 @@ EPS = float(np.finfo(float).eps)    # np.sinc's stand-in for a zero argument
 TWO_PI, PI = 2.0 * np.pi, float(np.pi)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _rotate(q, b, v, col, out, row):
+    """out[row, :3] = quat_rotate(q[b, 3:7], v[b, col:col + 3]), ``lie.quat_rotate``'s operations in its order."""
+    ux, uy, uz, w = q[b, 3], q[b, 4], q[b, 5], q[b, 6]
+    vx, vy, vz = v[b, col], v[b, col + 1], v[b, col + 2]
+    tx, ty, tz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    tx, ty, tz = 2.0 * tx, 2.0 * ty, 2.0 * tz
+    cx, cy, cz = uy * tz - uz * ty, uz * tx - ux * tz, ux * ty - uy * tx
+    out[row, 0], out[row, 1], out[row, 2] = vx + w * tx + cx, vy + w * ty + cy, vz + w * tz + cz
+
+
 @njit(cache=True, nogil=True)
 def rates(q, v, rot, dp, drot):
     """``ffsr.sim._rates`` without the dynamics: dp = quat_rotate(quat, v_lin), drot = dexp_inv_body(rot, omega)."""
     for b in range(q.shape[0]):
-        ux, uy, uz, w = q[b, 3], q[b, 4], q[b, 5], q[b, 6]
-        vx, vy, vz = v[b, 0], v[b, 1], v[b, 2]
-        tx, ty, tz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
-        tx, ty, tz = 2.0 * tx, 2.0 * ty, 2.0 * tz
-        cx, cy, cz = uy * tz - uz * ty, uz * tx - ux * tz, ux * ty - uy * tx
-        dp[b, 0], dp[b, 1], dp[b, 2] = vx + w * tx + cx, vy + w * ty + cy, vz + w * tz + cz
+        _rotate(q, b, v, 0, dp, b)
         rx, ry, rz = rot[b, 0], rot[b, 1], rot[b, 2]
         ox, oy, oz = v[b, 3], v[b, 4], v[b, 5]
         cx, cy, cz = ry * oz - rz * oy, rz * ox - rx * oz, rx * oy - ry * ox
@@ -45,16 +51,10 @@ def rates(q, v, rot, dp, drot):
 @njit(cache=True, nogil=True)
 def twist_world(q, v, lin, ang):
     """``State.base_twist_world``: the base twist v[:, :6] (base frame) rotated into the world frame by each robot's
-    quaternion, ``lie.quat_rotate``'s operations in its order."""
+    quaternion."""
     for b in range(q.shape[0]):
-        ux, uy, uz, w = q[b, 3], q[b, 4], q[b, 5], q[b, 6]
-        for k in range(2):
-            vx, vy, vz = v[b, 3 * k], v[b, 3 * k + 1], v[b, 3 * k + 2]
-            tx, ty, tz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
-            tx, ty, tz = 2.0 * tx, 2.0 * ty, 2.0 * tz
-            cx, cy, cz = uy * tz - uz * ty, uz * tx - ux * tz, ux * ty - uy * tx
-            out = lin if k == 0 else ang
-            out[b, 0], out[b, 1], out[b, 2] = vx + w * tx + cx, vy + w * ty + cy, vz + w * tz + cz
+        _rotate(q, b, v, 0, lin, b)
+        _rotate(q, b, v, 3, ang, b)
 
 
 @njit(cache=True, nogil=True)
