@@ -263,8 +263,11 @@ def _kill_after_start(module, args, sig, wait_for):
     from tests.stage_utils import ROOT
 
     env = dict(os.environ, RERUN_ANALYTICS="off", HYDRA_FULL_ERROR="0")
+    # SIGINT as a terminal sends it, even where the tests run in a shell's background job (which starts with SIGINT
+    # ignored, inherited by every child: Python then never raises KeyboardInterrupt)
     proc = subprocess.Popen([sys.executable, "-m", module, *args], cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                            stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(iter(proc.stdout.readline, "")), daemon=True)
     reader.start()
