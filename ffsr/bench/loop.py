@@ -223,8 +223,8 @@ BETWEEN = ("back to back", "after the plant's step", "after as long a spin", "af
 
 def bench_between(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, blocks: int = 60,
                   backend: str = "numba") -> BenchResult:
-    """Why the loop's step costs more than the same step back to back: each controller steps one state (case 1 after
-    300 steps) right after each of: nothing, the plant's step (what the loop runs between two steps), a busy wait as
+    """Why the loop's step costs more than the same step back to back: each controller, warmed by 300 steps of case 1,
+    steps case 1's start state again and again, right after each of: nothing, the plant's step (what the loop runs between two steps), a busy wait as
     long as that step (time passing, none of our memory touched), a rewrite of 64 MiB (every cache emptied). The
     four are interleaved block by block; median and min [us]. Where the spin costs as much as the plant's step,
     what the step pays in the loop is the time between steps (the weights leaving the cache to other work, on a
