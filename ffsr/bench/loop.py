@@ -238,14 +238,12 @@ def bench_between(setup: ControlSetup, plant: PlantSettings, case: CaseSettings,
     for method in (m for m in LOOP_METHODS if m in s.specs):
         c = s.build(method, plant)
         timed_episode(s.nominal, plant, case, c, 300)
-        sim = Simulator.of(s.nominal, plant)
-        sim.reset(case.theta0)
-        m = sim.measure().robot(0)
+        plant_sim = Simulator.of(s.nominal, plant)
+        plant_sim.reset(case.theta0)
+        m = plant_sim.measure().robot(0)         # copies: the plant's steps below leave it case 1's start
         ref = EEPath.from_case(case)
         ref.reset(m)
         r = ref.sample(m)
-        plant_sim = Simulator.of(s.nominal, plant)
-        plant_sim.reset(case.theta0)
         tau = np.zeros((1, 6))
         plant_s = float(np.median([_seconds(lambda: plant_sim.step(tau)) for _ in range(20)]))
 
