@@ -18,8 +18,26 @@ ROOT = Path(__file__).resolve().parent.parent   # the checkout: ffsr/ and pipeli
 
 
 def _has_code(path: Path) -> bool:
-    body = ast.parse(path.read_text()).body
+    return _source_has_code(path.read_text())
+
+
+@functools.lru_cache(maxsize=4096)
+def _source_has_code(source: str) -> bool:
+    body = ast.parse(source).body
     return any(not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)) for n in body)
+
+
+@functools.lru_cache(maxsize=4096)
+def _imported_names(source: str) -> tuple[str, ...]:
+    """Every module name a source imports absolutely (``from m import a`` gives m and m.a), in order; parsed once
+    per distinct source (the closures of many stages share most files)."""
+    names: list[str] = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names += [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+    return tuple(names)
 
 
 @functools.cache
@@ -68,20 +86,14 @@ def import_closure(files: Iterable[Path], packages: Iterable[str] = ("ffsr", "pi
         if path in seen:
             continue
         seen.add(path)
-        for node in ast.walk(ast.parse(path.read_text())):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-            for name in names:
-                if name.split(".")[0] not in packages:
-                    continue
-                parts = name.split(".")
-                for i in range(1, len(parts) + 1):   # a package's __init__ runs on import
-                    f = module_file(".".join(parts[:i]))
-                    if f is not None and (f.name != "__init__.py" or _has_code(f)):
-                        todo.append(f.resolve())
+        for name in _imported_names(path.read_text()):
+            if name.split(".")[0] not in packages:
+                continue
+            parts = name.split(".")
+            for i in range(1, len(parts) + 1):   # a package's __init__ runs on import
+                f = module_file(".".join(parts[:i]))
+                if f is not None and (f.name != "__init__.py" or _has_code(f)):
+                    todo.append(f.resolve())
     return seen
 
 
