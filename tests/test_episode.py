@@ -52,6 +52,7 @@ def test_time_major_arrays(episode):
         assert getattr(res, name).shape == (7, 2, n), name
     assert res.controller_time.shape == (7, 2) and np.all(res.controller_time > 0)
     assert res.robot(1).theta.shape == (7, 1, 6) and res.q.shape == (7, 2, 13)
+    assert all(np.array_equal(res.q_of(b), res.q[:, b]) for b in range(2))
 
 
 def test_without_diagnostics_only_momentum_and_disturbance_are_left_out(robot, plant, episode):

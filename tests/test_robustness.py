@@ -81,11 +81,10 @@ def test_the_den_error_is_zero_for_an_exact_jacobian_and_blind_to_a_uniformly_he
     model = build_model(robot)
     rng = np.random.default_rng(4)
     q = np.stack([neutral(model, map_ctx.loop.plant.theta0 + rng.normal(0, 0.2, 6)) for _ in range(30)])
-    res = type("R", (), {"steps": 30, "q": q[:, None, :]})()
     heavier = build_model(scaled(robot, 2.0, 2.0))
-    assert R.psi_errors(setup, heavier, res, 0, 3) == pytest.approx((0.0, 0.0), abs=1e-12)
+    assert R.psi_errors(setup, heavier, q, 3) == pytest.approx((0.0, 0.0), abs=1e-12)
     one = build_model(scaled(robot, [1, 1, 1, 1, 1, 1, 3.0], 1.0))
-    plant_err, nominal_err = R.psi_errors(setup, one, res, 0, 3)
+    plant_err, nominal_err = R.psi_errors(setup, one, q, 3)
     J, J1 = (generalized_jacobian(m, m.createData(), q[0]) for m in (model, one))
     assert plant_err > 1e-3 and nominal_err == pytest.approx(0.0, abs=1e-12) and not np.allclose(J, J1)
 

@@ -187,8 +187,8 @@ class RobustnessMap:
         for i, (u, method, adapt) in enumerate(jobs):
             metrics, reason = run.metrics(i, lp.plant.dt, self.s.success_window)
             if not reason:
-                metrics["psi_error"], metrics["psi_error_nominal"] = psi_errors(lp.setup, plant_models[u], run.result,
-                                                                                i, self.s.psi_every)
+                metrics["psi_error"], metrics["psi_error_nominal"] = psi_errors(lp.setup, plant_models[u],
+                                                                                run.result.q_of(i), self.s.psi_every)
             else:
                 log.warning("unit %d (%s, episode %d) %s failed: %s", u, draws[u].cell.name, draws[u].episode, method,
                             reason)
@@ -199,18 +199,17 @@ class RobustnessMap:
         return rows, run, jobs
 
 
-def psi_errors(setup: ControlSetup, plant_model, result, i: int, every: int) -> tuple[float, float]:
-    """Mean ||Psi - J_g||_F / ||J_g||_F of robot i's states every ``every`` steps: against the plant's J_g and
-    against the nominal robot's."""
+def psi_errors(setup: ControlSetup, plant_model, q: np.ndarray, every: int) -> tuple[float, float]:
+    """Mean ||Psi - J_g||_F / ||J_g||_F over a robot's configurations ``q`` (T, 13) every ``every`` steps, up to the
+    first non-finite one: against the plant's J_g and against the nominal robot's."""
     nominal = build_model(setup.nominal)
     datas = plant_model.createData(), nominal.createData()
     errs = []
-    for k in range(0, result.steps, every):
-        q = result.q[k, i]
-        if not np.all(np.isfinite(q)):
+    for qk in q[::every]:
+        if not np.all(np.isfinite(qk)):
             break
-        psi = setup.jacobian.psi(q[3:7], q[7:])
-        Js = generalized_jacobian(plant_model, datas[0], q), generalized_jacobian(nominal, datas[1], q)
+        psi = setup.jacobian.psi(qk[3:7], qk[7:])
+        Js = generalized_jacobian(plant_model, datas[0], qk), generalized_jacobian(nominal, datas[1], qk)
         errs.append([np.linalg.norm(psi - J) / np.linalg.norm(J) for J in Js])
     if not errs:
         return float("nan"), float("nan")
