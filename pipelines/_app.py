@@ -56,20 +56,20 @@ def hydra_error_line(e: Exception) -> str:
     return text.splitlines()[0]
 
 
-def preflight(config_name: str, argv: list[str] | None = None) -> None:
+def preflight(config_name: str, argv: list[str] | None = None) -> DictConfig | None:
     """Compose ``conf/<config_name>.yaml`` with the command line's overrides before Hydra does, so that an
-    unknown option, key or malformed override ends in one line and exit status 2. Runs with Hydra's own
-    flags (-m, --cfg, --help, ...) are left to Hydra."""
+    unknown option, key or malformed override ends in one line and exit status 2; returns the composed config.
+    Runs with Hydra's own flags (-m, --cfg, --help, ...) are left to Hydra (None)."""
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
     args = sys.argv[1:] if argv is None else argv
     if any(a.startswith("-") for a in args):
-        return
+        return None
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(str(CONF), version_base=None):
-            compose(config_name, overrides=list(args))
+            return compose(config_name, overrides=list(args))
     except Exception as e:  # hydra raises several types; each becomes one line
         print(f"error: {hydra_error_line(e)}", file=sys.stderr)
         sys.exit(2)

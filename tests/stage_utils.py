@@ -60,8 +60,8 @@ def run_stage(module: str, *args: str) -> tuple[int, str]:
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
         try:
-            preflight(name, list(args))
-            stage_main(importlib.import_module(module).run, compose_config(name, args))
+            cfg = preflight(name, list(args))   # the stage's config, composed once
+            stage_main(importlib.import_module(module).run, cfg if cfg is not None else compose_config(name, args))
             code = 0
         except SystemExit as e:
             code = e.code

@@ -195,6 +195,7 @@ def test_one_settings_class_at_two_paths_names_each_path():
 
 
 def test_the_settings_reference_is_current():
-    """docs/config.md is generated from the schema and conf/ (python tools/config_doc.py)."""
-    res = subprocess.run([sys.executable, "tools/config_doc.py", "--check"], capture_output=True, text=True, cwd=ROOT)
-    assert res.returncode == 0, res.stderr
+    """docs/config.md is generated from the schema and conf/ (python tools/config_doc.py): what its ``--check``
+    compares, in this process (a fresh one would import every stage again)."""
+    from tools import config_doc
+    assert config_doc.DOC.read_text() == config_doc.document(), "stale: run python tools/config_doc.py"
