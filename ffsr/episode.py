@@ -73,7 +73,7 @@ class EpisodeResult:
 
     def q_of(self, b: int) -> np.ndarray:
         """(T, 13) robot b's pinocchio configurations (``q[:, b]`` without building every robot's)."""
-        return np.concatenate([self.base_position[:, b], self.base_quat[:, b], self.theta[:, b]], axis=-1)
+        return self.robot(b).q[:, 0]
 
     def to_frame(self, b: int = 0):
         """Robot b's series as a pandas DataFrame, one row per step (column names of ``ffsr.data``)."""
