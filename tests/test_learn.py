@@ -161,7 +161,7 @@ def test_multirun_sweep_trains_each_model(tmp_path, data_out):
     import shutil
 
     shutil.copytree(data_out / "dataset", tmp_path / "dataset")
-    res = run_cli("pipelines.train_den", "-m", f"out_dir={tmp_path}", "den.hidden_layers=1,2", *TINY_DEN[:-1],
+    res = run_cli("pipelines.train_den", "-m", f"out_dir={tmp_path}", "den.hidden_layers=1,2", *TINY_DEN,
                   "den.max_epochs=2")
     assert res.returncode == 0, res.stderr[-2000:]
     for l in (1, 2):

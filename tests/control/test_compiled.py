@@ -188,7 +188,7 @@ def test_the_compiled_step_is_numpys_on_numpys_native_simd_too():
     5-25 % of the inputs, and its AVX-512 tanh; the kernels call numpy's own loops, so the episodes stay bitwise equal,
     B(z)'s too. (Where numpy has no such variant, its loops are libm's and this passes either way.)"""
     env = {k: v for k, v in os.environ.items() if k not in PINNED} | {"FFSR_KERNELS": "native"}
-    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", __file__, "-k",
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider", __file__, "-k",
                         "(numpy_step_bit_for_bit and (dkn_d16 or changes0 or changes1)) or state_dependent"], env=env, capture_output=True, text=True,
                        cwd=Path(__file__).resolve().parents[2])
     assert r.returncode == 0, r.stdout[-3000:]
