@@ -401,8 +401,9 @@ def _push_and_sum(t, w, e, lag, out):
 
 @njit(cache=True, nogil=True)
 def mpc_linear_term(t, theta, dtheta, quat, ee, p_ref):
-    """``KoopmanMPC.step`` up to the QP: z0 (lifted here when t[T_LIFTED], else already in the zr buffer), x_d, e =
-    x_d - C z0, the targets (TFO-MPC, t[T_TFO]: x_d + xi D^(alpha-1)[e]^lambda; DK-MPC: x_d) and f = M [z0; r] into
+    """``KoopmanMPC.step`` up to the QP: z0 (lifted here when t[T_LIFTED], else already in the zr buffer), x_d (on the
+    DEN's Psi, or on the J already in the work array when t[T_JAC_GIVEN]: Psi + Delta of an adapting reference layer),
+    e = x_d - C z0, the targets (TFO-MPC, t[T_TFO]: x_d + xi D^(alpha-1)[e]^lambda; DK-MPC: x_d) and f = M [z0; r] into
     the f buffer. False where f is not finite (the step's NumericalFault)."""
     w = _f64(t[T_WORK], W_SIZE)
     d = t[T_D]
@@ -410,7 +411,10 @@ def mpc_linear_term(t, theta, dtheta, quat, ee, p_ref):
     z, r = zr[:d], zr[d:]
     if t[T_LIFTED]:
         _lift(t, t[T_LIFT], theta, dtheta, z)
-    _desired(t, w, quat, theta, ee, p_ref, r)
+    if t[T_JAC_GIVEN]:
+        _desired_at(t, w, theta, ee, p_ref, r)
+    else:
+        _desired(t, w, quat, theta, ee, p_ref, r)
     e = w[W_E:W_E + 12]
     _dgemv(t[DGEMV], NOTRANS, 12, d, t[T_C], zr.ctypes.data, e.ctypes.data)
     for j in range(12):
@@ -653,6 +657,14 @@ def input_maps(t, B):
 
 
 @njit(cache=True, nogil=True)
+def psi(t, quat, theta, out):
+    """``ExportedDEN.psi`` into ``out`` (18,): Psi (3, 6) row by row, in float64 as the export returns it."""
+    p = _f32(_psi(t, t[T_DEN], quat, theta), 18)
+    for j in range(18):
+        out[j] = np.float64(p[j])
+
+
+@njit(cache=True, nogil=True)
 def _psi_of(t, quat, theta):
     """Psi alone (the loop benchmark's split of a kernel)."""
     return _psi(t, t[T_DEN], quat, theta)
@@ -674,7 +686,7 @@ def warm() -> None:
                         (mpc_step_input, (tab, types.float64[:, ::1], vec, vec, vec, vec, vec)),
                         (exp_torque, (tab, types.float64[:, ::1], types.float64[:, ::1], vec, vec, vec, vec, vec, vec,
                                       vec)),
-                        (_psi_of, (tab, vec, vec)),
+                        (psi, (tab, vec, vec, vec)), (_psi_of, (tab, vec, vec)),
                         (_lift_of, (tab, vec, vec, vec))):
         kernel.compile(sig)
 
@@ -683,8 +695,8 @@ def warm() -> None:
 (T_WORK, T_D, T_ZR, T_LIFTED, T_LIFT, T_DEN, T_TFO, T_C, T_M, T_F, T_NF, T_MEM, T_RING, T_POS, T_WR, T_XI, T_IMK,
  T_GAIN, T_NP, T_CP, T_BLOCKS, T_SU, T_SUQ, T_Q, T_HRAW, T_H, T_RBAR, T_FR, T_FZ, T_SX,
  T_QP_UPDATE, T_QP_SOLVE, T_QP_WORK, T_QP_PROB, T_QP_RES, T_QP_X, T_QP_SOLVED, T_QP_SENSE0, T_PLAN,
- T_EXP, T_EXP_INT, T_KV, T_DRIFT, T_EXPLICIT, T_GNET, T_B0,
- T_LOOP) = range(8, 55)
+ T_EXP, T_EXP_INT, T_KV, T_DRIFT, T_EXPLICIT, T_GNET, T_B0, T_JAC_GIVEN,
+ T_LOOP) = range(8, 56)
 T_HEAD = T_LOOP + 7              # T_LOOP: a numpy loop's operand addresses, length and strides (``_loop1``, ``_loop2``)
 W_KP, W_DT, W_LAM, W_JAC, W_G, W_W3, W_DTH, W_E, W_CUR, W_DLY, W_BR, W_XD, W_ABS, W_POW, W_SIZE = (
     0, 1, 2, 3, 21, 30, 33, 39, 51, 63, 75, 87, 99, 111, 123)
@@ -819,8 +831,9 @@ class Table:
         self.slots[T_POS] = tfo.memory._p
 
 
-def compilable_reference(reference) -> bool:
-    """The reference layer's Jacobian model is a DEN export and it adapts nothing (the kernels compute its Psi)."""
+def compilable_reference(reference, corrected: bool = False) -> bool:
+    """The reference layer's Jacobian model is a DEN export (the kernels compute its Psi) and it adapts nothing, or
+    the caller applies its correction (``corrected``: the MPCs hand the kernel Psi + Delta)."""
     from ffsr.learn.export import ExportedDEN
 
-    return isinstance(reference.model, ExportedDEN) and reference.correction is None
+    return isinstance(reference.model, ExportedDEN) and (corrected or reference.correction is None)

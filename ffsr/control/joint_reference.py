@@ -45,7 +45,11 @@ class LearnedJacobianReference:
         self.correction = JacobianCorrection(self.adapt, self.dt) if self.adapt is not None else None
 
     def jacobian(self, m: Measurement) -> np.ndarray:
-        psi = self.model.psi(m.base_quat, m.theta)
+        return self.corrected(m, self.model.psi(m.base_quat, m.theta))
+
+    def corrected(self, m: Measurement, psi: np.ndarray) -> np.ndarray:
+        """J from this step's Psi (3, 6): Psi itself, or with ``adapt`` Psi + Delta, the correction having observed
+        the motion since the last step first (the compiled step hands its kernel's Psi here)."""
         if self.correction is None:
             return psi
         self.correction.observe(m.ee, m.dtheta, psi)

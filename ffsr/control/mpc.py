@@ -62,13 +62,15 @@ class KoopmanMPC:
         self.reset(None, None)
 
     def compile(self):
-        """The compiled step's table (``ffsr.control.compiled``), or None where this configuration has none: online
-        adaptation, a reference layer that is not the DEN's. B(z)'s input network is compiled too (its tanh by numpy's
-        own loop), and the maps it feeds."""
+        """The compiled step's table (``ffsr.control.compiled``), or None where this configuration has none: a
+        reference layer that is not the DEN's, online adaptation of a B(z) model. B(z)'s input network is compiled too
+        (its tanh by numpy's own loop), and the maps it feeds. With online adaptation the learners stay numpy's,
+        between the kernels: the lift, then the learner (``learn``), then Psi and its correction, then the rest."""
         from ffsr.control.backends import compiled
 
         K = compiled()
-        if self.adapt is not None or not K.compilable_reference(self.reference):
+        adapts_bz = self.adapt is not None and self.varying_input
+        if adapts_bz or not K.compilable_reference(self.reference, corrected=True):
             return None
         t = K.Table()
         t.reference(self.reference)
@@ -79,13 +81,21 @@ class KoopmanMPC:
         self._zr, self._f, self._C = np.zeros(d + 12), np.zeros(self.layout.size), np.ascontiguousarray(self.model.C, float)
         for slot, a in ((K.T_ZR, self._zr), (K.T_F, self._f), (K.T_C, self._C)):
             t.set(slot, a)
+        self.lift_kernel, self.psi_kernel = K.lift, K.psi
         if self.varying_input:           # z first, then B(z) and the QP's H, then f (the numpy step's order)
             self._H = t.input_maps(self.mpc)
             self._B = t.input_network(self.model)      # None: B(z) from the model's numpy code
             t.set(K.T_LIFTED, 0)
-            self.lift_kernel, self.maps_kernel = K.lift, K.input_maps
+            self.maps_kernel = K.input_maps
+        elif self.adapt is not None:     # z first (the learner takes it), then the rest; M refreshed by ``publish``
+            self._M = np.array(self.mpc.M, order="C")
+            t.set(K.T_M, self._M)
+            t.set(K.T_LIFTED, 0)
         else:
             t.set(K.T_M, self.mpc.M)
+        if self.reference.correction is not None:     # J = Psi + Delta, made between the kernels
+            t.set(K.T_JAC_GIVEN, 1)
+            self._jac = t.work[K.W_JAC:K.W_JAC + 18]
         t.set(K.T_D, d)
         t.set(K.T_NF, self.layout.size)
         self.kernel = K.mpc_linear_term
@@ -154,6 +164,8 @@ class KoopmanMPC:
         self.B_const = B
         self.mpc.set_model(A, B)
         self.qp.update_hessian(self.mpc.H)
+        if self.compiled is not None:
+            self._M[...] = self.mpc.M
 
     def learn(self, z0: np.ndarray) -> None:
         """The transition from the last step to z0 updates the learner; a due, stable candidate is published."""
@@ -178,18 +190,38 @@ class KoopmanMPC:
         self.plan = self.refine(z0, x_d)
         u = self.layout.first(self.plan)
         if self.adapt is not None:
-            Gu = (B - self.B_const) @ u if self.varying_input else 0.0
-            self._previous = (z0, u.copy(), Gu)
+            self.remember(z0, u, B if self.varying_input else None)
         return u
 
+    def remember(self, z0: np.ndarray, u: np.ndarray, B: np.ndarray | None = None) -> None:
+        """The start of this step's transition, for the learner at the next step: (z_k, u_k, G(z_k) u_k), G = B(z_k)
+        - B the state-dependent part of the input matrix (B(z_k) given for such a model)."""
+        Gu = (B - self.B_const) @ u if B is not None else 0.0
+        self._previous = (z0, u.copy(), Gu)
+
     def compiled_step(self, m: Measurement, reference: ReferenceSample) -> np.ndarray:
-        """:meth:`step` with the compiled kernel (``ffsr.control.compiled.mpc_linear_term``) up to the QP: the same
-        torques, bit for bit."""
+        """:meth:`step` with the compiled kernels (``ffsr.control.compiled``), the learners of online adaptation
+        between them in the numpy step's order: the same torques, bit for bit."""
         t = self.compiled
         if not t.lifts:
             self._zr[:self.model.d] = self.model.lift(m.x)
-        elif self.varying_input:
+        elif self.varying_input or self.adapt is not None:
             self.lift_kernel(t.slots, m.theta, m.dtheta)
+        if self.adapt is not None:
+            z0 = self._zr[:self.model.d].copy()
+            self.learn(z0)
+        if self.reference.correction is not None:
+            psi = np.empty((3, 6))
+            self.psi_kernel(t.slots, m.base_quat, m.theta, psi.reshape(18))
+            self._jac[:] = self.reference.corrected(m, psi).reshape(18)
+        u = self.compiled_plan(m, reference)
+        if self.adapt is not None:
+            self.remember(z0, u)
+        return u
+
+    def compiled_plan(self, m: Measurement, reference: ReferenceSample) -> np.ndarray:
+        """The kernel's part of :meth:`compiled_step`, from the lifted z (or the lift) to the torque."""
+        t = self.compiled
         if self.solves_in_kernel:
             if self.varying_input:
                 status = self.kernel(t.slots, self.input_matrix(), m.theta, m.dtheta, m.base_quat, m.ee, reference.p)

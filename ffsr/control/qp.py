@@ -76,6 +76,7 @@ class CondensedMPC:
         self.C = C
         self.layout = QPLayout(horizon)
         Np = horizon
+        self._blockC = np.kron(np.eye(Np), C)     # diag(C, .., C); C stays when A and B are adapted online
         self._set_dynamics(A)
         i, j = np.indices((Np, Np))
         self._toeplitz = np.where(i >= j, i - j, Np)                     # block (i, j) of Su: C A^(i-j) B, or 0
@@ -92,7 +93,7 @@ class CondensedMPC:
         self._powers = [np.eye(A.shape[0])]
         for _ in range(Np):
             self._powers.append(A @ self._powers[-1])
-        self.Sx = np.kron(np.eye(Np), C) @ np.vstack(self._powers[1:])   # (Np 12, d): x_i = C A^i z_0 + ...
+        self.Sx = self._blockC @ np.vstack(self._powers[1:])            # (Np 12, d): x_i = C A^i z_0 + ...
         self._CP = np.stack([C @ P for P in self._powers[:Np]])        # (Np, 12, d): C A^k
 
     def set_model(self, A: np.ndarray, B: np.ndarray) -> None:

@@ -140,11 +140,37 @@ def test_another_daqp_release_solves_outside_the_kernel(trained, monkeypatch):
     assert np.array_equal(ref.u_cmd, got.u_cmd)
 
 
-def test_configurations_without_a_kernel_run_the_numpy_step(trained):
-    """The fixed-point horizon and online adaptation have no compiled step: the same controller, numpy inside."""
-    for method, changes in (("tfo_mpc", {"fractional_horizon": "fixed_point"}), ("dk_mpc", {"adapt": "rls"})):
-        ref, _ = case1_run(trained, method, "numpy", "dkn_d16", 0.5, **changes)
-        got, c = case1_run(trained, method, "numba", "dkn_d16", 0.5, **changes)
+@pytest.mark.parametrize("method, adapt, qp", [("tfo_mpc", "rls", "daqp"), ("dk_mpc", "rls", "osqp"),
+                                               ("tfo_mpc", "rls_input", "daqp"), ("dk_mpc", "rls_jacobian", "daqp")])
+def test_an_adapting_mpc_is_the_numpy_step_bit_for_bit(trained, method, adapt, qp):
+    """Online adaptation: the learners (numpy's) between the kernels, the published models and the corrected Psi in
+    the kernel's QP and reference layer; the same torques, learned models and counts as the numpy step's (candidates
+    checked and published often, so that the QP runs on many learned models)."""
+    often = {"adapt": adapt, "adapt_every": 4, "spectral_margin": 10.0}     # the tiny model's candidates published
+    ref, a = case1_run(trained, method, "numpy", "dkn_d16", 3.0, qp_solver=qp, **often)
+    got, b = case1_run(trained, method, "numba", "dkn_d16", 3.0, qp_solver=qp, **often)
+    assert b.compiled is not None and b.solves_in_kernel == (qp == "daqp")
+    for name in SERIES:
+        if name != "controller_time":
+            assert np.array_equal(getattr(ref, name), getattr(got, name), equal_nan=True), name
+    learners = [(x.learner, y.learner) for x, y in [(a, b)] if x.adapt is not None]
+    learners += [(a.reference.correction, b.reference.correction)] if a.reference.correction is not None else []
+    assert learners
+    for x, y in learners:
+        assert x.counts.as_dict() == y.counts.as_dict() and x.counts.updates > 0
+        assert np.array_equal(x.rls.theta, y.rls.theta) and np.array_equal(x.rls.R, y.rls.R)
+    if a.adapt is not None:
+        assert a.learner.counts.published > 0 and np.array_equal(a.mpc.H, b.mpc.H)
+        assert not np.array_equal(b.mpc.B, trained.lifted["dkn_d16"].B)      # the QP runs on a learned model
+
+
+def test_configurations_without_a_kernel_run_the_numpy_step(trained, trained_bz):
+    """The fixed-point horizon and online adaptation of a B(z) model have no compiled step: the same controller,
+    numpy inside."""
+    for setup, method, model, changes in ((trained, "tfo_mpc", "dkn_d16", {"fractional_horizon": "fixed_point"}),
+                                          (trained_bz, "dk_mpc", "dkn_d16_bz", {"adapt": "rls"})):
+        ref, _ = case1_run(setup, method, "numpy", model, 0.5, **changes)
+        got, c = case1_run(setup, method, "numba", model, 0.5, **changes)
         assert c.compiled is None and np.array_equal(ref.u_cmd, got.u_cmd)
 
 
