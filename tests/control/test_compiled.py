@@ -153,11 +153,14 @@ def test_an_adapting_mpc_is_the_numpy_step_bit_for_bit(trained, method, adapt, q
     for name in SERIES:
         if name != "controller_time":
             assert np.array_equal(getattr(ref, name), getattr(got, name), equal_nan=True), name
-    learners = [(x.learner, y.learner) for x, y in [(a, b)] if x.adapt is not None]
-    learners += [(a.reference.correction, b.reference.correction)] if a.reference.correction is not None else []
+    learners = [(a.learner, b.learner)] if a.adapt is not None else []
+    if a.reference.correction is not None:
+        learners.append((a.reference.correction, b.reference.correction))
+        assert np.abs(b.reference.correction.delta).max() > 0                 # the kernel's J is Psi + a Delta
     assert learners
     for x, y in learners:
         assert x.counts.as_dict() == y.counts.as_dict() and x.counts.updates > 0
+        assert x.counts.errors == y.counts.errors and x.counts.changes == y.counts.changes
         assert np.array_equal(x.rls.theta, y.rls.theta) and np.array_equal(x.rls.R, y.rls.R)
     if a.adapt is not None:
         assert a.learner.counts.published > 0 and np.array_equal(a.mpc.H, b.mpc.H)
