@@ -18,20 +18,22 @@ from ffsr.report.claims import claims_json
 from ffsr.report.tables import case_table
 from ffsr.studies import seeds as S
 from tests.conftest import TINY_CASE, TINY_DEN, TINY_DKN, TINY_DKN_MULTISTEP, TINY_MC, TINY_TABLES
-from tests.stage_utils import compose_stage, group, run_cli, run_stage
+from tests.stage_utils import compose_stage, group, inputs_only, run_cli, run_stage
 
 SEED1 = ["train.seed=1"]
 
 
 @pytest.fixture(scope="module")
-def seed1_models(data_out, den_out, dkn_out, dkn_multistep_out):
-    """Seed 1 of the tiny pipeline's DEN l=3, DKN d=16 and its multi-step variant."""
+def seed1_models(data_out, den_out, dkn_out, dkn_multistep_out, tmp_path_factory):
+    """Seed 1 of the tiny pipeline's DEN l=3, DKN d=16 and its multi-step variant, beside seed 0's in a copy of the
+    session's out_dir: the session's stays what the other files' tests read, whichever runs first."""
     from pipelines import train_den, train_dkn
 
-    train_den.run(compose_stage("train_den", data_out, [*TINY_DEN, *SEED1]))
-    train_dkn.run(compose_stage("train_dkn", data_out, [*TINY_DKN, *SEED1]))
-    train_dkn.run(compose_stage("train_dkn", data_out, [*TINY_DKN_MULTISTEP, *SEED1]))
-    return data_out
+    out = inputs_only(data_out, tmp_path_factory.mktemp("seeds") / "out", ("dataset", "models"))
+    train_den.run(compose_stage("train_den", out, [*TINY_DEN, *SEED1]))
+    train_dkn.run(compose_stage("train_dkn", out, [*TINY_DKN, *SEED1]))
+    train_dkn.run(compose_stage("train_dkn", out, [*TINY_DKN_MULTISTEP, *SEED1]))
+    return out
 
 
 def test_a_seed_changes_only_the_seed(seed1_models, den_out):
@@ -143,10 +145,14 @@ def test_knife_edge_eigenvalue_is_the_simulated_growth():
 
 @pytest.fixture(scope="module")
 def seed1_outputs(seed1_models, cases_out, mc_out, prediction_out):
-    """Seed 1's closed loop: both cases with all four controllers, the Monte Carlo study (seed 0 beside it)."""
+    """Seed 1's closed loop: both cases with all four controllers, the Monte Carlo study (seed 0's copied beside it)."""
+    import shutil
+
     from pipelines import control_case1, control_case2, monte_carlo
 
     out = seed1_models
+    for part in ("control", "monte_carlo", "prediction"):
+        shutil.copytree(cases_out[0] / part, out / part)
     control_case2.run(compose_stage("control_case2", out, [*TINY_CASE, "record.enabled=false"]))   # all four
     for stage in (control_case1, control_case2):
         stage.run(compose_stage(stage.__name__.rsplit(".", 1)[1], out, [*TINY_CASE, "record.enabled=false", *SEED1]))
@@ -212,8 +218,6 @@ def test_a_seed_not_trained_is_one_line(cases_out, mc_out, prediction_out, tmp_p
 @pytest.mark.slow
 def test_seeds_train_as_a_multirun_through_submitit(data_out, tmp_path):
     """The per-seed trainings are independent jobs: a Hydra multirun on submitit (local here, slurm on a cluster)."""
-    from tests.stage_utils import inputs_only
-
     work = inputs_only(data_out, tmp_path / "out", ("dataset",))
     r = run_cli("pipelines.train_den", "-m", f"out_dir={work}", *TINY_DEN, "den.max_epochs=2", "train.seed=1,2",
                 "hydra/launcher=submitit_local")
