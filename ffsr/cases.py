@@ -96,16 +96,20 @@ def load_setup(out: Path, robot: RobotParams, ctrl: ControllerSettings, plugins:
                models_key: str = "mc.ablation.models", train_seed: int = 0) -> ControlSetup:
     """Resolve ``methods`` (default ``controller.methods``) and load ``controller.jacobian``,
     ``controller.model`` and ``extra_models`` from ``out``; one-line errors naming the key at fault. With
-    ``train_seed`` k, every trained model is its training seed k's (``<name>_seed<k>``) under its own name, so a
-    run on seed k's models names its controllers and variants as seed 0's does."""
+    ``train_seed`` k, every trained model named without a seed is its training seed k's (``<name>_seed<k>``) under
+    its own name, so a run on seed k's models names its controllers and variants as seed 0's does; a name with its
+    seed (``dkn_d30_seed1``) is that seed's model (``ModelSpec.under_train_seed``)."""
     specs = controllers.resolve(ctrl.methods if methods is None else methods, plugins.controllers, methods_key)
     if ctrl.backend == "numba":
         compiled_backend()            # numba and numpy's OpenBLAS found before any output is written
-    jac = models.resolve(ctrl.jacobian, "jacobian", plugins.models, "controller.jacobian").for_seed(train_seed)
-    wanted = {ctrl.model: models.resolve(ctrl.model, "lifted", plugins.models, "controller.model")}
+    jac = models.resolve(ctrl.jacobian, "jacobian", plugins.models, "controller.jacobian").under_train_seed(
+        train_seed, "controller.jacobian")
+    wanted = {ctrl.model: models.resolve(ctrl.model, "lifted", plugins.models, "controller.model").under_train_seed(
+        train_seed, "controller.model")}
     for name in extra_models:
-        wanted.setdefault(name, models.resolve(name, "lifted", plugins.models, models_key))
-    wanted = {name: spec.for_seed(train_seed) for name, spec in wanted.items()}
+        if name not in wanted:
+            wanted[name] = models.resolve(name, "lifted", plugins.models, models_key).under_train_seed(train_seed,
+                                                                                                      models_key)
     lifted = {name: spec.load(out) for name, spec in wanted.items()}
     return ControlSetup(robot, ctrl, specs, jac.load(out), lifted, {ctrl.jacobian: jac, **wanted}, plugins.settings)
 

@@ -17,8 +17,9 @@ To add a built-in family: one :class:`Family` below. From outside the package: a
 """
 from __future__ import annotations
 
+import logging
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 from typing import Callable, Mapping
@@ -26,6 +27,7 @@ from typing import Callable, Mapping
 from ffsr import artifacts as A
 from ffsr.config import ConfigError
 
+log = logging.getLogger(__name__)
 KINDS = ("lifted", "jacobian")
 
 
@@ -43,6 +45,7 @@ class ModelSpec:
     inputs: Callable[[Path], list[Path]]
     settings: type | None = None
     seeded: Callable[[int], "ModelSpec"] | None = None   # a trained model: its spec for another training seed
+    named_seed: int | None = None   # the training seed its name pins (``<name>_seed<k>``); None: a run's train.seed
 
     def describe(self) -> dict:
         return {"label": self.label, "kind": self.kind}
@@ -51,6 +54,21 @@ class ModelSpec:
         """This model trained with training seed ``seed`` (models/<name>_seed<k>; seed 0: the model's own name); itself
         for a model no training seed decides (a least-squares fit, a plug-in)."""
         return self if self.seeded is None else self.seeded(seed)
+
+    def under_train_seed(self, seed: int, key: str) -> "ModelSpec":
+        """The model a run with ``train.seed=seed`` loads for this name: training seed ``seed``'s for a plain trained
+        name; the named seed's for ``<name>_seed<k>`` (a ConfigError naming ``key`` when ``seed`` is another seed
+        than 0 and k); itself for a model no training seed decides, with a warning when ``seed`` is not 0."""
+        if self.named_seed is not None:
+            if seed not in (0, self.named_seed):
+                raise ConfigError(f"{key}: {self.name} is training seed {self.named_seed}'s model, but train.seed="
+                                  f"{seed}; name the model without _seed{self.named_seed} to follow train.seed")
+            return self
+        if self.seeded is None:
+            if seed:
+                log.warning("%s: %s has no training seed; train.seed=%d runs it as named", key, self.name, seed)
+            return self
+        return self.for_seed(seed)
 
 
 # loaders are module-level functions (partials of them), so a spec pickles into the Monte Carlo workers
@@ -168,7 +186,7 @@ def resolve(name: str, kind: str, plugins: Mapping[str, ModelSpec] | None = None
         base = resolve(seeded.group(1), kind, plugins, key)
         if base.seeded is None:
             raise ConfigError(f"{key}: {seeded.group(1)} is not trained, so it has no training seed ({name})")
-        return base.for_seed(int(seeded.group(2)))
+        return replace(base.for_seed(int(seeded.group(2))), named_seed=int(seeded.group(2)))
     spec = (plugins or {}).get(name) or next((s for s in FIXED if s.name == name), None)
     if spec is None:
         for fam in FAMILIES:
