@@ -1,7 +1,8 @@
 """Where a study's units live while it runs: one parquet file per unit under a folder named by the hash of
 everything that decides its numbers (the settings, the model files, and exactly the source files a unit runs:
-the import closure of the study's module and of the run's plug-ins, so editing the report or a plot reruns
-nothing).
+the import closure of the study's module, of the closed-loop set-up every study builds its controllers and
+models from (``UNIT_ENTRIES``) and of the run's plug-ins, so editing a controller, a model's inference or the
+plant starts a new store, and editing the report, a plot or the docs reruns nothing).
 
 So a shard (units u with u % num_shards == shard) that finished, or a unit that finished before an
 interruption, is never recomputed, whoever ran it (a joblib or submitit job, a dvc repro), and a change of any
@@ -24,10 +25,17 @@ def file_digest(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+# what a unit of every study runs besides its study's module, which reaches the set-up only through objects it is
+# handed (``ClosedLoop.setup``): the set-up (``ffsr.cases``: the registries, so every controller, every model's
+# inference, the loop, the plant and its compiled integrator), the lockstep batch, and the pinned CPU kernels
+UNIT_ENTRIES = ("ffsr/cases.py", "ffsr/study/lockstep.py", "ffsr/kernels.py")
+
+
 def unit_code(entry: Path, plugin_sources: Iterable[Path] = ()) -> set[Path]:
-    """The source files one unit runs: every module ``entry`` (a study's module) imports (the loop, the plant,
-    the registered controllers and models, the metrics), and the plug-in modules with what they import."""
-    files = provenance.import_closure([entry], ("ffsr",))
+    """The source files one unit runs: the modules ``entry`` (a study's module) and ``UNIT_ENTRIES`` import (the
+    loop, the plant, the registered controllers and models, the metrics), and the plug-in modules with what they
+    import."""
+    files = provenance.import_closure([entry, *(provenance.ROOT / e for e in UNIT_ENTRIES)], ("ffsr",))
     for src in plugin_sources:
         files |= provenance.import_closure([src], ("ffsr", provenance.top_package(src) or "ffsr"))
     return files
