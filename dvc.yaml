@@ -371,6 +371,7 @@ stages:
       - pipelines/control.py
       - pipelines/control_case1.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -448,6 +449,7 @@ stages:
       - pipelines/control.py
       - pipelines/control_case2.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -528,6 +530,7 @@ stages:
       - pipelines/_study.py
       - pipelines/monte_carlo.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -609,6 +612,7 @@ stages:
       - pipelines/_study.py
       - pipelines/robustness.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -689,6 +693,7 @@ stages:
       - pipelines/_study.py
       - pipelines/capture.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -767,6 +772,7 @@ stages:
       - pipelines/_study.py
       - pipelines/adaptation.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -992,6 +998,7 @@ stages:
       - pipelines/control.py
       - pipelines/control_case1.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -1057,6 +1064,7 @@ stages:
       - pipelines/control.py
       - pipelines/control_case2.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -1124,6 +1132,7 @@ stages:
       - pipelines/_study.py
       - pipelines/monte_carlo.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -1198,6 +1207,7 @@ stages:
       - pipelines/_study.py
       - pipelines/robustness.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control
@@ -1266,6 +1276,7 @@ stages:
       - pipelines/_study.py
       - pipelines/capture.py
       - ffsr/artifacts.py
+      - ffsr/backend.py
       - ffsr/cases.py
       - ffsr/config.py
       - ffsr/control

@@ -16,4 +16,4 @@ defaults:
 sim:
   substeps: 2              # RK4 step 5 ms, as the Monte Carlo study (the grasp is exact: an impulse)
 controller:
-  backend: numba          # the compiled step: numpy's torques bit for bit (tests/control/test_compiled.py), faster
+  backend: auto           # the compiled step where it runs here and passes its self-check, else numpy (ffsr/backend.py)

@@ -17,4 +17,4 @@ defaults:
 sim:
   substeps: 2              # RK4 step 5 ms: the episode metrics agree with substeps=10 to 1e-8 (tests/test_monte_carlo.py)
 controller:
-  backend: numba          # the compiled step: numpy's torques bit for bit (tests/control/test_compiled.py), faster
+  backend: auto           # the compiled step where it runs here and passes its self-check, else numpy (ffsr/backend.py)

@@ -16,7 +16,6 @@ import numpy as np
 
 from ffsr.config import CaseSettings, ConfigError, ControllerSettings, PlantSettings, RobotParams
 from ffsr.control import registry as controllers
-from ffsr.control.backends import compiled as compiled_backend
 from ffsr.control.registry import ControlContext, ControllerSpec
 from ffsr.episode import EpisodeResult, run_episode
 from ffsr.interfaces import Controller, JacobianModel, LiftedModel
@@ -100,8 +99,6 @@ def load_setup(out: Path, robot: RobotParams, ctrl: ControllerSettings, plugins:
     its own name, so a run on seed k's models names its controllers and variants as seed 0's does; a name with its
     seed (``dkn_d30_seed1``) is that seed's model (``ModelSpec.under_train_seed``)."""
     specs = controllers.resolve(ctrl.methods if methods is None else methods, plugins.controllers, methods_key)
-    if ctrl.backend == "numba":
-        compiled_backend()            # numba and numpy's OpenBLAS found before any output is written
     jac = models.resolve(ctrl.jacobian, "jacobian", plugins.models, "controller.jacobian").under_train_seed(
         train_seed, "controller.jacobian")
     wanted = {ctrl.model: models.resolve(ctrl.model, "lifted", plugins.models, "controller.model").under_train_seed(

@@ -479,8 +479,9 @@ class ControllerSettings(Settings):
     model: str = param(doc="the lifted model of the learned-model controllers: dkn_d<d>, linear, or a "
                            "plug-in (ffsr/learn/registry.py)")
     jacobian: str = param(doc="the Jacobian model of the reference layer: den_l<l> (ffsr/learn/registry.py)")
-    backend: Literal["numpy", "numba"] = param(doc="the controllers' step: numpy (the reference) or compiled with numba "
-                                                   "(the same torques; ffsr/control/compiled.py)")
+    backend: Literal["numpy", "numba", "auto"] = param(
+        doc="the controllers' step: numpy (the reference), numba (compiled, the same torques; ffsr/control/compiled.py), "
+            "or auto (numba where it runs here and passes its self-check, else numpy; ffsr/backend.py)")
     reference: JointReferenceSettings = param(flat=True)
     mpc: MPCSettings = param(flat=True)
     fractional: FractionalSettings = param(flat=True)

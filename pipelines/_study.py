@@ -3,11 +3,14 @@ the provenance its outputs keep (the runner itself is ``ffsr.study.runner``)."""
 from __future__ import annotations
 
 import inspect
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 from omegaconf import DictConfig
 
+from ffsr.backend import BackendChoice
+from ffsr.backend import choose as choose_backend
 from ffsr.cases import load_setup
 from ffsr import artifacts as A
 from ffsr.config import DataGenSettings, PlantSettings, RobotParams, StageSettings, StudyRunSettings, TrainSeedSettings
@@ -29,6 +32,7 @@ class StudyStage:
     stage: StageSettings
     loop: ClosedLoop
     plugins: object
+    backend: BackendChoice
     train_seed: int = 0
 
     @property
@@ -44,20 +48,26 @@ class StudyStage:
         plugins = run_plugins(cfg)
         setup = load_setup(out, robot, ctrl, plugins, methods=methods, methods_key=methods_key,
                            extra_models=extra_models, train_seed=seed)
+        setup, backend = choose_backend(setup, plant)
+        if backend.note:
+            print(f"note: {backend.note}", file=sys.stderr)
         return cls(cfg, out, stage, ClosedLoop(robot, plant, gen.excitation.theta_range, stage.seed, setup), plugins,
-                   seed)
+                   backend, seed)
 
     def run(self, study: Study, own: str, run: StudyRunSettings, also: dict | None = None) -> tuple[StudyRun, dict]:
         """Run ``study`` (its settings node ``own``; ``also``: other nodes that decide its numbers); the run, and the
         provenance of its outputs (the inputs, the full node, the store's key, the controllers' and models' labels)."""
         node = plain(self.cfg, own)
         controller = plain(self.cfg, "controller")
-        backend = controller.pop("backend")   # decides no number: the backends' torques are equal bit for bit
+        controller.pop("backend")   # decides no number once the compiled step passed its self-check (ffsr/backend.py)
+        if self.backend.key is not None:
+            controller["backend"] = self.backend.key
         inputs = {"seed": self.stage.seed, **{k: plain(self.cfg, k) for k in ("robot", "sim")}, "controller": controller,
                   **(also or {}), own: hashed_node(node, study),
                   **made_from(self.loop.setup, self.out, Path(inspect.getfile(type(study))), self.plugins.sources)}
         result = run_study(study, self.out, inputs, run)
-        return result, inputs | {own: node, "store_key": result.key, "controller_backend": backend,
+        return result, inputs | {own: node, "store_key": result.key, "controller_backend": self.backend.runs,
+                                 "controller_backend_choice": self.backend.describe(),
                                  **({"train_seed": self.train_seed} if self.train_seed else {}),
                                  **self.loop.setup.describe()}
 

@@ -13,6 +13,7 @@ writes the same under out_dir/seeds/seed{k}/ (docs/seeds.md).
 from __future__ import annotations
 
 import logging
+import sys
 import tempfile
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import plots
+from ffsr.backend import choose as choose_backend
 from ffsr.cases import ControlSetup, check_reachable, load_setup, run_case
 from ffsr.control.registry import ControllerSettings
 from ffsr.config import CaseSettings, PlantSettings, RecordSettings, RobotParams, StageSettings, TrainSeedSettings
@@ -97,7 +99,9 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     out = Path(stage.out_dir)
     root = A.seed_root(out, tr.seed)
     check_reachable(robot, case)
-    setup = load_setup(out, robot, ctrl, run_plugins(cfg), train_seed=tr.seed)
+    setup, backend = choose_backend(load_setup(out, robot, ctrl, run_plugins(cfg), train_seed=tr.seed), plant)
+    if backend.note:
+        print(f"note: {backend.note}", file=sys.stderr)
     runs, rows = {}, []
     for m in setup.specs:
         try:
@@ -109,7 +113,9 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     table = pd.DataFrame(rows).reindex(columns=METRIC_COLUMNS)
     timing = pd.DataFrame(rows).reindex(columns=TIMING_COLUMNS)
     provenance = {"case": plain(cfg, "case"), "sim": plain(cfg, "sim"), "controller": plain(cfg, "controller"),
-                  **({"train_seed": tr.seed} if tr.seed else {}), **setup.describe()}
+                  **({"train_seed": tr.seed} if tr.seed else {}),
+                  **({"controller_backend_choice": backend.describe()} if backend.asked != "numpy" else {}),
+                  **setup.describe()}
     with atomic_dirs(A.control_dir(root, case.id), A.recordings_dir(root, "control", f"case{case.id}")) as (d, rec_dir):
         table.to_csv(d / "metrics.csv", index=False, float_format="%.6g")
         write_json(d / "metrics.json", dvc_metrics(table))

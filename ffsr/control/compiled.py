@@ -34,7 +34,9 @@ QP_MASK_HESSIAN, QP_MASK_LINEAR = QP.MASK_HESSIAN, QP.MASK_LINEAR
 ROW, TRANS, NOTRANS, UPPER = 101, 112, 111, 121     # cblas.h
 _NAMES = ("cblas_sgemv", "cblas_dgemv", "cblas_dsyrk", "cblas_dgemm", "dgesv_")
 _LOOPS = ((np.expm1, np.float32), (np.power, np.float64), (np.tanh, np.float32))   # the numpy loops the kernels call
-SGEMV, DGEMV, DSYRK, DGEMM, DGESV, EXPM1_F32, POWER_F64, TANH_F32 = range(8)   # their slots at the head of a table
+# their slots at the head of a table: the BLAS functions, then the loops
+SGEMV, DGEMV, DSYRK, DGEMM, DGESV = range(len(_NAMES))
+EXPM1_F32, POWER_F64, TANH_F32 = range(len(_NAMES), len(_NAMES) + len(_LOOPS))
 
 
 class CompiledBackendError(ConfigError):
@@ -559,13 +561,13 @@ def exp_torque(t, M, J, c, quat, theta, dtheta, ee, p_ref, u):
     _dgemv(t[DGEMV], NOTRANS, 6, 12, t[T_GAIN], br.ctypes.data, vdot.ctypes.data)
     if _solve_base(t, M, c, 7, ex, ints) != 0:
         return 2
-    hbm = M.ctypes.data + 48                    # M[:6, 6:], row stride 12
+    hbm = M.ctypes.data + 6 * 8                 # M[:6, 6:] (6 float64s in), row stride 12
     _dgemm(t[DGEMM], TRANS, NOTRANS, 6, 6, 6, hbm, 12, x.ctypes.data, 7, C.ctypes.data)
     H, cv, hv = ex[E_H:E_H + 36], ex[E_CV:E_CV + 6], ex[E_HV:E_HV + 6]
     for i in range(6):
         for j in range(6):
             H[6 * i + j] = M[6 + i, 6 + j] - C[6 * i + j]
-    _dgemv_ld(t[DGEMV], TRANS, 6, 6, hbm, 12, x.ctypes.data + 48, 7, cv.ctypes.data)
+    _dgemv_ld(t[DGEMV], TRANS, 6, 6, hbm, 12, x.ctypes.data + 6 * 8, 7, cv.ctypes.data)   # x[:, 6]
     for j in range(6):
         cv[j] = c[6 + j] - cv[j]
     _dgemv(t[DGEMV], NOTRANS, 6, 6, H.ctypes.data, vdot.ctypes.data, hv.ctypes.data)
@@ -691,17 +693,28 @@ def warm() -> None:
         kernel.compile(sig)
 
 
-# the table's slots (after the five BLAS addresses and numpy's three loops) and the float64 work array's
+def _offsets(*sizes: int) -> tuple[int, ...]:
+    """Where each of consecutive blocks of ``sizes`` starts, and the total (the last entry)."""
+    return tuple(int(v) for v in np.concatenate([[0], np.cumsum(sizes)]))
+
+
+# the table's slots, one int64 each, after the BLAS addresses and numpy's loops (the unpacking fails at import if a
+# name is added without its slot)
+_SLOTS_AT = len(_NAMES) + len(_LOOPS)
 (T_WORK, T_D, T_ZR, T_LIFTED, T_LIFT, T_DEN, T_TFO, T_C, T_M, T_F, T_NF, T_MEM, T_RING, T_POS, T_WR, T_XI, T_IMK,
  T_GAIN, T_NP, T_CP, T_BLOCKS, T_SU, T_SUQ, T_Q, T_HRAW, T_H, T_RBAR, T_FR, T_FZ, T_SX,
  T_QP_UPDATE, T_QP_SOLVE, T_QP_WORK, T_QP_PROB, T_QP_RES, T_QP_X, T_QP_SOLVED, T_QP_SENSE0, T_PLAN,
  T_EXP, T_EXP_INT, T_KV, T_DRIFT, T_EXPLICIT, T_GNET, T_B0, T_JAC_GIVEN,
- T_LOOP) = range(8, 56)
+ T_LOOP) = range(_SLOTS_AT, _SLOTS_AT + 48)
 T_HEAD = T_LOOP + 7              # T_LOOP: a numpy loop's operand addresses, length and strides (``_loop1``, ``_loop2``)
-W_KP, W_DT, W_LAM, W_JAC, W_G, W_W3, W_DTH, W_E, W_CUR, W_DLY, W_BR, W_XD, W_ABS, W_POW, W_SIZE = (
-    0, 1, 2, 3, 21, 30, 33, 39, 51, 63, 75, 87, 99, 111, 123)
-# Exp-CTFOSMC's float64 work (``exp_torque``): dgesv's A and B, the solution, a product, the drift term, v_dot, H*, c*
-E_A, E_B, E_X, E_C, E_T12, E_VDOT, E_H, E_CV, E_HV, E_SIZE = 0, 36, 78, 120, 156, 168, 174, 210, 216, 222
+# the float64 work array: kp, dT, lambda, J (3 x 6), the reference layer's G = J J' (3 x 3), G^-1 (p_ref - p_e) (3)
+# and theta_dot_d (6), and
+# the 12-vectors e, D[e(k)], D[e(k-1)], the bracket, x_d, |e| and |e|^lambda
+W_KP, W_DT, W_LAM, W_JAC, W_G, W_W3, W_DTH, W_E, W_CUR, W_DLY, W_BR, W_XD, W_ABS, W_POW, W_SIZE = _offsets(
+    1, 1, 1, 18, 9, 3, 6, 12, 12, 12, 12, 12, 12, 12)
+# Exp-CTFOSMC's float64 work (``exp_torque``): dgesv's A (6 x 6) and B (6 x 7), the solution (6 x 7), a product
+# (6 x 6), the drift term (12), v_dot (6), H* (6 x 6), c* (6) and H* v (6)
+E_A, E_B, E_X, E_C, E_T12, E_VDOT, E_H, E_CV, E_HV, E_SIZE = _offsets(36, 42, 42, 36, 12, 6, 36, 6, 6)
 
 
 # -- the Python side: a controller's table, built once from its own numpy objects ------------------------------
