@@ -11,15 +11,12 @@ composed into the controller node by ``ffsr.control.registry``; this module hold
 """
 from __future__ import annotations
 
-from typing import ClassVar, Literal
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
-
-from ffsr.inertia import inertia_problem
-from typing import Annotated
-
 from pydantic import Field
 
+from ffsr.inertia import inertia_problem
 from ffsr.schema import Array, Bool, ConfigError, Int, Real, Settings, array, ints, load, param
 
 __all__ = ["ConfigError", "Settings", "load"]

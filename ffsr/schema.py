@@ -19,8 +19,19 @@ import typing
 from typing import Annotated, Any, ClassVar, Literal, Mapping
 
 import numpy as np
-from pydantic import (AllowInfNan, BaseModel, BeforeValidator, ConfigDict, Field, PlainSerializer, PrivateAttr,
-                      StrictBool, ValidationError, WithJsonSchema, model_validator)
+from pydantic import (
+    AllowInfNan,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PlainSerializer,
+    PrivateAttr,
+    StrictBool,
+    ValidationError,
+    WithJsonSchema,
+    model_validator,
+)
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticCustomError
 

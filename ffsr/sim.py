@@ -36,8 +36,17 @@ from ffsr import sim_compiled as K
 from ffsr.config import PlantSettings, RobotParams
 from ffsr.interfaces import Measurement, PlantDiagnostics
 from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate
-from ffsr.robot import (EE_FRAME, N_BODIES, N_JOINTS, build_model, ee_position, grasp, momentum as robot_momentum,
-                        payload_inertia, scaled, zero_momentum_base_twist)
+from ffsr.robot import (
+    EE_FRAME,
+    N_JOINTS,
+    build_model,
+    ee_position,
+    grasp,
+    payload_inertia,
+    scaled,
+    zero_momentum_base_twist,
+)
+from ffsr.robot import momentum as robot_momentum
 from ffsr.sim_compiled import Work as RKWork
 
 NQ, NV = 7 + N_JOINTS, 6 + N_JOINTS

@@ -9,10 +9,10 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+from ffsr import artifacts as A
 from ffsr.backend import BackendChoice
 from ffsr.backend import choose as choose_backend
 from ffsr.cases import load_setup
-from ffsr import artifacts as A
 from ffsr.config import DataGenSettings, PlantSettings, RobotParams, StageSettings, StudyRunSettings, TrainSeedSettings
 from ffsr.control.registry import ControllerSettings
 from ffsr.study.lockstep import ClosedLoop

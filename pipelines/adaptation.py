@@ -23,7 +23,14 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import plots
-from ffsr.config import AdaptationStudySettings, CaptureSettings, ConfigError, MCSettings, RecordSettings, RobustnessSettings
+from ffsr.config import (
+    AdaptationStudySettings,
+    CaptureSettings,
+    ConfigError,
+    MCSettings,
+    RecordSettings,
+    RobustnessSettings,
+)
 from ffsr.io import atomic_dirs, write_json
 from ffsr.record import Recorder, adaptation_blueprint, urdf_file
 from ffsr.studies import adaptation as AD

@@ -23,9 +23,16 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from ffsr.bench.result import BenchResult, CpuSteal
+from ffsr.config import (
+    BenchmarkSettings,
+    CaseSettings,
+    DENSettings,
+    DKNSettings,
+    PlantSettings,
+    RobotParams,
+    StageSettings,
+)
 from ffsr.control.registry import ControllerSettings
-from ffsr.config import (BenchmarkSettings, CaseSettings, DENSettings, DKNSettings,
-                         PlantSettings, RobotParams, StageSettings)
 from pipelines._app import entry, launch, positional_to_override, settings
 from pipelines._plugins import run_plugins
 

@@ -25,8 +25,8 @@ from ffsr import artifacts as A
 from ffsr import plots
 from ffsr.backend import choose as choose_backend
 from ffsr.cases import ControlSetup, check_reachable, load_setup, run_case
-from ffsr.control.registry import ControllerSettings
 from ffsr.config import CaseSettings, PlantSettings, RecordSettings, RobotParams, StageSettings, TrainSeedSettings
+from ffsr.control.registry import ControllerSettings
 from ffsr.interfaces import NumericalFault
 from ffsr.io import atomic_dirs, write_json
 from ffsr.metrics import ee_error

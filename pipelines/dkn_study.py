@@ -21,8 +21,8 @@ import pandas as pd
 
 from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.learn import registry
 from ffsr.io import InputDataError, MissingInputError, atomic_write_text
+from ffsr.learn import registry
 from ffsr.learn.horizon import horizon_errors
 
 ROOT = Path(__file__).resolve().parent.parent

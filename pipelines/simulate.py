@@ -14,8 +14,7 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts as A
 from ffsr import data as D
-from ffsr.config import (ConfigError, DataGenSettings, PlantSettings, RecordSettings, RobotParams,
-                         StageSettings)
+from ffsr.config import ConfigError, DataGenSettings, PlantSettings, RecordSettings, RobotParams, StageSettings
 from ffsr.datagen import generate
 from ffsr.io import atomic_dirs, atomic_write_text, config_hash, write_json
 from ffsr.record import Recorder, simulate_blueprint

@@ -27,7 +27,7 @@ import yaml
 from omegaconf import DictConfig
 
 from ffsr.config import ConfigError, VerifySettings
-from ffsr.io import InputDataError, MissingInputError, atomic_write_text
+from ffsr.io import MissingInputError, atomic_write_text
 from ffsr.verify import Verdict, compare, numbers
 from pipelines._app import entry, launch, settings
 

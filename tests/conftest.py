@@ -20,8 +20,8 @@ import pytest  # noqa: E402
 from ffsr import data as D  # noqa: E402
 from ffsr.cases import ControlSetup  # noqa: E402
 from ffsr.config import CaseSettings, DataGenSettings, PlantSettings, RobotParams  # noqa: E402
-from ffsr.control.registry import ControllerSettings  # noqa: E402
 from ffsr.control import registry  # noqa: E402
+from ffsr.control.registry import ControllerSettings  # noqa: E402
 from ffsr.datagen import simulate_trajectories, to_columns  # noqa: E402
 from ffsr.learn.linear import LinearModel  # noqa: E402
 from ffsr.robot import build_model, generalized_jacobian  # noqa: E402

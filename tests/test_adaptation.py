@@ -6,8 +6,8 @@ import pytest
 
 from ffsr import artifacts as A
 from ffsr.config import AdaptSettings
-from ffsr.control.registry import ControllerSettings
 from ffsr.control.qp import CondensedMPC
+from ffsr.control.registry import ControllerSettings
 from ffsr.learn.adaptive import JacobianCorrection, RLSModel, spectral_radius
 from ffsr.record import entity_paths, verify
 from tests.stage_utils import group

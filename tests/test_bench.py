@@ -78,6 +78,7 @@ def test_loop_bench_rows_are_the_medians_of_the_clean_runs():
     from types import SimpleNamespace
 
     import numpy as np
+
     from ffsr.bench.loop import _runs_row
     runs = [(SimpleNamespace(controller_time=np.full((10, 1), t)), w) for t, w in ((1e-4, 0.03), (3e-4, 0.05),
                                                                                  (2e-4, 0.02))]

@@ -96,7 +96,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     assert map_out[0] == capture_out[0] == out
     sweep = pd.read_csv(A.robustness_dir(out) / "sweep.csv")
     r = sweep[(sweep.axis == "heavier") & (sweep.value == "2.0") & (sweep.method == "dk_mpc")].iloc[0]
-    assert f"| 2.0 | " in full and f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}], {r.rmse_mean:.3g} m" in full
+    assert "| 2.0 | " in full and f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}], {r.rmse_mean:.3g} m" in full
     assert full.count("- TFO-MPC: spread:") == 1 and "The DEN's Psi error grows with distance" in full
     assert "![success against each axis](robustness/sweep.png)" in full and "robustness/heatmap.png" in full
     assert "## Satellite capture" in full and "- 20 kg:" in full and "Not run" not in full

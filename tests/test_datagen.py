@@ -2,8 +2,7 @@
 import numpy as np
 import pytest
 
-from ffsr.datagen import VelocityLoop
-from ffsr.datagen import diagnostics, generate, simulate_trajectories, to_columns
+from ffsr.datagen import VelocityLoop, diagnostics, generate, simulate_trajectories, to_columns
 from ffsr.episode import run_episode
 from ffsr.interfaces import ReferenceSample
 from ffsr.robot import build_model

@@ -16,7 +16,6 @@ import yaml
 from omegaconf import OmegaConf
 
 from ffsr import artifacts as A
-from ffsr import provenance
 from ffsr.config import MCSettings
 from ffsr.control.registry import ControllerSettings
 from ffsr.learn import registry as models

@@ -11,12 +11,12 @@ import torch
 from ffsr import artifacts as A
 from ffsr import data as D
 from ffsr.control.qp import CondensedMPC, make_backend
+from ffsr.learn.data import DKNWindows
 from ffsr.learn.dkn import DKN
 from ffsr.learn.edmd import EDMDc
 from ffsr.learn.evaluate import dmdc_baseline
 from ffsr.learn.export import ExportedDKN
 from ffsr.learn.horizon import horizon_errors, rollout_errors
-from ffsr.learn.data import DKNWindows
 from ffsr.learn.linear import LinearModel
 
 X = D.THETA + D.DTHETA

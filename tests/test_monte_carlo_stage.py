@@ -1,7 +1,6 @@
 """The monte_carlo stage end to end on the tiny models: outputs, workers, resume, shards through Hydra's
 launchers (submitit_local for real), one-line errors."""
 import json
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -11,7 +10,6 @@ from ffsr.record import blueprint_views, verify
 from pipelines import monte_carlo
 from tests.conftest import TINY_MC
 from tests.stage_utils import CLOCK, compose_stage, inputs_only, run_cli, run_stage
-
 
 
 def numbers(frame: pd.DataFrame) -> pd.DataFrame:

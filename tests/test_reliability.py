@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from ffsr.control.registry import BUILTIN
 from ffsr.robot import build_model, ee_position, generalized_jacobian, neutral
-from ffsr.sim import Simulator, plant_robot, RobotVariation
+from ffsr.sim import RobotVariation, Simulator, plant_robot
 from tests.conftest import TINY_ADAPT, TINY_CAPTURE, TINY_CASE, TINY_DEN, TINY_DKN, TINY_MAP, TINY_MC
 from tests.stage_utils import CLOCK, inputs_only, run_stage, tree_digest
 

@@ -4,8 +4,18 @@ import pinocchio as pin
 import pytest
 
 from ffsr.config import ConfigError, RobotParams, load
-from ffsr.robot import (EE_FRAME, build_model, ee_position, free_floating_inertia, generalized_jacobian,
-                        mass_matrix, momentum, neutral, urdf_text, zero_momentum_base_twist)
+from ffsr.robot import (
+    EE_FRAME,
+    build_model,
+    ee_position,
+    free_floating_inertia,
+    generalized_jacobian,
+    mass_matrix,
+    momentum,
+    neutral,
+    urdf_text,
+    zero_momentum_base_twist,
+)
 
 
 @pytest.fixture(scope="module")

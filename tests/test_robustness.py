@@ -8,17 +8,16 @@ import pandas as pd
 import pytest
 
 from ffsr import artifacts as A
-from ffsr.config import DataGenSettings, PlantSettings, RobotParams, RobustnessSettings
-from ffsr.control.registry import ControllerSettings
+from ffsr.config import DataGenSettings, PlantSettings, RobustnessSettings
 from ffsr.episode import EpisodeResult
 from ffsr.interfaces import Measurement
-from ffsr.studies import robustness as R
-from ffsr.study.lockstep import ClosedLoop
 from ffsr.metrics import capture_metrics
+from ffsr.record import entity_paths, verify
 from ffsr.references import EEPath, HoldAfter
 from ffsr.robot import build_model, generalized_jacobian, neutral
-from ffsr.record import entity_paths, verify
-from tests.conftest import TINY_CAPTURE, TINY_MAP
+from ffsr.studies import robustness as R
+from ffsr.study.lockstep import ClosedLoop
+from tests.conftest import TINY_MAP
 from tests.stage_utils import compose_stage, group, inputs_only
 
 

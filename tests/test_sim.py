@@ -267,6 +267,7 @@ def test_a_grasp_conserves_momentum_and_the_base_velocity_jumps(robot, plant):
     payload's (a sphere moving with link 6: m v_ee, and r_ee x m v_ee + I omega_6 about the origin) equal the
     robot's before, to 1e-9; the generalised momentum H_new v+ = H_old v-; the base twist changes."""
     import pinocchio as pin
+
     from ffsr.robot import EE_FRAME
     sim = Simulator.of(robot, plant)
     sim.reset(dtheta=np.array([0.3, -0.4, 0.5, 0.6, -0.7, 0.8]))

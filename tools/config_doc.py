@@ -18,9 +18,9 @@ from omegaconf import OmegaConf
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from tools.generated import write_or_check  # noqa: E402
 from ffsr import config as C  # noqa: E402
 from ffsr import schema  # noqa: E402
+from tools.generated import write_or_check  # noqa: E402
 
 DOC = ROOT / "docs" / "config.md"
 PREFERRED = {"mc": "monte_carlo", "controller": "control_case1", "case": "control_case1", "robot": "simulate",

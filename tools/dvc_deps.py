@@ -18,8 +18,8 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from tools.generated import write_or_check  # noqa: E402
 from ffsr import provenance  # noqa: E402
+from tools.generated import write_or_check  # noqa: E402
 
 DVC = ROOT / "dvc.yaml"
 OUT = "${out_dir}"

@@ -12,9 +12,17 @@ import numpy as np
 
 from ffsr.config import ConfigError, MCSettings, PlantSettings, RobotParams, TargetSettings
 from ffsr.references import EEPath
+from ffsr.robot import (
+    N_BODIES,
+    arm_reach,
+    body_masses,
+    build_model,
+    ee_position,
+    generalized_jacobian,
+    neutral,
+    shoulder_position,
+)
 from ffsr.sim import RobotVariation
-from ffsr.robot import (N_BODIES, arm_reach, body_masses, build_model, ee_position, generalized_jacobian, neutral,
-                        shoulder_position)
 
 MC_STREAM = 0x4D43   # "MC": keeps these streams apart from data generation's [seed, trajectory]
 KINDS = ("fixed", "circle")

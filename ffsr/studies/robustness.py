@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -29,6 +29,9 @@ from ffsr.robot import N_BODIES, build_model, generalized_jacobian
 from ffsr.sim import RobotVariation, plant_robot
 from ffsr.studies.draws import TargetSampler, is_fixed
 from ffsr.study.lockstep import ClosedLoop, LockstepRobot, outcome
+
+if TYPE_CHECKING:
+    from ffsr.cases import ControlSetup
 
 log = logging.getLogger(__name__)
 MAP_STREAM = 0x524D   # "RM"

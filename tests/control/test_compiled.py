@@ -12,12 +12,11 @@ import pytest
 
 from ffsr.cases import load_setup
 from ffsr.config import CaseSettings, ConfigError, PlantSettings
-from ffsr.control.registry import ControllerSettings
 from ffsr.episode import SERIES, run_episode
+from ffsr.kernels import PINNED
 from ffsr.plugins import Plugins
 from ffsr.references import EEPath
 from ffsr.sim import Simulator
-from ffsr.kernels import PINNED
 from tests.conftest import TINY_DKN
 from tests.stage_utils import compose_stage, group, run_cli
 
