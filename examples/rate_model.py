@@ -14,8 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ffsr import artifacts as A
-from ffsr import data as D
+from ffsr import artifacts, data
 from ffsr.learn.registry import ModelSpec
 from ffsr.schema import Real, Settings, param
 
@@ -45,10 +44,10 @@ class RateModel:
 
 def fit(out: Path, settings: RateModelSettings) -> RateModel:
     dt = settings.dt
-    train = A.load_dataset(out)[0]["train"]
-    s = D.window_starts(train.traj.to_numpy(), 2)
-    dth = train[D.DTHETA].to_numpy(float)
-    u = train[D.TORQUE].to_numpy(float)
+    train = artifacts.load_dataset(out)[0]["train"]
+    s = data.window_starts(train.traj.to_numpy(), 2)
+    dth = train[data.DTHETA].to_numpy(float)
+    u = train[data.TORQUE].to_numpy(float)
     X = np.hstack([u[s], np.ones((len(s), 1))])
     coef = np.linalg.lstsq(X, dth[s + 1] - dth[s], rcond=None)[0]      # (7, 6): [G'; g']
     Am = np.eye(13)
@@ -60,7 +59,7 @@ def fit(out: Path, settings: RateModelSettings) -> RateModel:
 
 
 def train_split(out: Path) -> list[Path]:
-    return [A.dataset_dir(out) / "train.parquet"]
+    return [artifacts.dataset_dir(out) / "train.parquet"]
 
 
 def spec(name: str) -> ModelSpec:

@@ -11,7 +11,7 @@ import json
 import os
 from pathlib import Path
 
-from ffsr import data as D
+from ffsr import data
 from ffsr.io import InputDataError, require_file
 
 PathLike = str | os.PathLike
@@ -135,15 +135,15 @@ def recordings_dir(out: PathLike, *parts: str) -> Path:
 
 # -- loading --------------------------------------------------------------------------------------
 
-def load_dataset(out: PathLike) -> tuple[dict, D.Normalization]:
+def load_dataset(out: PathLike) -> tuple[dict, data.Normalization]:
     """Splits and train-split normalisation from out/dataset, with one-line errors."""
     ds = dataset_dir(out)
-    for name in D.SPLITS:
+    for name in data.SPLITS:
         require_file(ds / f"{name}.parquet", "dataset")
     stats_path = require_file(ds / "stats.json", "dataset")
     try:
-        splits = {name: D.read_trajectories(ds / f"{name}.parquet") for name in D.SPLITS}
-        norm = D.Normalization.from_dict(json.loads(stats_path.read_text())["normalization"])
+        splits = {name: data.read_trajectories(ds / f"{name}.parquet") for name in data.SPLITS}
+        norm = data.Normalization.from_dict(json.loads(stats_path.read_text())["normalization"])
     except Exception as e:
         raise InputDataError(f"{ds}: {e}") from None
     for name, df in splits.items():

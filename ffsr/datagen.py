@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ffsr import data as D
+from ffsr import data
 from ffsr.config import ConfigError, DataGenSettings, PlantSettings, RobotParams, VelocityLoopSettings
 from ffsr.episode import EpisodeResult, run_episode
 from ffsr.interfaces import Measurement, ReferenceSample
@@ -74,9 +74,9 @@ def to_columns(result: EpisodeResult, trajs: list[int]) -> dict[str, np.ndarray]
     T, B = result.steps, len(trajs)
     cols = {"traj": np.repeat(np.asarray(trajs, float), T), "step": np.tile(np.arange(T, dtype=float), B),
             "t": np.tile(result.t, B)}
-    blocks = ((D.BASE_POS, result.base_position), (D.BASE_QUAT, result.base_quat), (D.BASE_VEL, result.base_velocity),
-              (D.BASE_OMEGA, result.base_omega), (D.THETA, result.theta), (D.DTHETA, result.dtheta),
-              (D.TORQUE, result.u), (D.DIST, result.disturbance), (D.EE, result.ee))
+    blocks = ((data.BASE_POS, result.base_position), (data.BASE_QUAT, result.base_quat), (data.BASE_VEL, result.base_velocity),
+              (data.BASE_OMEGA, result.base_omega), (data.THETA, result.theta), (data.DTHETA, result.dtheta),
+              (data.TORQUE, result.u), (data.DIST, result.disturbance), (data.EE, result.ee))
     for names, x in blocks:
         for c, xc in zip(names, np.moveaxis(x, -1, 0)):   # xc (T, B)
             cols[c] = xc.T.reshape(-1)
@@ -102,10 +102,10 @@ def diagnostics(result: EpisodeResult, true_model, dt: float, torque_limit: floa
     Jacobian achieves, a diagnostic of the data, never something a controller sees.
     """
     norms = np.linalg.norm(result.momentum.reshape(-1, 2, 3), axis=2)
-    data = true_model.createData()
+    true_data = true_model.createData()
     q, dth, ee = result.q, result.dtheta, result.ee
     T, B = result.steps, q.shape[1]
-    pred = np.array([[generalized_jacobian(true_model, data, q[k, b]) @ dth[k, b] for b in range(B)]
+    pred = np.array([[generalized_jacobian(true_model, true_data, q[k, b]) @ dth[k, b] for b in range(B)]
                      for k in range(T - 1)]) * dt
     u, cmd = result.u, result.u_cmd
     return ChunkDiagnostics(float(norms[:, 0].max()), float(norms[:, 1].max()),
@@ -137,8 +137,8 @@ def generate(robot: RobotParams, plant: PlantSettings, gen: DataGenSettings, see
     else:
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
             results = list(pool.map(_chunk_job, jobs))
-    cols = {c: np.concatenate([r[0][c] for r in results]) for c in D.TRAJECTORY_COLUMNS}
-    frame = D.to_frame(cols)
+    cols = {c: np.concatenate([r[0][c] for r in results]) for c in data.TRAJECTORY_COLUMNS}
+    frame = data.to_frame(cols)
     momentum = np.concatenate([r[1] for r in results])
     diag = [r[2] for r in results]
     steps = gen.num_trajectories * gen.steps

@@ -79,11 +79,11 @@ class EpisodeResult:
         """Robot b's series as a pandas DataFrame, one row per step (column names of ``ffsr.data``)."""
         import pandas as pd
 
-        from ffsr import data as D
-        blocks = ((D.BASE_POS, self.base_position), (D.BASE_QUAT, self.base_quat), (D.BASE_VEL, self.base_velocity),
-                  (D.BASE_OMEGA, self.base_omega), (D.THETA, self.theta), (D.DTHETA, self.dtheta),
-                  (D.TORQUE, self.u), (D.TORQUE_CMD, self.u_cmd), (D.DIST, self.disturbance), (D.EE, self.ee),
-                  (D.EE_REF, self.p_ref), (D.DTHETA_REF, self.dtheta_ref), (D.MOMENTUM, self.momentum))
+        from ffsr import data
+        blocks = ((data.BASE_POS, self.base_position), (data.BASE_QUAT, self.base_quat), (data.BASE_VEL, self.base_velocity),
+                  (data.BASE_OMEGA, self.base_omega), (data.THETA, self.theta), (data.DTHETA, self.dtheta),
+                  (data.TORQUE, self.u), (data.TORQUE_CMD, self.u_cmd), (data.DIST, self.disturbance), (data.EE, self.ee),
+                  (data.EE_REF, self.p_ref), (data.DTHETA_REF, self.dtheta_ref), (data.MOMENTUM, self.momentum))
         cols = {"step": np.arange(self.steps), "t": self.t}
         for names, x in blocks:
             cols.update(zip(names, x[:, b].T))

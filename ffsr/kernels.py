@@ -71,3 +71,23 @@ def pin(environ=os.environ, flags: set[str] | None = None) -> str:
               "kernels, so their outputs match dvc.lock in value (python -m pipelines.verify), not in bytes",
               file=sys.stderr)
     return s
+
+
+def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
+    """The CPU's model name (Linux's ``model name``; ``platform.processor()`` elsewhere)."""
+    try:
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine(environ=os.environ) -> dict:
+    """What a measured time was measured on: the CPU's model, its widest SIMD level (AVX-512, AVX2 or below), the
+    cores this process may use and the kernels' state (:func:`state`)."""
+    flags = cpu_flags()
+    simd = "AVX-512" if "avx512f" in flags else "AVX2" if set(FLOOR) <= flags else "below AVX2" if flags else "unknown"
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"cpu": cpu_model(), "simd": simd, "cores": cores, "kernels": state(environ, flags)}

@@ -32,7 +32,7 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
-from ffsr import sim_compiled as K
+from ffsr import sim_compiled
 from ffsr.config import PlantSettings, RobotParams
 from ffsr.interfaces import Measurement, PlantDiagnostics
 from ffsr.lie import axpy, dexp_inv_body, quat_exp, quat_mul, quat_rotate
@@ -190,7 +190,7 @@ class State:
         """Base CM linear [m/s] and angular [rad/s] velocity in the world frame, (B, 3) each (compiled:
         ``quat_rotate_array``'s numbers bit for bit, tests/test_sim.py)."""
         lin, ang = np.empty((len(self.q), 3)), np.empty((len(self.q), 3))
-        K.twist_world(self.q, self.v, lin, ang)
+        sim_compiled.twist_world(self.q, self.v, lin, ang)
         return lin, ang
 
     def copy(self) -> "State":
@@ -259,17 +259,17 @@ def rkmk4_step(model: PlantModel, data: PlantData, q0: np.ndarray, v0: np.ndarra
     cs, times = (0.5 * h, 0.5 * h, h), (t, t + 0.5 * h, t + 0.5 * h, t + h)
     for i in range(4):
         accs.append(accelerations(model, data, qs[i], vs[i], u, times[i], active))
-        K.rates(qs[i], vs[i], w.rot[i], w.dp[i], w.drot[i])
+        sim_compiled.rates(qs[i], vs[i], w.rot[i], w.dp[i], w.drot[i])
         if i < 3:
-            K.rotation(cs[i], w.drot[i], w.rot[i + 1], w.y, w.half)
+            sim_compiled.rotation(cs[i], w.drot[i], w.rot[i + 1], w.y, w.half)
             _half_angle_trig(w, single)
-            K.stage(q0, v0, cs[i], w.dp[i], w.rot[i + 1], w.sin_y, w.y, w.cos_half, vs[i], 6, accs[i], single,
+            sim_compiled.stage(q0, v0, cs[i], w.dp[i], w.rot[i + 1], w.sin_y, w.y, w.cos_half, vs[i], 6, accs[i], single,
                     qs[i + 1], vs[i + 1])
-    K.combine(w.dp, w.drot, *vs, *accs, w.dp_c, w.drot_c, w.dj_c, w.dv_c)
-    K.rotation(h, w.drot_c, w.theta_c, w.y, w.half)
+    sim_compiled.combine(w.dp, w.drot, *vs, *accs, w.dp_c, w.drot_c, w.dj_c, w.dv_c)
+    sim_compiled.rotation(h, w.drot_c, w.theta_c, w.y, w.half)
     _half_angle_trig(w, single)
     q, v = np.empty_like(q0), np.empty_like(v0)
-    K.stage(q0, v0, h, w.dp_c, w.theta_c, w.sin_y, w.y, w.cos_half, w.dj_c, 0, w.dv_c, single, q, v)
+    sim_compiled.stage(q0, v0, h, w.dp_c, w.theta_c, w.sin_y, w.y, w.cos_half, w.dj_c, 0, w.dv_c, single, q, v)
     return q, v
 
 

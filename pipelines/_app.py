@@ -117,13 +117,14 @@ def timing_name(stage: str, cfg: DictConfig) -> str:
 
 
 def write_timing(out_dir: str, name: str, seconds: float) -> None:
-    """out_dir/timings/<name>.json: the stage's wall time. No stage reads it as a dependency; the
-    report lists it."""
+    """out_dir/timings/<name>.json: the stage's wall time and the machine it ran on (``ffsr.kernels.machine``). No
+    stage reads it as a dependency; the report and the README's stage-time table (tools/stage_times.py) list it."""
     from ffsr.io import atomic_write_text
+    from ffsr.kernels import machine
 
     atomic_write_text(Path(out_dir) / "timings" / f"{name}.json",
                       json.dumps({"stage": name, "wall_time_s": round(seconds, 3),
-                                  "finished_unix": round(time.time(), 3)}) + "\n")
+                                  "finished_unix": round(time.time(), 3), "machine": machine()}) + "\n")
 
 
 def stage_name(run: Callable) -> str:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.backend import BackendChoice
 from ffsr.backend import choose as choose_backend
 from ffsr.cases import load_setup
@@ -37,7 +37,7 @@ class StudyStage:
 
     @property
     def root(self) -> Path:
-        return A.seed_root(self.out, self.train_seed)
+        return artifacts.seed_root(self.out, self.train_seed)
 
     @classmethod
     def of(cls, cfg: DictConfig, methods=None, methods_key: str = "controller.methods", extra_models=()) -> "StudyStage":

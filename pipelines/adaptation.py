@@ -21,8 +21,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import plots
+from ffsr import artifacts, plots
 from ffsr.config import (
     AdaptationStudySettings,
     CaptureSettings,
@@ -33,7 +32,7 @@ from ffsr.config import (
 )
 from ffsr.io import atomic_dirs, write_json
 from ffsr.record import Recorder, adaptation_blueprint, urdf_file
-from ffsr.studies import adaptation as AD
+from ffsr.studies import adaptation
 from ffsr.studies.capture import payload_centres
 from ffsr.study.stats import paired_wilcoxon
 from pipelines._app import entry, launch, plain, settings
@@ -48,10 +47,10 @@ def run(cfg: DictConfig) -> dict:
     st = StudyStage.of(cfg, methods=s.methods, methods_key="adaptation.methods")
     setup, plant = st.loop.setup, st.loop.plant
     for m in s.methods:   # only controllers with a learner can be compared fixed against adaptive
-        if not AD.learns(setup.build(m, plant, adapt=s.adaptive)):
+        if not adaptation.learns(setup.build(m, plant, adapt=s.adaptive)):
             raise ConfigError(f"adaptation.methods: {m} does not learn online under controller.adapt={s.adaptive} "
                               "(the MPCs do: tfo_mpc, dk_mpc)")
-    study = AD.Adaptation.build(st.loop, mc, cap, rob, s)
+    study = adaptation.Adaptation.build(st.loop, mc, cap, rob, s)
     result, provenance = st.run(study, "adaptation", s, {k: plain(cfg, k) for k in ("capture", "robustness")}
                                 | draws_node(cfg))
     if result.frame is None:
@@ -60,9 +59,9 @@ def run(cfg: DictConfig) -> dict:
     horizon = cap.duration - study.capture.grasp_step * plant.dt
     table = paired_table(frame, s.confidence, s.bootstrap_resamples, st.stage.seed, horizon)
     labels = {m: spec.label for m, spec in setup.specs.items()}
-    cells = {c.name: AD.cell_label(c, rob) for c in AD.map_cells(s, rob)} if s.map_episodes else {}
+    cells = {c.name: adaptation.cell_label(c, rob) for c in adaptation.map_cells(s, rob)} if s.map_episodes else {}
     masses = [float(m) for m in cap.masses] if s.capture_episodes else []
-    with atomic_dirs(A.adaptation_dir(st.root), A.recordings_dir(st.root, "adaptation")) as (d, rec_dir):
+    with atomic_dirs(artifacts.adaptation_dir(st.root), artifacts.recordings_dir(st.root, "adaptation")) as (d, rec_dir):
         frame.to_parquet(d / "units.parquet", index=False, compression="zstd")
         table.to_csv(d / "paired.csv", index=False, float_format="%.6g")
         write_json(d / "metrics.json", dvc_metrics(table, cells))
@@ -152,7 +151,7 @@ def dvc_metrics(table, cells: dict[str, str]) -> dict:
     return out
 
 
-def record(rec_dir: Path, study: AD.Adaptation, mass: float, every: int) -> None:
+def record(rec_dir: Path, study: adaptation.Adaptation, mass: float, every: int) -> None:
     """The recorded capture episode at ``mass``, every (controller, arm): the run, and for an adaptive one its
     learners' prediction errors and parameter changes."""
     cap = study.capture
@@ -171,7 +170,7 @@ def record(rec_dir: Path, study: AD.Adaptation, mass: float, every: int) -> None
             with Recorder(rec_dir / f"{method}_{arm}.rrd", f"ffsr_adaptation_{method}_{arm}", adaptation_blueprint(title)) as r:
                 r.log_episode(urdf, res, every, cap.loop.plant.torque_limit)
                 r.log_payload(res.t[::every], payload_centres(res, cap.grasp_step)[::every], cap.s.radius)
-                r.log_adaptation(dt, {n: l.counts for n, l in AD.learners(run.controllers[i]).items()})
+                r.log_adaptation(dt, {n: l.counts for n, l in adaptation.learners(run.controllers[i]).items()})
 
 
 main = entry(run, "adaptation")

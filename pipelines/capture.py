@@ -18,8 +18,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import plots
+from ffsr import artifacts, plots
 from ffsr.config import CaptureSettings, MCSettings, RecordSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.record import Recorder, episode_blueprint, urdf_file
@@ -45,7 +44,7 @@ def run(cfg: DictConfig) -> dict:
                             s.bootstrap_resamples, st.stage.seed)
     labels = {m: spec.label for m, spec in st.loop.setup.specs.items()}
     table = recovery_table(summary)
-    with atomic_dirs(A.capture_dir(st.root), A.recordings_dir(st.root, "capture")) as (d, rec_dir):
+    with atomic_dirs(artifacts.capture_dir(st.root), artifacts.recordings_dir(st.root, "capture")) as (d, rec_dir):
         frame.to_parquet(d / "units.parquet", index=False, compression="zstd")
         summary.to_csv(d / "summary.csv", index=False, float_format="%.6g")
         table.to_csv(d / "recovery.csv", index=False, float_format="%.6g")

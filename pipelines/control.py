@@ -21,8 +21,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import plots
+from ffsr import artifacts, plots
 from ffsr.backend import choose as choose_backend
 from ffsr.cases import ControlSetup, check_reachable, load_setup, run_case
 from ffsr.config import CaseSettings, PlantSettings, RecordSettings, RobotParams, StageSettings, TrainSeedSettings
@@ -97,7 +96,7 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     stage, robot, plant, case, ctrl, rec, tr = settings(cfg, StageSettings, RobotParams, PlantSettings, CaseSettings,
                                                         ControllerSettings, RecordSettings, TrainSeedSettings)
     out = Path(stage.out_dir)
-    root = A.seed_root(out, tr.seed)
+    root = artifacts.seed_root(out, tr.seed)
     check_reachable(robot, case)
     setup, backend = choose_backend(load_setup(out, robot, ctrl, run_plugins(cfg), train_seed=tr.seed), plant)
     if backend.note:
@@ -116,7 +115,7 @@ def run(cfg: DictConfig) -> pd.DataFrame:
                   **({"train_seed": tr.seed} if tr.seed else {}),
                   **({"controller_backend_choice": backend.describe()} if backend.asked != "numpy" else {}),
                   **setup.describe()}
-    with atomic_dirs(A.control_dir(root, case.id), A.recordings_dir(root, "control", f"case{case.id}")) as (d, rec_dir):
+    with atomic_dirs(artifacts.control_dir(root, case.id), artifacts.recordings_dir(root, "control", f"case{case.id}")) as (d, rec_dir):
         table.to_csv(d / "metrics.csv", index=False, float_format="%.6g")
         write_json(d / "metrics.json", dvc_metrics(table))
         write_json(d / "provenance.json", provenance)

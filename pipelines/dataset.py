@@ -15,8 +15,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import data as D
+from ffsr import artifacts, data
 from ffsr.config import ConfigError, DatasetSettings, StageSettings
 from ffsr.io import InputDataError, atomic_dir, require_file, write_json
 from pipelines._app import entry, launch, settings
@@ -27,26 +26,26 @@ log = logging.getLogger(__name__)
 def run(cfg: DictConfig) -> dict:
     stage, s = settings(cfg, StageSettings, DatasetSettings)
     out = Path(stage.out_dir)
-    src = require_file(A.trajectories_path(out), "simulate") if not s.source else Path(s.source)
+    src = require_file(artifacts.trajectories_path(out), "simulate") if not s.source else Path(s.source)
     if not src.is_file():
         raise ConfigError(f"dataset.source: no such file {src}")
     try:
-        df = D.read_trajectories(src)
-        units = D.split_units(df["traj"].to_numpy(), df["step"].to_numpy(), s.split, s.window)
-        splits = D.split_by_trajectory(units, s.val_fraction, s.test_fraction, stage.seed)
+        df = data.read_trajectories(src)
+        units = data.split_units(df["traj"].to_numpy(), df["step"].to_numpy(), s.split, s.window)
+        splits = data.split_by_trajectory(units, s.val_fraction, s.test_fraction, stage.seed)
     except Exception as e:  # corrupt parquet, wrong schema, too few trajectories
         raise InputDataError(f"{src}: {e}") from None
     if s.split == "window":
         df = df.assign(traj=units.astype(df["traj"].dtype))
     train = df[df.traj.isin(splits["train"])]
-    norm = D.Normalization.fit(train, D.NORMALIZED_COLUMNS)
+    norm = data.Normalization.fit(train, data.NORMALIZED_COLUMNS)
     stats = {"splits": {k: v.tolist() for k, v in splits.items()},
              "rows": {}, "normalization": norm.to_dict(), "seed": stage.seed,
              "split": s.split, "window": s.window, "val_fraction": s.val_fraction, "test_fraction": s.test_fraction}
-    with atomic_dir(A.dataset_dir(out)) as d:
-        for name in D.SPLITS:
+    with atomic_dir(artifacts.dataset_dir(out)) as d:
+        for name in data.SPLITS:
             part = df[df.traj.isin(splits[name])].reset_index(drop=True)
-            D.write_parquet(part, d / f"{name}.parquet")
+            data.write_parquet(part, d / f"{name}.parquet")
             stats["rows"][name] = len(part)
         write_json(d / "stats.json", stats)
     log.info("split %s trajectories into %s rows", {k: len(v) for k, v in splits.items()}, stats["rows"])

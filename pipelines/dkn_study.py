@@ -19,8 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ffsr import artifacts as A
-from ffsr import data as D
+from ffsr import artifacts, data
 from ffsr.io import InputDataError, MissingInputError, atomic_write_text
 from ffsr.learn import registry
 from ffsr.learn.horizon import horizon_errors
@@ -38,12 +37,12 @@ def describe(path: Path) -> str:
 
 
 def collect(out: Path) -> pd.DataFrame:
-    splits, norm = A.load_dataset(out)
-    _, x_std = norm.arrays(D.THETA + D.DTHETA)
+    splits, norm = artifacts.load_dataset(out)
+    _, x_std = norm.arrays(data.THETA + data.DTHETA)
     rows = []
     for f in sorted(STUDY.glob("*.yaml")):
         tag = next(line.split(":", 1)[1].strip() for line in f.read_text().splitlines() if line.startswith("tag:"))
-        found = sorted(A.models_dir(out).glob(f"dkn_d*_{tag}/metrics.json"))
+        found = sorted(artifacts.models_dir(out).glob(f"dkn_d*_{tag}/metrics.json"))
         if not found:
             continue
         m = json.loads(found[0].read_text())

@@ -21,8 +21,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import plots
+from ffsr import artifacts, plots
 from ffsr.config import MCSettings, RecordSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.record import PALETTE, Recorder, comparison_blueprint, episode_blueprint, urdf_file
@@ -93,7 +92,7 @@ def write_outputs(out: Path, frame: pd.DataFrame, summary: pd.DataFrame, study: 
     abl = [v.name for v in study.ablation_variants()] if mc.ablation.episodes else []
     labels = study.labels()
     chosen = chosen_episodes(frame, mc.reference) if mc.record and rec.enabled else {}
-    with atomic_dirs(A.monte_carlo_dir(out), A.recordings_dir(out, "monte_carlo")) as (d, rec_dir):
+    with atomic_dirs(artifacts.monte_carlo_dir(out), artifacts.recordings_dir(out, "monte_carlo")) as (d, rec_dir):
         frame.to_parquet(d / "episodes.parquet", index=False, compression="zstd")
         summary.to_csv(d / "summary.csv", index=False, float_format="%.6g")
         write_json(d / "metrics.json", dvc_metrics(summary))

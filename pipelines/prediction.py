@@ -18,9 +18,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import data as D
-from ffsr import plots
+from ffsr import artifacts, data, plots
 from ffsr.config import ConfigError, DKNSettings, PredictionSettings, StageSettings
 from ffsr.io import atomic_dir, write_json
 from ffsr.learn import registry
@@ -36,7 +34,7 @@ DIAGNOSTICS = ("phi_rms", "x_scaled_rms", "coupling_norm", "parameters", "epochs
 
 def diagnostics(out: Path, name: str) -> dict:
     """What a trained model's own metrics.json says of it (nothing for a model fitted at load)."""
-    path = A.model_dir(out, name) / "metrics.json"
+    path = artifacts.model_dir(out, name) / "metrics.json"
     if not path.is_file():
         return {}
     m = json.loads(path.read_text())
@@ -49,10 +47,10 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     plugins = run_plugins(cfg)
     specs = {m: registry.resolve(m, "lifted", plugins.models, f"prediction.models[{i}]")
              for i, m in enumerate(s.models)}
-    splits, norm = A.load_dataset(out)
-    _, x_std = norm.arrays(D.THETA + D.DTHETA)
+    splits, norm = artifacts.load_dataset(out)
+    _, x_std = norm.arrays(data.THETA + data.DTHETA)
     frame = splits[s.split]
-    longest = D.longest_trajectory(frame)
+    longest = data.longest_trajectory(frame)
     if max(s.horizons) >= longest:
         raise ConfigError(f"prediction.horizons: {max(s.horizons)} steps do not fit in the {s.split} split's "
                           f"trajectories (the longest has {longest} rows: at most {longest - 1})")
@@ -70,7 +68,7 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     dmdc = dmdc_baseline(splits["train"], DKNWindows.from_frame(splits["test"], dkn.eval_steps + 1), x_std)
     steps = np.arange(1, max(s.horizons) + 1)
     curve = pd.DataFrame({"step": steps, **curves})
-    with atomic_dir(A.prediction_dir(out)) as d:
+    with atomic_dir(artifacts.prediction_dir(out)) as d:
         table.to_csv(d / "horizon.csv", index=False, float_format="%.6g")
         curve.to_csv(d / "curve.csv", index=False, float_format="%.6g")
         write_json(d / "dmdc.json", dmdc)

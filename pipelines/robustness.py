@@ -20,11 +20,10 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import plots
+from ffsr import artifacts, plots
 from ffsr.config import MAP_AXES, RobustnessSettings
 from ffsr.io import atomic_dir, write_json
-from ffsr.studies import robustness as R
+from ffsr.studies import robustness
 from ffsr.study.stats import bootstrap_mean, group_summary
 from pipelines._app import entry, launch, settings
 from pipelines._study import StudyStage
@@ -35,7 +34,7 @@ log = logging.getLogger(__name__)
 def run(cfg: DictConfig) -> dict:
     s = settings(cfg, RobustnessSettings)
     st = StudyStage.of(cfg)
-    study = R.RobustnessMap(st.loop, s)
+    study = robustness.RobustnessMap(st.loop, s)
     result, provenance = st.run(study, "robustness", s)
     if result.frame is None:
         return {"shard": s.shard, "units": len(result.units), "computed": result.computed, "store": str(result.store)}
@@ -84,14 +83,14 @@ def psi_table(frame: pd.DataFrame, cells: list[tuple[str, str]], confidence: flo
 
 def distance_cells(s: RobustnessSettings) -> dict[str, str]:
     """Target placement -> the name of its cell on the distance sweep."""
-    return {c.distance: c.name for a, c in R.sweep_cells(s) if a == "distance"}
+    return {c.distance: c.name for a, c in robustness.sweep_cells(s) if a == "distance"}
 
 
 def heatmap(cells: pd.DataFrame, s: RobustnessSettings, methods: list[str]) -> dict:
     """Success rate per controller over the heat map's two axes (rows: the first axis)."""
     a, b = s.heatmap.axes
-    rows, cols = R.axis_values(s, a), R.axis_values(s, b)
-    base = R.nominal_cell(s)
+    rows, cols = robustness.axis_values(s, a), robustness.axis_values(s, b)
+    base = robustness.nominal_cell(s)
     rate = cells.set_index(["cell", "method"]).success_rate
     grid = {m: np.array([[rate.get((base.moved(a, va).moved(b, vb).name, m), np.nan) for vb in cols] for va in rows])
             for m in methods}
@@ -103,8 +102,8 @@ def heatmap(cells: pd.DataFrame, s: RobustnessSettings, methods: list[str]) -> d
 def summarize(frame: pd.DataFrame, s: RobustnessSettings, methods: list[str], seed: int) -> dict:
     """The map's tables: per cell and controller (success with Wilson intervals, metrics with bootstrap
     intervals), the sweeps, the DEN's error per placement, the heat map."""
-    cells = group_summary(frame, ["cell", "method"], "success", R.METRICS, (), s.confidence, s.bootstrap_resamples, seed)
-    sweep = sweep_table(cells, [(a, c.name, c.value(a)) for a, c in R.sweep_cells(s)])
+    cells = group_summary(frame, ["cell", "method"], "success", robustness.METRICS, (), s.confidence, s.bootstrap_resamples, seed)
+    sweep = sweep_table(cells, [(a, c.name, c.value(a)) for a, c in robustness.sweep_cells(s)])
     psi = psi_table(frame, list(distance_cells(s).items()), s.confidence, s.bootstrap_resamples, seed)
     return {"frame": frame, "cells": cells, "sweep": sweep, "psi": psi,
             "heatmap": heatmap(cells, s, methods) if s.heatmap.episodes else None}
@@ -117,7 +116,7 @@ def dvc_metrics(sweep: pd.DataFrame) -> dict:
 
 
 def write_outputs(out: Path, r: dict, provenance: dict, labels: dict, level: float) -> None:
-    with atomic_dir(A.robustness_dir(out)) as d:
+    with atomic_dir(artifacts.robustness_dir(out)) as d:
         r["frame"].to_parquet(d / "units.parquet", index=False, compression="zstd")
         r["cells"].to_csv(d / "cells.csv", index=False, float_format="%.6g")
         r["sweep"].to_csv(d / "sweep.csv", index=False, float_format="%.6g")

@@ -12,8 +12,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import data as D
+from ffsr import artifacts, data
 from ffsr.config import ConfigError, DataGenSettings, PlantSettings, RecordSettings, RobotParams, StageSettings
 from ffsr.datagen import generate
 from ffsr.io import atomic_dirs, atomic_write_text, config_hash, write_json
@@ -27,15 +26,15 @@ log = logging.getLogger(__name__)
 def record_trajectory(path: Path, urdf: Path, df, momentum: np.ndarray, every: int, traj: int) -> None:
     """One trajectory: robot in 3-D every `every` steps, EE path, joint, torque and momentum series."""
     t = df["t"].to_numpy()
-    q = df[D.BASE_POS + D.BASE_QUAT + D.THETA].to_numpy()
+    q = df[data.BASE_POS + data.BASE_QUAT + data.THETA].to_numpy()
     with Recorder(path, "ffsr_simulate", simulate_blueprint(f"random-motion trajectory {traj}")) as r:
         r.log_robot(urdf, t[::every], q[::every])
-        r.log_path("ee_path", t[::every], df[D.EE].to_numpy()[::every], (230, 120, 20))
-        r.log_series("theta", t, df[D.THETA].to_numpy(), D.THETA)
-        r.log_series("dtheta", t, df[D.DTHETA].to_numpy(), D.DTHETA)
-        r.log_series("torque", t, df[D.TORQUE].to_numpy(), D.TORQUE)
-        r.log_series("base_omega", t, df[D.BASE_OMEGA].to_numpy(), D.BASE_OMEGA)
-        r.log_series("base_position", t, df[D.BASE_POS].to_numpy(), D.BASE_POS)
+        r.log_path("ee_path", t[::every], df[data.EE].to_numpy()[::every], (230, 120, 20))
+        r.log_series("theta", t, df[data.THETA].to_numpy(), data.THETA)
+        r.log_series("dtheta", t, df[data.DTHETA].to_numpy(), data.DTHETA)
+        r.log_series("torque", t, df[data.TORQUE].to_numpy(), data.TORQUE)
+        r.log_series("base_omega", t, df[data.BASE_OMEGA].to_numpy(), data.BASE_OMEGA)
+        r.log_series("base_position", t, df[data.BASE_POS].to_numpy(), data.BASE_POS)
         r.log_series("momentum", t, momentum, ["linear_x", "linear_y", "linear_z",
                                                "angular_x", "angular_y", "angular_z"])
 
@@ -55,10 +54,10 @@ def run(cfg: DictConfig) -> dict:
     summary = dict(result.summary, seed=stage.seed,
                    config_hash=config_hash({"robot": plain(cfg, "robot"), "sim": plain(cfg, "sim"),
                                             "seed": stage.seed}))
-    with atomic_dirs(A.sim_dir(out), A.robot_dir(out), A.recordings_dir(out, "simulate")) as (sim_dir, robot_dir,
+    with atomic_dirs(artifacts.sim_dir(out), artifacts.robot_dir(out), artifacts.recordings_dir(out, "simulate")) as (sim_dir, robot_dir,
                                                                                              rec_dir):
-        D.write_parquet(result.frame, sim_dir / A.trajectories_path(out).name)
-        urdf = robot_dir / A.urdf_path(out, robot.name).name
+        data.write_parquet(result.frame, sim_dir / artifacts.trajectories_path(out).name)
+        urdf = robot_dir / artifacts.urdf_path(out, robot.name).name
         atomic_write_text(urdf, urdf_text(robot))
         if rec.enabled:
             for traj in rec.trajectories:

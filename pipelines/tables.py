@@ -18,12 +18,12 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.config import RobotParams, StageSettings, TablesSettings, TrainSeedSettings
 from ffsr.io import atomic_dir, atomic_write_text
 from ffsr.plots import ablation
 from ffsr.report import adaptation, capture, document, learning, robustness, seeds
-from ffsr.report import tables as T
+from ffsr.report import tables as report_tables
 from ffsr.report.claims import Section, claims_json
 from ffsr.report.inputs import read_csv, read_json
 from pipelines._app import entry, launch, settings
@@ -40,25 +40,25 @@ def tracked_csv(path: Path, producer: str):
 def learned_tables(out: Path, s: TablesSettings, seed: int = 0):
     """Tables 3 and 4 of training seed ``seed``'s models (the DMDc row is the prediction stage's: not trained)."""
     def metrics(name: str, producer: str, keys):
-        return A.load_metrics(A.model_dir(out, A.seeded(name, seed)) / "metrics.json",
+        return artifacts.load_metrics(artifacts.model_dir(out, artifacts.seeded(name, seed)) / "metrics.json",
                               producer + (f" train.seed={seed}" if seed else ""), keys)
-    den_m = {l: metrics(A.den_name(l), f"train_den den.hidden_layers={l}", T.TABLE3_METRICS) for l in s.den_layers}
-    dkn_m = {d: metrics(A.dkn_name(d), f"train_dkn dkn.d={d}", T.TABLE4_METRICS) for d in s.dkn_dims}
+    den_m = {l: metrics(artifacts.den_name(l), f"train_den den.hidden_layers={l}", report_tables.TABLE3_METRICS) for l in s.den_layers}
+    dkn_m = {d: metrics(artifacts.dkn_name(d), f"train_dkn dkn.d={d}", report_tables.TABLE4_METRICS) for d in s.dkn_dims}
     second = {} if not s.dkn_second else {
-        d: metrics(f"dkn_d{d}_{s.dkn_second}", f"train_dkn dkn={s.dkn_second} dkn.d={d}", T.TABLE4_METRICS)
+        d: metrics(f"dkn_d{d}_{s.dkn_second}", f"train_dkn dkn={s.dkn_second} dkn.d={d}", report_tables.TABLE4_METRICS)
         for d in s.dkn_dims}
-    dmdc = read_json(A.prediction_dir(out) / "dmdc.json", "prediction")
-    return T.table3(den_m, s.paper_table3), T.table4(dkn_m, s.paper_table4, dmdc, second, s.dkn_second)
+    dmdc = read_json(artifacts.prediction_dir(out) / "dmdc.json", "prediction")
+    return report_tables.table3(den_m, s.paper_table3), report_tables.table4(dkn_m, s.paper_table4, dmdc, second, s.dkn_second)
 
 
 def case_sections(root: Path, s: TablesSettings, seed: int = 0):
     """Per case of ``tables.cases``: its table, section and provenance, from ``root`` (a seed's outputs)."""
     tables, sections, provs = {}, [], []
     for c in s.cases:
-        d = A.control_dir(root, c)
+        d = artifacts.control_dir(root, c)
         producer = f"control_case{c}" + (f" train.seed={seed}" if seed else "")
         prov = read_json(d / "provenance.json", producer)
-        tables[c] = T.case_table(read_csv(d / "metrics.csv", producer), getattr(s, f"paper_table{T.CASE_TABLE[c]}"),
+        tables[c] = report_tables.case_table(read_csv(d / "metrics.csv", producer), getattr(s, f"paper_table{report_tables.CASE_TABLE[c]}"),
                                  prov["controllers"])
         sections.append(document.case_section(c, tables[c], prov["controllers"]))
         provs.append((c, prov))
@@ -68,19 +68,19 @@ def case_sections(root: Path, s: TablesSettings, seed: int = 0):
 def mc_outputs(root: Path, seed: int = 0):
     """The Monte Carlo summary and provenance of ``root`` (a seed's outputs)."""
     producer = "monte_carlo" + (f" train.seed={seed}" if seed else "")
-    d = A.monte_carlo_dir(root)
+    d = artifacts.monte_carlo_dir(root)
     return read_csv(d / "summary.csv", producer), read_json(d / "provenance.json", producer)
 
 
 def mc_table(summary, provenance, s: TablesSettings):
-    return T.table_mc(summary, {"fixed": s.paper_table5, "circle": s.paper_table6}, provenance["controllers"])
+    return report_tables.table_mc(summary, {"fixed": s.paper_table5, "circle": s.paper_table6}, provenance["controllers"])
 
 
 def run(cfg: DictConfig) -> dict:
     stage, s, tr, robot = settings(cfg, StageSettings, TablesSettings, TrainSeedSettings, RobotParams)
     out = Path(stage.out_dir)
     t3, t4 = learned_tables(out, s)
-    pred_dir = A.prediction_dir(out)
+    pred_dir = artifacts.prediction_dir(out)
     horizon, pred = read_csv(pred_dir / "horizon.csv", "prediction"), read_json(pred_dir / "provenance.json", "prediction")
     learned = learning.sections(t3, t4, s.flat_tolerance, horizon, list(pred["horizons"]), pred["split"],
                                 tracked_csv(DOCS / "dkn_study.csv", "dkn_study"))
@@ -89,17 +89,17 @@ def run(cfg: DictConfig) -> dict:
     t_mc = mc_table(summary, mc_prov, s)
     mc_sections, t_abl = document.monte_carlo_sections(summary, t_mc, mc_prov, horizon, s.significance)
     sections = [document.setup_section(case_prov, mc_prov), document.choices_section(), *learned, *cases,
-                *mc_sections, robustness.section(A.robustness_dir(out), s.significance),
-                capture.section(A.capture_dir(out)), adaptation.section(A.adaptation_dir(out), s.significance)]
+                *mc_sections, robustness.section(artifacts.robustness_dir(out), s.significance),
+                capture.section(artifacts.capture_dir(out)), adaptation.section(artifacts.adaptation_dir(out), s.significance)]
     over = seeds.over_seeds(out, s, tr, claims_json(sections), lambda k: seed_claims(out, s, tr, k), robot)
     sections += [*over.sections,
                  *document.studies_sections(tracked_csv(DOCS / "split_study.csv", "split_study"), out / "timings")]
     claims = claims_json(sections)
-    with atomic_dir(A.tables_dir(out)) as d:
+    with atomic_dir(artifacts.tables_dir(out)) as d:
         t3.to_csv(d / "table3_den.csv", index=False, float_format="%.6g")
         t4.to_csv(d / "table4_dkn.csv", index=False, float_format="%.6g")
         for c, table in case_tables.items():
-            table.to_csv(d / f"table{T.CASE_TABLE[c]}_case{c}.csv", index=False, float_format="%.6g")
+            table.to_csv(d / f"table{report_tables.CASE_TABLE[c]}_case{c}.csv", index=False, float_format="%.6g")
         t_mc.to_csv(d / "table_mc.csv", index=False, float_format="%.6g")
         learning.horizon_table(horizon, list(pred["horizons"])).to_csv(d / "table4_models.csv", index=False,
                                                                         float_format="%.6g")
@@ -107,15 +107,15 @@ def run(cfg: DictConfig) -> dict:
         for name, table in over.tables.items():
             table.to_csv(d / f"{name}.csv", index=False, float_format="%.6g")
         (d / "report.md").write_text(document.tables_report(learned[0], cases, over.sections))
-        atomic_write_text(A.claims_path(out), json.dumps(claims, indent=2, sort_keys=False) + "\n")
-        atomic_write_text(A.report_path(out), document.full_report(sections))   # last: a failure leaves both as they were
+        atomic_write_text(artifacts.claims_path(out), json.dumps(claims, indent=2, sort_keys=False) + "\n")
+        atomic_write_text(artifacts.report_path(out), document.full_report(sections))   # last: a failure leaves both as they were
         ablation(d / "table3_den.png", list(s.den_layers), list(t3.rmse_ours_m), list(t3.rmse_paper_m),
                  "hidden layers l", "one-step RMSE of $p_e$ [m]", "Table 3: DEN")
         ablation(d / "table4_dkn.png", list(s.dkn_dims), list(t4.rmse_ours), list(t4.rmse_paper),
                  "Koopman dimension d", f"{int(t4.eval_steps.iloc[0])}-step RMSE of x", "Table 4: DKN")
         over.figures(d)
     held = sum(bool(c["holds"]) for c in claims.values() if c["holds"] is not None)
-    print(f"{len(claims)} claims, {held} hold: {A.claims_path(out)}, {A.report_path(out)}")
+    print(f"{len(claims)} claims, {held} hold: {artifacts.claims_path(out)}, {artifacts.report_path(out)}")
     return {"table3": t3.to_dict("records"), "table4": t4.to_dict("records"), "claims": claims,
             "seeds": {k: t.to_dict("records") for k, t in over.tables.items()},
             **{f"case{c}": t.to_dict("records") for c, t in case_tables.items()}}
@@ -125,7 +125,7 @@ def seed_claims(out: Path, s: TablesSettings, tr: TrainSeedSettings, seed: int) 
     """The claims training seed ``seed``'s outputs can test, named as seed 0's are: Tables 3-4 where every row of
     them was trained for the seed, Tables 5-6, the Monte Carlo study and its ablation (the open-loop prediction
     column is seed 0's, so its claims are left to seed 0)."""
-    root = A.seed_root(out, seed)
+    root = artifacts.seed_root(out, seed)
     sections = []
     if set(s.den_layers) <= set(tr.den_layers) and set(s.dkn_dims) <= set(tr.dkn_dims):
         t3, t4 = learned_tables(out, s, seed)

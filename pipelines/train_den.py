@@ -16,8 +16,8 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import data as D
+from ffsr import artifacts
+from ffsr import data as trajectory_data
 from ffsr.config import DENSettings, RobotParams, StageSettings, TrainModeSettings, TrainSeedSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.learn.data import DENData, control_period
@@ -60,14 +60,14 @@ def run(cfg: DictConfig) -> dict:
     stage, robot, s, mode, tr = settings(cfg, StageSettings, RobotParams, DENSettings, TrainModeSettings,
                                          TrainSeedSettings)
     out, seed = Path(stage.out_dir), training_seed(stage.seed, tr.seed)
-    splits, norm = A.load_dataset(out)
-    mean, std = norm.arrays(D.BASE_QUAT + D.THETA)
+    splits, norm = artifacts.load_dataset(out)
+    mean, std = norm.arrays(trajectory_data.BASE_QUAT + trajectory_data.THETA)
     data = DENData(splits, s.batch_size, seed)
     robot_model = build_model(robot)
-    name = A.seeded(A.den_name(s.hidden_layers), tr.seed)
-    target = A.model_dir(out, name)
+    name = artifacts.seeded(artifacts.den_name(s.hidden_layers), tr.seed)
+    target = artifacts.model_dir(out, name)
     if mode.mode == "evaluate":
-        den = A.load_checkpoint(DEN, target / "model.ckpt", f"train_den den.hidden_layers={s.hidden_layers}"
+        den = artifacts.load_checkpoint(DEN, target / "model.ckpt", f"train_den den.hidden_layers={s.hidden_layers}"
                                 + (f" train.seed={tr.seed}" if tr.seed else ""))
         metrics = evaluate(den, data, robot_model)
         print(json.dumps(metrics, indent=2, sort_keys=True))
@@ -76,7 +76,7 @@ def run(cfg: DictConfig) -> dict:
     seed_everything(seed)
     den = DEN(hidden_layers=s.hidden_layers, width=s.width, lr=s.lr, dt=control_period(splits["train"]),
               in_mean=mean.tolist(), in_std=std.tolist(), weight_decay=s.weight_decay)
-    with atomic_dirs(target, A.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
+    with atomic_dirs(target, artifacts.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
         res = fit(den, data, stage_dir, s, seed, name, concurrent_jobs())
         metrics = evaluate(res.module, data, robot_model)
         metrics.update(epochs=res.epochs, hidden_layers=s.hidden_layers,

@@ -18,8 +18,8 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
-from ffsr import artifacts as A
-from ffsr import data as D
+from ffsr import artifacts
+from ffsr import data as trajectory_data
 from ffsr.config import ConfigError, DKNSettings, StageSettings, TrainModeSettings, TrainSeedSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.learn.data import DKNData, DKNWindows
@@ -34,7 +34,7 @@ from pipelines._app import entry, launch, settings
 from pipelines._train import concurrent_jobs
 
 log = logging.getLogger(__name__)
-X_COLS = D.THETA + D.DTHETA
+X_COLS = trajectory_data.THETA + trajectory_data.DTHETA
 
 
 def evaluate(dkn: DKN, splits: dict, s: DKNSettings, x_std: np.ndarray) -> dict:
@@ -53,7 +53,7 @@ def rollout_traces(dkn: DKN, test, steps: int, n: int = 300):
     """First n steps of the first test trajectory: truth, steps-ahead predictions, one open-loop rollout."""
     traj = test[test.traj == test.traj.iloc[0]].iloc[:n]
     x = torch.as_tensor(traj[X_COLS].to_numpy().copy(), dtype=torch.float32)
-    u = torch.as_tensor(traj[D.TORQUE].to_numpy().copy(), dtype=torch.float32)
+    u = torch.as_tensor(traj[trajectory_data.TORQUE].to_numpy().copy(), dtype=torch.float32)
     ahead = np.full((len(traj), 12), np.nan)
     starts = torch.arange(0, len(traj) - steps)
     rows = starts[:, None] + torch.arange(steps)
@@ -66,7 +66,7 @@ def check_windows(splits: dict, s: DKNSettings) -> None:
     """One line when the loss horizon or the test metric's steps do not fit in a split's trajectories."""
     for name, length, key in (("train", s.horizon + 1, "horizon"), ("val", s.horizon + 1, "horizon"),
                               ("test", s.eval_steps + 1, "eval_steps")):
-        longest = D.longest_trajectory(splits[name])
+        longest = trajectory_data.longest_trajectory(splits[name])
         if length > longest:
             raise ConfigError(f"{s.key(key)}: {length - 1} steps do not fit in the {name} split's trajectories "
                               f"(the longest has {longest} rows: at most {longest - 1})")
@@ -75,14 +75,14 @@ def check_windows(splits: dict, s: DKNSettings) -> None:
 def run(cfg: DictConfig) -> dict:
     stage, s, mode, tr = settings(cfg, StageSettings, DKNSettings, TrainModeSettings, TrainSeedSettings)
     out, seed = Path(stage.out_dir), training_seed(stage.seed, tr.seed)
-    splits, norm = A.load_dataset(out)
+    splits, norm = artifacts.load_dataset(out)
     check_windows(splits, s)
     x_mean, x_std = norm.arrays(X_COLS)
-    _, u_std = norm.arrays(D.TORQUE)
-    name = A.seeded(s.name, tr.seed)
-    target = A.model_dir(out, name)
+    _, u_std = norm.arrays(trajectory_data.TORQUE)
+    name = artifacts.seeded(s.name, tr.seed)
+    target = artifacts.model_dir(out, name)
     if mode.mode == "evaluate":
-        dkn = A.load_checkpoint(DKN, target / "model.ckpt", f"train_dkn (the settings of {name})"
+        dkn = artifacts.load_checkpoint(DKN, target / "model.ckpt", f"train_dkn (the settings of {name})"
                                 + (f" train.seed={tr.seed}" if tr.seed else ""))
         metrics = evaluate(dkn, splits, s, x_std)
         print(json.dumps(metrics, indent=2, sort_keys=True))
@@ -97,7 +97,7 @@ def run(cfg: DictConfig) -> dict:
     if s.init == "dmdc":
         linear = LinearModel.fit(splits["train"])
         dkn.init_from(linear.A, linear.B)
-    with atomic_dirs(target, A.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
+    with atomic_dirs(target, artifacts.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
         res = fit(dkn, data, stage_dir, s, seed, name, concurrent_jobs(), monitor=s.monitor)
         metrics = evaluate(res.module, splits, s, x_std)
         test_x = torch.as_tensor(splits["test"][X_COLS].to_numpy().copy(), dtype=torch.float32)
@@ -112,7 +112,7 @@ def run(cfg: DictConfig) -> dict:
                     f"{name}: {s.eval_steps}-step-ahead and open-loop prediction, test trajectory")
         with Recorder(rec_dir / "train.rrd", f"ffsr_train_{name}", training_blueprint(res.history)) as rec:
             rec.log_history(res.history)
-        titles = {c: f"{c} [{'rad' if c in D.THETA else 'rad/s'}]" for c in X_COLS}
+        titles = {c: f"{c} [{'rad' if c in trajectory_data.THETA else 'rad/s'}]" for c in X_COLS}
         with Recorder(rec_dir / "rollout.rrd", f"ffsr_rollout_{name}", rollout_blueprint(titles, s.eval_steps)) as rec:
             rec.log_rollout(t, X_COLS, x_true, x_ahead, x_open, s.eval_steps)
         write_json(stage_dir / "metrics.json", metrics)

@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from ffsr import data as D  # noqa: E402
+from ffsr import data  # noqa: E402
 from ffsr.cases import ControlSetup  # noqa: E402
 from ffsr.config import CaseSettings, DataGenSettings, PlantSettings, RobotParams  # noqa: E402
 from ffsr.control import registry  # noqa: E402
@@ -61,7 +61,7 @@ def linear_dkn(robot, plant, datagen):
     frames = []
     for traj in (0, 1, 2):  # one robot at a time: the simulator's fast path (same data as a batch)
         res = simulate_trajectories(robot, plant, datagen.replace(steps=1500), 3, [traj])
-        frames.append(D.to_frame(to_columns(res, [traj])))
+        frames.append(data.to_frame(to_columns(res, [traj])))
     return LinearModel.fit(pd.concat(frames, ignore_index=True))
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.config import AdaptSettings
 from ffsr.control.qp import CondensedMPC
 from ffsr.control.registry import ControllerSettings
@@ -259,7 +259,7 @@ def test_the_study_pairs_the_arms_on_the_capture_stages_draws(adaptation_out, ca
     code); every adaptive row has learned."""
     out, r = adaptation_out
     frame = r["frame"]
-    cap = pd.read_parquet(A.capture_dir(capture_out[0]) / "units.parquet")
+    cap = pd.read_parquet(artifacts.capture_dir(capture_out[0]) / "units.parquet")
     fixed = frame[(frame.scenario == "capture") & (frame.arm == "fixed")]
     merged = fixed.merge(cap, on=["episode", "mass", "method"], suffixes=("", "_capture"))
     assert len(merged) == len(fixed) == 2 * 2 * 2
@@ -267,13 +267,13 @@ def test_the_study_pairs_the_arms_on_the_capture_stages_draws(adaptation_out, ca
         assert np.array_equal(merged[m].to_numpy(), merged[f"{m}_capture"].to_numpy(), equal_nan=True), m
     adaptive = frame[frame.arm == "adaptive"]
     assert (adaptive.model_updates > 0).all() and fixed.model_updates.isna().all()
-    table = pd.read_csv(A.adaptation_dir(out) / "paired.csv")
+    table = pd.read_csv(artifacts.adaptation_dir(out) / "paired.csv")
     row = table[(table.scenario == "capture") & (table.condition == "20.0") & (table.method == "tfo_mpc") &
                 (table.metric == "recovery_time")].iloc[0]
     assert row.pairs == 2
     from ffsr.report.adaptation import section
-    text = "\n".join(section(A.adaptation_dir(out), 0.01).lines())   # the report's sentences, from the stage's data
+    text = "\n".join(section(artifacts.adaptation_dir(out), 0.01).lines())   # the report's sentences, from the stage's data
     assert "With the 20 kg payload adaptive TFO-MPC recovers" in text and "2x heavier" in text
-    rec = A.recordings_dir(out, "adaptation") / "tfo_mpc_adaptive.rrd"
+    rec = artifacts.recordings_dir(out, "adaptation") / "tfo_mpc_adaptive.rrd"
     verify(rec)
     assert {"/signals/adaptation/error/model", "/signals/adaptation/change/model", "/world/payload"} <= entity_paths(rec)

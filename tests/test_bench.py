@@ -64,9 +64,16 @@ def test_loop_bench_splits_each_step_for_both_backends(tiny_setup, uncertain_pla
         (f"{m} @ dkn_d16", b) for m in ("tfo_mpc", "dk_mpc", "dk_fosmc") for b in ("numpy", "numba")]
     for row in r.rows:
         assert row["step_us"] > 0 and row["plant_us"] > 0 and row["sim_s_per_wall_s"] > 0 and row["spread"] >= 0
-        assert row["Psi_us"] > 0 and (row["QP solve_us"] > 0) == row["variant"].startswith("dk_mpc") | \
-            row["variant"].startswith("tfo_mpc")
-        assert abs(sum(row[f"{p}_us"] for p in PARTS) + row["glue_us"] - row["step_us"]) < 1e-6 * row["step_us"]
+        mpc = row["variant"].startswith(("dk_mpc", "tfo_mpc"))
+        if row["backend"] == "numpy":
+            assert row["Psi_us"] > 0 and (row["QP solve_us"] > 0) == mpc and row["kernel_us"] == 0
+            assert not any(k.startswith("kernel:") for k in row)
+        else:                  # the kernel holds Psi (and with daqp the solve): measured on their own, not subtracted
+            assert row["kernel_us"] > 0 and row["Psi_us"] == 0 and row["kernel: Psi_us"] > 0
+            assert (row["kernel: QP solve_us"] > 0) == mpc and row["QP solve_us"] == 0
+        assert row["between_us"] >= 0 and row["between_p99"] >= 0          # every part inside the step's clock
+        parts = sum(row[f"{p}_us"] for p in PARTS) + row["between_us"]
+        assert parts == pytest.approx(row["profiled step_us"], rel=1e-9)
     between, first = r.more
     assert [row["controller"] for row in between.rows] == ["tfo_mpc", "dk_mpc", "dk_fosmc"]
     assert all(row[f"{k}_us"] > 0 for row in between.rows for k in BETWEEN)

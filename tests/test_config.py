@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from ffsr import config as C
-from ffsr import schema
+from ffsr import config, schema
 from ffsr.config import ConfigError
 from ffsr.control.registry import BUILTIN, ControllerSettings
 from tests.stage_utils import CONF, ROOT, group
@@ -17,15 +16,15 @@ from tests.stage_utils import CONF, ROOT, group
 BUILTIN_NAMES = tuple(s.name for s in BUILTIN)
 # every yaml file of a group -> the settings class it must match exactly (plugins: a mapping ffsr/plugins.py checks)
 GROUP_FILES = {
-    "robot/ffsr6.yaml": C.RobotParams, "plant/default.yaml": C.PlantSettings, "plant/uncertain.yaml": C.PlantSettings,
-    "sim/default.yaml": C.DataGenSettings, "dataset/default.yaml": C.DatasetSettings,
-    "record/default.yaml": C.RecordSettings, "den/default.yaml": C.DENSettings,
-    **{f"dkn/{n}.yaml": C.DKNSettings for n in ("default", "multistep", "input_network", "dmdc_multistep")},
-    "prediction/default.yaml": C.PredictionSettings,
-    "tables/default.yaml": C.TablesSettings, "mc/default.yaml": C.MCSettings, "case/case1.yaml": C.CaseSettings,
-    "case/case2.yaml": C.CaseSettings, "robustness/default.yaml": C.RobustnessSettings,
-    "capture/default.yaml": C.CaptureSettings, "adaptation/default.yaml": C.AdaptationStudySettings,
-    "verify/default.yaml": C.VerifySettings, "train/default.yaml": C.TrainSeedSettings,
+    "robot/ffsr6.yaml": config.RobotParams, "plant/default.yaml": config.PlantSettings, "plant/uncertain.yaml": config.PlantSettings,
+    "sim/default.yaml": config.DataGenSettings, "dataset/default.yaml": config.DatasetSettings,
+    "record/default.yaml": config.RecordSettings, "den/default.yaml": config.DENSettings,
+    **{f"dkn/{n}.yaml": config.DKNSettings for n in ("default", "multistep", "input_network", "dmdc_multistep")},
+    "prediction/default.yaml": config.PredictionSettings,
+    "tables/default.yaml": config.TablesSettings, "mc/default.yaml": config.MCSettings, "case/case1.yaml": config.CaseSettings,
+    "case/case2.yaml": config.CaseSettings, "robustness/default.yaml": config.RobustnessSettings,
+    "capture/default.yaml": config.CaptureSettings, "adaptation/default.yaml": config.AdaptationStudySettings,
+    "verify/default.yaml": config.VerifySettings, "train/default.yaml": config.TrainSeedSettings,
     **{str(p.relative_to(CONF)): ControllerSettings for p in (CONF / "controller").glob("*.yaml")},
 }
 FREE_FORM = {"plugins/none.yaml"} | {f"dkn_study/{p.name}" for p in (CONF / "dkn_study").glob("*.yaml")}
@@ -83,7 +82,7 @@ def test_every_study_entry_changes_dkn_keys_only_and_names_its_model(path):
     """A DKN study file (`+dkn_study=<name>`, package dkn) overrides keys of the dkn group and gives its model a
     tag of its own, so no study run replaces another model."""
     raw = yaml.safe_load((CONF / path).read_text())
-    assert set(raw) <= set(key_tree(C.DKNSettings)) and raw["tag"].startswith("study-"), raw
+    assert set(raw) <= set(key_tree(config.DKNSettings)) and raw["tag"].startswith("study-"), raw
     tags = [yaml.safe_load(p.read_text())["tag"] for p in (CONF / "dkn_study").glob("*.yaml")]
     assert len(set(tags)) == len(tags)
 
@@ -93,7 +92,7 @@ def test_yaml_group_is_shaped_exactly_like_its_dataclass(path):
     raw = resolved(path)
     assert yaml_tree(raw) == key_tree(GROUP_FILES[path])
     if "${" not in str(raw):  # interpolations resolve only in a composed stage config (tested there)
-        C.load(GROUP_FILES[path], raw)  # and it validates
+        config.load(GROUP_FILES[path], raw)  # and it validates
 
 
 @pytest.mark.parametrize("path", sorted(p for p in GROUP_FILES if not p.startswith("controller/")
@@ -113,8 +112,8 @@ def test_every_key_with_a_unit_says_it_in_its_yaml(path):
             assert any(f"[{unit}]" in line for line in lines), (path, key, unit, lines)
 
 
-@pytest.mark.parametrize("cls", [c for c in vars(C).values() if isinstance(c, type) and issubclass(c, C.Settings)
-                                 and c is not C.Settings] + [ControllerSettings], ids=lambda c: c.__name__)
+@pytest.mark.parametrize("cls", [c for c in vars(config).values() if isinstance(c, type) and issubclass(c, config.Settings)
+                                 and c is not config.Settings] + [ControllerSettings], ids=lambda c: c.__name__)
 def test_defaults_live_only_in_conf(cls):
     for name, f in cls.model_fields.items():
         assert f.is_required(), (cls.__name__, name)
@@ -132,7 +131,7 @@ def test_settings_are_frozen_and_refuse_unknown_fields(plant):
     with pytest.raises(Exception):
         plant.dt = 0.02
     with pytest.raises(ConfigError, match=r"^sim\.mismatch\.colour: unknown key"):
-        C.load(C.PlantSettings, {**plant.to_dict(), "mismatch": {**plant.mismatch.to_dict(), "colour": 1}})
+        config.load(config.PlantSettings, {**plant.to_dict(), "mismatch": {**plant.mismatch.to_dict(), "colour": 1}})
 
 
 def test_bad_settings_fail_in_code_too(plant):
@@ -141,7 +140,7 @@ def test_bad_settings_fail_in_code_too(plant):
     with pytest.raises(ConfigError, match=r"^sim\.mismatch\.mass_scale: must lie in \(0, inf\)"):
         plant.replace(**{"mismatch.mass_scale": 0.0})
     with pytest.raises(ConfigError, match=r"^dataset\.val_fraction \+ dataset\.test_fraction"):
-        C.DatasetSettings(source="", split="trajectory", window=250, val_fraction=0.5, test_fraction=0.5)
+        config.DatasetSettings(source="", split="trajectory", window=250, val_fraction=0.5, test_fraction=0.5)
 
 
 def test_arrays_are_read_only(plant):
@@ -150,9 +149,9 @@ def test_arrays_are_read_only(plant):
 
 
 def test_round_trip(plant, robot, ctrl):
-    assert C.load(C.PlantSettings, plant.to_dict()).to_dict() == plant.to_dict()
-    assert C.load(C.RobotParams, robot.to_dict()).to_dict() == robot.to_dict()
-    again = C.load(ControllerSettings, ctrl.to_dict())   # flat sub-groups come back from one flat node
+    assert config.load(config.PlantSettings, plant.to_dict()).to_dict() == plant.to_dict()
+    assert config.load(config.RobotParams, robot.to_dict()).to_dict() == robot.to_dict()
+    again = config.load(ControllerSettings, ctrl.to_dict())   # flat sub-groups come back from one flat node
     assert again.to_dict() == ctrl.to_dict() and "lam" in ctrl.to_dict() and again.fractional.lam == ctrl.fractional.lam
 
 
@@ -160,16 +159,16 @@ def test_unknown_and_missing_keys_named(robot, ctrl):
     raw = robot.to_dict()
     raw["base"]["colour"] = "red"
     with pytest.raises(ConfigError, match=r"^robot\.base\.colour: unknown key"):
-        C.load(C.RobotParams, raw)
+        config.load(config.RobotParams, raw)
     del raw["base"]["colour"], raw["base"]["mass"]
     with pytest.raises(ConfigError, match=r"^robot\.base\.mass: missing"):
-        C.load(C.RobotParams, raw)
+        config.load(config.RobotParams, raw)
     raw = ctrl.to_dict()
     del raw["lam"]
     with pytest.raises(ConfigError, match=r"^controller\.lam: missing"):   # a flat sub-group's key, named at its node
-        C.load(ControllerSettings, raw)
+        config.load(ControllerSettings, raw)
     with pytest.raises(ConfigError, match=r"^controller\.gain: unknown key"):
-        C.load(ControllerSettings, {**ctrl.to_dict(), "gain": 1.0})
+        config.load(ControllerSettings, {**ctrl.to_dict(), "gain": 1.0})
 
 
 def test_a_flat_key_is_replaced_in_its_sub_group(ctrl):
@@ -182,13 +181,13 @@ def test_a_flat_key_is_replaced_in_its_sub_group(ctrl):
 
 @pytest.mark.parametrize("stage", ["control_case1", "control_case2", "benchmark"])
 def test_control_stages_compose_and_validate(stage):
-    case = group(C.CaseSettings, stage)
-    assert np.array_equal(case.theta0, group(C.PlantSettings, stage).theta0)  # ${sim.theta0}
+    case = group(config.CaseSettings, stage)
+    assert np.array_equal(case.theta0, group(config.PlantSettings, stage).theta0)  # ${sim.theta0}
     assert group(ControllerSettings, stage).methods == ("tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc")   # the paper's
 
 
 def test_one_settings_class_at_two_paths_names_each_path():
-    t = group(C.TablesSettings, "tables")
+    t = group(config.TablesSettings, "tables")
     assert t.paper_table5.key("rmse") == "tables.paper_table5.rmse"
     with pytest.raises(ConfigError, match=r"^tables\.paper_table6\.isci: expected shape \(4,\)"):
         t.replace(**{"paper_table6.isci": [1.0]})

@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import tables
 from tests.conftest import TINY_CASE, TINY_TABLES
@@ -14,7 +14,7 @@ from tests.stage_utils import compose_stage, run_cli, run_stage, tree_digest
 
 def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
     out, t1, _ = cases_out
-    d = A.control_dir(out, 1)
+    d = artifacts.control_dir(out, 1)
     m = pd.read_csv(d / "metrics.csv")
     assert list(m.method) == ["tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc"]
     for col in ("failed", "reason", "rmse", "itse", "itse_seconds", "isci", "attitude_disturbance", "final_error",
@@ -36,7 +36,7 @@ def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
     for f in ("trajectory_3d.png", "error.png", "torques.png", "base_attitude.png", "tfo_vs_dk_mpc.png",
               "solve_time.png"):
         assert (d / f).stat().st_size > 1000, f
-    rec = A.recordings_dir(out, "control", "case1") / "tfo_mpc.rrd"
+    rec = artifacts.recordings_dir(out, "control", "case1") / "tfo_mpc.rrd"
     verify(rec)
     assert {"/world/ee_path", "/world/ee_reference", "/world/target", "/signals/torque/applied",
             "/signals/torque/limit", "/signals/ee_error", "/signals/base_quat", "/signals/controller_ms",
@@ -49,7 +49,7 @@ def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
 
 def test_case1_comparison_recording_holds_every_controller(cases_out):
     """One file, one 3-D view per controller with its target, their EE errors overlaid in one plot."""
-    rec = A.recordings_dir(cases_out[0], "control", "case1") / "comparison.rrd"
+    rec = artifacts.recordings_dir(cases_out[0], "control", "case1") / "comparison.rrd"
     verify(rec)
     views = blueprint_views(rec)
     names = {"tfo_mpc": "TFO-MPC", "dk_mpc": "DK-MPC", "dk_fosmc": "DK-FOSMC", "exp_ctfosmc": "Exp-CTFOSMC"}
@@ -64,29 +64,29 @@ def test_case1_comparison_recording_holds_every_controller(cases_out):
 def test_controller_override_runs_only_that_one(cases_out):
     out, _, t2 = cases_out
     assert list(t2.method) == ["dk_fosmc"]
-    ts = pd.read_parquet(A.control_dir(out, 2) / "timeseries_dk_fosmc.parquet")
+    ts = pd.read_parquet(artifacts.control_dir(out, 2) / "timeseries_dk_fosmc.parquet")
     ref = ts[["p_ref_x", "p_ref_y", "p_ref_z"]].to_numpy()
     t = ts.t.to_numpy()
     assert np.allclose(ref[:, 0], 0.7 - 0.05 * np.cos(np.pi * t / 20))  # eq. 35
     assert np.allclose(ref[:, 1], 0.05 * np.sin(np.pi * t / 20))
-    assert not A.recordings_dir(out, "control", "case2").joinpath("dk_fosmc.rrd").exists()
+    assert not artifacts.recordings_dir(out, "control", "case2").joinpath("dk_fosmc.rrd").exists()
 
 
 def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out, capture_out, adaptation_out):
     out = cases_out[0]
     tables.run(compose_stage("tables", out, TINY_TABLES))
-    t5 = pd.read_csv(A.tables_dir(out) / "table5_case1.csv")
-    t6 = pd.read_csv(A.tables_dir(out) / "table6_case2.csv")
+    t5 = pd.read_csv(artifacts.tables_dir(out) / "table5_case1.csv")
+    t6 = pd.read_csv(artifacts.tables_dir(out) / "table6_case2.csv")
     assert list(t5.rmse_paper) == [0.124, 0.168, 0.122, 0.127] and list(t6.method) == ["dk_fosmc"]
     assert np.allclose(t5.rmse_ratio, t5.rmse_ours / t5.rmse_paper)
     assert t6.isci_paper.iloc[0] == 877.0
-    text = (A.tables_dir(out) / "report.md").read_text()
+    text = (artifacts.tables_dir(out) / "report.md").read_text()
     assert "TFO-MPC has the lowest ITSE: **" in text and "## Table 5: case 1" in text
     assert "not all four of the paper's controllers ran" in text  # case 2 had one
-    mc = pd.read_csv(A.tables_dir(out) / "table_mc.csv")
+    mc = pd.read_csv(artifacts.tables_dir(out) / "table_mc.csv")
     assert list(mc.paper_table) == [5] * 4 + [6] * 4 and list(mc.rmse_paper[:4]) == [0.124, 0.168, 0.122, 0.127]
     assert np.allclose(mc.rmse_ratio, mc.rmse_mc_mean / mc.rmse_paper)
-    full = A.report_path(out).read_text()
+    full = artifacts.report_path(out).read_text()
     for section in ("## Set-up", "## Choices the paper left open", "## Tables 3-4", "## Table 5: case 1",
                     "## Monte Carlo study", "## Closed-loop model ablation", "## The split study", "## Stage wall times"):
         assert section in full, section
@@ -94,7 +94,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     assert "- Case 1: fixed reference, 1 s, 10 RK4 substeps; plant: masses x 1.2, inertias x 1.2" in full
     # the robustness map and the capture scenario, from their stages' numbers and sentences
     assert map_out[0] == capture_out[0] == out
-    sweep = pd.read_csv(A.robustness_dir(out) / "sweep.csv")
+    sweep = pd.read_csv(artifacts.robustness_dir(out) / "sweep.csv")
     r = sweep[(sweep.axis == "heavier") & (sweep.value == "2.0") & (sweep.method == "dk_mpc")].iloc[0]
     assert "| 2.0 | " in full and f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}], {r.rmse_mean:.3g} m" in full
     assert full.count("- TFO-MPC: spread:") == 1 and "The DEN's Psi error grows with distance" in full
@@ -102,7 +102,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     assert "## Satellite capture" in full and "- 20 kg:" in full and "Not run" not in full
     assert "## Online self-learning" in full and "With the 20 kg payload adaptive TFO-MPC recovers" in full
     # every claim is also data: its verdict in claims.json is the one the page prints
-    claims = json.loads(A.claims_path(out).read_text())
+    claims = json.loads(artifacts.claims_path(out).read_text())
     assert {k.split("/")[0] for k in claims} >= {"prediction", "case1", "monte_carlo", "robustness", "adaptation"}
     for c in claims.values():
         if c["holds"] is not None:
@@ -133,11 +133,11 @@ def test_a_network_fault_marks_those_controllers_failed_and_the_rest_run(cases_o
     np.savez(path, **z)
     code, err = run_stage("pipelines.control_case1", f"out_dir={tmp_path}", *TINY_CASE, "record.enabled=false")
     assert code == 0, err
-    m = pd.read_csv(A.control_dir(tmp_path, 1) / "metrics.csv").set_index("method")
+    m = pd.read_csv(artifacts.control_dir(tmp_path, 1) / "metrics.csv").set_index("method")
     assert list(m.failed) == [True, True, False, False]
     assert m.reason["tfo_mpc"].startswith("non-finite QP data") and m.rmse.isna().tolist() == [True, True, False, False]
-    assert not (A.control_dir(tmp_path, 1) / "timeseries_tfo_mpc.parquet").exists()
-    assert (A.control_dir(tmp_path, 1) / "timeseries_dk_fosmc.parquet").exists()
+    assert not (artifacts.control_dir(tmp_path, 1) / "timeseries_tfo_mpc.parquet").exists()
+    assert (artifacts.control_dir(tmp_path, 1) / "timeseries_dk_fosmc.parquet").exists()
 
 
 def test_corrupt_model_export_is_one_line(cases_out, tmp_path):

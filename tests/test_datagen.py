@@ -84,9 +84,9 @@ def test_columns_are_trajectory_major(episode):
 
 
 # Sums of every column of the simulate stage on TINY_SIM, each row weighted by (1 + step)(1 + traj) so that a
-# reordered, mislabelled or shifted row changes them too. Recorded from the code whose output was byte-identical
-# to the pre-episode-runner code (commit be2dfed) and to the plug-in refactor (issue 13, full-size parquet
-# compared byte for byte); a change of the physics or of the data generation moves them.
+# reordered, mislabelled or shifted row changes them too. Recorded from the data generation as it stands (its
+# full-size parquet compared byte for byte across refactors of the episode runner and the plug-ins); a change of
+# the physics or of the data generation moves them.
 GOLDEN = {
     "base_px": 199.20377285246013, "base_py": -3.1688838861920043, "base_pz": 176.4784345130771, "base_qx": 428.25069076989985,
     "base_qy": -432.7688907697292, "base_qz": -1059.1128699483847, "base_qw": 72460.54558173238, "base_vx": 605.7939278734857,

@@ -15,7 +15,7 @@ import pytest
 import yaml
 from omegaconf import OmegaConf
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.config import MCSettings
 from ffsr.control.registry import ControllerSettings
 from ffsr.learn import registry as models
@@ -90,7 +90,7 @@ def test_the_seed_stages_count_the_seeds_the_tables_count():
         for name, kind in ((ctrl.jacobian, "jacobian"), (ctrl.model, "lifted")):
             for f in models.resolve(name, kind).for_seed(7).inputs(OUT):
                 assert _fill(str(f), {}).replace("seed7", "seed${item.seed}") in deps, (stage, f)
-        assert any(o.startswith(str(A.seed_root(OUT, 7)).replace("seed7", "seed${item.seed}"))
+        assert any(o.startswith(str(artifacts.seed_root(OUT, 7)).replace("seed7", "seed${item.seed}"))
                    for o in STAGES[stage]["outs"])
 
 
@@ -126,19 +126,19 @@ def test_matrix_matches_tables_config_and_artifact_paths():
     assert PARAMS["ablation"]["den_layers"] == tables["den_layers"]
     assert PARAMS["ablation"]["dkn_dims"] == tables["dkn_dims"]
     deps = set(STAGES["tables"]["deps"])
-    assert {str(A.den_dir(OUT, l) / "metrics.json") for l in tables["den_layers"]} <= deps
-    assert {str(A.dkn_dir(OUT, d) / "metrics.json") for d in tables["dkn_dims"]} <= deps
-    assert str(A.dataset_dir(OUT)) not in deps and str(A.prediction_dir(OUT) / "dmdc.json") in deps   # no fit in the report
-    assert STAGES["tables"]["metrics"] == [str(A.claims_path(OUT))]
-    assert {str(A.control_dir(OUT, c) / f) for c in tables["cases"] for f in ("metrics.csv", "provenance.json")} <= deps
+    assert {str(artifacts.den_dir(OUT, l) / "metrics.json") for l in tables["den_layers"]} <= deps
+    assert {str(artifacts.dkn_dir(OUT, d) / "metrics.json") for d in tables["dkn_dims"]} <= deps
+    assert str(artifacts.dataset_dir(OUT)) not in deps and str(artifacts.prediction_dir(OUT) / "dmdc.json") in deps   # no fit in the report
+    assert STAGES["tables"]["metrics"] == [str(artifacts.claims_path(OUT))]
+    assert {str(artifacts.control_dir(OUT, c) / f) for c in tables["cases"] for f in ("metrics.csv", "provenance.json")} <= deps
     for c in (1, 2):
         st = STAGES[f"control_case{c}"]
         ctrl = group(ControllerSettings, f"control_case{c}")  # the models the stage reads by default
         wanted = {str(f) for name, kind in ((ctrl.jacobian, "jacobian"), (ctrl.model, "lifted"))
                   for f in models.resolve(name, kind).inputs(OUT)}
         assert wanted <= set(st["deps"]) | {d + "/train.parquet" for d in st["deps"]}
-        assert str(A.recordings_dir(OUT, "control", f"case{c}")) in st["outs"]
-        assert st["metrics"] == [str(A.control_dir(OUT, c) / "metrics.json")]   # JSON: dvc metrics reads it
+        assert str(artifacts.recordings_dir(OUT, "control", f"case{c}")) in st["outs"]
+        assert st["metrics"] == [str(artifacts.control_dir(OUT, c) / "metrics.json")]   # JSON: dvc metrics reads it
     mc_deps = set(STAGES["monte_carlo"]["deps"])
     mc = group(MCSettings, "monte_carlo")
     ctrl = group(ControllerSettings, "monte_carlo")
@@ -146,9 +146,9 @@ def test_matrix_matches_tables_config_and_artifact_paths():
         for f in models.resolve(name, kind).inputs(OUT):
             assert any(covers(d, str(f)) for d in mc_deps), (name, f)
     outs = {o for st in STAGES.values() for o in st["outs"]}
-    assert {str(A.sim_dir(OUT)), str(A.dataset_dir(OUT)), str(A.tables_dir(OUT)), str(A.report_path(OUT)),
-            str(A.den_dir(OUT, "${item.l}") / "den.npz"), str(A.dkn_dir(OUT, "${item.d}") / "dkn.npz")} <= outs
-    assert str(A.monte_carlo_dir(OUT) / "summary.csv") in deps
+    assert {str(artifacts.sim_dir(OUT)), str(artifacts.dataset_dir(OUT)), str(artifacts.tables_dir(OUT)), str(artifacts.report_path(OUT)),
+            str(artifacts.den_dir(OUT, "${item.l}") / "den.npz"), str(artifacts.dkn_dir(OUT, "${item.d}") / "dkn.npz")} <= outs
+    assert str(artifacts.monte_carlo_dir(OUT) / "summary.csv") in deps
 
 
 def written_files(d) -> set[str]:
@@ -162,10 +162,10 @@ def test_file_outputs_list_everything_the_stage_writes(mc_out):
     st = STAGES["monte_carlo"]
     declared = set()
     for p in st["outs"] + st["metrics"]:
-        if p.startswith(str(A.monte_carlo_dir(OUT)) + "/"):
+        if p.startswith(str(artifacts.monte_carlo_dir(OUT)) + "/"):
             declared.add(Path(p).name)
-    assert declared == written_files(A.monte_carlo_dir(out))
-    for name, folder, item in (("train_den", A.den_dir(out, 3), "${item.l}"), ("train_dkn", A.dkn_dir(out, 16), "${item.d}")):
+    assert declared == written_files(artifacts.monte_carlo_dir(out))
+    for name, folder, item in (("train_den", artifacts.den_dir(out, 3), "${item.l}"), ("train_dkn", artifacts.dkn_dir(out, 16), "${item.d}")):
         st = STAGES[name]
         declared = {p.rsplit("/", 1)[1] for p in st["outs"] + st["metrics"] if "/models/" in p}
         assert declared == written_files(folder), name
@@ -175,18 +175,18 @@ def test_file_outputs_list_everything_the_stage_writes(mc_out):
 def test_map_capture_and_adaptation_outputs_list_every_file(request, stage):
     out = request.getfixturevalue({"robustness": "map_out", "capture": "capture_out", "adaptation": "adaptation_out"}[stage])[0]
     st = STAGES[stage]
-    folder = {"robustness": A.robustness_dir, "capture": A.capture_dir, "adaptation": A.adaptation_dir}[stage](out)
+    folder = {"robustness": artifacts.robustness_dir, "capture": artifacts.capture_dir, "adaptation": artifacts.adaptation_dir}[stage](out)
     declared = {Path(p).name for p in st["outs"] + st["metrics"] if f"/{stage}/" in p}
     assert declared == written_files(folder)
     if stage != "robustness":
-        assert str(A.recordings_dir(OUT, stage)) in st["outs"]
+        assert str(artifacts.recordings_dir(OUT, stage)) in st["outs"]
 
 
 def test_case_stage_outputs_list_every_file(cases_out):
     out = cases_out[0]
     st = STAGES["control_case1"]
     declared = {Path(p).name for p in st["outs"] + st["metrics"] if "/control/case1/" in p}
-    assert declared == written_files(A.control_dir(out, 1))
+    assert declared == written_files(artifacts.control_dir(out, 1))
 
 
 def test_params_equal_the_conf_defaults():

@@ -8,8 +8,7 @@ import pandas as pd
 import pytest
 import torch
 
-from ffsr import artifacts as A
-from ffsr import data as D
+from ffsr import artifacts, data
 from ffsr.control.qp import CondensedMPC, make_backend
 from ffsr.learn.data import DKNWindows
 from ffsr.learn.dkn import DKN
@@ -19,7 +18,7 @@ from ffsr.learn.export import ExportedDKN
 from ffsr.learn.horizon import horizon_errors, rollout_errors
 from ffsr.learn.linear import LinearModel
 
-X = D.THETA + D.DTHETA
+X = data.THETA + data.DTHETA
 
 
 def module(**kw) -> DKN:
@@ -146,7 +145,7 @@ def test_edmdc_recovers_a_system_that_is_linear_in_its_dictionary():
         u = rng.normal(size=6)
         rows.append([0, k, *x, *u])
         x = A_true @ x + B_true @ u
-    frame = pd.DataFrame(rows, columns=["traj", "step", *X, *D.TORQUE])
+    frame = pd.DataFrame(rows, columns=["traj", "step", *X, *data.TORQUE])
     m = EDMDc.fit(frame, "poly", 2)
     assert m.d == 12 + 78 + 1
     assert np.allclose(m.A[:12, :12], A_true, atol=1e-8) and np.allclose(m.B[:12], B_true, atol=1e-8)
@@ -160,7 +159,7 @@ def test_edmdc_recovers_a_system_that_is_linear_in_its_dictionary():
 
 def test_the_horizon_metric_at_10_steps_is_table_4s(data_out):
     """rollout_errors (any lifted model, batched) against Table 4's no-lifting reference (its own loop)."""
-    splits, norm = A.load_dataset(data_out)
+    splits, norm = artifacts.load_dataset(data_out)
     _, x_std = norm.arrays(X)
     model = LinearModel.fit(splits["train"])
     ref = dmdc_baseline(splits["train"], DKNWindows.from_frame(splits["test"], 11), x_std)
@@ -227,14 +226,14 @@ def test_the_learned_model_controllers_take_b_at_the_measured_state(name, setup,
 
 def test_the_prediction_stage_writes_every_model_against_the_horizon(prediction_out):
     out, table = prediction_out
-    d = A.prediction_dir(out)
+    d = artifacts.prediction_dir(out)
     h = pd.read_csv(d / "horizon.csv").set_index("model")
     assert list(h.index) == ["linear", "edmdc_poly2", "dkn_d16", "dkn_d16_multistep"]
     assert h.loc["edmdc_poly2", "d"] == 91 and h.loc["dkn_d16", "d"] == 16
     for k in (1, 10, 30):
         assert np.all(h[f"rmse_{k}"] > 0)
     assert np.all(h.rmse_1 < h.rmse_10) and np.all(h.rmse_10 < h.rmse_30)   # errors grow with the horizon
-    saved = json.loads((A.model_dir(out, "dkn_d16") / "metrics.json").read_text())
+    saved = json.loads((artifacts.model_dir(out, "dkn_d16") / "metrics.json").read_text())
     assert h.loc["dkn_d16", "rmse_10"] == pytest.approx(saved["test_rmse_multistep"], rel=1e-4)   # export vs module
     assert h.loc["dkn_d16", "phi_rms"] == pytest.approx(saved["phi_rms"])
     curve = pd.read_csv(d / "curve.csv")

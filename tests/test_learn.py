@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 import torch
 
-from ffsr import data as D
+from ffsr import data
 from ffsr.config import ConfigError
 from ffsr.learn.data import DKNWindows, ShuffledBatches, window_starts
 from ffsr.learn.den import DEN
@@ -125,7 +125,7 @@ def test_recordings_have_loss_curves(den_out, dkn_out, data_out):
     assert ("TimeSeries", "loss (train, val) per epoch", "/signals") in blueprint_views(rec / "dkn_d16" / "train.rrd")
     verify(rec / "dkn_d16" / "rollout.rrd")   # the test trajectory, one plot per state
     views = blueprint_views(rec / "dkn_d16" / "rollout.rrd")
-    assert {o for _, _, o in views} == {f"/signals/rollout/{c}" for c in D.THETA + D.DTHETA}
+    assert {o for _, _, o in views} == {f"/signals/rollout/{c}" for c in data.THETA + data.DTHETA}
 
 
 def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out, prediction_out, tmp_path):
@@ -193,7 +193,7 @@ def test_an_export_holding_objects_is_refused(dkn_out, tmp_path):
 def test_a_checkpoint_that_would_run_code_is_refused(den_out, tmp_path):
     import torch
 
-    from ffsr import artifacts as A
+    from ffsr import artifacts
     from ffsr.io import InputDataError
     from ffsr.learn.den import DEN
 
@@ -203,6 +203,6 @@ def test_a_checkpoint_that_would_run_code_is_refused(den_out, tmp_path):
     bad = tmp_path / "model.ckpt"
     torch.save(ckpt, bad)
     with pytest.raises(InputDataError, match="not a readable checkpoint"):
-        A.load_checkpoint(DEN, bad, "train_den")
+        artifacts.load_checkpoint(DEN, bad, "train_den")
     assert not (tmp_path / "pwned").exists()
-    assert A.load_checkpoint(DEN, den_out[0] / "model.ckpt", "train_den") is not None   # an honest one loads
+    assert artifacts.load_checkpoint(DEN, den_out[0] / "model.ckpt", "train_den") is not None   # an honest one loads

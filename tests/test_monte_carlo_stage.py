@@ -5,7 +5,7 @@ import json
 import pandas as pd
 import pytest
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.record import blueprint_views, verify
 from pipelines import monte_carlo
 from tests.conftest import TINY_MC
@@ -23,7 +23,7 @@ def store_of(out):
 
 def test_outputs(mc_out):
     out, res = mc_out
-    d = A.monte_carlo_dir(out)
+    d = artifacts.monte_carlo_dir(out)
     ep = pd.read_parquet(d / "episodes.parquet")
     assert len(ep) == 4 * 4 + 2 * 2 and set(ep.variant) == {"tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc",
                                                              "tfo_mpc@linear", "dk_mpc@linear"}
@@ -45,8 +45,8 @@ def test_outputs(mc_out):
     q = pd.read_csv(d / "quantiles.csv")
     assert q.tfo_mpc.is_monotonic_increasing and len(q) == 21
     for which in ("best", "median", "worst"):
-        verify(A.recordings_dir(out, "monte_carlo") / f"tfo_mpc_{which}.rrd")
-    comparison = A.recordings_dir(out, "monte_carlo") / "comparison_median.rrd"
+        verify(artifacts.recordings_dir(out, "monte_carlo") / f"tfo_mpc_{which}.rrd")
+    comparison = artifacts.recordings_dir(out, "monte_carlo") / "comparison_median.rrd"
     assert sum(kind == "3D" for kind, _, _ in blueprint_views(comparison)) == 4
     prov = json.loads((d / "provenance.json").read_text())
     assert prov["controllers"]["tfo_mpc"]["paper_column"] == 0 and prov["mc"]["reference"] == "tfo_mpc"
@@ -61,7 +61,7 @@ def test_workers_and_resume_give_the_same_numbers(mc_out, tmp_path):
     assert two["computed"] == 4
     pd.testing.assert_frame_equal(numbers(two["frame"]), numbers(first["frame"]))
     for f in ("summary.csv", "metrics.json"):   # what `tables` and dvc read: no wall clock in them
-        assert (A.monte_carlo_dir(work) / f).read_bytes() == (A.monte_carlo_dir(out) / f).read_bytes(), f
+        assert (artifacts.monte_carlo_dir(work) / f).read_bytes() == (artifacts.monte_carlo_dir(out) / f).read_bytes(), f
     store = store_of(work)
     store.joinpath("episode_00002.parquet").unlink()                # as if killed during episode 2
     again = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "record.enabled=false"]))
@@ -88,7 +88,7 @@ def test_a_shard_runs_only_its_episodes(mc_out, tmp_path):
     assert (work / "timings" / "monte_carlo@1.json").is_file()
     assert sorted(p.name for p in store_of(work).glob("*.parquet")) == [
         "episode_00001.parquet", "episode_00003.parquet"]
-    assert not A.monte_carlo_dir(work).exists()   # a shard does not merge
+    assert not artifacts.monte_carlo_dir(work).exists()   # a shard does not merge
 
 
 @pytest.mark.slow
@@ -109,7 +109,7 @@ def test_the_study_on_the_numpy_backend_is_the_same_study(mc_out, tmp_path):
     """The stage's default backend is numba; the numpy step (the reference) gives every row bit for bit, and the
     backend is not part of the store's key: a store either made serves both."""
     out, first = mc_out
-    assert json.loads((A.monte_carlo_dir(out) / "provenance.json").read_text())["controller_backend"] == "numba"
+    assert json.loads((artifacts.monte_carlo_dir(out) / "provenance.json").read_text())["controller_backend"] == "numba"
     work = inputs_only(out, tmp_path / "out")
     ref = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "record.enabled=false",
                                                                 "controller.backend=numpy"]))

@@ -7,15 +7,14 @@ import pandas as pd
 import pinocchio as pin
 import pytest
 
-from ffsr import artifacts as A
-from ffsr import data as D
+from ffsr import artifacts, data
 from ffsr.config import PlantSettings
 from tests.stage_utils import group
 
 mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (it is in the dev extra: pip install -e .[dev])")
 TOL = 1e-12
-COLUMNS = {"p": D.BASE_POS, "q": D.BASE_QUAT, "theta": D.THETA, "v": D.BASE_VEL, "w": D.BASE_OMEGA,
-           "dtheta": D.DTHETA, "u": D.TORQUE, "ee": D.EE}
+COLUMNS = {"p": data.BASE_POS, "q": data.BASE_QUAT, "theta": data.THETA, "v": data.BASE_VEL, "w": data.BASE_OMEGA,
+           "dtheta": data.DTHETA, "u": data.TORQUE, "ee": data.EE}
 
 
 def engine(urdf: str, h: float):
@@ -64,9 +63,9 @@ def momentum(m, d) -> tuple[float, float]:
 @pytest.fixture(scope="module")
 def stage(data_out):
     """The tiny pipeline's simulate stage: its URDF, its plant settings, its trajectories (state rows by trajectory)."""
-    frame = pd.read_parquet(A.trajectories_path(data_out))
+    frame = pd.read_parquet(artifacts.trajectories_path(data_out))
     trajs = [{k: g[cols].to_numpy(float) for k, cols in COLUMNS.items()} for _, g in frame.groupby("traj")]
-    return A.urdf_path(data_out, "ffsr6").read_text(), group(PlantSettings), trajs
+    return artifacts.urdf_path(data_out, "ffsr6").read_text(), group(PlantSettings), trajs
 
 
 def test_mujoco_has_the_urdfs_masses_centres_and_inertias(stage, tmp_path):

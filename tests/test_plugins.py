@@ -6,7 +6,7 @@ import json
 import pandas as pd
 import pytest
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.plugins import load
 from tests.conftest import TINY_CASE, TINY_MC, TINY_TABLES
 from tests.stage_utils import ROOT, inputs_only, run_stage
@@ -37,22 +37,22 @@ def test_the_plugins_load_as_declared():
 
 
 def test_the_plugin_controller_runs_in_the_case_and_its_row_has_no_paper_value(plugin_run):
-    m = pd.read_csv(A.control_dir(plugin_run, 1) / "metrics.csv")
+    m = pd.read_csv(artifacts.control_dir(plugin_run, 1) / "metrics.csv")
     assert list(m.method)[-1] == "lqr" and not m.failed.any()
-    t5 = pd.read_csv(A.tables_dir(plugin_run) / "table5_case1.csv").set_index("method")
+    t5 = pd.read_csv(artifacts.tables_dir(plugin_run) / "table5_case1.csv").set_index("method")
     assert pd.isna(t5.loc["lqr", "rmse_paper"]) and t5.loc["lqr", "rmse_ours"] == pytest.approx(m.rmse.iloc[-1])
-    report = A.report_path(plugin_run).read_text()
+    report = artifacts.report_path(plugin_run).read_text()
     assert "| lqr | False |" in report and "LQR on the lifted model (plug-in) (not in the paper)" in report
-    prov = json.loads((A.control_dir(plugin_run, 1) / "provenance.json").read_text())
+    prov = json.loads((artifacts.control_dir(plugin_run, 1) / "provenance.json").read_text())
     assert prov["controllers"]["lqr"]["label"] == "LQR on the lifted model (plug-in)"
 
 
 def test_the_plugin_controller_and_model_run_in_the_monte_carlo_study(plugin_run):
-    s = pd.read_csv(A.monte_carlo_dir(plugin_run) / "summary.csv")
+    s = pd.read_csv(artifacts.monte_carlo_dir(plugin_run) / "summary.csv")
     assert {"lqr", "tfo_mpc@rate_model", "tfo_mpc@linear"} <= set(s.variant)
-    mc = pd.read_csv(A.tables_dir(plugin_run) / "table_mc.csv")
+    mc = pd.read_csv(artifacts.tables_dir(plugin_run) / "table_mc.csv")
     assert mc[mc.method == "lqr"].rmse_paper.isna().all() and len(mc[mc.method == "lqr"]) == 2
-    abl = pd.read_csv(A.tables_dir(plugin_run) / "table_mc_ablation.csv")
+    abl = pd.read_csv(artifacts.tables_dir(plugin_run) / "table_mc_ablation.csv")
     assert "tfo_mpc@rate_model" in set(abl.variant)
-    report = A.report_path(plugin_run).read_text()
+    report = artifacts.report_path(plugin_run).read_text()
     assert "rate integrators, fitted gain (plug-in) (rate_model)" in report

@@ -6,8 +6,7 @@ import numpy as np
 import pandas as pd
 
 from ffsr.config import PaperCaseTable
-from ffsr.report import closed_loop as R
-from ffsr.report import study
+from ffsr.report import closed_loop, study
 from ffsr.report.claims import render
 from ffsr.report.tables import case_table, markdown, table_mc
 
@@ -38,28 +37,28 @@ def verdicts(blocks):
 
 def test_mc_claims_follow_means_and_significance():
     good = summary(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20, 300, 200))
-    assert verdicts(R.mc_claims(good, 0.95, CONTROLLERS, "tfo_mpc", SIG)) == [True] * 7
+    assert verdicts(closed_loop.mc_claims(good, 0.95, CONTROLLERS, "tfo_mpc", SIG)) == [True] * 7
     not_significant = summary(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20, 300, 200), p=0.3)
-    assert verdicts(R.mc_claims(not_significant, 0.95, CONTROLLERS, "tfo_mpc", SIG))[:2] == [False, False]
+    assert verdicts(closed_loop.mc_claims(not_significant, 0.95, CONTROLLERS, "tfo_mpc", SIG))[:2] == [False, False]
     worse = summary(rmse=(0.04, 0.03, 0.02, 0.025), itse=(100, 90, 30, 40), isci=(500, 20, 300, 200),
                     success=(0.1, 0.5, 0.7, 0.6))
-    assert verdicts(R.mc_claims(worse, 0.95, CONTROLLERS, "tfo_mpc", SIG)) == [False, False, True, False, True, True, False]
+    assert verdicts(closed_loop.mc_claims(worse, 0.95, CONTROLLERS, "tfo_mpc", SIG)) == [False, False, True, False, True, True, False]
 
 
 def test_mc_claims_list_a_plugin_beside_the_paper_and_skip_when_the_reference_is_not_the_proposed():
     s = summary(rmse=(0.01, 0.03, 0.02, 0.025, 0.05), itse=(10, 90, 30, 40, 50), isci=(100, 20, 300, 200, 9),
                 success=(0.9, 0.5, 0.7, 0.6, 0.4), extra=("lqr",))
-    lines = render(R.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "tfo_mpc", SIG))
+    lines = render(closed_loop.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "tfo_mpc", SIG))
     assert verdicts(lines) == [True] * 7   # the rankings are the paper's four
     assert any(l.startswith("- LQR (not in the paper): RMSE 0.05") and "no claim" in l for l in lines)
-    assert "not tested" in R.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "lqr", SIG)[0]
+    assert "not tested" in closed_loop.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "lqr", SIG)[0]
 
 
 def test_ablation_verdict_needs_a_significant_gain():
     abl = lambda p, nl: summary(rmse=(0.01, 0.03, 0.02, 0.025, nl), itse=(10, 90, 30, 40, nl * 1000),  # noqa: E731
                                 isci=(100, 20, 300, 200, 100), p=p, targets="ablation",
                                 success=(0.9, 0.5, 0.7, 0.6, 0.8), extra=("tfo_mpc@linear",))
-    run = lambda p, nl: (lambda t, b: (t, render(b)))(*R.ablation_report(abl(p, nl), CONTROLLERS, MODELS,  # noqa: E731
+    run = lambda p, nl: (lambda t, b: (t, render(b)))(*closed_loop.ablation_report(abl(p, nl), CONTROLLERS, MODELS,  # noqa: E731
                                                                            "dkn_d30", SIG))
     table, lines = run(0.001, 0.02)
     assert list(table.variant) == ["tfo_mpc@dkn_d30", "tfo_mpc@linear"]
@@ -91,9 +90,9 @@ def test_case_claims_skip_without_the_four_and_note_the_others():
              "qp_failures": 0} for m, r in (("tfo_mpc", 1.0), ("dk_mpc", 4.0), ("dk_fosmc", 2.0), ("exp_ctfosmc", 3.0),
                                             ("lqr", 5.0))]
     t = case_table(pd.DataFrame(rows), paper, CONTROLLERS | PLUGIN)
-    claims, notes = R.case_claims(1, t, CONTROLLERS | PLUGIN)
+    claims, notes = closed_loop.case_claims(1, t, CONTROLLERS | PLUGIN)
     assert len(claims) == 8 and claims[0].holds and any(n.startswith("- LQR (not in the paper)") for n in notes)
-    skipped, _ = R.case_claims(1, t[t.method != "dk_mpc"], CONTROLLERS | PLUGIN)
+    skipped, _ = closed_loop.case_claims(1, t[t.method != "dk_mpc"], CONTROLLERS | PLUGIN)
     assert len(skipped) == 1 and "not all four" in skipped[0].line()
 
 
@@ -114,9 +113,14 @@ def test_split_conclusion_names_the_bigger_effect():
 def test_timings_in_the_order_the_stages_finished_with_total(tmp_path):
     for i, (name, s) in enumerate((("simulate", 30.0), ("train_den@1", 50.0), ("train_den@3", 100.0), ("tables", 2.0))):
         (tmp_path / f"{name}.json").write_text(json.dumps({"stage": name, "wall_time_s": s, "finished_unix": 1e9 + i}))
+        if name == "tables":
+            rec = json.loads((tmp_path / f"{name}.json").read_text())
+            rec["machine"] = {"cpu": "AMD EPYC", "simd": "AVX2", "cores": 2, "kernels": "pinned"}
+            (tmp_path / f"{name}.json").write_text(json.dumps(rec))
     lines = study.timings_report(tmp_path)
-    assert [l.split(" | ")[0][2:] for l in lines[2:-1]] == ["simulate", "train_den@1", "train_den@3", "tables"]
-    assert "182.0" in lines[-1]
+    assert [l.split(" | ")[0][2:] for l in lines[2:-3]] == ["simulate", "train_den@1", "train_den@3", "tables"]
+    assert "182.0" in lines[-3]
+    assert lines[-1] == "Measured on a machine not recorded; AMD EPYC (AVX2, 2 cores, kernels pinned)."
     assert "No stage times" in study.timings_report(tmp_path / "none")[0]
 
 
@@ -172,11 +176,11 @@ def test_the_prediction_claim_pairs_the_best_predictor_with_the_main_model():
                    targets="ablation", success=(0.9, 0.5, 0.7, 0.6, 0.95, 0.9),
                    extra=("tfo_mpc@dkn_d40_bz", "tfo_mpc@linear"), p=0.001)
     pred = horizon({"linear": 0.05, "dkn_d30": 0.0504, "dkn_d40_bz": 0.025})
-    lines = render(R.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", SIG, pred)[1])
+    lines = render(closed_loop.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", SIG, pred)[1])
     (claim,) = [l for l in lines if "Better prediction" in l]
     assert "**holds**" in claim and "dkn_d40_bz predicts 2.02x better than dkn_d30" in claim and "RMSE -25.0%" in claim
     # prediction ranks (dkn_d30, bz, linear) = (3, 1, 2), closed-loop RMSE ranks (2, 1, 3): Spearman 0.5
     assert "over 3 models +0.50" in claim
     rows.loc[rows.variant == "tfo_mpc@dkn_d40_bz", "rmse_mean"] = 0.021   # the better predictor no longer tracks better
-    lines = render(R.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", SIG, pred)[1])
+    lines = render(closed_loop.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", SIG, pred)[1])
     assert "**fails**" in next(l for l in lines if "Better prediction" in l)

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.config import DataGenSettings, PlantSettings, RobustnessSettings
 from ffsr.episode import EpisodeResult
 from ffsr.interfaces import Measurement
@@ -15,7 +15,7 @@ from ffsr.metrics import capture_metrics
 from ffsr.record import entity_paths, verify
 from ffsr.references import EEPath, HoldAfter
 from ffsr.robot import build_model, generalized_jacobian, neutral
-from ffsr.studies import robustness as R
+from ffsr.studies import robustness as map_study
 from ffsr.study.lockstep import ClosedLoop
 from tests.conftest import TINY_MAP
 from tests.stage_utils import compose_stage, group, inputs_only
@@ -30,18 +30,18 @@ def rs():
 def map_ctx(robot, rs, setup):
     plant = group(PlantSettings, "robustness")
     theta_range = group(DataGenSettings, "robustness").excitation.theta_range
-    return R.RobustnessMap(ClosedLoop(robot, plant, theta_range, 0, setup), rs)
+    return map_study.RobustnessMap(ClosedLoop(robot, plant, theta_range, 0, setup), rs)
 
 
 def test_the_units_are_the_sweeps_and_the_heat_map_once_each(rs):
-    sweep = R.sweep_cells(rs)
-    assert len(sweep) == 5 + 5 + 3 + 3 and sum(c == R.nominal_cell(rs) for _, c in sweep) == 4
-    units = R.units(rs)
+    sweep = map_study.sweep_cells(rs)
+    assert len(sweep) == 5 + 5 + 3 + 3 and sum(c == map_study.nominal_cell(rs) for _, c in sweep) == 4
+    units = map_study.units(rs)
     assert len(units) == len(set(units))
     per_cell = pd.Series([c.name for c, _ in units]).value_counts()
     assert len(per_cell) == 13 + 25 - 9          # 13 sweep cells; 9 of the 25 heat-map cells lie on the sweeps
-    assert per_cell[R.nominal_cell(rs).name] == rs.episodes
-    off_sweep = R.nominal_cell(rs).moved("spread", 0.5).moved("heavier", 3.0)
+    assert per_cell[map_study.nominal_cell(rs).name] == rs.episodes
+    off_sweep = map_study.nominal_cell(rs).moved("spread", 0.5).moved("heavier", 3.0)
     assert per_cell[off_sweep.name] == rs.heatmap.episodes
 
 
@@ -49,7 +49,7 @@ def test_neighbouring_cells_share_the_draws_but_their_parameters(map_ctx, rs):
     """Common random numbers: episode 3 in the spread-0.5 and the spread-0.2 cells has body scales
     1 + s u with the same u; the heavier cell multiplies them; the start and phase are the same."""
     units = map_ctx.cells
-    base = R.nominal_cell(rs)
+    base = map_study.nominal_cell(rs)
     idx = {u: i for i, u in enumerate(units)}
     a = map_ctx.draw(idx[(base, 3)])
     wide = map_ctx.draw(idx[(base.moved("spread", 0.5), 3)])
@@ -81,9 +81,9 @@ def test_the_den_error_is_zero_for_an_exact_jacobian_and_blind_to_a_uniformly_he
     rng = np.random.default_rng(4)
     q = np.stack([neutral(model, map_ctx.loop.plant.theta0 + rng.normal(0, 0.2, 6)) for _ in range(30)])
     heavier = build_model(scaled(robot, 2.0, 2.0))
-    assert R.psi_errors(setup, heavier, q, 3) == pytest.approx((0.0, 0.0), abs=1e-12)
+    assert map_study.psi_errors(setup, heavier, q, 3) == pytest.approx((0.0, 0.0), abs=1e-12)
     one = build_model(scaled(robot, [1, 1, 1, 1, 1, 1, 3.0], 1.0))
-    plant_err, nominal_err = R.psi_errors(setup, one, q, 3)
+    plant_err, nominal_err = map_study.psi_errors(setup, one, q, 3)
     J, J1 = (generalized_jacobian(m, m.createData(), q[0]) for m in (model, one))
     assert plant_err > 1e-3 and nominal_err == pytest.approx(0.0, abs=1e-12) and not np.allclose(J, J1)
 
@@ -137,7 +137,7 @@ def test_the_reference_holds_the_grasp_point():
 
 def test_the_map_stage_writes_cells_and_sweeps_and_no_prose(map_out):
     out, r = map_out
-    d = A.robustness_dir(out)
+    d = artifacts.robustness_dir(out)
     frame = pd.read_parquet(d / "units.parquet")
     methods = {"tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc"}
     # 5 sweep cells (the nominal shared) x 2 episodes, then 4 heat-map cells, 1 of them off the sweeps, x 1
@@ -174,7 +174,7 @@ def test_map_shards_merge_to_the_same_units(map_out, tmp_path):
 
 def test_the_capture_stage_writes_the_recovery_table_and_the_payload(capture_out):
     out, r = capture_out
-    d = A.capture_dir(out)
+    d = artifacts.capture_dir(out)
     s = pd.read_csv(d / "summary.csv")
     assert set(s.mass) == {1.0, 20.0} and len(s) == 2 * 4 and (s.runs == 2).all()
     table = pd.read_csv(d / "recovery.csv")
@@ -185,7 +185,7 @@ def test_the_capture_stage_writes_the_recovery_table_and_the_payload(capture_out
     frame = pd.read_parquet(d / "units.parquet")
     assert (frame.error_at_grasp[~frame.failed] >= 0).all() and frame.ee_speed_at_grasp.notna().any()
     assert not (d / "sentences.md").exists()
-    rec = A.recordings_dir(out, "capture") / "tfo_mpc_20kg.rrd"
+    rec = artifacts.recordings_dir(out, "capture") / "tfo_mpc_20kg.rrd"
     verify(rec)
     assert "/world/payload" in entity_paths(rec)
     assert (d / "recovery.png").stat().st_size > 1000 and (d / "error.png").stat().st_size > 1000

@@ -9,14 +9,14 @@ import pandas as pd
 import pytest
 import torch
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.config import ConfigError, TablesSettings, TrainSeedSettings
 from ffsr.learn import registry as models
 from ffsr.learn.fit import training_seed
 from ffsr.report import document
 from ffsr.report.claims import claims_json
 from ffsr.report.tables import case_table
-from ffsr.studies import seeds as S
+from ffsr.studies import seeds as seed_study
 from tests.conftest import TINY_CASE, TINY_DEN, TINY_DKN, TINY_DKN_MULTISTEP, TINY_MC, TINY_TABLES
 from tests.stage_utils import compose_stage, group, inputs_only, run_cli, run_stage
 
@@ -38,11 +38,11 @@ def seed1_models(data_out, den_out, dkn_out, dkn_multistep_out, tmp_path_factory
 
 def test_a_seed_changes_only_the_seed(seed1_models, den_out):
     out = seed1_models
-    a, b = (torch.load(A.model_dir(out, n) / "model.ckpt", weights_only=False) for n in ("den_l3", "den_l3_seed1"))
+    a, b = (torch.load(artifacts.model_dir(out, n) / "model.ckpt", weights_only=False) for n in ("den_l3", "den_l3_seed1"))
     assert a["hyper_parameters"] == b["hyper_parameters"]             # the same network, data and settings
-    wa, wb = (np.load(A.model_dir(out, n) / "den.npz") for n in ("den_l3", "den_l3_seed1"))
+    wa, wb = (np.load(artifacts.model_dir(out, n) / "den.npz") for n in ("den_l3", "den_l3_seed1"))
     assert wa["W0"].shape == wb["W0"].shape and not np.array_equal(wa["W0"], wb["W0"])   # another training run
-    ma, mb = (json.loads((A.model_dir(out, n) / "metrics.json").read_text()) for n in ("den_l3", "den_l3_seed1"))
+    ma, mb = (json.loads((artifacts.model_dir(out, n) / "metrics.json").read_text()) for n in ("den_l3", "den_l3_seed1"))
     assert set(mb) - set(ma) == {"train_seed"} and mb["train_seed"] == 1 and "train_seed" not in ma
     assert ma["seed"] == 0 and mb["seed"] == training_seed(0, 1) != 0
     assert ma["test_rmse_one_step"] != mb["test_rmse_one_step"]
@@ -52,8 +52,8 @@ def test_seed_zero_is_the_pipelines_own_model():
     """train.seed=0 trains with the stage's seed and writes the unsuffixed path: seed 0's bytes never move."""
     assert training_seed(0, 0) == 0 and training_seed(7, 0) == 7
     assert len({training_seed(0, k) for k in range(1, 50)} | {training_seed(1, k) for k in range(1, 50)}) == 98
-    assert A.seeded("den_l3", 0) == "den_l3" and A.seeded("dkn_d30_multistep", 2) == "dkn_d30_multistep_seed2"
-    assert A.seed_root("out", 0).as_posix() == "out" and A.seed_root("out", 3).as_posix() == "out/seeds/seed3"
+    assert artifacts.seeded("den_l3", 0) == "den_l3" and artifacts.seeded("dkn_d30_multistep", 2) == "dkn_d30_multistep_seed2"
+    assert artifacts.seed_root("out", 0).as_posix() == "out" and artifacts.seed_root("out", 3).as_posix() == "out/seeds/seed3"
     spec = models.resolve("dkn_d30_multistep_seed2", "lifted")
     assert spec.name == "dkn_d30_multistep_seed2" and spec.for_seed(0).name == "dkn_d30_multistep"
     assert [str(p) for p in spec.inputs("o")] == ["o/models/dkn_d30_multistep_seed2/dkn.npz"]
@@ -81,13 +81,13 @@ def test_k_of_s_is_counted_from_the_per_seed_rows():
             2: {"tfo_mpc": 12.0, "dk_mpc": 30.0, "dk_fosmc": 20.0, "exp_ctfosmc": 25.0}}
     per_seed = {k: claims_json([document.case_section(1, case_table(_case_rows(v), paper, controllers), controllers)])
                 for k, v in itse.items()}
-    counts = S.claim_counts(per_seed).set_index("claim")
+    counts = seed_study.claim_counts(per_seed).set_index("claim")
     row = counts.loc["case1/tfo_mpc_has_the_lowest_itse"]
     assert (row.holds, row.evaluated, row.status, row.seeds_holding) == (2, 3, "depends on the seed", "0 2")
     assert row.seed0 and row.changes
     worst = counts.loc["case1/dk_mpc_has_the_worst_rmse_and_itse_slowest_least_precise"]
     assert (worst.holds, worst.evaluated) == (3, 3) and worst.status == "finding" and not worst.changes
-    assert S.claim_counts({0: per_seed[0]}).status.eq("seed 0 only").all()
+    assert seed_study.claim_counts({0: per_seed[0]}).status.eq("seed 0 only").all()
 
 
 def test_pooled_episodes_keep_each_pair_paired():
@@ -95,7 +95,7 @@ def test_pooled_episodes_keep_each_pair_paired():
     frames = {k: pd.DataFrame({"episode": np.repeat(np.arange(n), 2), "variant": ["a", "b"] * n,
                                "rmse": rng.random(2 * n), "kind": ["fixed", "fixed"] * n})
               for k, n in ((0, 5), (1, 4), (2, 4))}
-    pooled, draws = S.pooled_episodes(frames)
+    pooled, draws = seed_study.pooled_episodes(frames)
     assert draws == 4 and len(pooled) == 3 * 4 * 2
     for e, g in pooled.groupby("episode"):
         assert set(g.variant) == {"a", "b"} and g.train_seed.nunique() == 1 and g.draw.nunique() == 1
@@ -122,7 +122,7 @@ def test_knife_edge_eigenvalue_is_the_simulated_growth():
     for scale in (1.0, 3.0, 30.0):                             # a learned CB whose position rows are off
         B = B_true.copy()
         B[:n] *= scale
-        r = S.knife_edge(np.eye(12), B, np.eye(12), K, kp, dt, H, J)
+        r = seed_study.knife_edge(np.eye(12), B, np.eye(12), K, kp, dt, H, J)
         assert r["cb_position_to_rate"] == pytest.approx(scale * 0.5 * dt)
         assert r["cb_rate_to_plant"] == pytest.approx(1.0)
         gain = np.linalg.pinv(B) @ np.diag(K)
@@ -139,7 +139,7 @@ def test_knife_edge_eigenvalue_is_the_simulated_growth():
         assert np.exp(np.mean(logs[-1500:])) == pytest.approx(r["rho_loop"], rel=1e-2), scale
         rhos.append(r["rho_loop"])
     assert len(set(np.round(rhos, 6))) == 3
-    arm = S.knife_edge(np.eye(12), B_true, np.eye(12), K, kp, dt, H, J[:3])   # the self-motion left out, not 1
+    arm = seed_study.knife_edge(np.eye(12), B_true, np.eye(12), K, kp, dt, H, J[:3])   # the self-motion left out, not 1
     assert arm["rho_loop"] < 1
 
 
@@ -165,26 +165,26 @@ def test_tables_over_seeds(seed1_outputs, robot):
     from pipelines import tables
 
     out = seed1_outputs
-    seed0 = {p.name: p.read_bytes() for p in A.control_dir(out, 1).iterdir() if p.suffix == ".csv"}
+    seed0 = {p.name: p.read_bytes() for p in artifacts.control_dir(out, 1).iterdir() if p.suffix == ".csv"}
     res = tables.run(compose_stage("tables", out, [*TINY_TABLES, "train.seeds=[1]", "train.dkn_dims=[16]"]))
-    assert {p.name: p.read_bytes() for p in A.control_dir(out, 1).iterdir() if p.suffix == ".csv"} == seed0
-    d = A.tables_dir(out)
+    assert {p.name: p.read_bytes() for p in artifacts.control_dir(out, 1).iterdir() if p.suffix == ".csv"} == seed0
+    d = artifacts.tables_dir(out)
     t5 = pd.read_csv(d / "table5_case1_over_seeds.csv").set_index("method")
-    m0 = pd.read_csv(A.control_dir(out, 1) / "metrics.csv").set_index("method")
-    m1 = pd.read_csv(A.control_dir(A.seed_root(out, 1), 1) / "metrics.csv").set_index("method")
+    m0 = pd.read_csv(artifacts.control_dir(out, 1) / "metrics.csv").set_index("method")
+    m1 = pd.read_csv(artifacts.control_dir(artifacts.seed_root(out, 1), 1) / "metrics.csv").set_index("method")
     for m in m0.index:
         assert t5.loc[m, "rmse_seed0"] == pytest.approx(m0.loc[m, "rmse"])
         assert t5.loc[m, "rmse_min"] == pytest.approx(min(m0.loc[m, "rmse"], m1.loc[m, "rmse"]))
         assert t5.loc[m, "seeds"] == 2
     counts = pd.read_csv(d / "claims_over_seeds.csv").set_index("claim")
-    claims = json.loads(A.claims_path(out).read_text())
+    claims = json.loads(artifacts.claims_path(out).read_text())
     c = "case1/tfo_mpc_has_the_lowest_itse"
     assert counts.loc[c, "evaluated"] == 2 and bool(counts.loc[c, "seed0"]) == claims[c]["holds"]
     pooled = pd.read_csv(d / "monte_carlo_summary_over_seeds.csv")
     assert pooled[(pooled.targets == "all") & (pooled.variant == "tfo_mpc")].episodes.item() == 2 * 4
     knife = pd.read_csv(d / "knife_edge.csv")
     assert list(knife.seed) == [0, 1] and (knife.cb_condition > 1).all()
-    report = A.report_path(out).read_text()
+    report = artifacts.report_path(out).read_text()
     assert "## Training seeds" in report and "## Monte Carlo study over training seeds" in report
     assert "## Why DK-FOSMC settles on one seed and not another" in report
     assert {"table3_over_seeds", "claims_over_seeds", "knife_edge"} <= set(res["seeds"])
@@ -206,11 +206,11 @@ def test_a_seed_not_trained_is_one_line(cases_out, mc_out, prediction_out, tmp_p
     out = cases_out[0]
     code, err = run_stage("pipelines.control_case1", f"out_dir={out}", *TINY_CASE, "train.seed=5")
     assert code == 2 and "train.seed=5` stage first" in err and len(err.strip().splitlines()) == 1
-    assert not A.seed_root(out, 5).exists()
-    before = sorted(p.name for p in A.tables_dir(out).iterdir()) if A.tables_dir(out).exists() else None
+    assert not artifacts.seed_root(out, 5).exists()
+    before = sorted(p.name for p in artifacts.tables_dir(out).iterdir()) if artifacts.tables_dir(out).exists() else None
     code, err = run_stage("pipelines.tables", f"out_dir={out}", *TINY_TABLES, "train.seeds=[5]", "train.dkn_dims=[16]")
     assert code == 2 and "train_den den.hidden_layers=3 train.seed=5` stage first" in err, err
-    assert (sorted(p.name for p in A.tables_dir(out).iterdir()) if A.tables_dir(out).exists() else None) == before
+    assert (sorted(p.name for p in artifacts.tables_dir(out).iterdir()) if artifacts.tables_dir(out).exists() else None) == before
     r = run_cli("pipelines.train_den", f"out_dir={tmp_path}", "train.seeds=[2,2]")
     assert r.returncode == 2 and "train.seeds: seed 2 repeated" in r.stderr and "Traceback" not in r.stderr
 
@@ -223,7 +223,7 @@ def test_seeds_train_as_a_multirun_through_submitit(data_out, tmp_path):
                 "hydra/launcher=submitit_local")
     assert r.returncode == 0, r.stderr[-2000:]
     for k in (1, 2):
-        assert (A.model_dir(work, f"den_l3_seed{k}") / "den.npz").is_file()
+        assert (artifacts.model_dir(work, f"den_l3_seed{k}") / "den.npz").is_file()
 
 
 def test_the_map_and_capture_over_seeds_keep_the_points_every_seed_ran():

@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ffsr import data as D
+from ffsr import data
 from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import dataset, simulate
 from tests.stage_utils import TINY_SIM, compose_stage, run_cli, run_stage
@@ -21,7 +21,7 @@ def sim_out(tmp_path_factory):
 def test_simulate_writes_schema_and_summary(sim_out):
     df = pd.read_parquet(sim_out / "sim" / "trajectories.parquet")
     assert len(df) == 4 * 120 and sorted(df.traj.unique()) == [0, 1, 2, 3]
-    assert np.allclose(np.linalg.norm(df[D.BASE_QUAT].to_numpy(), axis=1), 1.0)
+    assert np.allclose(np.linalg.norm(df[data.BASE_QUAT].to_numpy(), axis=1), 1.0)
     s = json.loads((sim_out / "sim" / "summary.json").read_text())
     assert s["max_linear_momentum_Ns"] < 1e-9 and s["max_angular_momentum_Nms"] < 1e-9
     assert 0 < s["jacobian_floor_rmse_m"] < 1e-4 and "wall_time_s" not in s and len(s["config_hash"]) == 16
@@ -53,7 +53,7 @@ def test_recording_verifies_and_has_entities(sim_out):
 
 def test_dataset_splits_by_trajectory(sim_out):
     stats = dataset.run(compose_stage("dataset", sim_out))
-    parts = {n: pd.read_parquet(sim_out / "dataset" / f"{n}.parquet") for n in D.SPLITS}
+    parts = {n: pd.read_parquet(sim_out / "dataset" / f"{n}.parquet") for n in data.SPLITS}
     ids = {n: set(p.traj.unique()) for n, p in parts.items()}
     assert ids["train"].isdisjoint(ids["val"]) and ids["train"].isdisjoint(ids["test"])
     assert ids["val"].isdisjoint(ids["test"]) and set().union(*ids.values()) == {0, 1, 2, 3}
@@ -83,7 +83,7 @@ def test_window_split_keeps_windows_whole_and_apart(sim_out, tmp_path):
     shutil.copytree(sim_out / "sim", tmp_path / "sim")
     stats = dataset.run(compose_stage("dataset", tmp_path, ["dataset.split=window", "dataset.window=20"]))
     raw = pd.read_parquet(sim_out / "sim" / "trajectories.parquet")
-    parts = {n: pd.read_parquet(tmp_path / "dataset" / f"{n}.parquet") for n in D.SPLITS}
+    parts = {n: pd.read_parquet(tmp_path / "dataset" / f"{n}.parquet") for n in data.SPLITS}
     assert sum(len(p) for p in parts.values()) == len(raw) and stats["split"] == "window"
     units = {n: set(p.traj.unique()) for n, p in parts.items()}
     assert units["train"].isdisjoint(units["test"]) and units["val"].isdisjoint(units["test"])

@@ -13,7 +13,7 @@ from ffsr.config import MAP_AXES, DataGenSettings, MCSettings, PlantSettings, Ro
 from ffsr.interfaces import ReferenceSample
 from ffsr.report.capture import recovery_text
 from ffsr.report.robustness import breakdown_lines
-from ffsr.studies import robustness as R
+from ffsr.studies import robustness
 from ffsr.studies.monte_carlo import MonteCarlo
 from ffsr.study import store
 from ffsr.study.lockstep import ClosedLoop, LockstepRobot, run_lockstep
@@ -129,12 +129,12 @@ def test_a_fault_in_one_robot_of_a_lockstep_batch_stops_it_alone(loop):
 @pytest.fixture(scope="module")
 def rmap(loop):
     s = group(RobustnessSettings, "robustness")
-    return R.RobustnessMap(loop, s)
+    return robustness.RobustnessMap(loop, s)
 
 
 def neighbours(s: RobustnessSettings):
     """Pairs of sweep and heat-map cells that differ in exactly one axis."""
-    cells = {c for _, c in R.sweep_cells(s)} | set(R.heatmap_cells(s))
+    cells = {c for _, c in robustness.sweep_cells(s)} | set(robustness.heatmap_cells(s))
     return [(a, b, axis) for a in cells for b in cells
             for axis in MAP_AXES if a != b and all(a.value(x) == b.value(x) for x in MAP_AXES if x != axis)]
 

@@ -18,8 +18,7 @@ from omegaconf import OmegaConf
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from ffsr import config as C  # noqa: E402
-from ffsr import schema  # noqa: E402
+from ffsr import config, schema  # noqa: E402
 from tools.generated import write_or_check  # noqa: E402
 
 DOC = ROOT / "docs" / "config.md"
@@ -36,13 +35,13 @@ def groups() -> list[type]:
     import pipelines
     for m in pkgutil.iter_modules(pipelines.__path__):
         importlib.import_module(f"pipelines.{m.name}")
-    seen, todo = [], list(C.Settings.__subclasses__())
+    seen, todo = [], list(config.Settings.__subclasses__())
     while todo:
         cls = todo.pop(0)
         todo += cls.__subclasses__()
         seen.append(cls)
     top = [c for c in seen if ("." not in c.KEY and c.KEY) or (c.KEY == "" and c.SHARES_NODE)]
-    top = [c for c in top if not issubclass(c, C.ControllerGroup) and c.__module__.startswith(("ffsr", "pipelines"))]
+    top = [c for c in top if not issubclass(c, config.ControllerGroup) and c.__module__.startswith(("ffsr", "pipelines"))]
     return [c for c in top if not any(o is not c and issubclass(o, c) and o.KEY == c.KEY for o in top)]
 
 

@@ -6,17 +6,18 @@ Each (controller, model, backend) runs case 1 from the same start with the garba
   p99), the plant's time per step (the episode's wall time less the controllers') and the simulated seconds per
   wall second, each the median over the runs; with ``spread`` the range of the runs' mean steps over their median
   (what the machine's noise did to this row).
-- **profiled**: the step's parts timed where they run. numpy backend: ``model.lift``, the DEN's ``psi``, the
-  QP set-up (the rest of the reference layer, the targets with the fractional term, the linear term f, and for
-  B(z) the input matrix, the condensed maps and the QP's new H), ``qp.solve``. numba backend: the kernels in the
-  loop (lift, Psi, set-up in one call for a constant B), split by timing ``lift`` and ``Psi`` again, hot,
-  right after each step on the same state (they are idempotent), and ``qp.solve``; where daqp solves inside the
-  kernel (``controller.qp_solver=daqp``), QP solve is daqp's own clock of ``daqp_solve`` (its result's
-  solve_time) and the rest of the kernel is the set-up.
-
-glue is the clean step's mean less the parts' means: the Python between the parts (and, for numpy, the cache
-misses the parts do not show). The timers themselves cost about 0.2 us a call; they are not in the clean run.
-The runs differ by the machine's noise too: on a busy or noisy machine glue can come out negative.
+- **profiled**: the whole step and its parts, each timed directly where it runs (disjoint calls inside the step, a
+  call nested in another taken out of the outer one's time): ``model.lift``, the DEN's ``psi``, the QP set-up
+  (the rest of the reference layer, the targets with the fractional term, the linear term f, and for B(z) the
+  input matrix, the condensed maps and the QP's new H), ``qp.solve``, and on the numba backend ``kernel``: the
+  compiled kernels' calls (for a constant B the lift, Psi and the set-up in one call, with daqp the solve too).
+  ``between`` is the profiled step less those parts, the Python between them: never negative, since every part
+  is timed inside the step's own clock. The timers cost about 0.2 us a call; they are not in the clean run.
+- **inside the kernel** (numba): what a kernel call is made of, each measured on its own: ``kernel: Psi`` and
+  ``kernel: lift`` by the Psi and lift kernels called again, hot, right after each step on the same state (they
+  are idempotent), ``kernel: QP solve`` by daqp's own clock of ``daqp_solve`` (its result's solve_time) where
+  daqp solves in the kernel. They are not subtracted from anything: a hot call on its own is not the same as its
+  share of the step, so the kernel's remaining set-up is not printed.
 
 A second table (``bench_between``) times the compiled step on one state after each of what can run between two
 steps, to show what the loop's step pays beyond the same step back to back.
@@ -37,7 +38,8 @@ from ffsr.bench.result import BenchResult, timed_episode
 from ffsr.cases import ControlSetup
 from ffsr.config import CaseSettings, PlantSettings
 
-PARTS = ("lift", "Psi", "QP set-up", "QP solve")
+PARTS = ("lift", "Psi", "QP set-up", "QP solve", "kernel")     # disjoint, inside the step: they and between sum to it
+INSIDE_KERNEL = ("kernel: Psi", "kernel: lift", "kernel: QP solve")   # measured on their own, not summed
 BACKENDS = ("numpy", "numba")
 LOOP_METHODS = ("tfo_mpc", "dk_mpc", "dk_fosmc")
 
@@ -96,19 +98,18 @@ def instrument(c, backend: str, clock: Clock):
         else:
             c.tfo.push = clock.timed(c.tfo.push, "QP set-up")
         return lambda m: None
-    from ffsr.control import compiled as K
-    from ffsr.control import compiled_qp as QP
+    from ffsr.control import compiled, compiled_qp
 
     t = c.compiled
-    c.kernel = clock.timed(c.kernel, "QP set-up")
+    c.kernel = clock.timed(c.kernel, "kernel")
     if hasattr(c, "qp"):
         c.qp = Proxy(c.qp, solve=clock.timed(c.qp.solve, "QP solve"),
                      update_hessian=clock.timed(c.qp.update_hessian, "QP set-up"))
         if c.varying_input:
-            c.maps_kernel = clock.timed(c.maps_kernel, "QP set-up")
+            c.maps_kernel = clock.timed(c.maps_kernel, "kernel")
             c.model = Proxy(c.model, input_matrix=clock.timed(c.model.input_matrix, "QP set-up"))
             if t.lifts:
-                c.lift_kernel = clock.timed(c.lift_kernel, "lift")
+                c.lift_kernel = clock.timed(c.lift_kernel, "kernel")
     if not t.lifts and hasattr(c, "qp"):
         c.model = Proxy(c.model, lift=clock.timed(c.model.lift, "lift"))
     replay_lift = t.lifts and not getattr(c, "varying_input", False)
@@ -116,21 +117,16 @@ def instrument(c, backend: str, clock: Clock):
     in_kernel = getattr(c, "solves_in_kernel", False)
 
     def replay(m):
-        """Psi and the lift again on the step's state: their share of the kernel; daqp's own clock of its solve."""
+        """Psi and the lift again on the step's state, hot, each on its own; daqp's own clock of its solve."""
         if in_kernel:
-            solve = float(c.qp.result.view(np.float64)[QP.R_SOLVE_TIME // 8])
-            clock.add("QP solve", solve)
-            clock.add("QP set-up", -solve)
+            clock.add("kernel: QP solve", float(c.qp.result.view(np.float64)[compiled_qp.R_SOLVE_TIME // 8]))
         t0 = time.perf_counter()
-        K._psi_of(t.slots, m.base_quat, m.theta)
+        compiled._psi_of(t.slots, m.base_quat, m.theta)
         t1 = time.perf_counter()
-        clock.add("Psi", t1 - t0)
-        clock.add("QP set-up", -(t1 - t0))
+        clock.add("kernel: Psi", t1 - t0)
         if replay_lift:
-            K._lift_of(t.slots, m.theta, m.dtheta, z)
-            dt = time.perf_counter() - t1
-            clock.add("lift", dt)
-            clock.add("QP set-up", -dt)
+            compiled._lift_of(t.slots, m.theta, m.dtheta, z)
+            clock.add("kernel: lift", time.perf_counter() - t1)
     return replay
 
 
@@ -145,9 +141,11 @@ class Profiled:
         self.inner.reset(m, r)
 
     def step(self, m, r):
+        t0 = time.perf_counter()
         u = self.inner.step(m, r)
+        self.clock.add("step", time.perf_counter() - t0)
         self.after(m)
-        self.clock.close(PARTS)
+        self.clock.close(("step", *PARTS, *INSIDE_KERNEL))
         return u
 
 
@@ -202,12 +200,13 @@ def bench_loop(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, st
             clean = _runs_row(runs[backend], steps, plant.dt)
             row = {"variant": f"{method} @ {model or s.settings.model}", "backend": backend,
                    "plant_us": clean.pop("plant_us")}
-            parts = 0.0
-            for p in PARTS:
-                mean, p99 = _us(prof.clock.steps[p])
-                row[f"{p}_us"], row[f"{p}_p99"] = mean, p99
-                parts += mean
-            rows.append(row | {"glue_us": clean["step_us"] - parts} | clean)
+            steps_of = {p: np.asarray(prof.clock.steps[p]) for p in ("step", *PARTS, *INSIDE_KERNEL)}
+            for p in PARTS + (INSIDE_KERNEL if backend == "numba" else ()):
+                row[f"{p}_us"], row[f"{p}_p99"] = _us(steps_of[p])
+            between = steps_of["step"] - sum(steps_of[p] for p in PARTS)
+            row["between_us"], row["between_p99"] = _us(between)
+            row["profiled step_us"] = _us(steps_of["step"])[0]
+            rows.append(row | clean)
     by = {(r["variant"], r["backend"]): r for r in rows}
     for r in rows:
         r["speedup"] = by[(r["variant"], "numpy")]["step_us"] / r["step_us"]
@@ -278,8 +277,8 @@ _FIRST_CALL = """
 import time, numpy as np
 t0 = time.perf_counter()
 from ffsr import sim_compiled
-from ffsr.control import compiled as K
-K.warm()
+from ffsr.control import compiled
+compiled.warm()
 sim_compiled.warm()
 print(time.perf_counter() - t0)
 """

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.bench.result import BenchResult
 from ffsr.config import DENSettings
 
@@ -15,14 +15,14 @@ def bench_train(den_s: DENSettings, out: Path, epochs: int, seed: int) -> BenchR
     import torch
     from torch.utils.data import DataLoader, TensorDataset
 
-    from ffsr import data as D
+    from ffsr import data
     from ffsr.learn.data import DENData, control_period
     from ffsr.learn.den import DEN
     from ffsr.learn.fit import quiet_expected_warnings
 
     quiet_expected_warnings()
-    splits, norm = A.load_dataset(out)
-    mean, std = norm.arrays(D.BASE_QUAT + D.THETA)
+    splits, norm = artifacts.load_dataset(out)
+    mean, std = norm.arrays(data.BASE_QUAT + data.THETA)
     ours = DENData(splits, den_s.batch_size, seed)
 
     class PerSample(L.LightningDataModule):

@@ -7,9 +7,9 @@ from ffsr.config import ConfigError
 def compiled():
     """The compiled kernels' module, its BLAS found; a one-line ConfigError where numba or numpy's OpenBLAS is missing."""
     try:
-        from ffsr.control import compiled as K
+        from ffsr.control import compiled as compiled_step
     except ImportError as e:
         raise ConfigError(f"controller.backend: numba cannot be imported here ({e}); pip install numba, or "
                           "controller.backend=numpy") from None
-    K.blas()
-    return K
+    compiled_step.blas()
+    return compiled_step

@@ -5,7 +5,7 @@ bit for bit on whatever SIMD code numpy dispatches to (tests/control/test_compil
 
 Compiled per step: the DEN's Psi (an ELU MLP), the ReLU DKN's lift, the reference layer of eqs. 22-23, the error,
 the fractional memory and its GL sums, and the QP's linear term f for TFO-MPC and DK-MPC; with daqp the QP too, by
-daqp's own C functions (``mpc_step``, ``ffsr.control.compiled_qp``), else OSQP solves it as before; DK-FOSMC's whole
+daqp's own C functions (``mpc_step``, ``ffsr.control.compiled_qp``), else the QP backend's Python solve; DK-FOSMC's whole
 law. A model without a compiled lift (EDMDc, a SiLU encoder, a plug-in) is lifted by its
 own numpy code and the rest compiled. The kernels see every array through an int64 table of addresses (``Table``),
 so a call unboxes a few arguments, and make no Python object: every array is allocated once, with the controller.
@@ -24,12 +24,12 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ffsr.config import ConfigError
-from ffsr.control import compiled_qp as QP
+from ffsr.control import compiled_qp
 
 # daqp's struct layout (``ffsr.control.compiled_qp``) as the kernels' constants
-QP_PROBLEM_WORDS, QP_WORK_WORDS, QP_RESULT_INTS = QP.PROBLEM_BYTES // 8, QP.WORK_BYTES // 8, QP.RESULT_BYTES // 4
-QP_P_SENSE, QP_W_SENSE, QP_R_EXITFLAG = QP.P_SENSE, QP.W_SENSE // 8, QP.R_EXITFLAG // 4
-QP_MASK_HESSIAN, QP_MASK_LINEAR = QP.MASK_HESSIAN, QP.MASK_LINEAR
+QP_PROBLEM_WORDS, QP_WORK_WORDS, QP_RESULT_INTS = compiled_qp.PROBLEM_BYTES // 8, compiled_qp.WORK_BYTES // 8, compiled_qp.RESULT_BYTES // 4
+QP_P_SENSE, QP_W_SENSE, QP_R_EXITFLAG = compiled_qp.P_SENSE, compiled_qp.W_SENSE // 8, compiled_qp.R_EXITFLAG // 4
+QP_MASK_HESSIAN, QP_MASK_LINEAR = compiled_qp.MASK_HESSIAN, compiled_qp.MASK_LINEAR
 
 ROW, TRANS, NOTRANS, UPPER = 101, 112, 111, 121     # cblas.h
 _NAMES = ("cblas_sgemv", "cblas_dgemv", "cblas_dsyrk", "cblas_dgemm", "dgesv_")

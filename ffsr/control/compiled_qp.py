@@ -6,7 +6,7 @@ tests/control/test_compiled.py).
 
 The workspace, problem and result structs are daqp's C structs; their layout is that of the daqp release named in
 ``ABI`` (read off its ``csrc/include/types.h`` and ``api.h``). Another release is not guessed at: ``available()``
-says no, and the compiled step hands f to ``DAQPBackend`` as before.
+says no, and the compiled step hands f to ``DAQPBackend``.
 """
 from __future__ import annotations
 

@@ -32,18 +32,18 @@ class DKFOSMC:
         (its gain is a pseudo-inverse per step) or a reference layer that is not the DEN's."""
         from ffsr.control.backends import compiled
 
-        K = compiled()
+        kernels = compiled()
 
-        if self.model.state_dependent_input or not K.compilable_reference(self.reference):
+        if self.model.state_dependent_input or not kernels.compilable_reference(self.reference):
             return None
-        t = K.Table()
+        t = kernels.Table()
         t.reference(self.reference)
         t.den(self.reference.model)
         t.fractional(self.tfo)
         self._u = np.zeros(6)
-        t.set(K.T_IMK, np.ascontiguousarray(self.I_minus_K, float))
-        t.set(K.T_GAIN, np.ascontiguousarray(self.CB_pinv))
-        self.kernel = K.fosmc_torque
+        t.set(kernels.T_IMK, np.ascontiguousarray(self.I_minus_K, float))
+        t.set(kernels.T_GAIN, np.ascontiguousarray(self.CB_pinv))
+        self.kernel = kernels.fosmc_torque
         return t
 
     def reset(self, measurement: Measurement, reference: ReferenceSample) -> None:

@@ -80,19 +80,19 @@ class ExpCTFOSMC:
         one nor the DEN's."""
         from ffsr.control.backends import compiled
 
-        K = compiled()
+        kernels = compiled()
         learned = not self.shares_inertia
-        if learned and not K.compilable_reference(self.reference):
+        if learned and not kernels.compilable_reference(self.reference):
             return None
-        t = K.Table()
+        t = kernels.Table()
         t.reference(self.reference)
         if learned:
             t.den(self.reference.model)
         t.fractional(self.tfo)
-        t.set(K.T_IMK, np.ascontiguousarray(self.I_minus_K, float))
+        t.set(kernels.T_IMK, np.ascontiguousarray(self.I_minus_K, float))
         t.exp(np.asarray(self.Kv, float), self.drift, self.G_pinv, explicit=not learned)
         self._u, self._no_jacobian = np.zeros(N), np.zeros((6, 2 * N))
-        self.kernel = K.exp_torque
+        self.kernel = kernels.exp_torque
         return t
 
     def reset(self, measurement: Measurement, reference: ReferenceSample) -> None:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffsr.config import AdaptSettings, MPCSettings
-from ffsr.control import compiled_qp as QP
+from ffsr.control import compiled_qp
 from ffsr.control.joint_reference import LearnedJacobianReference
 from ffsr.control.qp import CondensedMPC, QPResult, make_backend
 from ffsr.interfaces import LiftedModel, Measurement, NumericalFault, ReferenceSample
@@ -68,46 +68,46 @@ class KoopmanMPC:
         between the kernels: the lift, then the learner (``learn``), then Psi and its correction, then the rest."""
         from ffsr.control.backends import compiled
 
-        K = compiled()
+        kernels = compiled()
         adapts_bz = self.adapt is not None and self.varying_input
-        if adapts_bz or not K.compilable_reference(self.reference, corrected=True):
+        if adapts_bz or not kernels.compilable_reference(self.reference, corrected=True):
             return None
-        t = K.Table()
+        t = kernels.Table()
         t.reference(self.reference)
         t.den(self.reference.model)
         t.lifts = t.lift(self.model)
-        t.set(K.T_LIFTED, t.lifts)
+        t.set(kernels.T_LIFTED, t.lifts)
         d = self.model.d
         self._zr, self._f, self._C = np.zeros(d + 12), np.zeros(self.layout.size), np.ascontiguousarray(self.model.C, float)
-        for slot, a in ((K.T_ZR, self._zr), (K.T_F, self._f), (K.T_C, self._C)):
+        for slot, a in ((kernels.T_ZR, self._zr), (kernels.T_F, self._f), (kernels.T_C, self._C)):
             t.set(slot, a)
-        self.lift_kernel, self.psi_kernel = K.lift, K.psi
+        self.lift_kernel, self.psi_kernel = kernels.lift, kernels.psi
         if self.varying_input:           # z first, then B(z) and the QP's H, then f (the numpy step's order)
             self._H = t.input_maps(self.mpc)
             self._B = t.input_network(self.model)      # None: B(z) from the model's numpy code
-            t.set(K.T_LIFTED, 0)
-            self.maps_kernel = K.input_maps
+            t.set(kernels.T_LIFTED, 0)
+            self.maps_kernel = kernels.input_maps
         elif self.adapt is not None:     # z first (the learner takes it), then the rest; M refreshed by ``publish``
             self._M = np.array(self.mpc.M, order="C")
-            t.set(K.T_M, self._M)
-            t.set(K.T_LIFTED, 0)
+            t.set(kernels.T_M, self._M)
+            t.set(kernels.T_LIFTED, 0)
         else:
-            t.set(K.T_M, self.mpc.M)
+            t.set(kernels.T_M, self.mpc.M)
         if self.reference.correction is not None:     # J = Psi + Delta, made between the kernels
-            t.set(K.T_JAC_GIVEN, 1)
-            self._jac = t.work[K.W_JAC:K.W_JAC + 18]
-        t.set(K.T_D, d)
-        t.set(K.T_NF, self.layout.size)
-        self.kernel = K.mpc_linear_term
-        self.solves_in_kernel = self.s.qp_solver == "daqp" and QP.available()
+            t.set(kernels.T_JAC_GIVEN, 1)
+            self._jac = t.work[kernels.W_JAC:kernels.W_JAC + 18]
+        t.set(kernels.T_D, d)
+        t.set(kernels.T_NF, self.layout.size)
+        self.kernel = kernels.mpc_linear_term
+        self.solves_in_kernel = self.s.qp_solver == "daqp" and compiled_qp.available()
         if self.solves_in_kernel:        # daqp called from the kernel: f, the solve and the plan in one call
-            self.qp = QP.KernelDAQP(self.mpc.H, self.mpc.lb, self.mpc.ub, iter_limit=self.s.qp_max_iter)
+            self.qp = compiled_qp.KernelDAQP(self.mpc.H, self.mpc.lb, self.mpc.ub, iter_limit=self.s.qp_max_iter)
             self._f = self.qp.f
             self._plan = np.zeros(self.layout.size)
             t.daqp(self.qp, self._plan)
             if self.varying_input:
                 self.qp.point_hessian(self._H)
-            self.kernel = K.mpc_step_input if self.varying_input else K.mpc_step
+            self.kernel = kernels.mpc_step_input if self.varying_input else kernels.mpc_step
         return t
 
     # -- state ----------------------------------------------------------------------------------

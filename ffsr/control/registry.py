@@ -17,7 +17,7 @@ from typing import Any, Callable, Mapping
 
 from pydantic import create_model
 
-from ffsr import config as C
+from ffsr import config
 from ffsr.config import ConfigError, PlantSettings, RobotParams
 from ffsr.control.dk_fosmc import DKFOSMC
 from ffsr.control.dk_mpc import DKMPC
@@ -39,13 +39,13 @@ class ControlContext:
     nominal: RobotParams
     jacobian: JacobianModel
     model: LiftedModel
-    settings: C.ControllerSettings
+    settings: config.ControllerSettings
     dt: float              # control period [s]
     u_max: float           # torque box per joint [N m]
     own: Any = None        # the controller's own settings (its spec's ``settings`` group), if it has any
 
     @classmethod
-    def of(cls, nominal: RobotParams, jacobian: JacobianModel, model: LiftedModel, settings: C.ControllerSettings,
+    def of(cls, nominal: RobotParams, jacobian: JacobianModel, model: LiftedModel, settings: config.ControllerSettings,
            plant: PlantSettings, own: Any = None) -> "ControlContext":
         return cls(nominal, jacobian, model, settings, plant.dt, plant.torque_limit, own)
 
@@ -109,7 +109,7 @@ BUILTIN: tuple[ControllerSpec, ...] = (
 
 # the controller node: the shared groups (ffsr.config) and every built-in's own group, all flat
 ControllerSettings = create_model(
-    "ControllerSettings", __base__=C.ControllerSettings, __doc__=C.ControllerSettings.__doc__,
+    "ControllerSettings", __base__=config.ControllerSettings, __doc__=config.ControllerSettings.__doc__,
     **{s.name: (s.settings, param(flat=True)) for s in BUILTIN if s.settings is not None})
 
 

@@ -41,11 +41,11 @@ class TFOMPC(KoopmanMPC):
         """The compiled step of the frozen horizon (the fixed-point one stays the numpy step)."""
         from ffsr.control.backends import compiled
 
-        K = compiled()
+        kernels = compiled()
 
         t = super().compile() if self.own.fractional_horizon == "frozen" else None
         if t is not None:
-            t.set(K.T_TFO, 1)
+            t.set(kernels.T_TFO, 1)
             t.fractional(self.tfo)
         return t
 

@@ -14,7 +14,7 @@ import pandas as pd
 import torch
 from torch.utils.data import DataLoader, IterableDataset
 
-from ffsr import data as D
+from ffsr import data
 from ffsr.data import window_starts
 
 
@@ -94,9 +94,9 @@ class DENArrays:
         cur = df.iloc[s]
         nxt = df.iloc[s + 1]
         t = lambda a: torch.as_tensor(np.ascontiguousarray(a), dtype=torch.float32)  # noqa: E731
-        return cls(inp=t(cur[D.BASE_QUAT + D.THETA].to_numpy()), dtheta=t(cur[D.DTHETA].to_numpy()),
-                   dp=t(nxt[D.EE].to_numpy() - cur[D.EE].to_numpy()),
-                   q=cur[D.BASE_POS + D.BASE_QUAT + D.THETA].to_numpy(), p=cur[D.EE].to_numpy(),
+        return cls(inp=t(cur[data.BASE_QUAT + data.THETA].to_numpy()), dtheta=t(cur[data.DTHETA].to_numpy()),
+                   dp=t(nxt[data.EE].to_numpy() - cur[data.EE].to_numpy()),
+                   q=cur[data.BASE_POS + data.BASE_QUAT + data.THETA].to_numpy(), p=cur[data.EE].to_numpy(),
                    traj=cur.traj.to_numpy(), t=cur.t.to_numpy())
 
     def __len__(self) -> int:
@@ -138,7 +138,7 @@ class DKNWindows:
     @classmethod
     def from_frame(cls, df: pd.DataFrame, length: int) -> "DKNWindows":
         t = lambda a: torch.as_tensor(np.ascontiguousarray(a), dtype=torch.float32)  # noqa: E731
-        return cls(x=t(df[D.THETA + D.DTHETA].to_numpy()), u=t(df[D.TORQUE].to_numpy()),
+        return cls(x=t(df[data.THETA + data.DTHETA].to_numpy()), u=t(df[data.TORQUE].to_numpy()),
                    starts=torch.as_tensor(window_starts(df.traj.to_numpy(), length)), length=length)
 
     def __len__(self) -> int:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ffsr import data as D
+from ffsr import data
 
 N_X = 12
 
@@ -89,8 +89,8 @@ class EDMDc:
     def fit(cls, train: pd.DataFrame, kind: str, size: int, seed: int = 0, rcond: float = 1e-10) -> "EDMDc":
         """Least squares over every pair of consecutive steps of one trajectory in ``train``; ``size`` is the
         polynomial degree (poly) or the number of centres (rbf)."""
-        x = train[D.THETA + D.DTHETA].to_numpy(float)
-        u = train[D.TORQUE].to_numpy(float)
+        x = train[data.THETA + data.DTHETA].to_numpy(float)
+        u = train[data.TORQUE].to_numpy(float)
         mean, std = x.mean(0), np.maximum(x.std(0), 1e-12)
         if kind == "poly":
             dictionary = Dictionary("poly", mean, std, degree=size)
@@ -99,7 +99,7 @@ class EDMDc:
             centres = ((x[rng.choice(len(x), size, replace=False)] - mean) / std)
             dist = np.sqrt(((centres[:, None] - centres[None]) ** 2).sum(-1))
             dictionary = Dictionary("rbf", mean, std, centres=centres, width=float(np.median(dist[dist > 0])))
-        s = D.window_starts(train.traj.to_numpy(), 2)
+        s = data.window_starts(train.traj.to_numpy(), 2)
         g = np.hstack([x, dictionary(x)])
         K = np.linalg.lstsq(np.hstack([g[s], u[s]]), g[s + 1], rcond=rcond)[0]
         d = g.shape[1]

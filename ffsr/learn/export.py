@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.io import InputDataError, require_file
 
 
@@ -256,15 +256,15 @@ def _load(cls, path: Path, what: str):
         raise InputDataError(f"{path}: not a readable {what} export ({type(e).__name__}: {e})") from None
 
 
-def load_den(out: A.PathLike, layers: int, seed: int = 0) -> ExportedDEN:
+def load_den(out: artifacts.PathLike, layers: int, seed: int = 0) -> ExportedDEN:
     """The DEN export of ``train_den den.hidden_layers=<layers> train.seed=<seed>`` under ``out``; one-line errors."""
     producer = f"train_den den.hidden_layers={layers}" + (f" train.seed={seed}" if seed else "")
-    path = A.model_dir(out, A.seeded(A.den_name(layers), seed)) / "den.npz"
+    path = artifacts.model_dir(out, artifacts.seeded(artifacts.den_name(layers), seed)) / "den.npz"
     return _load(ExportedDEN, require_file(path, producer), "DEN")
 
 
-def load_dkn(out: A.PathLike, d: int, name: str | None = None, producer: str | None = None) -> ExportedDKN:
+def load_dkn(out: artifacts.PathLike, d: int, name: str | None = None, producer: str | None = None) -> ExportedDKN:
     """The DKN export (lift, physical A, B(z), C) of ``train_dkn dkn.d=<d>`` (or of the variant ``name``, written
     by ``producer``) under ``out``; one-line errors."""
-    path = (A.model_dir(out, name) if name else A.dkn_dir(out, d)) / "dkn.npz"
+    path = (artifacts.model_dir(out, name) if name else artifacts.dkn_dir(out, d)) / "dkn.npz"
     return _load(ExportedDKN, require_file(path, producer or f"train_dkn dkn.d={d}"), "DKN")

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ffsr import data as D
+from ffsr import data
 from ffsr.interfaces import LiftedModel
 
-X_COLS = D.THETA + D.DTHETA
+X_COLS = data.THETA + data.DTHETA
 
 
 @dataclass(frozen=True)
@@ -31,8 +31,8 @@ class Horizon:
 def rollout_errors(model: LiftedModel, frame: pd.DataFrame, steps: int) -> np.ndarray:
     """(windows, steps, 12) prediction errors x_hat - x over every window of steps + 1 rows of one trajectory."""
     x = frame[X_COLS].to_numpy(float)
-    u = frame[D.TORQUE].to_numpy(float)
-    starts = D.window_starts(frame.traj.to_numpy(), steps + 1)
+    u = frame[data.TORQUE].to_numpy(float)
+    starts = data.window_starts(frame.traj.to_numpy(), steps + 1)
     z = model.lift(x[starts])
     errors = np.empty((len(starts), steps, len(X_COLS)))
     for i in range(steps):

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ffsr import data as D
+from ffsr import data
 
 
 @dataclass(frozen=True)
@@ -39,9 +39,9 @@ class LinearModel:
     @classmethod
     def fit(cls, frame: pd.DataFrame) -> "LinearModel":
         """Least squares over every pair of consecutive steps of one trajectory in ``frame``."""
-        s = D.window_starts(frame.traj.to_numpy(), 2)
-        x = frame[D.THETA + D.DTHETA].to_numpy(float)
-        u = frame[D.TORQUE].to_numpy(float)
+        s = data.window_starts(frame.traj.to_numpy(), 2)
+        x = frame[data.THETA + data.DTHETA].to_numpy(float)
+        u = frame[data.TORQUE].to_numpy(float)
         Z = np.hstack([x[s], u[s]])
         K = np.linalg.lstsq(Z, x[s + 1], rcond=None)[0]
         n = x.shape[1]

@@ -24,7 +24,7 @@ from functools import partial
 from pathlib import Path
 from typing import Callable, Mapping
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.config import ConfigError
 
 log = logging.getLogger(__name__)
@@ -79,7 +79,7 @@ def _load_dkn(out: Path, d: int, name: str, producer: str):
 
 
 def _dkn_inputs(out: Path, name: str) -> list[Path]:
-    return [A.model_dir(out, name) / "dkn.npz"]
+    return [artifacts.model_dir(out, name) / "dkn.npz"]
 
 
 def _load_den(out: Path, layers: int, seed: int = 0):
@@ -88,7 +88,7 @@ def _load_den(out: Path, layers: int, seed: int = 0):
 
 
 def _den_inputs(out: Path, layers: int, seed: int = 0) -> list[Path]:
-    return [A.model_dir(out, A.seeded(A.den_name(layers), seed)) / "den.npz"]
+    return [artifacts.model_dir(out, artifacts.seeded(artifacts.den_name(layers), seed)) / "den.npz"]
 
 
 def _seeded(pattern: str, make: Callable, name: str, seed: int) -> "ModelSpec":
@@ -116,7 +116,7 @@ def _dkn(m: re.Match, seed: int = 0) -> ModelSpec:
     if d == 12:
         label = "DMDc on the multi-step loss" if tag == "multistep" else f"no lifting, {what}"
         producer = "train_dkn dkn=dmdc_multistep" if tag == "multistep" else producer
-    name = A.seeded(m.group(0), seed)
+    name = artifacts.seeded(m.group(0), seed)
     label += f", training seed {seed}" if seed else ""
     return ModelSpec(name, "lifted", label, partial(_load_dkn, d=d, name=name, producer=_seed_producer(producer, seed)),
                      partial(_dkn_inputs, name=name), seeded=partial(_seeded, DKN_NAME, _dkn, m.group(0)))
@@ -124,7 +124,7 @@ def _dkn(m: re.Match, seed: int = 0) -> ModelSpec:
 
 def _load_edmdc(out: Path, kind: str, size: int):
     from ffsr.learn.edmd import EDMDc
-    return EDMDc.fit(A.load_dataset(out)[0]["train"], kind, size)
+    return EDMDc.fit(artifacts.load_dataset(out)[0]["train"], kind, size)
 
 
 def _edmdc(m: re.Match) -> ModelSpec:
@@ -135,7 +135,7 @@ def _edmdc(m: re.Match) -> ModelSpec:
 
 def _den(m: re.Match, seed: int = 0) -> ModelSpec:
     layers = int(m.group(1))
-    return ModelSpec(A.seeded(A.den_name(layers), seed), "jacobian",
+    return ModelSpec(artifacts.seeded(artifacts.den_name(layers), seed), "jacobian",
                      f"DEN l={layers}" + (f", training seed {seed}" if seed else ""),
                      partial(_load_den, layers=layers, seed=seed), partial(_den_inputs, layers=layers, seed=seed),
                      seeded=partial(_seeded, DEN_NAME, _den, m.group(0)))
@@ -143,11 +143,11 @@ def _den(m: re.Match, seed: int = 0) -> ModelSpec:
 
 def _fit_linear(out: Path):
     from ffsr.learn.linear import LinearModel
-    return LinearModel.fit(A.load_dataset(out)[0]["train"])
+    return LinearModel.fit(artifacts.load_dataset(out)[0]["train"])
 
 
 def _train_split(out: Path) -> list[Path]:
-    return [A.dataset_dir(out) / "train.parquet"]
+    return [artifacts.dataset_dir(out) / "train.parquet"]
 
 
 LINEAR = ModelSpec("linear", "lifted", "no lifting (least squares)", _fit_linear, _train_split)

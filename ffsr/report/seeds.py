@@ -11,14 +11,12 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from ffsr import artifacts as A
-from ffsr import data as D
-from ffsr import plots
+from ffsr import artifacts, data, plots
 from ffsr.report.claims import Block, Claim, Section
 from ffsr.report.closed_loop import mc_claims
 from ffsr.report.inputs import read_csv, read_json, read_parquet
 from ffsr.report.tables import markdown, mc_markdown
-from ffsr.studies import seeds as S
+from ffsr.studies import seeds as seed_study
 from ffsr.study.stats import summarize
 
 KEY, TITLE = "seeds", "Training seeds: how much each number and claim depends on the training run"
@@ -61,7 +59,7 @@ def over_seeds(out: Path, s, tr, claims0: dict, claims_of: Callable[[int], dict]
         "every claim.", ""]
     lines += _learning(out, s, tr, res)
     lines += _cases(out, s, seeds, res)
-    counts = S.claim_counts({0: claims0, **{k: claims_of(k) for k in seeds[1:]}})
+    counts = seed_study.claim_counts({0: claims0, **{k: claims_of(k) for k in seeds[1:]}})
     res.tables["claims_over_seeds"] = counts
     lines += _claims(counts, len(seeds))
     res.sections.append(Section(KEY, TITLE, lines))
@@ -76,19 +74,19 @@ def _learning(out: Path, s, tr, res: OverSeeds) -> list[Block]:
     rows_l = [l for l in s.den_layers if l in tr.den_layers]
     rows_d = [d for d in s.dkn_dims if d in tr.dkn_dims]
     def metric(name: str, stage: str, k: int, key: str) -> float:
-        return A.load_metrics(A.model_dir(out, A.seeded(name, k)) / "metrics.json", _producer(stage, k), (key,))[key]
+        return artifacts.load_metrics(artifacts.model_dir(out, artifacts.seeded(name, k)) / "metrics.json", _producer(stage, k), (key,))[key]
 
-    den = {l: {k: {"test_rmse_one_step": metric(A.den_name(l), f"train_den den.hidden_layers={l}", k,
+    den = {l: {k: {"test_rmse_one_step": metric(artifacts.den_name(l), f"train_den den.hidden_layers={l}", k,
                                                 "test_rmse_one_step")} for k in tr.all} for l in rows_l}
-    dkn = {d: {k: {"test_rmse_multistep": metric(A.dkn_name(d), f"train_dkn dkn.d={d}", k, "test_rmse_multistep")}
+    dkn = {d: {k: {"test_rmse_multistep": metric(artifacts.dkn_name(d), f"train_dkn dkn.d={d}", k, "test_rmse_multistep")}
                for k in tr.all} for d in rows_d}
-    t3 = S.learning_over_seeds(den, "test_rmse_one_step", "l")
-    t4 = S.learning_over_seeds(dkn, "test_rmse_multistep", "d")
+    t3 = seed_study.learning_over_seeds(den, "test_rmse_one_step", "l")
+    t4 = seed_study.learning_over_seeds(dkn, "test_rmse_multistep", "d")
     if s.dkn_second:
         second = {d: {k: {"test_rmse_multistep": metric(f"dkn_d{d}_{s.dkn_second}",
                                                         f"train_dkn dkn={s.dkn_second} dkn.d={d}", k,
                                                         "test_rmse_multistep")} for k in tr.all} for d in rows_d}
-        t4b = S.learning_over_seeds(second, "test_rmse_multistep", "d")
+        t4b = seed_study.learning_over_seeds(second, "test_rmse_multistep", "d")
         t4 = t4.merge(t4b, on="d", suffixes=("", f"_{s.dkn_second}"))
     res.tables |= {"table3_over_seeds": t3, "table4_over_seeds": t4}
     res.plots.append(lambda d: plots.seed_points(
@@ -110,9 +108,9 @@ def _cases(out: Path, s, seeds, res: OverSeeds) -> list[Block]:
     lines: list[Block] = []
     panels = {}
     for c in s.cases:
-        tables = {k: read_csv(A.control_dir(A.seed_root(out, k), c) / "metrics.csv", _producer(f"control_case{c}", k))
+        tables = {k: read_csv(artifacts.control_dir(artifacts.seed_root(out, k), c) / "metrics.csv", _producer(f"control_case{c}", k))
                   for k in seeds}
-        t = S.case_over_seeds(tables)
+        t = seed_study.case_over_seeds(tables)
         res.tables[f"table{4 + c}_case{c}_over_seeds"] = t
         view = pd.DataFrame({"method": t.method,
                              **{m.upper(): [f"{_fmt(r[f'{m}_seed0'])}; {_fmt(r[f'{m}_median'])} "
@@ -157,10 +155,10 @@ def _claims(counts: pd.DataFrame, n_seeds: int) -> list[Block]:
 def _monte_carlo(out: Path, s, seeds, res: OverSeeds) -> Section:
     frames, provs = {}, {}
     for k in seeds:
-        d = A.monte_carlo_dir(A.seed_root(out, k))
+        d = artifacts.monte_carlo_dir(artifacts.seed_root(out, k))
         frames[k] = read_parquet(d / "episodes.parquet", _producer("monte_carlo", k))
         provs[k] = read_json(d / "provenance.json", _producer("monte_carlo", k))
-    pooled, draws = S.pooled_episodes(frames)
+    pooled, draws = seed_study.pooled_episodes(frames)
     mc = provs[0]["mc"]
     abl = min(int(p["mc"]["ablation"]["episodes"]) for p in provs.values())
     summary = summarize(pooled, mc["confidence"], mc["bootstrap_resamples"], int(provs[0]["seed"]), mc["reference"],
@@ -216,27 +214,27 @@ def _knife_edge(out: Path, s, seeds, res: OverSeeds, robot) -> Section:
     from ffsr.learn.export import load_dkn
     from ffsr.robot import build_model, free_floating_inertia, generalized_jacobian, neutral, scaled
 
-    case = A.control_dir(out, 1)
+    case = artifacts.control_dir(out, 1)
     prov = read_json(case / "provenance.json", "control_case1")
     ctrl, sim = prov["controller"], prov["sim"]
     final = read_parquet(case / "timeseries_tfo_mpc.parquet", "control_case1")
-    theta = final[D.THETA].to_numpy()[-1]
+    theta = final[data.THETA].to_numpy()[-1]
     if robot is None:
         return Section("knife_edge", "Why DK-FOSMC settles on one seed and not another", ["(no robot model given)"])
     heavier = scaled(robot, sim["mismatch"]["mass_scale"], sim["mismatch"]["inertia_scale"])
     model = build_model(heavier)
-    data = model.createData()
+    robot_data = model.createData()
     q = neutral(model, theta)
-    H, J = free_floating_inertia(model, data, q), generalized_jacobian(model, data, q)
+    H, J = free_floating_inertia(model, robot_data, q), generalized_jacobian(model, robot_data, q)
     K = np.asarray(ctrl["K"], float)
-    cases = {k: read_csv(A.control_dir(A.seed_root(out, k), 1) / "metrics.csv", _producer("control_case1", k))
+    cases = {k: read_csv(artifacts.control_dir(artifacts.seed_root(out, k), 1) / "metrics.csv", _producer("control_case1", k))
              .set_index("method") for k in seeds}
     rows = []
     for k in seeds:
-        m = load_dkn(out, int(ctrl["model"].split("_d")[1].split("_")[0]), A.seeded(ctrl["model"], k),
+        m = load_dkn(out, int(ctrl["model"].split("_d")[1].split("_")[0]), artifacts.seeded(ctrl["model"], k),
                      _producer(f"train_dkn ({ctrl['model']})", k))
         r = cases[k].loc["dk_fosmc"] if "dk_fosmc" in cases[k].index else None
-        rows.append({"seed": k, **S.knife_edge(m.A, m.B, m.C, K, float(ctrl["kp"]), float(sim["dt"]), H, J),
+        rows.append({"seed": k, **seed_study.knife_edge(m.A, m.B, m.C, K, float(ctrl["kp"]), float(sim["dt"]), H, J),
                      "settles": bool(r is not None and not r["failed"] and np.isfinite(float(r["settling_time"]))),
                      "rmse_case1": float(r["rmse"]) if r is not None else np.nan,
                      "final_error_case1": float(r["final_error"]) if r is not None else np.nan})
@@ -282,7 +280,7 @@ def _span(x: pd.Series) -> str:
 def _map_and_capture(out: Path, seeds, res: OverSeeds) -> Section:
     """The map's cells and the capture's masses that every seed ran, success and recovery per seed."""
     lines: list[Block] = []
-    sweeps = {k: A.robustness_dir(A.seed_root(out, k)) / "cells.csv" for k in seeds}
+    sweeps = {k: artifacts.robustness_dir(artifacts.seed_root(out, k)) / "cells.csv" for k in seeds}
     if all(p.is_file() for p in sweeps.values()):
         t = _per_seed({k: read_csv(p, _producer("robustness", k)) for k, p in sweeps.items()},
                       ["cell", "method"], "success_rate")
@@ -291,7 +289,7 @@ def _map_and_capture(out: Path, seeds, res: OverSeeds) -> Section:
                   markdown(t), ""]
     else:
         lines.append("- The map ran on seed 0 alone (run `robustness train.seed=<k>` per seed: docs/seeds.md).")
-    caps = {k: A.capture_dir(A.seed_root(out, k)) / "summary.csv" for k in seeds}
+    caps = {k: artifacts.capture_dir(artifacts.seed_root(out, k)) / "summary.csv" for k in seeds}
     if all(p.is_file() for p in caps.values()):
         t = _per_seed({k: read_csv(p, _producer("capture", k)) for k, p in caps.items()},
                       ["mass", "method"], "recovered_rate").rename(columns={"mass": "mass_kg"})

@@ -54,21 +54,30 @@ def split_report(study: pd.DataFrame | None) -> list[str]:
     return lines + out
 
 
+def machine_text(machine: dict) -> str:
+    """One machine of ``ffsr.kernels.machine`` in words."""
+    return (f"{machine.get('cpu', '?')} ({machine.get('simd', '?')}, {machine.get('cores', '?')} cores, kernels "
+            f"{machine.get('kernels', '?')})")
+
+
 def timings_report(timings_dir: Path) -> list[str]:
     """The wall time of every stage run recorded in out_dir/timings/ (written by each stage), in the order
-    the runs finished."""
+    the runs finished, and the machines they ran on."""
     files = sorted(Path(timings_dir).glob("*.json")) if Path(timings_dir).is_dir() else []
-    runs = []
+    runs, machines = [], []
     for f in files:
         try:
             rec = json.loads(f.read_text())
             runs.append((float(rec.get("finished_unix", 0.0)), rec["stage"], float(rec["wall_time_s"])))
         except (ValueError, KeyError):
             continue
+        text = machine_text(rec["machine"]) if isinstance(rec.get("machine"), dict) else "a machine not recorded"
+        if text not in machines:
+            machines.append(text)
     if not runs:
         return ["No stage times recorded in this workspace (stages restored from the DVC cache are not timed)."]
     rows = [(name, s) for _, name, s in sorted(runs)]
     total = sum(s for _, s in rows)
     lines = ["| stage | wall time [s] |", "|---|---|"] + [f"| {k} | {v:.1f} |" for k, v in rows]
     lines.append(f"| **total** | **{total:.1f}** ({total / 60:.1f} min) |")
-    return lines
+    return lines + ["", "Measured on " + "; ".join(machines) + "."]

@@ -19,7 +19,7 @@ from typing import ClassVar
 import numpy as np
 
 from ffsr.config import AdaptationStudySettings, CaptureSettings, MCSettings, RobustnessSettings
-from ffsr.studies import robustness as R
+from ffsr.studies import robustness
 from ffsr.studies.capture import Capture
 from ffsr.study.lockstep import ClosedLoop
 
@@ -32,20 +32,20 @@ class Unit:
     scenario: str            # capture | map
     episode: int
     mass: float = np.nan     # capture [kg]
-    cell: R.Cell | None = None
+    cell: robustness.Cell | None = None
 
 
-def map_cells(s: AdaptationStudySettings, r: RobustnessSettings) -> list[R.Cell]:
-    base = R.nominal_cell(r)
+def map_cells(s: AdaptationStudySettings, r: RobustnessSettings) -> list[robustness.Cell]:
+    base = robustness.nominal_cell(r)
     cells = [base.moved("heavier", h) for h in s.heavier] + [base.moved("spread", sp) for sp in s.spread]
     if s.nominal_plant:
         cells.append(base.moved("spread", 0.0).moved("heavier", 1.0))
     return list(dict.fromkeys(cells))
 
 
-def cell_label(cell: R.Cell, r: RobustnessSettings) -> str:
+def cell_label(cell: robustness.Cell, r: RobustnessSettings) -> str:
     """What a map cell changes against robustness.nominal, in words."""
-    base = R.nominal_cell(r)
+    base = robustness.nominal_cell(r)
     if cell.spread == 0 and cell.heavier == 1 and cell.disturbance == base.disturbance and cell.distance == base.distance:
         return "the nominal plant"
     parts = [f"{cell.heavier:g}x heavier" if cell.heavier != base.heavier else "",
@@ -60,7 +60,7 @@ class Adaptation:
 
     s: AdaptationStudySettings
     capture: Capture
-    map: R.RobustnessMap
+    map: robustness.RobustnessMap
     name: ClassVar[str] = "adaptation"
     not_hashed: ClassVar[tuple[str, ...]] = ("record_episode", "speedup_target", "nominal_tolerance")
     _units: list | None = field(default=None, repr=False)
@@ -69,7 +69,7 @@ class Adaptation:
     def build(cls, loop: ClosedLoop, mc: MCSettings, cap: CaptureSettings, rob: RobustnessSettings,
               s: AdaptationStudySettings) -> "Adaptation":
         cap = cap.replace(episodes=max(s.capture_episodes, 1), record_episode=-1)
-        return cls(s, Capture(loop, mc, cap), R.RobustnessMap(loop, rob))
+        return cls(s, Capture(loop, mc, cap), robustness.RobustnessMap(loop, rob))
 
     @property
     def study_units(self) -> list[Unit]:

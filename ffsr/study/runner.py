@@ -19,7 +19,7 @@ from typing import Any, Protocol
 import pandas as pd
 from tqdm import tqdm
 
-from ffsr import artifacts as A
+from ffsr import artifacts
 from ffsr.config import StudyRunSettings
 from ffsr.io import config_hash
 from ffsr.study import store
@@ -91,7 +91,7 @@ def run_study(study: Study, out: Path, inputs: dict, run: StudyRunSettings) -> S
     """Run what is missing of ``study`` (its shard ``run.shard``, or every unit) into the store named by the hash
     of ``inputs`` (everything that decides its numbers), then read every unit back (all shards only)."""
     key = config_hash(inputs)
-    where = A.store_dir(out, study.name, key)
+    where = artifacts.store_dir(out, study.name, key)
     mine = store.shard_units(study.units, run.shard, run.num_shards)
     todo = store.pending(where, mine)
     workers = run.workers or (os.cpu_count() or 1 if run.shard < 0 else 1)

@@ -193,7 +193,7 @@ def test_a_reused_controller_is_the_numpy_one_too(trained):
 def test_the_kernels_run_numpys_own_loops_of_expm1_and_power():
     """``ufunc_loop`` is the loop numpy runs (its values to the bit, on this CPU's dispatch), and a ufunc with no loop
     of one type throughout is a one-line configuration error."""
-    from ffsr.control import compiled as K
+    from ffsr.control import compiled
 
     loop = ctypes.CFUNCTYPE(None, *[ctypes.c_void_p] * 4)
     rng = np.random.default_rng(0)
@@ -204,10 +204,10 @@ def test_the_kernels_run_numpys_own_loops_of_expm1_and_power():
         ops = [x] + ([np.array([c])] if c is not None else []) + [y]
         args = (ctypes.c_void_p * len(ops))(*[a.ctypes.data for a in ops])
         steps = (ctypes.c_ssize_t * len(ops))(*[0 if a.size == 1 else a.itemsize for a in ops])
-        loop(K.ufunc_loop(ufunc, dtype))(args, ctypes.addressof(ctypes.c_ssize_t(x.size)), steps, None)
+        loop(compiled.ufunc_loop(ufunc, dtype))(args, ctypes.addressof(ctypes.c_ssize_t(x.size)), steps, None)
         assert np.array_equal(y, ufunc(x) if c is None else x ** c)
     with pytest.raises(ConfigError, match="isnan"):
-        K.ufunc_loop(np.isnan, np.float32)
+        compiled.ufunc_loop(np.isnan, np.float32)
 
 
 @pytest.mark.slow
@@ -244,13 +244,13 @@ def test_missing_library_is_a_config_error(trained, monkeypatch):
 def test_warm_covers_the_argument_types_of_a_step(trained):
     """``compiled.warm()`` and ``sim_compiled.warm()`` (what the loop benchmark times) compile what a step then calls:
     no further specialisation appears in an episode, the plant's integrator's included."""
-    from ffsr import sim_compiled as P
-    from ffsr.control import compiled as K
+    from ffsr import sim_compiled
+    from ffsr.control import compiled
 
-    K.warm()
-    P.warm()
-    kernels = (K.mpc_linear_term, K.fosmc_torque, K.lift, K.input_maps, K.mpc_step, K.exp_torque, P.rates, P.rotation,
-               P.combine, P.stage)
+    compiled.warm()
+    sim_compiled.warm()
+    kernels = (compiled.mpc_linear_term, compiled.fosmc_torque, compiled.lift, compiled.input_maps, compiled.mpc_step, compiled.exp_torque, sim_compiled.rates, sim_compiled.rotation,
+               sim_compiled.combine, sim_compiled.stage)
     before = [len(k.signatures) for k in kernels]
     for method in ("tfo_mpc", "dk_fosmc", "exp_ctfosmc"):
         case1_run(trained, method, "numba", "dkn_d16", 0.2)

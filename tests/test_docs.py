@@ -1,0 +1,57 @@
+"""The README and docs/ say what is: no word of them names a commit, no sentence narrates the project's history,
+and the README's stage-time table is the one tools/stage_times.py makes from the committed run's timings."""
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+from tests.stage_utils import ROOT
+
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+# phrases that only narrate history (a word such as "before" has physical and ordering senses, so it is not here)
+HISTORY = re.compile(r"\b(as before|this stop|last round|no longer|the old behaviour|issue \d+|closing note)\b", re.I)
+
+
+def _git(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def in_git():
+    if _git("rev-parse", "--git-dir").returncode != 0:
+        pytest.skip("not a git checkout")
+
+
+def test_no_word_of_the_docs_is_a_commit(in_git):
+    words = sorted({w for f in DOCS for w in re.findall(r"\b[0-9a-f]{7,40}\b", f.read_text())})
+    commits = [w for w in words if _git("rev-parse", "--verify", "-q", f"{w}^{{commit}}").returncode == 0]
+    assert not commits, commits
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: p.name)
+def test_the_docs_narrate_no_history(doc):
+    hits = [f"{doc.name}:{i}: {line.strip()}" for i, line in enumerate(doc.read_text().splitlines(), 1)
+            if HISTORY.search(line)]
+    assert not hits, hits
+
+
+def test_the_readmes_stage_times_are_generated_from_the_committed_timings(in_git):
+    res = subprocess.run([sys.executable, "tools/stage_times.py", "--check"], cwd=ROOT, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+
+
+def test_the_stage_time_block_renders_a_committed_run():
+    sys.path.insert(0, str(ROOT))
+    from tools import stage_times
+
+    machine = {"cpu": "AMD EPYC", "simd": "AVX2", "cores": 2, "kernels": "pinned"}
+    text = stage_times.block({"simulate.json": {"stage": "simulate", "wall_time_s": 36.7, "finished_unix": 1.0,
+                                                "machine": machine},
+                              "tables.json": {"stage": "tables", "wall_time_s": 2.0, "finished_unix": 2.0,
+                                              "machine": machine}})
+    assert "| simulate | 36.7 |" in text and "| **total** | **38.7** (0.6 min) |" in text
+    assert "Measured on AMD EPYC (AVX2, 2 cores, kernels pinned)." in text
+    assert stage_times.block({}).splitlines()[1] == stage_times.NONE
