@@ -84,9 +84,11 @@ stages:
       - ffsr/learn/data.py
       - ffsr/learn/den.py
       - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
       - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
@@ -130,9 +132,11 @@ stages:
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
       - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
@@ -176,9 +180,11 @@ stages:
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
       - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
@@ -221,9 +227,11 @@ stages:
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
       - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
@@ -264,9 +272,11 @@ stages:
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
       - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
@@ -858,9 +868,11 @@ stages:
       - ffsr/learn/data.py
       - ffsr/learn/den.py
       - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
       - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
@@ -905,9 +917,11 @@ stages:
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
       - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py
@@ -952,9 +966,11 @@ stages:
       - ffsr/learn/data.py
       - ffsr/learn/dkn.py
       - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
       - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/record.py

@@ -284,6 +284,8 @@ class TrainSettings(Settings):
     lr: Real = param(gt=0, doc="Adam learning rate")
     min_delta: Real = param(ge=0, doc="smallest relative val improvement that resets patience")
     threads: Int = param(ge=0, doc="torch threads; 0 = the cores divided among the jobs running at once")
+    blas_threads: Int = param(ge=1, doc="OpenBLAS threads of the network's products (ffsr/learn/exact.py): how a "
+                                        "product is split is part of its bits, so a fixed count, not the machine's")
     weight_decay: Real = param(ge=0, doc="AdamW decoupled weight decay; 0 = plain Adam, as the paper")
 
 

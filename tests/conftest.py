@@ -95,10 +95,12 @@ def case1():
 # -- a tiny trained pipeline (simulate -> dataset -> DEN l=3 -> DKN d=16), shared by the stage tests --
 
 TINY_DATA = ["sim.steps=200", "record.enabled=false"]   # the session's data (with TINY_SIM)
-# one torch thread: the suite runs a worker per core (pyproject's addopts), and a second thread per worker would
-# spin-wait against the other worker
-TINY_DEN = ["den.width=32", "den.max_epochs=6", "den.batch_size=64", "den.patience=50", "den.threads=1"]
-TINY_DKN = ["dkn.width=32", "dkn.max_epochs=4", "dkn.batch_size=32", "dkn.patience=50", "dkn.d=16", "dkn.threads=1"]
+# one torch and one BLAS thread: the suite runs a worker per core (pyproject's addopts), and a second thread per
+# worker would spin-wait against the other worker
+TINY_DEN = ["den.width=32", "den.max_epochs=6", "den.batch_size=64", "den.patience=50", "den.threads=1",
+            "den.blas_threads=1"]
+TINY_DKN = ["dkn.width=32", "dkn.max_epochs=4", "dkn.batch_size=32", "dkn.patience=50", "dkn.d=16", "dkn.threads=1",
+            "dkn.blas_threads=1"]
 
 
 @pytest.fixture(scope="session")

@@ -37,13 +37,15 @@ def group(cls, stage: str = "simulate", overrides=()):
     return load(cls, OmegaConf.to_container(node, resolve=True))
 
 
-def run_cli(module: str, *args: str, cwd: Path = ROOT, env: dict | None = None) -> subprocess.CompletedProcess:
-    """``python -m module args`` in a fresh process; ``env`` on top of this one's environment without the kernel
-    pins it inherited (``ffsr.kernels.PINNED``: the stage pins them again itself, unless FFSR_KERNELS=native)."""
+def run_cli(module: str, *args: str, cwd: Path = ROOT, env: dict | None = None,
+            prefix: list[str] | None = None) -> subprocess.CompletedProcess:
+    """``python -m module args`` in a fresh process (behind ``prefix``, e.g. an emulator); ``env`` on top of this one's
+    environment without the kernel pins it inherited (``ffsr.kernels.PINNED``: the stage pins them again itself,
+    unless FFSR_KERNELS=native)."""
     from ffsr.kernels import PINNED
     env = {k: v for k, v in os.environ.items() if k not in PINNED} | {"RERUN_ANALYTICS": "off", "HYDRA_FULL_ERROR": "0"} | (env or {})
-    return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True,
-                          env=env, timeout=900)
+    return subprocess.run([*(prefix or []), sys.executable, "-m", module, *args], cwd=cwd, capture_output=True,
+                          text=True, env=env, timeout=1800)
 
 
 def run_stage(module: str, *args: str) -> tuple[int, str]:

@@ -10,14 +10,15 @@ import lightning as L
 import torch
 from torch import nn
 
+from ffsr.learn import exact
 from ffsr.learn.fit import adam
 
 
 def mlp(n_in: int, n_out: int, hidden_layers: int, width: int) -> nn.Sequential:
     layers: list[nn.Module] = []
     for i in range(hidden_layers):
-        layers += [nn.Linear(n_in if i == 0 else width, width), nn.ELU()]
-    layers.append(nn.Linear(width, n_out))
+        layers += [exact.Linear(n_in if i == 0 else width, width), nn.ELU()]
+    layers.append(exact.Linear(width, n_out))
     return nn.Sequential(*layers)
 
 
@@ -38,13 +39,13 @@ class DEN(L.LightningModule):
 
     def predict_dp(self, inp: torch.Tensor, dtheta: torch.Tensor) -> torch.Tensor:
         """One-step EE displacement Psi dtheta dt [m]."""
-        return torch.einsum("bij,bj->bi", self(inp), dtheta) * self.hparams.dt
+        return exact.matvec(self(inp), dtheta) * self.hparams.dt
 
     def _loss(self, batch) -> tuple[torch.Tensor, torch.Tensor]:
         inp, dtheta, dp = batch
         err = self.predict_dp(inp, dtheta) - dp
         sq = err.pow(2).sum(-1)
-        return sq.mean() / self.hparams.dt ** 2, sq.mean().sqrt()
+        return sq.mean() / self.hparams.dt ** 2, exact.sqrt(sq.mean())
 
     def training_step(self, batch, batch_idx):
         loss, _ = self._loss(batch)
@@ -54,7 +55,7 @@ class DEN(L.LightningModule):
     def validation_step(self, batch, batch_idx):
         loss, rmse = self._loss(batch)
         self.log("val/loss", loss, batch_size=len(batch[0]))
-        self.log("val/log_loss", loss.log(), batch_size=len(batch[0]))
+        self.log("val/log_loss", exact.log(loss), batch_size=len(batch[0]))
         self.log("val/rmse_one_step", rmse, batch_size=len(batch[0]))
 
     def configure_optimizers(self):

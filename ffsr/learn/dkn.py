@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from ffsr.learn import exact
 from ffsr.learn.fit import adam
 
 N_X, N_U = 12, 6
@@ -37,7 +38,7 @@ OBJECTIVES = ("paper", "state", "relative")
 class ResidualBlock(nn.Module):
     def __init__(self, width: int, activation: str = "relu"):
         super().__init__()
-        self.lin = nn.Linear(width, width)
+        self.lin = exact.Linear(width, width)
         self.act = ACTIVATIONS[activation]
 
     def forward(self, h: torch.Tensor) -> torch.Tensor:
@@ -49,9 +50,9 @@ class Encoder(nn.Module):
 
     def __init__(self, n_out: int, blocks: int, width: int, activation: str = "relu"):
         super().__init__()
-        self.inp = nn.Linear(N_X, width)
+        self.inp = exact.Linear(N_X, width)
         self.blocks = nn.Sequential(*[ResidualBlock(width, activation) for _ in range(blocks)])
-        self.out = nn.Linear(width, n_out, bias=False)
+        self.out = exact.Linear(width, n_out, bias=False)
         self.act = ACTIVATIONS[activation]
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -65,8 +66,8 @@ class InputNetwork(nn.Module):
     def __init__(self, d: int, width: int):
         super().__init__()
         self.d = d
-        self.net = nn.Sequential(nn.Linear(6, width), nn.Tanh(), nn.Linear(width, width), nn.Tanh(),
-                                 nn.Linear(width, d * N_U))
+        self.net = nn.Sequential(exact.Linear(6, width), nn.Tanh(), exact.Linear(width, width), nn.Tanh(),
+                                 exact.Linear(width, d * N_U))
         with torch.no_grad():
             self.net[-1].weight.zero_()
             self.net[-1].bias.zero_()
@@ -85,8 +86,8 @@ class DKN(L.LightningModule):
         super().__init__()
         self.save_hyperparameters()
         self.encoder = Encoder(d - N_X, blocks, width, activation) if d > N_X else None
-        self.A = nn.Linear(d, d, bias=False)
-        self.B = nn.Linear(N_U, d, bias=False)
+        self.A = exact.Linear(d, d, bias=False)
+        self.B = exact.Linear(N_U, d, bias=False)
         with torch.no_grad():
             self.A.weight.copy_(torch.eye(d))
             self.B.weight.zero_()
@@ -117,7 +118,7 @@ class DKN(L.LightningModule):
         zn = self.A(z) + self.B(us)
         if self.G is not None:
             theta_std = (z[..., :6] * self.x_scale[:6] - self.x_mean[:6]) / self.x_scale[:6]
-            zn = zn + torch.einsum("...ij,...j->...i", self.G(theta_std), us)
+            zn = zn + exact.matvec(self.G(theta_std), us)
         return zn
 
     def rollout(self, z0: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
@@ -156,7 +157,7 @@ class DKN(L.LightningModule):
     def _rmse(self, err_x_scaled_sq: torch.Tensor) -> torch.Tensor:
         """RMSE of x in physical units over the predicted steps (Table 4's metric), no gradient."""
         with torch.no_grad():
-            return (err_x_scaled_sq * self.x_scale.pow(2)).sum(-1).mean().sqrt()
+            return exact.sqrt((err_x_scaled_sq * self.x_scale.pow(2)).sum(-1).mean())
 
     def training_step(self, batch, batch_idx):
         parts = self._loss(batch)
@@ -168,8 +169,8 @@ class DKN(L.LightningModule):
         parts = self._loss(batch)
         for k, v in parts.items():
             self.log(f"val/{k}", v, batch_size=len(batch[0]))
-        self.log("val/log_loss", parts["loss"].log(), batch_size=len(batch[0]))
-        self.log("val/log_rmse", parts["rmse"].log(), batch_size=len(batch[0]))
+        self.log("val/log_loss", exact.log(parts["loss"]), batch_size=len(batch[0]))
+        self.log("val/log_rmse", exact.log(parts["rmse"]), batch_size=len(batch[0]))
 
     def configure_optimizers(self):
         opt = adam(self.parameters(), self.hparams.lr, self.hparams.weight_decay)
@@ -197,8 +198,8 @@ class DKN(L.LightningModule):
         """Whether the lifting is used: Phi's RMS beside the scaled state's (x / x_scale) over states x, and the
         Frobenius norm of the block of A that feeds Phi into the x-rows (scaled units)."""
         z = self.lift(x)
-        out = {"x_scaled_rms": float(z[..., :N_X].pow(2).mean().sqrt())}
+        out = {"x_scaled_rms": float(exact.sqrt(z[..., :N_X].pow(2).mean()))}
         if self.encoder is not None:
-            out |= {"phi_rms": float(z[..., N_X:].pow(2).mean().sqrt()),
-                    "coupling_norm": float(self.A.weight[:N_X, N_X:].norm())}
+            out |= {"phi_rms": float(exact.sqrt(z[..., N_X:].pow(2).mean())),
+                    "coupling_norm": float(exact.sqrt(self.A.weight[:N_X, N_X:].pow(2).sum()))}
         return out

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 from lightning.pytorch.callbacks import Callback, EarlyStopping, ModelCheckpoint
 from lightning.pytorch.loggers import CSVLogger
+from threadpoolctl import threadpool_limits
 
 from ffsr.config import TrainSettings
 
@@ -62,7 +63,8 @@ def fit(module: L.LightningModule, datamodule: L.LightningDataModule, out: Path,
         enable_progress_bar=False, enable_model_summary=False, num_sanity_val_steps=0,
         log_every_n_steps=10**9)
     t0 = time.perf_counter()
-    trainer.fit(module, datamodule=datamodule)
+    with threadpool_limits(limits=s.blas_threads, user_api="blas"):   # the products' split: part of the model's bits
+        trainer.fit(module, datamodule=datamodule)
     wall = time.perf_counter() - t0
     best = type(module).load_from_checkpoint(ckpt.best_model_path, map_location="cpu", weights_only=True)
     best.eval()
@@ -77,10 +79,11 @@ def quiet_expected_warnings() -> None:
 
 
 def adam(params, lr: float, weight_decay: float) -> torch.optim.Optimizer:
-    """Adam (the paper's), or AdamW when a decoupled weight decay is asked for."""
-    if weight_decay > 0:
-        return torch.optim.AdamW(params, lr=lr, weight_decay=weight_decay)
-    return torch.optim.Adam(params, lr=lr)
+    """Adam (the paper's), or AdamW when a decoupled weight decay is asked for; their square root correctly rounded,
+    so that a step is the same bits on every CPU (``ffsr.learn.optim``)."""
+    from ffsr.learn.optim import Adam
+
+    return Adam(params, lr=lr, weight_decay=weight_decay, decoupled=weight_decay > 0)
 
 
 def training_seed(stage_seed: int, train_seed: int) -> int:
