@@ -8,7 +8,8 @@
   Debian, Accelerate), a missing numba or a daqp release other than the one the kernel's QP calls
   (``compiled_qp.ABI``) so never stop a study.
 
-The self-check: every controller of the run on every loaded lifted model, both steps from the same start for a few
+The self-check: every controller of the run on every loaded lifted model (a controller that runs on none, on
+``controller.model`` alone), both steps from the same start for a few
 periods of the nominal plant; every torque must be equal bit for bit. The compiled step is numpy's to the bit by
 construction (tests/control/test_compiled.py); the check is what holds that promise on a machine or a library
 release the tests never saw. A store key leaves the backend out only when the check passed in the same process
@@ -16,6 +17,7 @@ release the tests never saw. A store key leaves the backend out only when the ch
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from importlib import metadata
 
@@ -68,8 +70,9 @@ def compiled_missing(qp_solver: str) -> tuple[str | None, str | None]:
 
 
 def self_check(setup, plant: PlantSettings, steps: int = CHECK_STEPS) -> str | None:
-    """None when every controller of ``setup`` (a ``ffsr.cases.ControlSetup``) on every lifted model gives the numpy
-    step's torques bit for bit on the compiled step, over ``steps`` periods from ``plant.theta0`` toward a fixed
+    """None when every controller of ``setup`` (a ``ffsr.cases.ControlSetup``) on every lifted model it runs on
+    (``ControllerSpec.uses_model``; one run for a controller that runs on none) gives the numpy step's torques bit for
+    bit on the compiled step, over ``steps`` periods from ``plant.theta0`` toward a fixed
     target; else which one differed first, and where."""
     from ffsr.episode import FAULTS, run_episode
     from ffsr.references import EEPath
@@ -79,8 +82,8 @@ def self_check(setup, plant: PlantSettings, steps: int = CHECK_STEPS) -> str | N
     start = Simulator.of(setup.nominal, plant)
     start.reset(plant.theta0)
     path = EEPath(np.ravel(start.measure().robot(0).ee) + CHECK_OFFSET, np.zeros(3), np.zeros(3), 0.0)
-    for method in setup.specs:
-        for model in setup.lifted:
+    for method, spec in setup.specs.items():
+        for model in setup.lifted if spec.uses_model else [setup.settings.model]:
             torques = {}
             for backend, s in steppers.items():
                 sim = Simulator.of(s.nominal, plant)
@@ -126,6 +129,14 @@ def choose(setup, plant: PlantSettings):
     return numba, BackendChoice(asked, "numba", f"failed: {failed}",
                                 f"controller.backend: numba asked by name, its self-check failed ({failed}); its units "
                                 "are stored apart from the numpy step's")
+
+
+def resolve(setup, plant: PlantSettings):
+    """:func:`choose`, its note printed on stderr as one line (what a stage does before it writes anything)."""
+    setup, choice = choose(setup, plant)
+    if choice.note:
+        print(f"note: {choice.note}", file=sys.stderr)
+    return setup, choice
 
 
 def _numpy(setup, asked: str, check: str, note: str):

@@ -35,15 +35,20 @@ PINNED = {
 _SAID = "FFSR_KERNELS_SAID"       # set once the line is printed, so the workers stay quiet
 
 
-def cpu_flags(cpuinfo: Path = Path("/proc/cpuinfo")) -> set[str]:
-    """The CPU's feature flags (Linux; empty where they cannot be read)."""
+def _cpuinfo(field: str, cpuinfo: Path = Path("/proc/cpuinfo")) -> str | None:
+    """The first ``field`` of Linux's /proc/cpuinfo, or None where it cannot be read."""
     try:
         for line in cpuinfo.read_text().splitlines():
-            if line.startswith("flags"):
-                return set(line.split(":", 1)[1].split())
+            if line.startswith(field):
+                return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return set()
+    return None
+
+
+def cpu_flags(cpuinfo: Path = Path("/proc/cpuinfo")) -> set[str]:
+    """The CPU's feature flags (Linux; empty where they cannot be read)."""
+    return set((_cpuinfo("flags", cpuinfo) or "").split())
 
 
 def state(environ=os.environ, flags: set[str] | None = None) -> str:
@@ -75,13 +80,7 @@ def pin(environ=os.environ, flags: set[str] | None = None) -> str:
 
 def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
     """The CPU's model name (Linux's ``model name``; ``platform.processor()`` elsewhere)."""
-    try:
-        for line in cpuinfo.read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+    return _cpuinfo("model name", cpuinfo) or platform.processor() or platform.machine()
 
 
 def machine(environ=os.environ) -> dict:

@@ -3,7 +3,6 @@ the provenance its outputs keep (the runner itself is ``ffsr.study.runner``)."""
 from __future__ import annotations
 
 import inspect
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,7 +10,7 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts
 from ffsr.backend import BackendChoice
-from ffsr.backend import choose as choose_backend
+from ffsr.backend import resolve as resolve_backend
 from ffsr.cases import load_setup
 from ffsr.config import DataGenSettings, PlantSettings, RobotParams, StageSettings, StudyRunSettings, TrainSeedSettings
 from ffsr.control.registry import ControllerSettings
@@ -48,9 +47,7 @@ class StudyStage:
         plugins = run_plugins(cfg)
         setup = load_setup(out, robot, ctrl, plugins, methods=methods, methods_key=methods_key,
                            extra_models=extra_models, train_seed=seed)
-        setup, backend = choose_backend(setup, plant)
-        if backend.note:
-            print(f"note: {backend.note}", file=sys.stderr)
+        setup, backend = resolve_backend(setup, plant)
         return cls(cfg, out, stage, ClosedLoop(robot, plant, gen.excitation.theta_range, stage.seed, setup), plugins,
                    backend, seed)
 

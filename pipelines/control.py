@@ -13,7 +13,6 @@ writes the same under out_dir/seeds/seed{k}/ (docs/seeds.md).
 from __future__ import annotations
 
 import logging
-import sys
 import tempfile
 from pathlib import Path
 
@@ -22,7 +21,7 @@ import pandas as pd
 from omegaconf import DictConfig
 
 from ffsr import artifacts, plots
-from ffsr.backend import choose as choose_backend
+from ffsr.backend import resolve as resolve_backend
 from ffsr.cases import ControlSetup, check_reachable, load_setup, run_case
 from ffsr.config import CaseSettings, PlantSettings, RecordSettings, RobotParams, StageSettings, TrainSeedSettings
 from ffsr.control.registry import ControllerSettings
@@ -98,9 +97,7 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     out = Path(stage.out_dir)
     root = artifacts.seed_root(out, tr.seed)
     check_reachable(robot, case)
-    setup, backend = choose_backend(load_setup(out, robot, ctrl, run_plugins(cfg), train_seed=tr.seed), plant)
-    if backend.note:
-        print(f"note: {backend.note}", file=sys.stderr)
+    setup, backend = resolve_backend(load_setup(out, robot, ctrl, run_plugins(cfg), train_seed=tr.seed), plant)
     runs, rows = {}, []
     for m in setup.specs:
         try:

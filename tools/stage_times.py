@@ -12,13 +12,12 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from ffsr.report.study import timings_report  # noqa: E402
+from ffsr.report.study import timings_lines  # noqa: E402
 from tools.generated import write_or_check  # noqa: E402
 
 README = ROOT / "README.md"
@@ -44,11 +43,7 @@ def block(timings: dict[str, dict]) -> str:
     """The README's block for ``timings`` (file name -> record)."""
     if not timings:
         return "\n".join([BEGIN, NONE, END])
-    with tempfile.TemporaryDirectory() as tmp:
-        for name, rec in timings.items():
-            (Path(tmp) / name).write_text(json.dumps(rec))
-        lines = timings_report(Path(tmp))
-    return "\n".join([BEGIN, *lines, END])
+    return "\n".join([BEGIN, *timings_lines([timings[name] for name in sorted(timings)]), END])
 
 
 def readme_with(text: str, new_block: str) -> str:

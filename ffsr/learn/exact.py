@@ -14,10 +14,15 @@ import numpy as np
 import torch
 
 
+def _numpy_of(op, x: torch.Tensor) -> torch.Tensor:
+    """numpy's ``op`` of a CPU tensor's values, as a tensor (a 0-d one for a 0-d tensor)."""
+    return torch.from_numpy(np.asarray(op(x.detach().contiguous().numpy())))
+
+
 class _Sqrt(torch.autograd.Function):
     @staticmethod
     def forward(ctx, x):
-        y = torch.from_numpy(np.asarray(np.sqrt(x.detach().contiguous().numpy())))
+        y = _numpy_of(np.sqrt, x)
         ctx.save_for_backward(y)
         return y
 
@@ -34,12 +39,13 @@ def sqrt(x: torch.Tensor) -> torch.Tensor:
 
 def log(x: torch.Tensor) -> torch.Tensor:
     """numpy's logarithm of a CPU float tensor, for values that are read, not differentiated (a logged metric)."""
-    return torch.from_numpy(np.asarray(np.log(x.detach().contiguous().numpy())))
+    return _numpy_of(np.log, x)
 
 
 class _Linear(torch.autograd.Function):
-    """y = x W' + b and its gradients, every product by numpy's OpenBLAS (``ffsr.kernels`` pins its Haswell kernels on
-    one thread: the same code on any AVX2 CPU), the bias gradient by numpy's pairwise sum."""
+    """y = x W' + b and its gradients, every product by numpy's OpenBLAS (``ffsr.kernels`` pins its Haswell kernels:
+    the same code on any AVX2 CPU; training sets its thread count, ``blas_threads``), the bias gradient by numpy's
+    pairwise sum."""
 
     @staticmethod
     def forward(ctx, x, weight, bias):

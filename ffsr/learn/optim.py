@@ -1,7 +1,7 @@
 """Adam and AdamW with a correctly rounded square root (``ffsr.learn.exact.sqrt``), so that a training step is the
 same bits on every CPU: torch's CPU ``sqrt``, Adam's denominator, is MKL's vector math, which picks its code by the
 CPU (``ffsr.learn.exact``). That is the one difference from ``torch.optim.Adam``'s single-tensor step, which is
-otherwise followed operation by operation (tests/test_learn.py checks the two against each other).
+otherwise followed operation by operation (tests/test_exact.py checks the two against each other).
 """
 from __future__ import annotations
 

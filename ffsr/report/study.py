@@ -64,10 +64,20 @@ def timings_report(timings_dir: Path) -> list[str]:
     """The wall time of every stage run recorded in out_dir/timings/ (written by each stage), in the order
     the runs finished, and the machines they ran on."""
     files = sorted(Path(timings_dir).glob("*.json")) if Path(timings_dir).is_dir() else []
-    runs, machines = [], []
+    records = []
     for f in files:
         try:
-            rec = json.loads(f.read_text())
+            records.append(json.loads(f.read_text()))
+        except ValueError:
+            continue
+    return timings_lines(records)
+
+
+def timings_lines(records: list[dict]) -> list[str]:
+    """The table of :func:`timings_report` from the timing records themselves (out_dir/timings/<name>.json's)."""
+    runs, machines = [], []
+    for rec in records:
+        try:
             runs.append((float(rec.get("finished_unix", 0.0)), rec["stage"], float(rec["wall_time_s"])))
         except (ValueError, KeyError):
             continue

@@ -123,7 +123,7 @@ def test_a_failed_self_check_runs_numpy_under_auto_and_keys_apart_by_name(tiny_s
     assert choice.runs == "numba" and choice.key.startswith("numba (failed: dk_fosmc on dkn_d16")
 
 
-def test_the_self_check_compares_every_controller_on_every_model(tiny_setup, plant, monkeypatch):
+def test_the_self_check_compares_every_controller_on_every_model_it_runs_on(tiny_setup, plant, monkeypatch):
     built = []
     real = type(tiny_setup).build
 
@@ -133,9 +133,12 @@ def test_the_self_check_compares_every_controller_on_every_model(tiny_setup, pla
 
     monkeypatch.setattr(type(tiny_setup), "build", build)
     assert backend_choice.self_check(_asking(tiny_setup, "numba"), plant) is None
-    assert set(built) == {(m, model, b) for m in tiny_setup.specs for model in tiny_setup.lifted
+    runs_on = {m: list(tiny_setup.lifted) if spec.uses_model else [tiny_setup.settings.model]
+               for m, spec in tiny_setup.specs.items()}
+    assert set(built) == {(m, model, b) for m, models in runs_on.items() for model in models
                           for b in ("numpy", "numba")}
     assert len(tiny_setup.specs) == 4 and set(tiny_setup.lifted) == {"dkn_d16", "linear"}
+    assert runs_on["exp_ctfosmc"] == ["dkn_d16"] and runs_on["tfo_mpc"] == ["dkn_d16", "linear"]
 
 
 def _capture(out, tmp_path):
