@@ -82,7 +82,7 @@ def summary_text(summary: pd.DataFrame, reference: str) -> str:
     s = summary[summary.targets == "all"]
     cols = ["variant", "episodes", "n_failed", "rmse_mean", "rmse_ci_low", "rmse_ci_high", "itse_mean", "isci_mean",
             "final_error_mean", "success_rate", "success_ci_low", "success_ci_high", f"p_rmse_vs_{reference}"]
-    return s[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}")
+    return s[[c for c in cols if c in s]].to_string(index=False, float_format=lambda v: f"{v:.4g}")
 
 
 def write_outputs(out: Path, frame: pd.DataFrame, summary: pd.DataFrame, study: MonteCarlo, rec: RecordSettings,

@@ -1,58 +1,57 @@
-"""The Monte Carlo summary: means with bootstrap intervals, success rates with Wilson intervals, and
-paired Wilcoxon signed-rank tests of the reference variant (``mc.reference``, TFO-MPC by default) against
-each other variant (docs/monte_carlo.md).
+"""The studies' summaries: per group, means with bootstrap intervals and success rates with their intervals, and
+paired comparisons of the reference variant (``mc.reference``, TFO-MPC by default) against each other variant
+(docs/statistics.md, docs/monte_carlo.md). The estimators are ``ffsr.study.inference``'s.
 
-Failed runs (``failed``) count as failures in the success rate and are left out of every mean, so a
-NaN never reaches a mean; ``n_failed`` says how many were left out.
+A frame of one training run (no ``train_seed`` column, or one value in it) is summarised over its draws: Wilson
+intervals of success, bootstrap intervals of means, the sign-flip permutation test of the paired mean difference and
+McNemar's test of the paired success difference. A frame over several training runs (``train_seed`` and ``draw``
+columns: ``ffsr.studies.seeds.pooled_episodes``) is summarised over runs, then draws: every interval and p-value
+from the two-stage bootstrap, the per-seed values beside them.
+
+Failed runs (``failed``) count as failures in the success rate and are left out of every mean; a comparison of means
+is over the draws both variants finished (``pairs_vs_<ref>``), and the probability of improvement ranks a failed run
+worst.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
-from scipy import stats
+
+from ffsr.study.inference import (
+    Estimate,
+    bootstrap_mean,
+    iqm,
+    mcnemar_p,
+    mean_difference,
+    mean_of,
+    median_ci,
+    relative_change,
+    sign_flip_p,
+    two_stage,
+    wilson,
+    win_scores,
+)
 
 SUMMARY_METRICS = ("rmse", "itse", "isci", "attitude_disturbance", "final_error")
 
 
-def bootstrap_mean(x: np.ndarray, confidence: float, resamples: int, seed: int) -> tuple[float, float, float]:
-    """Mean and its percentile-bootstrap interval; NaN when fewer than two values."""
-    x = np.asarray(x, float)
-    if len(x) == 0:
-        return (np.nan, np.nan, np.nan)
-    if len(x) < 2 or np.ptp(x) == 0:
-        return (float(x.mean()), float(x.mean()), float(x.mean()))
-    res = stats.bootstrap((x,), np.mean, confidence_level=confidence, n_resamples=resamples,
-                          method="percentile", random_state=np.random.default_rng(seed))
-    ci = res.confidence_interval
-    return float(x.mean()), float(ci.low), float(ci.high)
+COMPARED = ("rmse", "itse", "isci")    # the metrics whose paired difference and probability of improvement are kept
 
 
-def wilson(successes: int, n: int, confidence: float) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion."""
-    if n == 0:
-        return (np.nan, np.nan)
-    z = stats.norm.ppf(0.5 + confidence / 2)
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    # at p = 0 or 1 a bound equals p exactly in closed form; rounding may put it a few ulp on the wrong side
-    return float(min(centre - half, p)), float(max(centre + half, p))
+def with_draws(frame: pd.DataFrame) -> pd.DataFrame:
+    """``frame`` with ``train_seed`` and ``draw`` columns: one training run's study is seed 0, its episode the draw."""
+    out = frame if "draw" in frame else frame.assign(draw=frame.episode)
+    return out if "train_seed" in out else out.assign(train_seed=0)
 
 
-def paired_wilcoxon(a: np.ndarray, b: np.ndarray) -> float:
-    """Two-sided Wilcoxon signed-rank p-value of paired samples; NaN with too few non-zero pairs."""
-    d = np.asarray(a, float) - np.asarray(b, float)
-    d = d[np.isfinite(d)]
-    if np.count_nonzero(d) < 2:
-        return float("nan")
-    return float(stats.wilcoxon(d).pvalue)
-
-
-def subsets(frame: pd.DataFrame, ablation_episodes: int) -> dict[str, pd.DataFrame]:
-    """all, fixed, circle, and (with a model ablation) ablation: episodes 0 .. ablation_episodes - 1."""
+def subsets(frame: pd.DataFrame, ablation_draws: int) -> dict[str, pd.DataFrame]:
+    """all, fixed, circle, and (with a model ablation) ablation: draws 0 .. ablation_draws - 1."""
+    frame = with_draws(frame)
     out = {"all": frame, "fixed": frame[frame.kind == "fixed"], "circle": frame[frame.kind == "circle"]}
-    if ablation_episodes:
-        out["ablation"] = frame[frame.episode < ablation_episodes]
+    if ablation_draws:
+        out["ablation"] = frame[frame.draw < ablation_draws]
     return out
 
 
@@ -66,61 +65,140 @@ def base_of(variant: str) -> str:
     return variant.split("@", 1)[0]
 
 
-def _paired_p(g_idx: pd.DataFrame, ref: pd.DataFrame, metric: str) -> float:
-    """Wilcoxon p of ``metric`` between two variants on the episodes both ran and neither failed."""
-    both = g_idx.index.intersection(ref.index)
-    usable = both[~g_idx.loc[both, "failed"].to_numpy() & ~ref.loc[both, "failed"].to_numpy()]
-    return paired_wilcoxon(ref.loc[usable, metric], g_idx.loc[usable, metric])
+class Grids:
+    """One subset's variants as seeds x draws grids, on the subset's seeds and draws (NaN where a variant did not run
+    a draw); a metric's grid is NaN where the run failed."""
+
+    def __init__(self, part: pd.DataFrame):
+        self.seeds = sorted(part.train_seed.unique())
+        self.draws = sorted(part.draw.unique())
+        self.by_variant = {v: g for v, g in part.groupby("variant", sort=False)}
+
+    def __call__(self, variant: str, column: str) -> np.ndarray:
+        g = self.by_variant[variant]
+        values = g[column].to_numpy(float)
+        if column != "success":
+            values = np.where(g.failed.to_numpy(bool), np.nan, values)
+        s = pd.Series(values, index=pd.MultiIndex.from_arrays([g.train_seed.to_numpy(), g.draw.to_numpy()]))
+        return s.unstack().reindex(index=self.seeds, columns=self.draws).to_numpy(float)
+
+    def ran(self, variant: str) -> np.ndarray:
+        """Where the variant ran a draw (seeds x draws, bool)."""
+        return np.isfinite(self(variant, "success"))
+
+
+def _seeds_text(values) -> str:
+    return " ".join(f"{v:.6g}" for v in values)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """``a`` against ``b`` on ``metric``, paired by (seed, draw). For a metric, ``difference`` is mean(a) - mean(b) over
+    the pairs both finished and ``improvement`` the probability that ``a`` is lower (a failed run ranked worst); for
+    ``success``, ``difference`` is rate(a) - rate(b) over the pairs both ran and ``improvement`` the probability that
+    ``a`` succeeds where ``b`` does not, ties half. ``p`` is two-sided, of a zero difference: within one training run
+    the sign-flip test (a metric) or McNemar's (success), over several the two-stage bootstrap."""
+
+    a: str
+    b: str
+    metric: str
+    difference: Estimate
+    p: float
+    pairs: int
+    finished: int
+    improvement: Estimate
+
+
+def compare(grids: Grids, a: str, b: str, metric: str, confidence: float, resamples: int, seed: int) -> Comparison:
+    """:class:`Comparison` of variants ``a`` and ``b`` of ``grids`` on ``metric`` (or ``"success"``)."""
+    one_run = len(grids.seeds) == 1
+    both = grids.ran(a) & grids.ran(b)
+    xa, xb = grids(a, metric), grids(b, metric)
+    fa, fb = grids(a, "rmse"), grids(b, "rmse")
+    finished = int((both & np.isfinite(fa) & np.isfinite(fb)).sum())
+    if metric == "success":
+        xa, xb = np.where(both, xa, np.nan), np.where(both, xb, np.nan)
+        diff = two_stage((xa, xb), mean_difference, confidence, resamples, seed)
+        p = mcnemar_p(xa[both] > 0, xb[both] > 0) if one_run else diff.p_zero()
+        scores = np.where(both, 0.5 + 0.5 * (xa - xb), np.nan)
+    else:
+        diff = two_stage((xa, xb), mean_difference, confidence, resamples, seed)
+        p = sign_flip_p((xa - xb).ravel(), resamples, seed) if one_run else diff.p_zero()
+        scores = np.where(both, win_scores(np.where(np.isfinite(xa), xa, np.inf), np.where(np.isfinite(xb), xb, np.inf)),
+                          np.nan)
+    return Comparison(a, b, metric, diff, p, int(both.sum()), finished,
+                      two_stage(scores, mean_of, confidence, resamples, seed))
+
+
+def relative(grids: Grids, a: str, b: str, metric: str, confidence: float, resamples: int, seed: int) -> Estimate:
+    """mean(a) / mean(b) - 1 of ``metric`` over the pairs both finished, with its two-stage interval."""
+    return two_stage((grids(a, metric), grids(b, metric)), relative_change, confidence, resamples, seed)
+
+
+def _compare(row: dict, grids: Grids, variant: str, other: str, suffix: str, settings: tuple) -> None:
+    """The comparisons of ``variant`` against ``other`` (:func:`compare`) as summary columns ``*_vs_<suffix>``: per
+    metric the mean difference variant - other and its p, with its interval for :data:`COMPARED`; the success
+    difference and its p; for :data:`COMPARED` the probability that ``other`` is better on a random pair."""
+    for m in (*SUMMARY_METRICS, "success"):
+        c = compare(grids, variant, other, m, *settings)
+        row[f"diff_{m}_vs_{suffix}"], row[f"p_{m}_vs_{suffix}"] = c.difference.value, c.p
+        if m in COMPARED:
+            row[f"diff_{m}_vs_{suffix}_ci_low"], row[f"diff_{m}_vs_{suffix}_ci_high"] = c.difference.low, c.difference.high
+            poi = compare(grids, other, variant, m, *settings).improvement
+            row[f"poi_{m}_vs_{suffix}"] = poi.value
+            row[f"poi_{m}_vs_{suffix}_ci_low"], row[f"poi_{m}_vs_{suffix}_ci_high"] = poi.low, poi.high
+    row[f"pairs_vs_{suffix}"], row[f"finished_pairs_vs_{suffix}"] = c.pairs, c.finished
 
 
 def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int, reference: str,
-              ablation_episodes: int = 0) -> pd.DataFrame:
-    """One row per (targets, variant), targets in :func:`subsets`; Wilcoxon p-values pair each variant
-    with ``reference`` (``p_<m>_vs_<reference>``) and each ablation variant with the main variant of its
-    controller (``p_<m>_vs_base``), on the episodes both ran and neither failed."""
+              ablation_draws: int = 0) -> pd.DataFrame:
+    """One row per (targets, variant), targets in :func:`subsets`: means over the finished runs and the success rate
+    with their intervals (two-stage over seeds and draws; with one seed, over draws, and Wilson's for the rate) and
+    the per-seed values; each variant paired with ``reference`` (``*_vs_<reference>``) and each ablation variant with
+    the main variant of its controller (``*_vs_base``): mean and success differences with their p (one seed: sign-flip
+    permutation and McNemar; several: two-stage bootstrap) and the probability that the other one is better."""
+    settings = (confidence, resamples, seed)
     rows = []
-    for targets, part in subsets(frame, ablation_episodes).items():
-        ref = part[part.variant == reference].set_index("episode")
-        by_variant = {v: g.set_index("episode") for v, g in part.groupby("variant", sort=False)}
-        for variant, g in part.groupby("variant", sort=False):
-            ok = g[~g.failed]
+    for targets, part in subsets(frame, ablation_draws).items():
+        grids = Grids(part)
+        for variant, g in grids.by_variant.items():
             row = {"targets": targets, "variant": variant, "method": g.method.iloc[0], "model": g.model.iloc[0],
-                   "episodes": len(g), "n_failed": int(g.failed.sum()), "qp_failures": int(g.qp_failures.sum())}
+                   "seeds": g.train_seed.nunique(), "episodes": len(g), "n_failed": int(g.failed.sum()),
+                   "qp_failures": int(g.qp_failures.sum())}
             for m in SUMMARY_METRICS:
-                row[f"{m}_mean"], row[f"{m}_ci_low"], row[f"{m}_ci_high"] = bootstrap_mean(
-                    ok[m].to_numpy(), confidence, resamples, seed)
-            k = int(g.success.sum())
-            row["success_rate"] = k / len(g) if len(g) else np.nan
-            row["success_ci_low"], row["success_ci_high"] = wilson(k, len(g), confidence)
-            g_idx = by_variant[variant]
-            base = by_variant.get(base_of(variant)) if "@" in variant else None
-            for m in SUMMARY_METRICS:
-                row[p_column(m, reference)] = np.nan if variant == reference else _paired_p(g_idx, ref, m)
-            for m in SUMMARY_METRICS:
-                row[f"p_{m}_vs_base"] = np.nan if base is None else _paired_p(g_idx, base, m)
+                est = two_stage(grids(variant, m), mean_of, *settings)
+                row[f"{m}_mean"], row[f"{m}_ci_low"], row[f"{m}_ci_high"] = est.value, est.low, est.high
+                row[f"{m}_seeds"] = _seeds_text(est.per_seed)
+            rmse = np.where(grids.ran(variant) & ~np.isfinite(grids(variant, "rmse")), np.inf, grids(variant, "rmse"))
+            est = two_stage(rmse, iqm_rows, *settings)
+            row["rmse_iqm"], row["rmse_iqm_ci_low"], row["rmse_iqm_ci_high"] = est.value, est.low, est.high
+            success = grids(variant, "success")
+            est = two_stage(success, mean_of, *settings)
+            row["success_rate"] = est.value
+            if len(grids.seeds) == 1:
+                row["success_ci_low"], row["success_ci_high"] = wilson(int(g.success.sum()), len(g), confidence)
+            else:
+                row["success_ci_low"], row["success_ci_high"] = est.low, est.high
+            row["success_seeds"] = _seeds_text(est.per_seed)
+            if variant != reference and reference in grids.by_variant:
+                _compare(row, grids, variant, reference, reference, settings)
+            if "@" in variant and base_of(variant) in grids.by_variant:
+                _compare(row, grids, variant, base_of(variant), "base", settings)
             rows.append(row)
     return pd.DataFrame(rows)
+
+
+def iqm_rows(x: np.ndarray) -> np.ndarray:
+    """Each row's interquartile mean over the draws it ran (NaN cells out, +inf a failure kept)."""
+    if not np.isnan(x).any():
+        return iqm(x, axis=-1)
+    return np.array([iqm(r[~np.isnan(r)]) if (~np.isnan(r)).any() else np.nan for r in x])
 
 
 def reasons(failed: pd.Series) -> str:
     """Failure reasons with their counts, most common first: 'NumericalFault: ... (3); ...'."""
     counts = failed[failed != ""].str.split(" at t = ").str[0].value_counts()
     return "; ".join(f"{r} ({n})" for r, n in counts.items())
-
-
-def median_ci(x: np.ndarray, confidence: float, resamples: int, seed: int) -> tuple[float, float, float]:
-    """Median and its percentile-bootstrap interval (inf values allowed: a run that never recovered)."""
-    x = np.asarray(x, float)
-    x = x[~np.isnan(x)]
-    if len(x) == 0:
-        return (np.nan, np.nan, np.nan)
-    med = float(np.median(x))
-    if len(x) < 2 or np.all(x == x[0]):
-        return (med, med, med)
-    rng = np.random.default_rng(seed)
-    meds = np.median(x[rng.integers(0, len(x), (resamples, len(x)))], axis=1)
-    lo, hi = np.quantile(meds, [(1 - confidence) / 2, (1 + confidence) / 2], method="inverted_cdf")
-    return med, float(lo), float(hi)
 
 
 def group_summary(frame: pd.DataFrame, by: list[str], flag: str, means: tuple[str, ...], medians: tuple[str, ...],

@@ -7,15 +7,15 @@ import numpy as np
 import pandas as pd
 import pinocchio as pin
 import pytest
-from scipy import stats
 
 from ffsr.config import ConfigError, DataGenSettings, MCSettings, PlantSettings
 from ffsr.robot import build_model, generalized_jacobian, neutral
 from ffsr.sim import RobotVariation, Simulator, disturbance
 from ffsr.studies.draws import is_fixed
 from ffsr.studies.monte_carlo import METRICS, MonteCarlo, Variant
+from ffsr.study.inference import bootstrap_mean, wilson
 from ffsr.study.lockstep import ClosedLoop
-from ffsr.study.stats import bootstrap_mean, paired_wilcoxon, summarize, wilson
+from ffsr.study.stats import summarize
 from tests.stage_utils import group
 
 SHORT = {"duration": 2.0, "success_window": 0.5, "ablation.episodes": 2, "ablation.models": ("linear",)}
@@ -165,14 +165,6 @@ def test_bootstrap_interval_covers_the_mean_and_shrinks():
     assert (hi - lo) / 2 == pytest.approx(half, rel=0.25)
     _, lo2, hi2 = bootstrap_mean(large, 0.95, 2000, 0)
     assert hi2 - lo2 < (hi - lo) / 5
-
-
-def test_paired_wilcoxon_is_scipys_on_the_differences():
-    rng = np.random.default_rng(1)
-    a = rng.normal(size=40)
-    b = a + 0.3 + 0.2 * rng.normal(size=40)
-    assert paired_wilcoxon(a, b) == pytest.approx(stats.wilcoxon(a - b).pvalue)
-    assert np.isnan(paired_wilcoxon(a, a))
 
 
 def test_summary_leaves_failed_runs_out_of_means_but_counts_them_as_failures():
