@@ -5,7 +5,7 @@ on the same draws: the capture scenario at every mass of capture.masses, and map
 robustness.nominal (heavier plants, a wider spread, the nominal plant). Finished units are stored per input
 hash under out_dir/.cache/adaptation/. Writes out_dir/adaptation/{units.parquet, paired.csv (per scenario,
 condition, controller and metric: fixed and adaptive means, the change with its paired bootstrap interval,
-Wilcoxon p), metrics.json, provenance.json, adaptation.png} and
+the sign-flip p and the margins' one-sided p), metrics.json, provenance.json, adaptation.png} and
 out_dir/recordings/adaptation/<controller>_<arm>.rrd (capture episode ``adaptation.record_episode`` at the
 largest mass: the model's prediction error and each published update's parameter change beside the run). The
 report's sentences are the `tables` stage's.
@@ -34,7 +34,7 @@ from ffsr.io import atomic_dirs, write_json
 from ffsr.record import Recorder, adaptation_blueprint, urdf_file
 from ffsr.studies import adaptation
 from ffsr.studies.capture import payload_centres
-from ffsr.study.stats import paired_wilcoxon
+from ffsr.study.inference import Estimate, relative_change, sign_flip_p, two_stage
 from pipelines._app import entry, launch, plain, settings
 from pipelines._study import StudyStage, draws_node
 
@@ -57,7 +57,8 @@ def run(cfg: DictConfig) -> dict:
         return {"shard": s.shard, "units": len(result.units), "computed": result.computed, "store": str(result.store)}
     frame = result.frame
     horizon = cap.duration - study.capture.grasp_step * plant.dt
-    table = paired_table(frame, s.confidence, s.bootstrap_resamples, st.stage.seed, horizon)
+    table = paired_table(frame, s.confidence, s.bootstrap_resamples, st.stage.seed, horizon, s.speedup_target,
+                         s.nominal_tolerance)
     labels = {m: spec.label for m, spec in setup.specs.items()}
     cells = {c.name: adaptation.cell_label(c, rob) for c in adaptation.map_cells(s, rob)} if s.map_episodes else {}
     masses = [float(m) for m in cap.masses] if s.capture_episodes else []
@@ -87,17 +88,11 @@ def _pairs(frame: pd.DataFrame, key: list[str], metric: str) -> tuple[np.ndarray
     return wide.fixed.to_numpy(float), wide.adaptive.to_numpy(float)
 
 
-def paired_change(fixed: np.ndarray, adaptive: np.ndarray, confidence: float, resamples: int,
-                  seed: int) -> tuple[float, float, float]:
-    """mean(adaptive) / mean(fixed) - 1 with a paired percentile-bootstrap interval (pairs resampled)."""
+def paired_change(fixed: np.ndarray, adaptive: np.ndarray, confidence: float, resamples: int, seed: int) -> Estimate:
+    """mean(adaptive) / mean(fixed) - 1 with its paired bootstrap (pairs resampled; one training run's draws)."""
     if len(fixed) == 0 or fixed.mean() == 0:
-        return (np.nan, np.nan, np.nan)
-    rng = np.random.default_rng(seed)
-    idx = rng.integers(0, len(fixed), (resamples, len(fixed)))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        boot = adaptive[idx].mean(1) / fixed[idx].mean(1) - 1.0
-    lo, hi = np.nanpercentile(boot, [50 * (1 - confidence), 50 * (1 + confidence)])
-    return float(adaptive.mean() / fixed.mean() - 1.0), float(lo), float(hi)
+        return Estimate(np.nan, np.nan, np.nan, np.array([]))
+    return two_stage((adaptive[None, :], fixed[None, :]), relative_change, confidence, resamples, seed)
 
 
 def censored(frame: pd.DataFrame, horizon: float) -> pd.DataFrame:
@@ -108,10 +103,13 @@ def censored(frame: pd.DataFrame, horizon: float) -> pd.DataFrame:
     return out
 
 
-def paired_table(frame: pd.DataFrame, confidence: float, resamples: int, seed: int, recovery_horizon: float) -> pd.DataFrame:
+def paired_table(frame: pd.DataFrame, confidence: float, resamples: int, seed: int, recovery_horizon: float,
+                 speedup_target: float, tolerance: float) -> pd.DataFrame:
     """Per scenario, condition (payload mass or map cell), controller and metric: the fixed and adaptive
-    means, the relative change with its paired bootstrap interval, the Wilcoxon p, the pairs, and for the
-    capture how many runs never recovered in each arm."""
+    means, the relative change with its paired bootstrap interval, the sign-flip p of a zero mean difference,
+    the one-sided p of "not ``speedup_target`` faster" (``p_speedup``: the change is at least -target) and the
+    two one-sided tests' p of "not within +-``tolerance``" (``p_within``), the pairs, and for the capture how many
+    runs never recovered in each arm."""
     rows = []
     parts = (("capture", "mass", ["mass", "episode"], CAPTURE_METRICS), ("map", "cell", ["cell", "episode"], MAP_METRICS))
     for scenario, cond, key, metrics in parts:
@@ -122,13 +120,15 @@ def paired_table(frame: pd.DataFrame, confidence: float, resamples: int, seed: i
         for (c, method), g in g_s.groupby([cond, "method"], sort=False):
             for metric in metrics:
                 f, a = _pairs(g, key, metric)
-                change, lo, hi = paired_change(f, a, confidence, resamples, seed)
+                est = paired_change(f, a, confidence, resamples, seed)
                 row = {"scenario": scenario, "condition": c, "method": method, "metric": metric, "pairs": len(f),
                        "fixed_mean": float(f.mean()) if len(f) else np.nan,
                        "adaptive_mean": float(a.mean()) if len(a) else np.nan,
                        "fixed_median": float(np.median(f)) if len(f) else np.nan,
                        "adaptive_median": float(np.median(a)) if len(a) else np.nan,
-                       "change": change, "change_ci_low": lo, "change_ci_high": hi, "p": paired_wilcoxon(a, f)}
+                       "change": est.value, "change_ci_low": est.low, "change_ci_high": est.high,
+                       "p": sign_flip_p(a - f, resamples, seed), "p_speedup": est.p_below(-speedup_target),
+                       "p_within": est.p_within(tolerance)}
                 if metric == "recovery_time":
                     raw = frame[(frame.scenario == scenario) & (frame[cond] == c) & (frame.method == method)]
                     for arm in ("fixed", "adaptive"):

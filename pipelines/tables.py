@@ -4,7 +4,7 @@ claim's verdict as data.
 Reads out_dir/models/den_l{l}/metrics.json, out_dir/models/dkn_d{d}/metrics.json and
 out_dir/models/dkn_d{d}_<tables.dkn_second>/metrics.json (Table 4's second column), out_dir/prediction/{horizon.csv,
 dmdc.json, provenance.json}, out_dir/control/case{n}/{metrics.csv, provenance.json}, out_dir/monte_carlo/{summary.csv,
-provenance.json}, and, where those stages ran (the report says "not run" otherwise), out_dir/robustness/,
+episodes.parquet, provenance.json}, and, where those stages ran (the report says "not run" otherwise), out_dir/robustness/,
 out_dir/capture/ and out_dir/adaptation/; docs/split_study.csv, docs/dkn_study.csv, docs/choices.md and, not as a
 dependency, out_dir/timings/. Writes out_dir/tables/{table3_den.csv, table4_dkn.csv, table4_models.csv,
 table5_case1.csv, table6_case2.csv, table_mc.csv, table_mc_ablation.csv, report.md, *.png}, out_dir/report.md and
@@ -14,18 +14,19 @@ from __future__ import annotations
 
 import json
 import logging
+import shutil
 from pathlib import Path
 
 from omegaconf import DictConfig
 
 from ffsr import artifacts
-from ffsr.config import RobotParams, StageSettings, TablesSettings, TrainSeedSettings
+from ffsr.config import StageSettings, TablesSettings, TrainSeedSettings
 from ffsr.io import atomic_dir, atomic_write_text
 from ffsr.plots import ablation
-from ffsr.report import adaptation, capture, document, learning, robustness, seeds
+from ffsr.report import adaptation, capture, document, learning, model_swap, robustness, seeds
 from ffsr.report import tables as report_tables
 from ffsr.report.claims import Section, claims_json
-from ffsr.report.inputs import read_csv, read_json
+from ffsr.report.inputs import read_csv, read_json, read_parquet
 from pipelines._app import entry, launch, settings
 
 log = logging.getLogger(__name__)
@@ -66,10 +67,11 @@ def case_sections(root: Path, s: TablesSettings, seed: int = 0):
 
 
 def mc_outputs(root: Path, seed: int = 0):
-    """The Monte Carlo summary and provenance of ``root`` (a seed's outputs)."""
+    """The Monte Carlo summary, provenance and episodes of ``root`` (a seed's outputs)."""
     producer = "monte_carlo" + (f" train.seed={seed}" if seed else "")
     d = artifacts.monte_carlo_dir(root)
-    return read_csv(d / "summary.csv", producer), read_json(d / "provenance.json", producer)
+    return (read_csv(d / "summary.csv", producer), read_json(d / "provenance.json", producer),
+            read_parquet(d / "episodes.parquet", producer))
 
 
 def mc_table(summary, provenance, s: TablesSettings):
@@ -77,7 +79,7 @@ def mc_table(summary, provenance, s: TablesSettings):
 
 
 def run(cfg: DictConfig) -> dict:
-    stage, s, tr, robot = settings(cfg, StageSettings, TablesSettings, TrainSeedSettings, RobotParams)
+    stage, s, tr = settings(cfg, StageSettings, TablesSettings, TrainSeedSettings)
     out = Path(stage.out_dir)
     t3, t4 = learned_tables(out, s)
     pred_dir = artifacts.prediction_dir(out)
@@ -85,14 +87,14 @@ def run(cfg: DictConfig) -> dict:
     learned = learning.sections(t3, t4, s.flat_tolerance, horizon, list(pred["horizons"]), pred["split"],
                                 tracked_csv(DOCS / "dkn_study.csv", "dkn_study"))
     case_tables, cases, case_prov = case_sections(out, s)
-    summary, mc_prov = mc_outputs(out)
+    summary, mc_prov, episodes = mc_outputs(out)
     t_mc = mc_table(summary, mc_prov, s)
-    mc_sections, t_abl = document.monte_carlo_sections(summary, t_mc, mc_prov, horizon, s.significance)
+    mc_sections, t_abl = document.monte_carlo_sections(summary, episodes, t_mc, mc_prov, horizon, s.significance)
     sections = [document.setup_section(case_prov, mc_prov), document.choices_section(), *learned, *cases,
                 *mc_sections, robustness.section(artifacts.robustness_dir(out), s.significance),
                 capture.section(artifacts.capture_dir(out)), adaptation.section(artifacts.adaptation_dir(out), s.significance)]
-    over = seeds.over_seeds(out, s, tr, claims_json(sections), lambda k: seed_claims(out, s, tr, k), robot)
-    sections += [*over.sections,
+    over = seeds.over_seeds(out, s, tr, claims_json(sections), lambda k: seed_claims(out, s, tr, k))
+    sections += [*over.sections, model_swap.section(artifacts.model_swap_dir(out), s.significance),
                  *document.studies_sections(tracked_csv(DOCS / "split_study.csv", "split_study"), out / "timings")]
     claims = claims_json(sections)
     with atomic_dir(artifacts.tables_dir(out)) as d:
@@ -106,9 +108,16 @@ def run(cfg: DictConfig) -> dict:
         t_abl.to_csv(d / "table_mc_ablation.csv", index=False, float_format="%.6g")
         for name, table in over.tables.items():
             table.to_csv(d / f"{name}.csv", index=False, float_format="%.6g")
-        (d / "report.md").write_text(document.tables_report(learned[0], cases, over.sections))
+        full, tables_page = document.full_report(sections), document.tables_report(learned[0], cases, over.sections)
+        copies = document.figure_copies(full + tables_page)
+        (d / "figures").mkdir()
+        for src, dst in copies.items():
+            if (out / src).is_file():
+                shutil.copyfile(out / src, d / dst)
+        (d / "report.md").write_text(document.relinked(tables_page, copies, "tables/"))
         atomic_write_text(artifacts.claims_path(out), json.dumps(claims, indent=2, sort_keys=False) + "\n")
-        atomic_write_text(artifacts.report_path(out), document.full_report(sections))   # last: a failure leaves both as they were
+        # last: a failure leaves both as they were
+        atomic_write_text(artifacts.report_path(out), document.relinked(full, copies, ""))
         ablation(d / "table3_den.png", list(s.den_layers), list(t3.rmse_ours_m), list(t3.rmse_paper_m),
                  "hidden layers l", "one-step RMSE of $p_e$ [m]", "Table 3: DEN")
         ablation(d / "table4_dkn.png", list(s.dkn_dims), list(t4.rmse_ours), list(t4.rmse_paper),
@@ -131,8 +140,9 @@ def seed_claims(out: Path, s: TablesSettings, tr: TrainSeedSettings, seed: int) 
         t3, t4 = learned_tables(out, s, seed)
         sections.append(Section("learning", "", learning.learning_claims(t3, t4, s.flat_tolerance)))
     sections += case_sections(root, s, seed)[1]
-    summary, prov = mc_outputs(root, seed)
-    sections += document.monte_carlo_sections(summary, mc_table(summary, prov, s), prov, None, s.significance)[0]
+    summary, prov, episodes = mc_outputs(root, seed)
+    sections += document.monte_carlo_sections(summary, episodes, mc_table(summary, prov, s), prov, None,
+                                              s.significance)[0]
     return claims_json(sections)
 
 

@@ -90,7 +90,8 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     for section in ("## Set-up", "## Choices the paper left open", "## Tables 3-4", "## Table 5: case 1",
                     "## Monte Carlo study", "## Closed-loop model ablation", "## The split study", "## Stage wall times"):
         assert section in full, section
-    assert "tfo_mpc@linear" in full and "![distributions](monte_carlo/distributions.png)" in full
+    assert "tfo_mpc@linear" in full and "![distributions](tables/figures/monte_carlo_distributions.png)" in full
+    assert (artifacts.tables_dir(out) / "figures" / "monte_carlo_distributions.png").is_file()   # in git with it
     assert "- Case 1: fixed reference, 1 s, 10 RK4 substeps; plant: masses x 1.2, inertias x 1.2" in full
     # the robustness map and the capture scenario, from their stages' numbers and sentences
     assert map_out[0] == capture_out[0] == out
@@ -98,8 +99,10 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     r = sweep[(sweep.axis == "heavier") & (sweep.value == "2.0") & (sweep.method == "dk_mpc")].iloc[0]
     assert "| 2.0 | " in full and f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}], {r.rmse_mean:.3g} m" in full
     assert full.count("- TFO-MPC: spread:") == 1 and "The DEN's Psi error grows with distance" in full
-    assert "![success against each axis](robustness/sweep.png)" in full and "robustness/heatmap.png" in full
-    assert "## Satellite capture" in full and "- 20 kg:" in full and "Not run" not in full
+    assert "![success against each axis](tables/figures/robustness_sweep.png)" in full and "robustness_heatmap.png" in full
+    assert "## Satellite capture" in full and "- 20 kg:" in full
+    assert [l for l in full.splitlines() if l.startswith("Not run")] == [
+        "Not run: `python -m pipelines.model_swap` writes it (docs/seeds.md)."]   # one seed here: nothing to cross
     assert "## Online self-learning" in full and "With the 20 kg payload adaptive TFO-MPC recovers" in full
     # every claim is also data: its verdict in claims.json is the one the page prints
     claims = json.loads(artifacts.claims_path(out).read_text())

@@ -55,3 +55,22 @@ def test_the_stage_time_block_renders_a_committed_run():
     assert "| simulate | 36.7 |" in text and "| **total** | **38.7** (0.6 min) |" in text
     assert "Measured on AMD EPYC (AVX2, 2 cores, kernels pinned)." in text
     assert stage_times.block({}).splitlines()[1] == stage_times.NONE
+
+
+def test_the_monte_carlo_doc_states_the_studys_defaults():
+    """docs/monte_carlo.md names the defaults of conf/mc/default.yaml as they are: the ablation's episodes, its
+    fixed/circle split, controllers and models, the study's length, success band and bootstrap resamples."""
+    import yaml
+
+    mc = yaml.safe_load((ROOT / "conf" / "mc" / "default.yaml").read_text())
+    doc = " ".join((ROOT / "docs" / "monte_carlo.md").read_text().split())
+    abl = mc["ablation"]
+    assert doc.lower().count(f"episodes 0..{abl['episodes'] - 1}") == 2 and "0..29" not in doc
+    half = abl["episodes"] // 2
+    assert f"{half}/{abl['episodes'] - half} in the ablation subset" in doc
+    names = {"tfo_mpc": "TFO-MPC", "dk_mpc": "DK-MPC"}
+    assert "(default " + " and ".join(names[c] for c in abl["controllers"]) + ")" in doc
+    models = doc[doc.index("of `mc.ablation.models` (default"):doc.index("the Jacobian model unchanged")]
+    assert [m for m in abl["models"] if f"`{m}`" in models] == abl["models"]
+    assert f"The episodes last {mc['duration']:g} s" in doc and f"<= {mc['success_tolerance'] * 100:g} cm" in doc
+    assert f"({mc['bootstrap_resamples']} resamples, seeded)" in doc

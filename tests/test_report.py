@@ -9,6 +9,7 @@ from ffsr.config import PaperCaseTable
 from ffsr.report import closed_loop, study
 from ffsr.report.claims import render
 from ffsr.report.tables import case_table, markdown, table_mc
+from ffsr.study.stats import summarize
 
 SIG = 0.05   # the level these constructed summaries are tested at
 
@@ -19,6 +20,7 @@ MODELS = {"linear": {"label": "no lifting", "kind": "lifted"}, "dkn_d30": {"labe
 
 
 def summary(rmse, itse, isci, p=0.001, targets="all", success=(0.9, 0.5, 0.7, 0.6), extra=()):
+    """A constructed summary row per variant (for the tables, which read only the summary)."""
     rows = []
     for i, v in enumerate(VARIANTS + tuple(extra)):
         r = {"targets": targets, "variant": v, "method": v.split("@")[0], "model": "m", "episodes": 30,
@@ -31,43 +33,120 @@ def summary(rmse, itse, isci, p=0.001, targets="all", success=(0.9, 0.5, 0.7, 0.
     return pd.DataFrame(rows)
 
 
+METRICS = ("rmse", "itse", "isci", "attitude_disturbance", "final_error")
+
+
+def episodes(rmse, itse, isci, success=(0.9, 0.5, 0.7, 0.6), extra=(), draws=100, noise=0.01, seed=0,
+             ablation=50, failed=None) -> pd.DataFrame:
+    """Monte Carlo episodes with exactly these means per variant (``noise``: each run's own scatter, relative; every
+    draw's difficulty shared by all variants), the first round(rate * draws) draws successful, ablation variants
+    (``<c>@<m>``) on the first ``ablation`` draws, and ``failed[v]`` runs of v failed (its last draws)."""
+    rng = np.random.default_rng(seed)
+    blocks = [slice(0, min(ablation, draws)), slice(min(ablation, draws), draws)]   # means exact on each
+
+    def centred(x):
+        for b in blocks:
+            x[b] -= x[b].mean(0)
+        return x
+    shared = centred(rng.uniform(-0.5, 0.5, draws))
+    rows = []
+    for i, v in enumerate(VARIANTS + tuple(extra)):
+        n = ablation if "@" in v else draws
+        means = dict(zip(METRICS, (rmse[i], itse[i], isci[i], (3, 1, 4, 2, 3, 3)[i], (1, 2, 3, 4, 1, 1)[i])))
+        z = centred(rng.standard_normal((draws, len(METRICS))))
+        k = round(success[i] * n)
+        for d in range(n):
+            row = {"episode": d, "variant": v, "method": v.split("@")[0], "model": "m", "kind": "fixed" if d % 2 else
+                   "circle", "failed": d >= n - (failed or {}).get(v, 0), "qp_failures": 0, "success": d < k}
+            row |= {m: means[m] * (1 + shared[d] + noise * z[d, j]) for j, m in enumerate(METRICS)}
+            row["success"] = row["success"] and not row["failed"]
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def mc(frame, significance=SIG, controllers=CONTROLLERS, reference="tfo_mpc"):
+    s = summarize(frame, 0.95, 1000, 0, reference, 50)
+    return closed_loop.mc_claims(s, frame, 0.95, controllers, reference, significance)
+
+
 def verdicts(blocks):
     return [("**holds**" in l) for l in render(blocks) if l.startswith("- ") and ("**holds**" in l or "**fails**" in l)]
 
 
+GOOD = dict(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20, 300, 200))
+
+
 def test_mc_claims_follow_means_and_significance():
-    good = summary(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20, 300, 200))
-    assert verdicts(closed_loop.mc_claims(good, 0.95, CONTROLLERS, "tfo_mpc", SIG)) == [True] * 7
-    not_significant = summary(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20, 300, 200), p=0.3)
-    assert verdicts(closed_loop.mc_claims(not_significant, 0.95, CONTROLLERS, "tfo_mpc", SIG))[:2] == [False, False]
-    worse = summary(rmse=(0.04, 0.03, 0.02, 0.025), itse=(100, 90, 30, 40), isci=(500, 20, 300, 200),
-                    success=(0.1, 0.5, 0.7, 0.6))
-    assert verdicts(closed_loop.mc_claims(worse, 0.95, CONTROLLERS, "tfo_mpc", SIG)) == [False, False, True, False, True, True, False]
+    assert verdicts(mc(episodes(**GOOD))) == [True] * 7
+    # the same means, each run scattered by 300 % over 10 draws: nothing is significant
+    assert verdicts(mc(episodes(**GOOD, noise=3.0, draws=10, ablation=10))) == [False] * 7
+    worse = episodes(rmse=(0.04, 0.03, 0.02, 0.025), itse=(100, 90, 30, 40), isci=(500, 20, 300, 200),
+                     success=(0.1, 0.5, 0.7, 0.6))
+    assert verdicts(mc(worse)) == [False, False, True, False, True, True, False]
+
+
+def test_a_tie_is_a_tie():
+    """TFO-MPC and Exp-CTFOSMC both succeed in every draw: "succeeds most often" fails, and says tied."""
+    lines = render(mc(episodes(**GOOD, success=(1.0, 0.5, 0.7, 1.0))))
+    (claim,) = [l for l in lines if "succeeds most often" in l]
+    assert "**fails**: tied with EXP_CTFOSMC" in claim
+
+
+def test_holm_turns_a_claim_that_one_test_alone_would_pass():
+    """DK-FOSMC beats Exp-CTFOSMC in RMSE with p between the level over the family and the level: alone it would
+    hold, in the family of the section's tests (the others not significant: every run scattered by 1000 %) it does
+    not."""
+    frame = episodes(**GOOD, noise=10.0, draws=100, seed=3)
+    fo, ex = (frame.variant == "dk_fosmc"), (frame.variant == "exp_ctfosmc")
+    z = np.random.default_rng(1).standard_normal(100)
+    z = (z - z.mean()) / z.std()
+    frame.loc[ex, "rmse"] = frame.loc[fo, "rmse"].to_numpy() + 2.6e-4 + 1e-3 * z   # t = 2.6
+    (claim,) = [l for l in render(mc(frame)) if "DK-FOSMC (learned) beats" in l]
+    p, holm_p = (float(claim.split(x)[1].split(",")[0]) for x in ("p = ", "Holm p = "))
+    assert p < SIG <= holm_p and "**fails**" in claim
+
+
+def test_a_failed_run_counts_against_success_and_is_out_of_the_means():
+    frame = episodes(**GOOD, success=(1.0, 0.5, 0.7, 0.6), failed={"tfo_mpc": 30})
+    lines = render(mc(frame))
+    assert "- Failed runs (left out of the means, counted as no success): TFO_MPC 30." in lines
+    (claim,) = [l for l in lines if "succeeds most often" in l]
+    assert "TFO_MPC 0.7" in claim
+    (itse,) = [l for l in lines if "lowest mean ITSE" in l]
+    assert "70 pairs both finished" in itse
 
 
 def test_mc_claims_list_a_plugin_beside_the_paper_and_skip_when_the_reference_is_not_the_proposed():
-    s = summary(rmse=(0.01, 0.03, 0.02, 0.025, 0.05), itse=(10, 90, 30, 40, 50), isci=(100, 20, 300, 200, 9),
-                success=(0.9, 0.5, 0.7, 0.6, 0.4), extra=("lqr",))
-    lines = render(closed_loop.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "tfo_mpc", SIG))
+    frame = episodes(rmse=(0.01, 0.03, 0.02, 0.025, 0.05), itse=(10, 90, 30, 40, 50), isci=(100, 20, 300, 200, 9),
+                     success=(0.9, 0.5, 0.7, 0.6, 0.4), extra=("lqr",), ablation=100)
+    frame.loc[frame.variant == "lqr", "method"] = "lqr"
+    lines = render(mc(frame, controllers=CONTROLLERS | PLUGIN))
     assert verdicts(lines) == [True] * 7   # the rankings are the paper's four
     assert any(l.startswith("- LQR (not in the paper): RMSE 0.05") and "no claim" in l for l in lines)
-    assert "not tested" in closed_loop.mc_claims(s, 0.95, CONTROLLERS | PLUGIN, "lqr", SIG)[0]
+    assert "not tested" in mc(frame, controllers=CONTROLLERS | PLUGIN, reference="lqr")[0]
 
 
-def test_ablation_verdict_needs_a_significant_gain():
-    abl = lambda p, nl: summary(rmse=(0.01, 0.03, 0.02, 0.025, nl), itse=(10, 90, 30, 40, nl * 1000),  # noqa: E731
-                                isci=(100, 20, 300, 200, 100), p=p, targets="ablation",
-                                success=(0.9, 0.5, 0.7, 0.6, 0.8), extra=("tfo_mpc@linear",))
-    run = lambda p, nl: (lambda t, b: (t, render(b)))(*closed_loop.ablation_report(abl(p, nl), CONTROLLERS, MODELS,  # noqa: E731
-                                                                           "dkn_d30", SIG))
-    table, lines = run(0.001, 0.02)
+def _ablation(nl_rmse: float, noise: float = 0.01, extra=("tfo_mpc@linear",), rmse_extra=None):
+    rmse = (0.01, 0.03, 0.02, 0.025, *(rmse_extra or (nl_rmse,)))
+    frame = episodes(rmse=rmse, itse=tuple(r * 1000 for r in rmse), isci=(100, 20, 300, 200, *[100] * len(extra)),
+                     success=(0.9, 0.5, 0.7, 0.6, *[0.8] * len(extra)), extra=extra, noise=noise)
+    return summarize(frame, 0.95, 1000, 0, "tfo_mpc", 50), frame
+
+
+def test_ablation_verdict_needs_a_gain_beyond_the_margin():
+    def run(nl, noise=0.01):
+        s, f = _ablation(nl, noise)
+        table, blocks = closed_loop.ablation_report(s, f, CONTROLLERS, MODELS, "dkn_d30", SIG)
+        return table, render(blocks)
+    table, lines = run(0.02)
     assert list(table.variant) == ["tfo_mpc@dkn_d30", "tfo_mpc@linear"]
     claim = [l for l in lines if "Koopman lifting" in l]
     assert len(claim) == 1 and "**holds**" in claim[0]
-    assert "**fails**: the difference is not significant" in " ".join(run(0.4, 0.02)[1])
-    assert "**fails**" in " ".join(l for l in run(0.001, 0.009)[1] if "Koopman" in l)
-    tiny = " ".join(run(0.001, 0.01006)[1])   # significant, 0.6 % better
-    assert "**fails**: the difference is statistically significant but +0.6%" in tiny
+    assert "**fails**" in " ".join(l for l in run(0.02, noise=5.0)[1] if "Koopman" in l)   # noise: not shown
+    assert "**fails**" in " ".join(l for l in run(0.009)[1] if "Koopman" in l)              # no lifting is better
+    # 5.3 % better, precisely measured, but not beyond the 5 % margin by the one-sided test
+    tiny = " ".join(l for l in run(0.01056, noise=0.2)[1] if "Koopman" in l)
+    assert "**fails**: +5.3% in RMSE" in tiny and "not shown to exceed the 5%" in tiny
 
 
 def test_case_and_mc_tables_take_paper_columns_from_the_controllers():
@@ -94,6 +173,36 @@ def test_case_claims_skip_without_the_four_and_note_the_others():
     assert len(claims) == 8 and claims[0].holds and any(n.startswith("- LQR (not in the paper)") for n in notes)
     skipped, _ = closed_loop.case_claims(1, t[t.method != "dk_mpc"], CONTROLLERS | PLUGIN)
     assert len(skipped) == 1 and "not all four" in skipped[0].line()
+
+
+def _case(failed=(), itse=None):
+    paper = PaperCaseTable(rmse=np.ones(4), itse=np.ones(4), isci=np.ones(4))
+    rows = [{"method": m, "failed": m in failed, "rmse": r, "itse": (itse or {}).get(m, r), "isci": 1.0 / r,
+             "initial_error": 0.1, "final_error": 0.0, "settling_time": 1.0, "attitude_disturbance": r,
+             "isci_first_second": 1.0 / r, "qp_failures": 0}
+            for m, r in (("tfo_mpc", 1.0), ("dk_mpc", 4.0), ("dk_fosmc", 2.0), ("exp_ctfosmc", 3.0))]
+    claims, notes = closed_loop.case_claims(1, case_table(pd.DataFrame(rows), paper, CONTROLLERS), CONTROLLERS)
+    return {c.text: c for c in claims}, notes
+
+
+def test_a_faulted_controller_fails_the_claims_that_need_it_and_skips_none():
+    ok, _ = _case()
+    claims, notes = _case(failed=("dk_fosmc",))
+    assert len(claims) == 8 and all(hasattr(c, "holds") for c in claims.values())
+    beats = "DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE and ITSE under the mismatch"
+    assert ok[beats].holds and not claims[beats].holds and "DK_FOSMC failed" in claims[beats].line()
+    effort = "the FOSMC baselines spend the most effort in the first second"
+    assert not claims[effort].holds and "not measured" in claims[effort].why
+    assert claims["TFO-MPC has the lowest ITSE"].holds           # the others' claims stand: a failure ranks worst
+    assert any("Failed runs (ranked worst on every metric): DK_FOSMC" in n for n in notes)
+    both, _ = _case(failed=("dk_mpc", "dk_fosmc"))
+    assert not both["DK-MPC has the worst RMSE and ITSE (slowest, least precise)"].holds   # two failed: a tie
+
+
+def test_a_tie_in_a_case_is_a_tie():
+    claims, _ = _case(itse={"tfo_mpc": 1.0, "dk_fosmc": 1.0})
+    c = claims["TFO-MPC has the lowest ITSE"]
+    assert not c.holds and c.why == "tied with DK_FOSMC"
 
 
 def test_split_conclusion_names_the_bigger_effect():
@@ -172,15 +281,40 @@ def test_the_study_sentence_names_the_chosen_run_and_checks_table_4_trains_it():
 
 
 def test_the_prediction_claim_pairs_the_best_predictor_with_the_main_model():
-    rows = summary(rmse=(0.02, 0.03, 0.02, 0.025, 0.015, 0.021), itse=(1,) * 6, isci=(100, 20, 300, 200, 90, 100),
-                   targets="ablation", success=(0.9, 0.5, 0.7, 0.6, 0.95, 0.9),
-                   extra=("tfo_mpc@dkn_d40_bz", "tfo_mpc@linear"), p=0.001)
-    pred = horizon({"linear": 0.05, "dkn_d30": 0.0504, "dkn_d40_bz": 0.025})
-    lines = render(closed_loop.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", SIG, pred)[1])
-    (claim,) = [l for l in lines if "Better prediction" in l]
+    def lines(bz_rmse):
+        s, f = _ablation(0.021, extra=("tfo_mpc@dkn_d40_bz", "tfo_mpc@linear"), rmse_extra=(bz_rmse, 0.021))
+        pred = horizon({"linear": 0.05, "dkn_d30": 0.0504, "dkn_d40_bz": 0.025})
+        return render(closed_loop.ablation_report(s, f, CONTROLLERS, MODELS, "dkn_d30", SIG, pred)[1])
+    (claim,) = [l for l in lines(0.0075) if "Better prediction" in l]
     assert "**holds**" in claim and "dkn_d40_bz predicts 2.02x better than dkn_d30" in claim and "RMSE -25.0%" in claim
     # prediction ranks (dkn_d30, bz, linear) = (3, 1, 2), closed-loop RMSE ranks (2, 1, 3): Spearman 0.5
     assert "over 3 models +0.50" in claim
-    rows.loc[rows.variant == "tfo_mpc@dkn_d40_bz", "rmse_mean"] = 0.021   # the better predictor no longer tracks better
-    lines = render(closed_loop.ablation_report(rows, CONTROLLERS, MODELS, "dkn_d30", SIG, pred)[1])
-    assert "**fails**" in next(l for l in lines if "Better prediction" in l)
+    # the better predictor no longer tracks better
+    assert "**fails**" in next(l for l in lines(0.0105) if "Better prediction" in l)
+
+
+def test_every_run_of_the_chain_has_its_own_timing_record():
+    """A matrix run by its item, a training seed's run by its seed: seed 1's DEN l=3 does not overwrite seed 0's."""
+    from omegaconf import OmegaConf
+
+    from pipelines._app import timing_name
+    cfg = lambda **kw: OmegaConf.create({"den": {"hidden_layers": 3}, "mc": {"shard": -1}, **kw})   # noqa: E731
+    assert timing_name("train_den", cfg()) == "train_den@3"
+    assert timing_name("train_den", cfg(train={"seed": 0})) == "train_den@3"
+    assert timing_name("train_den", cfg(train={"seed": 1})) == "train_den@3_seed1"
+    assert timing_name("monte_carlo", cfg(train={"seed": 2})) == "monte_carlo_seed2"
+    assert timing_name("monte_carlo", cfg()) == "monte_carlo"
+
+
+def test_the_reports_figures_are_copied_under_tables_and_relinked():
+    """Every figure a page shows lives in tables/ (cache: false, in git): others' figures as copies in
+    tables/figures/, linked from out_dir/report.md and from tables/report.md alike."""
+    from ffsr.report.document import figure_copies, relinked
+    page = "![e](control/case1/error.png) and ![t](tables/table3_den.png), ![m](monte_carlo/ablation.png)"
+    copies = figure_copies(page)
+    assert copies == {"control/case1/error.png": "figures/control_case1_error.png",
+                      "monte_carlo/ablation.png": "figures/monte_carlo_ablation.png"}
+    assert relinked(page, copies, "") == ("![e](tables/figures/control_case1_error.png) and ![t](tables/table3_den.png), "
+                                          "![m](tables/figures/monte_carlo_ablation.png)")
+    assert relinked(page, copies, "tables/") == ("![e](figures/control_case1_error.png) and ![t](table3_den.png), "
+                                                 "![m](figures/monte_carlo_ablation.png)")

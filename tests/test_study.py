@@ -191,13 +191,14 @@ def test_the_recovery_sentence_says_never_in_words():
 def _capture_row(change: float, p: float, pairs: int = 30, metric: str = "recovery_time") -> dict:
     return {"scenario": "capture", "condition": 20.0, "method": "tfo_mpc", "metric": metric, "pairs": pairs,
             "fixed_mean": 1.0, "adaptive_mean": 1.0 + change, "change": change, "change_ci_low": change - 0.01,
-            "change_ci_high": change + 0.01, "p": p, "never_fixed": 0, "never_adaptive": 0}
+            "change_ci_high": change + 0.01, "p": 1e-6, "p_speedup": p, "p_within": 1.0, "never_fixed": 0,
+            "never_adaptive": 0}
 
 
 @pytest.mark.parametrize("change, p, pairs, holds", [
     (-0.3, 0.001, 30, True),              # exactly the target speed-up
     (np.nextafter(-0.3, 0), 0.001, 30, False),
-    (-0.5, 0.01, 30, False),              # p at the level: not below it
+    (-0.5, 0.01, 30, False),              # p against the target at the level: not below it
     (-0.5, np.nextafter(0.01, 0), 30, True),
     (-0.5, 0.001, 29, False),             # too few pairs
 ])
@@ -214,8 +215,13 @@ def test_the_capture_speedup_claim_turns_exactly_at_its_thresholds(change, p, pa
 
 
 def test_a_paired_test_at_the_level_is_not_significant():
-    from ffsr.report.closed_loop import _significantly_lower
-    ref = pd.Series({"rmse_mean": 1.0})
-    other = lambda p: pd.Series({"rmse_mean": 2.0, "p_rmse_vs_a": p})   # noqa: E731
-    assert not _significantly_lower(ref, other(0.01), "rmse", "a", 0.01)
-    assert _significantly_lower(ref, other(np.nextafter(0.01, 0)), "rmse", "a", 0.01)
+    from ffsr.report.family import Family
+    from ffsr.study.inference import Estimate
+    from ffsr.study.stats import Comparison
+
+    def family(p):
+        c = Comparison("a", "b", "rmse", Estimate(-1.0, -2.0, -0.5, np.array([-1.0])), p, 10, 10,
+                       Estimate(0.9, 0.8, 1.0, np.array([0.9])))
+        return Family("f", 0.01, {("a", "b", "rmse"): c}, {("a", "b", "rmse"): p}, True, {})
+    assert not family(0.01).better("a", "b", "rmse")
+    assert family(np.nextafter(0.01, 0)).better("a", "b", "rmse") and not family(0.001).better("b", "a", "rmse")

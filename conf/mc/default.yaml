@@ -12,7 +12,7 @@ confidence: 0.95         # level of the bootstrap and Wilson intervals [-]
 bootstrap_resamples: 2000   # [-]
 record: true             # rerun recordings of mc.reference's best, median and worst episode by RMSE, and of
                          # every controller on the median one (one comparison file)
-reference: tfo_mpc       # the controller every other variant is paired against (Wilcoxon tests)
+reference: tfo_mpc       # the controller every other variant is paired against (the summary's paired tests)
 draws:
   mass_spread: 0.2       # each body's mass x U(0.8, 1.2), independently [-]
   inertia_spread: 0.2    # each body's inertia x U(0.8, 1.2), independently [-]

@@ -10,6 +10,7 @@ import pandas as pd
 
 from ffsr.report.claims import Block, Claim, Section
 from ffsr.report.inputs import not_run, stage_outputs
+from ffsr.study.inference import holm
 
 KEY, TITLE = "adaptation", "Online self-learning: what adapting the models buys (the paper's future work)"
 
@@ -58,8 +59,8 @@ def sentences(table: pd.DataFrame, frame: pd.DataFrame, labels: dict, s, band: f
               masses: list[float], cells: dict[str, str], nominal_cell: str | None, significance: float) -> list[Block]:
     """``s``: the adaptation settings node; ``cells``: map cell name -> what to call it."""
     lines = [f"Each controller fixed (the trained models) and adaptive (controller.adapt={s.adaptive}) on the same "
-             "draws; change = adaptive / fixed - 1 of the means, with a paired bootstrap interval and the paired "
-             "Wilcoxon p. A run that never recovers counts the time left after the grasp.", ""]
+             "draws; change = adaptive / fixed - 1 of the means, with a paired bootstrap interval and the sign-flip "
+             "p of a zero mean difference (one training run: seed 0's models). A run that never recovers counts the time left after the grasp.", ""]
     heaviest = max(masses) if masses else None
     for method in s.methods:
         name = labels.get(method, method)
@@ -95,13 +96,20 @@ def sentences(table: pd.DataFrame, frame: pd.DataFrame, labels: dict, s, band: f
 
 def claims(table: pd.DataFrame, frame: pd.DataFrame, labels: dict, s, band: float, kp: float, heaviest,
            nominal_cell: str | None, significance: float) -> list[Claim]:
-    out = []
+    """The section's claims; the speed-up and the within-tolerance claims are tested against their margins (a
+    one-sided test of "at least the target faster", two one-sided tests of "within +- the tolerance") and Holm-adjusted
+    together, the family this section's tests make."""
     method = s.methods[0]
     name = labels.get(method, method)
     r = _get(table, "capture", heaviest, method, "recovery_time") if heaviest is not None else None
+    nominal = [(m, _get(table, "map", nominal_cell, m, "rmse")) for m in s.methods] if nominal_cell is not None else []
+    nominal = [(m, n) for m, n in nominal if n is not None]
+    family = ([float(r.p_speedup)] if r is not None else []) + [float(n.p_within) for _, n in nominal]
+    adjusted = list(holm(family))
+    out = []
     if r is not None:
-        speedup = -r.change
-        holds = bool(speedup >= s.speedup_target and r.p < significance and r.pairs >= 30)
+        speedup, p_adj = -r.change, adjusted.pop(0)
+        holds = bool(speedup >= s.speedup_target and p_adj < significance and r.pairs >= 30)
         why = ""
         if not holds:
             g = frame[(frame.scenario == "capture") & (frame.mass == heaviest) & (frame.method == method)]
@@ -115,21 +123,23 @@ def claims(table: pd.DataFrame, frame: pd.DataFrame, labels: dict, s, band: floa
                    f"model can shorten; of the remaining {rest:.2f} s {what}" if rest > 0 else
                    f"the fixed recovery {r.fixed_mean:.2f} s is already at the reference layer's floor {floor:.2f} s")
         out.append(Claim(f"With the {heaviest:g} kg payload adaptive {name} recovers to {band * 100:g} cm at least "
-                         f"{s.speedup_target:.0%} faster than the fixed one (p < {significance:g}, >= 30 pairs)", holds,
-                         f"speed-up {speedup:+.0%} [{-r.change_ci_high:+.0%}, {-r.change_ci_low:+.0%}], p = {r.p:.2g}, "
+                         f"{s.speedup_target:.0%} faster than the fixed one (one-sided test against "
+                         f"{s.speedup_target:.0%}, Holm p < {significance:g}, >= 30 pairs)", holds,
+                         f"speed-up {speedup:+.0%} [{-r.change_ci_high:+.0%}, {-r.change_ci_low:+.0%}], p = "
+                         f"{r.p_speedup:.2g} against the target (Holm {p_adj:.2g}), p = {r.p:.2g} against no change, "
                          f"{r.pairs} pairs", why))
-    if nominal_cell is not None:
-        for m in s.methods:
-            n = _get(table, "map", nominal_cell, m, "rmse")
-            if n is None:
-                continue
-            within = bool(abs(n.change) <= s.nominal_tolerance)
-            out.append(Claim(f"On the nominal plant adaptive {labels.get(m, m)}'s RMSE is within "
-                             f"{s.nominal_tolerance:.0%} of the fixed one's", within,
-                             f"{_pct(n.change)} {_ci(n)}, p = {n.p:.2g}, {n.pairs} pairs"))
+    for m, n in nominal:
+        p_adj = adjusted.pop(0)
+        within = bool(p_adj < significance)
+        out.append(Claim(f"On the nominal plant adaptive {labels.get(m, m)}'s RMSE is within "
+                         f"{s.nominal_tolerance:.0%} of the fixed one's (two one-sided tests)", within,
+                         f"{_pct(n.change)} {_ci(n)}, TOST p = {n.p_within:.2g} (Holm {p_adj:.2g}), {n.pairs} pairs",
+                         "" if within else f"the interval is not inside +-{s.nominal_tolerance:.0%}"
+                         if abs(n.change) <= s.nominal_tolerance else "the change itself is outside the tolerance"))
     for m in s.methods:
         c = _get(table, "capture", heaviest, m, "step_ms_mean") if heaviest is not None else None
         if c is not None:
-            out.append(Claim(f"Adaptive {labels.get(m, m)}'s step stays within 2x of the fixed one's", bool(c.adaptive_mean <= 2 * c.fixed_mean),
+            out.append(Claim(f"Adaptive {labels.get(m, m)}'s step stays within 2x of the fixed one's",
+                             bool(c.adaptive_mean <= 2 * c.fixed_mean),
                              f"{c.fixed_mean * 1e3:.0f} -> {c.adaptive_mean * 1e3:.0f} us mean in the loop"))
     return out

@@ -2,8 +2,10 @@
 closed-loop model ablation: every verdict a :class:`ffsr.report.claims.Claim`.
 
 The claims name the paper's four methods by their paper column (0 the proposed TFO-MPC, 1 DK-MPC, 2
-DK-FOSMC, 3 Exp-CTFOSMC: ``ffsr.control.registry``); a run that lacks one, or whose run of one failed,
-skips them. Rankings are over the paper's four; other controllers (plug-ins) are listed beside them.
+DK-FOSMC, 3 Exp-CTFOSMC: ``ffsr.control.registry``); a run that lacks one skips them, and a failed run ranks
+worst. A ranking holds only for a strictly best controller ("tied with" says otherwise); the Monte Carlo's
+rankings also need the paired tests, Holm-adjusted per section (``ffsr.report.family``). Rankings are over the
+paper's four; other controllers (plug-ins) are listed beside them.
 """
 from __future__ import annotations
 
@@ -11,7 +13,8 @@ import numpy as np
 import pandas as pd
 
 from ffsr.report.claims import Block, Claim, Skipped
-from ffsr.study.stats import p_column
+from ffsr.report.family import Family, resamples_for, strict_best
+from ffsr.study.stats import COMPARED, Grids, compare, p_column, relative, subsets
 
 PROPOSED, DK_MPC, DK_FOSMC, EXP = range(4)   # the paper's columns
 PAPER_SAVINGS = {1: "18.6 % and 18.1 %", 2: "10.8 % and 12.8 %"}   # ISCI saved vs DK-FOSMC, Exp-CTFOSMC
@@ -28,7 +31,11 @@ def _label(controllers: dict, name: str) -> str:
 
 
 def _ranking(values: dict[str, float], controllers: dict) -> str:
-    return ", ".join(f"{_label(controllers, m)} {v:.3g}" for m, v in sorted(values.items(), key=lambda mv: mv[1]))
+    return ", ".join(f"{_label(controllers, m)} {_fmt(values, m)}" for m, v in sorted(values.items(), key=lambda mv: mv[1]))
+
+
+def _fmt(values: dict[str, float], m: str) -> str:
+    return "failed" if values[m] == np.inf else f"{values[m]:.3g}"
 
 
 def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Claim | Skipped], list[str]]:
@@ -39,44 +46,67 @@ def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Cla
                         "claims need all four")], []
     four = [cols[i] for i in range(4)]
     s = t.set_index("method")
-    failed = [m for m in four if s.loc[m, "failed"]]
-    if failed:
-        names = ", ".join(_label(controllers, m) for m in failed)
-        return [Skipped("the paper's claims of this case",
-                        f"not all four finished ({names} failed: see metrics.csv); claims need all four")], []
+    failed = {m for m in four if s.loc[m, "failed"]}
+    # a failed run ranks worst on every metric: its error and effort are unbounded, so a claim that needs it to do
+    # well fails and a tie of two failed runs is a tie
+    col = lambda c: {m: (np.inf if m in failed else float(s.loc[m, c])) for m in four}   # noqa: E731
+
+    def ranked(c: str, who: str, lowest: bool = True) -> tuple[bool, str]:
+        best, tied = strict_best(col(c), lowest)
+        if best == who:
+            return True, ""
+        word = "lowest" if lowest else "highest"
+        if who in tied:
+            return False, f"tied with {', '.join(_label(controllers, m) for m in tied if m != who)}"
+        return False, f"{', '.join(_label(controllers, m) for m in tied)} {word}"
+
+    def below(a: str, b: str, c: str) -> bool:
+        return bool(col(c)[a] < col(c)[b])
+
+    def failed_why(*names: str) -> str:
+        return ", ".join(f"{_label(controllers, m)} failed" for m in names if m in failed)
+
+    tfo, dk, fo, ex = four
     v = {i: s.loc[cols[i]] for i in range(4)}
-    tfo, dk, fo, ex = (v[i] for i in range(4))
-    col = lambda c: {m: float(s.loc[m, c]) for m in four}   # noqa: E731
-    lowest = lambda c: min(four, key=lambda m: s.loc[m, c])   # noqa: E731
-    highest = lambda c: max(four, key=lambda m: s.loc[m, c])   # noqa: E731
+    r_tfo, r_dk, r_fo, r_ex = (v[i] for i in range(4))
+    itse, energy, worst_rmse, worst_itse = (ranked("itse_ours", tfo), ranked("isci_ours", dk),
+                                            ranked("rmse_ours", dk, False), ranked("itse_ours", dk, False))
+    attitude = ranked("attitude_disturbance", dk)
+    late = min(col("isci_first_second")[fo], col("isci_first_second")[ex])
+    early = max(col("isci_first_second")[tfo], col("isci_first_second")[dk])
+    saved = (f"{100 * (1 - r_tfo.isci_ours / r_fo.isci_ours):+.1f} % and {100 * (1 - r_tfo.isci_ours / r_ex.isci_ours):+.1f} "
+             "% saved" if not failed else "a failed run has no saving")
     claims = [
-        Claim("TFO-MPC has the lowest ITSE", lowest("itse_ours") == cols[PROPOSED],
-              _ranking(col("itse_ours"), controllers)),
-        Claim("DK-MPC has the lowest ISCI (least energy)", lowest("isci_ours") == cols[DK_MPC],
-              _ranking(col("isci_ours"), controllers)),
-        Claim("DK-MPC has the worst RMSE and ITSE (slowest, least precise)",
-              highest("rmse_ours") == cols[DK_MPC] and highest("itse_ours") == cols[DK_MPC],
-              f"RMSE: {_ranking(col('rmse_ours'), controllers)}"),
+        Claim("TFO-MPC has the lowest ITSE", itse[0], _ranking(col("itse_ours"), controllers), itse[1]),
+        Claim("DK-MPC has the lowest ISCI (least energy)", energy[0], _ranking(col("isci_ours"), controllers), energy[1]),
+        Claim("DK-MPC has the worst RMSE and ITSE (slowest, least precise)", worst_rmse[0] and worst_itse[0],
+              f"RMSE: {_ranking(col('rmse_ours'), controllers)}", worst_rmse[1] or worst_itse[1]),
         Claim("the TFO variable improves on DK-MPC in RMSE and ITSE",
-              bool(tfo.rmse_ours < dk.rmse_ours and tfo.itse_ours < dk.itse_ours),
-              f"RMSE {tfo.rmse_ours:.3g} vs {dk.rmse_ours:.3g} m, ITSE {tfo.itse_ours:.3g} vs {dk.itse_ours:.3g}"),
+              below(tfo, dk, "rmse_ours") and below(tfo, dk, "itse_ours"),
+              f"RMSE {_fmt(col('rmse_ours'), tfo)} vs {_fmt(col('rmse_ours'), dk)} m, ITSE {_fmt(col('itse_ours'), tfo)} "
+              f"vs {_fmt(col('itse_ours'), dk)}", failed_why(tfo, dk)),
         Claim("TFO-MPC needs less energy than DK-FOSMC and Exp-CTFOSMC",
-              bool(tfo.isci_ours < fo.isci_ours and tfo.isci_ours < ex.isci_ours),
-              f"ISCI {tfo.isci_ours:.3g} vs {fo.isci_ours:.3g} and {ex.isci_ours:.3g} "
-              f"({100 * (1 - tfo.isci_ours / fo.isci_ours):+.1f} % and {100 * (1 - tfo.isci_ours / ex.isci_ours):+.1f} % "
-              f"saved; paper: {PAPER_SAVINGS.get(case, '?')})"),
-        Claim("the FOSMC baselines spend the most effort in the first second",
-              bool(min(fo.isci_first_second, ex.isci_first_second) > max(tfo.isci_first_second, dk.isci_first_second)),
-              f"ISCI over 0-1 s: {_ranking(col('isci_first_second'), controllers)}"),
-        Claim("DK-MPC disturbs the base attitude least", lowest("attitude_disturbance") == cols[DK_MPC],
-              f"sum ||omega_0||^2: {_ranking(col('attitude_disturbance'), controllers)}"),
+              below(tfo, fo, "isci_ours") and below(tfo, ex, "isci_ours"),
+              f"ISCI {_fmt(col('isci_ours'), tfo)} vs {_fmt(col('isci_ours'), fo)} and {_fmt(col('isci_ours'), ex)} "
+              f"({saved}; paper: {PAPER_SAVINGS.get(case, '?')})", failed_why(tfo, fo, ex)),
+        Claim("the FOSMC baselines spend the most effort in the first second", bool(late > early) and not failed & {fo, ex},
+              f"ISCI over 0-1 s: {_ranking(col('isci_first_second'), controllers)}",
+              "a FOSMC run failed: its effort is not measured" if failed & {fo, ex} else ""),
+        Claim("DK-MPC disturbs the base attitude least", attitude[0],
+              f"sum ||omega_0||^2: {_ranking(col('attitude_disturbance'), controllers)}", attitude[1]),
         Claim("DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE and ITSE under the mismatch",
-              bool(fo.rmse_ours < ex.rmse_ours and fo.itse_ours < ex.itse_ours),
-              f"RMSE {fo.rmse_ours:.3g} vs {ex.rmse_ours:.3g} m, ITSE {fo.itse_ours:.3g} vs {ex.itse_ours:.3g}"),
+              below(fo, ex, "rmse_ours") and below(fo, ex, "itse_ours"),
+              f"RMSE {_fmt(col('rmse_ours'), fo)} vs {_fmt(col('rmse_ours'), ex)} m, ITSE {_fmt(col('itse_ours'), fo)} "
+              f"vs {_fmt(col('itse_ours'), ex)}", failed_why(fo, ex)),
     ]
-    scale = float(np.median(t.set_index("method").loc[four, "rmse_ratio"]))
-    notes = [f"- Our RMSE is {scale:.2g}x the paper's (median over methods). The paper gives neither its "
-             f"initial configuration nor its run length; ours starts {tfo.initial_error:.3g} m from the "
+    if failed:
+        notes_failed = [f"- Failed runs (ranked worst on every metric): {', '.join(_label(controllers, m) for m in four if m in failed)} "
+                        "(see metrics.csv)."]
+    else:
+        notes_failed = []
+    scale = float(np.median(t.set_index("method").loc[[m for m in four if m not in failed] or four, "rmse_ratio"]))
+    notes = notes_failed + [f"- Our RMSE is {scale:.2g}x the paper's (median over methods). The paper gives neither its "
+             f"initial configuration nor its run length; ours starts {r_tfo.initial_error:.3g} m from the "
              "reference, and RMSE and ITSE scale with that distance and with the run length."]
     others = [m for m in t.method if m not in four]
     for m in others:
@@ -95,15 +125,12 @@ def _p(r, m: str, reference: str) -> float:
     return float(getattr(r, p_column(m, reference)))
 
 
-def _significantly_lower(ref, other, m: str, reference: str, significance: float) -> bool:
-    """ref's mean below other's and the paired test rejects equality at ``significance``."""
-    return bool(getattr(ref, f"{m}_mean") < getattr(other, f"{m}_mean") and _p(other, m, reference) < significance)
-
-
-def mc_claims(summary: pd.DataFrame, confidence: float, controllers: dict, reference: str,
-              significance: float) -> list[Block]:
-    """The paper's ranking claims re-tested over the Monte Carlo episodes (means, paired Wilcoxon tests
-    against ``reference``, which must be the proposed method for the claims to be tested)."""
+def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, controllers: dict, reference: str,
+              significance: float, seed: int = 0) -> list[Block]:
+    """The paper's ranking claims re-tested over the Monte Carlo episodes (``episodes``: one training run's, or the
+    pooled (draw, seed) pairs of several): a ranking holds where the controller is strictly best in the mean and
+    better than each of the others by its paired test, Holm-adjusted over the section's tests
+    (:mod:`ffsr.report.family`). The claims are tested only where ``reference`` is the proposed method."""
     s = summary[summary.targets == "all"].set_index("variant")
     cols = paper_methods(controllers)
     if not set(range(4)) <= set(cols) or not set(cols.values()) <= set(s.index):
@@ -112,34 +139,66 @@ def mc_claims(summary: pd.DataFrame, confidence: float, controllers: dict, refer
         return [f"The paired tests are against {_label(controllers, reference)} (mc.reference), not the paper's "
                 "proposed method; the paper's ranking claims are not tested."]
     four = [cols[i] for i in range(4)]
-    tfo, dk, fo, ex = (s.loc[m] for m in four)
+    tfo, dk, fo, ex = four
     name = lambda m: _label(controllers, m)   # noqa: E731
-    lo = lambda m: min(four, key=lambda v: s.loc[v, f"{m}_mean"])  # noqa: E731
-    rank = lambda m: ", ".join(f"{name(v)} {s.loc[v, f'{m}_mean']:.3g}" for v in  # noqa: E731
-                               sorted(four, key=lambda v: s.loc[v, f"{m}_mean"]))
-    pv = lambda m: ", ".join(f"{name(v)} p = {_p(s.loc[v], m, reference):.2g}" for v in four[1:])  # noqa: E731
-    sig = lambda a, b, m: _significantly_lower(a, b, m, reference, significance)  # noqa: E731
+    part = subsets(episodes, 0)["all"]
+    grids = Grids(part[part.variant.isin(four)])
+    tests = ([(tfo, v, "itse") for v in four[1:]] + [(tfo, dk, "rmse")] + [(dk, v, "isci") for v in (tfo, fo, ex)]
+             + [(tfo, fo, "isci"), (tfo, ex, "isci")] + [(dk, v, "attitude_disturbance") for v in (tfo, fo, ex)]
+             + [(fo, ex, "rmse")] + [(tfo, v, "success") for v in four[1:]])
+    fam = Family.of("the Monte Carlo ranking claims", grids, tests, confidence, significance, seed)
+    column = lambda m: "success_rate" if m == "success" else f"{m}_mean"   # noqa: E731
+    values = lambda m: {v: float(s.loc[v, column(m)]) for v in four}   # noqa: E731
+    rank = lambda m: ", ".join(f"{name(v)} {x:.3g}" for v, x in  # noqa: E731
+                               sorted(values(m).items(), key=lambda vx: -vx[1] if m == "success" else vx[1]))
+
+    def shortfall(who: str, v: str, m: str) -> str:
+        """Why ``who`` is not better than ``v`` on ``m``: worse (the difference the other way), or not significantly."""
+        d = fam.difference(who, v, m)
+        worse = d < 0 if m == "success" else d > 0
+        return f"{'worse' if worse else 'not significantly better'} in {m.upper()} than {name(v)}"
+
+    def best_claim(text: str, who: str, m: str) -> Claim:
+        best, tied = strict_best(values(m), lowest=m != "success")
+        others = [v for v in four if v != who]
+        beats = {v: fam.better(who, v, m) for v in others}
+        holds = best == who and all(beats.values())
+        if holds:
+            why = ""
+        elif best is None and who in tied:
+            why = "tied with " + ", ".join(name(v) for v in tied if v != who)
+        elif best != who:
+            why = f"{', '.join(name(v) for v in tied)} {'highest' if m == 'success' else 'lowest'}"
+        else:
+            why = "; ".join(shortfall(who, v, m) for v, ok in beats.items() if not ok)
+        return Claim(text, holds, f"{rank(m)}; against " + "; ".join(f"{name(v)} {fam.evidence(who, v, m)}"
+                                                                      for v in others), why)
+
+    def pair_claim(text: str, who: str, against: list[str], metrics: list[str]) -> Claim:
+        beats = {(v, m): fam.better(who, v, m) for v in against for m in metrics}
+        why = "; ".join(shortfall(who, v, m) for (v, m), ok in beats.items() if not ok)
+        return Claim(text, all(beats.values()), "; ".join(f"{m.upper()} against {name(v)} {fam.evidence(who, v, m)}"
+                                                           for v in against for m in metrics), why)
+
     claims = [
-        Claim("TFO-MPC has the lowest mean ITSE, significantly below each baseline",
-              lo("itse") == four[0] and all(sig(tfo, s.loc[v], "itse") for v in four[1:]),
-              f"{rank('itse')}; {pv('itse')}"),
-        Claim("TFO-MPC improves on DK-MPC in RMSE and ITSE", sig(tfo, dk, "rmse") and sig(tfo, dk, "itse"),
-              f"RMSE {_ci(tfo, 'rmse')} vs {_ci(dk, 'rmse')} m, p = {_p(dk, 'rmse', reference):.2g}"),
-        Claim("DK-MPC has the lowest mean ISCI", lo("isci") == four[1], rank("isci")),
-        Claim("TFO-MPC needs less energy than DK-FOSMC and Exp-CTFOSMC", sig(tfo, fo, "isci") and sig(tfo, ex, "isci"),
-              f"ISCI {_ci(tfo, 'isci')} vs {_ci(fo, 'isci')} and {_ci(ex, 'isci')}; "
-              f"p = {_p(fo, 'isci', reference):.2g}, {_p(ex, 'isci', reference):.2g}"),
-        Claim("DK-MPC disturbs the base attitude least", lo("attitude_disturbance") == four[1],
-              rank("attitude_disturbance")),
-        Claim("DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE", bool(fo.rmse_mean < ex.rmse_mean),
-              f"{_ci(fo, 'rmse')} vs {_ci(ex, 'rmse')} m"),
-        Claim("TFO-MPC succeeds most often", max(four, key=lambda v: s.loc[v, "success_rate"]) == four[0],
-              ", ".join(f"{name(v)} {s.loc[v, 'success_rate']:.0%} [{s.loc[v, 'success_ci_low']:.0%}, "
-                        f"{s.loc[v, 'success_ci_high']:.0%}]" for v in four)),
+        best_claim("TFO-MPC has the lowest mean ITSE, significantly below each baseline", tfo, "itse"),
+        pair_claim("TFO-MPC improves on DK-MPC in RMSE and ITSE", tfo, [dk], ["rmse", "itse"]),
+        best_claim("DK-MPC has the lowest mean ISCI", dk, "isci"),
+        pair_claim("TFO-MPC needs less energy than DK-FOSMC and Exp-CTFOSMC", tfo, [fo, ex], ["isci"]),
+        best_claim("DK-MPC disturbs the base attitude least", dk, "attitude_disturbance"),
+        pair_claim("DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE", fo, [ex], ["rmse"]),
+        best_claim("TFO-MPC succeeds most often", tfo, "success"),
     ]
-    lines = [f"Over {int(tfo.episodes)} paired episodes (means with {confidence:.0%} bootstrap intervals; p: paired "
-             f"Wilcoxon signed-rank against TFO-MPC; 'significantly' means p < {significance:g}):", ""]
+    over = (f"{len(grids.draws)} draws on each of {len(grids.seeds)} training seeds ((draw, seed) pairs)"
+            if len(grids.seeds) > 1 else f"{len(grids.draws)} paired episodes")
+    lines: list[Block] = [
+        f"Over {over}: means over the finished runs with {confidence:.0%} intervals; a difference is paired, over the "
+        f"pairs both controllers finished (a failed run counts against the success rate); {fam.describe()}. A ranking "
+        "holds only for a strictly best controller that is significantly better than each other one.", ""]
     lines += claims
+    pair = "(draw, seed) pair" if len(grids.seeds) > 1 else "draw"
+    lines.append(f"- Probability that TFO-MPC has the lower RMSE on a random {pair} (a failed run ranked worst): " +
+                 ", ".join(f"against {name(v)} {_improvement(grids, tfo, v, confidence, seed)}" for v in four[1:]) + ".")
     shown = [m for m in s.index if m in controllers]
     failed = {name(v): int(s.loc[v, "n_failed"]) for v in shown if s.loc[v, "n_failed"]}
     lines.append(f"- Failed runs (left out of the means, counted as no success): "
@@ -147,66 +206,84 @@ def mc_claims(summary: pd.DataFrame, confidence: float, controllers: dict, refer
     for m in (m for m in shown if m not in four):
         r = s.loc[m]
         lines.append(f"- {name(m)} (not in the paper): RMSE {_ci(r, 'rmse')} m (p = {_p(r, 'rmse', reference):.2g} "
-                     f"against {name(reference)}), ISCI {_ci(r, 'isci')}, success {r.success_rate:.0%}; no claim.")
+                     f"against {name(reference)}, unadjusted), ISCI {_ci(r, 'isci')}, success {r.success_rate:.0%}; "
+                     "no claim.")
     return lines
 
 
-def ablation_report(summary: pd.DataFrame, controllers: dict, models: dict, model: str, significance: float,
-                    prediction: pd.DataFrame | None = None) -> tuple[pd.DataFrame, list[Block]]:
+def _improvement(grids: Grids, a: str, b: str, confidence: float, seed: int) -> str:
+    """The probability that ``a`` has the lower RMSE than ``b`` on a random pair, with its interval (a description,
+    not a test of the family)."""
+    e = compare(grids, a, b, "rmse", confidence, 2000, seed).improvement
+    return f"{e.value:.2f} [{e.low:.2f}, {e.high:.2f}]"
+
+
+def ablation_report(summary: pd.DataFrame, episodes: pd.DataFrame, controllers: dict, models: dict, model: str,
+                    significance: float, prediction: pd.DataFrame | None = None,
+                    seed: int = 0) -> tuple[pd.DataFrame, list[Block]]:
     """Each ablation controller with each lifted model on the ablation episodes (paired against the same
     controller on ``model``, the main one), whether better prediction buys closed-loop accuracy (against each
-    model's 10-step prediction RMSE, ``prediction``: prediction/horizon.csv), and whether the lifting matters
-    (the main model against ``linear``, the no-lifting model)."""
+    model's 10-step prediction RMSE, ``prediction``: prediction/horizon.csv), and whether the lifting matters (the
+    main model's RMSE more than :data:`NEGLIGIBLE` below the no-lifting model's, ``linear``, by a one-sided test
+    against that margin). The paired tests of a controller's models are one Holm family."""
     part = summary[summary.targets == "ablation"]
     abl = part[part.variant.str.contains("@", regex=False)]
     if abl.empty:
         return pd.DataFrame(), ["No model ablation ran (mc.ablation.episodes = 0)."]
     bases = sorted({v.split("@")[0] for v in abl.variant}, key=list(controllers).index)
     part = part[part.variant.isin(bases) | part.variant.isin(abl.variant)]
-    cols = ["variant", "episodes", "n_failed", "rmse_mean", "rmse_ci_low", "rmse_ci_high", "itse_mean", "isci_mean",
-            "isci_ci_low", "isci_ci_high", "final_error_mean", "success_rate", "success_ci_low", "success_ci_high",
-            "p_rmse_vs_base", "p_isci_vs_base"]
+    cols = ["variant", "seeds", "episodes", "n_failed", "rmse_mean", "rmse_ci_low", "rmse_ci_high", "itse_mean",
+            "isci_mean", "isci_ci_low", "isci_ci_high", "final_error_mean", "success_rate", "success_ci_low",
+            "success_ci_high", "p_rmse_vs_base", "p_isci_vs_base"]
     table = part[[c for c in cols if c in part.columns]].reset_index(drop=True)
     table.loc[table.variant.isin(bases), "variant"] = table.variant + f"@{model}"
     s = part.set_index("variant")
     pred = prediction.set_index("model").rmse_10 if prediction is not None and not prediction.empty else pd.Series(dtype=float)
-    lines = []
+    confidence = 0.95
+    lines: list[Block] = []
     for base in bases:
         ref = s.loc[base]
         name = _label(controllers, base)
-        lines += [f"{name} on the same {int(ref.episodes)} episodes with each model (the Jacobian model unchanged; "
-                  f"p: paired Wilcoxon against {name} on {model}):", ""]
         variants = [v for v in abl.variant if v.split("@")[0] == base]
+        ablated = subsets(episodes, 0)["all"]
+        grids = Grids(ablated[ablated.variant.isin([base, *variants])])
+        margins = {}
+        if f"{base}@linear" in variants:
+            lifting = relative(grids, base, f"{base}@linear", "rmse", confidence,
+                               resamples_for(3 * len(variants) + 1, significance), seed)
+            margins["lifting"] = lifting.p_below(-NEGLIGIBLE)
+        fam = Family.of(f"{name}'s model ablation", grids, [(v, base, m) for v in variants for m in COMPARED],
+                        confidence, significance, seed, margins)
+        lines += [f"{name} on the same {len(grids.draws)} draws with each model (the Jacobian model unchanged; "
+                  f"against {name} on {model}: {fam.describe()}):", ""]
         for v in variants:
             r, m = s.loc[v], v.split("@")[1]
-            d_rmse = r.rmse_mean / ref.rmse_mean - 1
             predicted = f"; 10-step prediction {pred[m]:.3g}" if m in pred.index else ""
             lines.append(f"- {models.get(m, {}).get('label', m)} ({m}{predicted}): RMSE {_ci(r, 'rmse')} m against "
-                         f"{_ci(ref, 'rmse')} m ({d_rmse:+.1%}, p = {_pbase(r, 'rmse'):.2g}); ITSE {r.itse_mean:.3g} vs "
-                         f"{ref.itse_mean:.3g} (p = {_pbase(r, 'itse'):.2g}); ISCI {_ci(r, 'isci')} vs {_ci(ref, 'isci')} "
-                         f"(p = {_pbase(r, 'isci'):.2g}); success {r.success_rate:.0%} vs {ref.success_rate:.0%}.")
-        lines += prediction_claim(base, name, model, ref, s, variants, pred, significance)
-        if f"{base}@linear" in s.index:
-            nl = s.loc[f"{base}@linear"]
-            gain = 1 - ref.rmse_mean / nl.rmse_mean
-            significant = _pbase(nl, "rmse") < significance and _pbase(nl, "itse") < significance and gain > 0
-            matters = significant and gain > NEGLIGIBLE
-            why = ("the lifted model tracks significantly and markedly better" if matters else
-                   f"the difference is {'statistically significant but' if significant else 'not significant or'} "
-                   f"{gain:+.1%} in RMSE, below the {NEGLIGIBLE:.0%} that would matter: the controller re-lifts "
-                   "the measured state every step, and the paper's lifted and the no-lifting models predict about "
-                   "equally well (Table 4)")
+                         f"{_ci(ref, 'rmse')} m ({r.rmse_mean / ref.rmse_mean - 1:+.1%}; {fam.evidence(v, base, 'rmse')}); "
+                         f"ITSE {r.itse_mean:.3g} vs {ref.itse_mean:.3g} (Holm p = {fam.adjusted_p(v, base, 'itse'):.2g}); "
+                         f"ISCI {_ci(r, 'isci')} vs {_ci(ref, 'isci')} (Holm p = {fam.adjusted_p(v, base, 'isci'):.2g}); "
+                         f"success {r.success_rate:.0%} vs {ref.success_rate:.0%}.")
+        lines += prediction_claim(base, name, model, ref, s, variants, pred, fam)
+        if "lifting" in margins:
+            gain, p_adj = -lifting.value, fam.adjusted_extra("lifting")
+            matters = bool(gain > NEGLIGIBLE and p_adj < significance)
+            why = ("the lifted model tracks markedly better, beyond the margin" if matters else
+                   f"{gain:+.1%} in RMSE [{-lifting.high:+.1%}, {-lifting.low:+.1%}]: not shown to exceed the "
+                   f"{NEGLIGIBLE:.0%} that would matter; the controller re-lifts the measured state every step, and the "
+                   "paper's lifted and the no-lifting models predict about equally well (Table 4)")
             lines.append(Claim(f"The paper's Koopman lifting ({model}) matters for {name} (the paper implies so)",
-                               matters, f"paired p = {_pbase(nl, 'rmse'):.2g} (RMSE), {_pbase(nl, 'itse'):.2g} (ITSE)",
-                               why))
+                               matters, f"RMSE gain over no lifting {gain:+.1%} [{-lifting.high:+.1%}, "
+                               f"{-lifting.low:+.1%}]; one-sided test of a gain above {NEGLIGIBLE:.0%}: p = "
+                               f"{margins['lifting']:.2g}, Holm p = {p_adj:.2g}", why))
         lines.append("")
     return table, lines
 
 
 def prediction_claim(base: str, name: str, model: str, ref, s: pd.DataFrame, variants: list[str],
-                     pred: pd.Series, significance: float) -> list[Block]:
-    """Does the model that predicts best control best? Its closed-loop RMSE against the main model's (paired),
-    and the rank correlation of prediction and closed-loop RMSE over every model the controller ran."""
+                     pred: pd.Series, fam: Family) -> list[Block]:
+    """Does the model that predicts best control best? Its closed-loop RMSE against the main model's (paired, in
+    ``fam``), and the rank correlation of prediction and closed-loop RMSE over every model the controller ran."""
     known = [v for v in variants if v.split("@")[1] in pred.index]
     if model not in pred.index or not known:
         return []
@@ -215,14 +292,9 @@ def prediction_claim(base: str, name: str, model: str, ref, s: pd.DataFrame, var
     xs = [pred[model]] + [pred[v.split("@")[1]] for v in known]
     ys = [ref.rmse_mean] + [s.loc[v, "rmse_mean"] for v in known]
     rho = float(pd.Series(xs).rank().corr(pd.Series(ys).rank())) if len(xs) > 2 else float("nan")
-    better = bool(r.rmse_mean < ref.rmse_mean and _pbase(r, "rmse") < significance)
-    return [Claim(f"Better prediction buys {name} closed-loop accuracy", better,
+    return [Claim(f"Better prediction buys {name} closed-loop accuracy", fam.better(best, base, "rmse"),
                   f"{m} predicts {pred[model] / pred[m]:.2f}x better than {model} at 10 steps; RMSE "
-                  f"{r.rmse_mean / ref.rmse_mean - 1:+.1%} (p = {_pbase(r, 'rmse'):.2g}), ISCI "
-                  f"{r.isci_mean / ref.isci_mean - 1:+.1%} (p = {_pbase(r, 'isci'):.2g}), success "
-                  f"{r.success_rate:.0%} vs {ref.success_rate:.0%}; rank "
-                  f"correlation of prediction and closed-loop RMSE over {len(xs)} models {rho:+.2f}")]
-
-
-def _pbase(r, m: str) -> float:
-    return float(getattr(r, f"p_{m}_vs_base", np.nan))
+                  f"{r.rmse_mean / ref.rmse_mean - 1:+.1%} ({fam.evidence(best, base, 'rmse')}), ISCI "
+                  f"{r.isci_mean / ref.isci_mean - 1:+.1%} (Holm p = {fam.adjusted_p(best, base, 'isci'):.2g}), "
+                  f"success {r.success_rate:.0%} vs {ref.success_rate:.0%}; rank correlation of prediction and "
+                  f"closed-loop RMSE over {len(xs)} models {rho:+.2f}")]

@@ -4,6 +4,7 @@ settings the stages ran with (their provenance.json); the choices are copied fro
 read from the stages' own settings."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -61,17 +62,19 @@ def case_section(case: int, table: pd.DataFrame, controllers: dict) -> Section:
                     "The paper's claims on this case:", "", *claims, *notes])
 
 
-def monte_carlo_sections(summary: pd.DataFrame, table: pd.DataFrame, provenance: dict, prediction: pd.DataFrame | None,
-                         significance: float) -> tuple[list[Section], pd.DataFrame]:
+def monte_carlo_sections(summary: pd.DataFrame, episodes: pd.DataFrame, table: pd.DataFrame, provenance: dict,
+                         prediction: pd.DataFrame | None, significance: float) -> tuple[list[Section], pd.DataFrame]:
     """The Monte Carlo study and its closed-loop model ablation; and the ablation's table."""
     p, controllers = provenance, provenance["controllers"]
     mc = Section("monte_carlo", "Monte Carlo study", [
         mc_markdown(table, controllers), "",
         "Full intervals: tables/table_mc.csv and monte_carlo/summary.csv. ITSE grows with the run length: the MC "
         "episodes are shorter than case 2's 40 s.", "",
-        *mc_claims(summary, float(p["mc"]["confidence"]), controllers, p["mc"]["reference"], significance),
+        *mc_claims(summary, episodes, float(p["mc"]["confidence"]), controllers, p["mc"]["reference"], significance,
+                   int(p["seed"])),
         "", "![distributions](monte_carlo/distributions.png)", "", "![success](monte_carlo/success_vs_draw.png)"])
-    t_abl, lines = ablation_report(summary, controllers, p["models"], p["controller"]["model"], significance, prediction)
+    t_abl, lines = ablation_report(summary, episodes, controllers, p["models"], p["controller"]["model"], significance,
+                                   prediction, int(p["seed"]))
     abl = Section("ablation", "Closed-loop model ablation", ([markdown(t_abl), ""] if not t_abl.empty else []) + lines
                   + (["", "![ablation](monte_carlo/ablation.png)"] if not t_abl.empty else []))
     return [mc, abl], t_abl
@@ -103,6 +106,27 @@ def tables_report(learning: Section, cases: list[Section], seeds: list[Section] 
     """out_dir/tables/report.md: Tables 3-6 with the paper's claims tested on them, then the same over seeds."""
     return "\n".join(["# Tables 3-6 and the paper's claims against our numbers",
                       *render([learning, *cases, *seeds[:1]])]) + "\n"
+
+
+FIGURE = re.compile(r"(!\[[^\]]*\]\()([^)]+\.png)(\))")
+
+
+def figure_copies(text: str) -> dict[str, str]:
+    """The figures a page links (paths relative to out_dir) that live outside tables/, each with its copy's name in
+    tables/figures/ (the path with '/' as '_'): the tables stage copies them there, so the report and every figure
+    it shows are in git (cache: false) and open without running anything."""
+    return {m.group(2): "figures/" + m.group(2).replace("/", "_") for m in FIGURE.finditer(text)
+            if not m.group(2).startswith("tables/")}
+
+
+def relinked(text: str, copies: dict[str, str], base: str) -> str:
+    """``text`` with every figure linked to its copy under tables/ (``copies``: :func:`figure_copies`), for a page in
+    ``base`` ('': out_dir, 'tables/': out_dir/tables)."""
+    def link(m: re.Match) -> str:
+        path = m.group(2)
+        inside = copies.get(path, path[len("tables/"):] if path.startswith("tables/") else path)
+        return m.group(1) + ("" if base == "tables/" else "tables/") + inside + m.group(3)
+    return FIGURE.sub(link, text)
 
 
 def choices_section() -> Section:

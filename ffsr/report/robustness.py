@@ -11,7 +11,7 @@ from ffsr.config import DISTANCES
 from ffsr.report.claims import Block, Claim, Section
 from ffsr.report.inputs import not_run, stage_outputs
 from ffsr.report.tables import markdown
-from ffsr.study.stats import paired_wilcoxon
+from ffsr.study.inference import sign_flip_p
 
 KEY, TITLE = "robustness", "The robustness map: where each controller stops succeeding"
 
@@ -75,8 +75,10 @@ def breakdown_lines(sweep: pd.DataFrame, labels: dict, level: float) -> list[str
 def den_claim(frame: pd.DataFrame, cells: dict[str, str], table: pd.DataFrame, sweep: pd.DataFrame,
               labels: dict, significance: float) -> list[Block]:
     """Does the DEN's error grow with distance from the training data? The nearest and the farthest placement
-    of the distance sweep, paired by (episode, controller) (the same starts and plants: common random
-    numbers), and whether each controller's success follows."""
+    of the distance sweep, paired by episode (the same starts and plants: common random numbers): an episode's
+    error is the mean over the controllers that finished it at both placements, so its four runs count as one
+    draw, not four; the test is the sign-flip test of the mean difference. And whether each controller's success
+    follows."""
     placed = [d for d in DISTANCES if d in cells]
     if len(placed) < 2:
         return ["The distance axis has one placement: nothing to compare the DEN's error with."]
@@ -85,7 +87,8 @@ def den_claim(frame: pd.DataFrame, cells: dict[str, str], table: pd.DataFrame, s
     a = frame[(frame.cell == cells[near]) & ~frame.failed].set_index(key).psi_error
     b = frame[(frame.cell == cells[far]) & ~frame.failed].set_index(key).psi_error
     both = a.index.intersection(b.index)
-    p = paired_wilcoxon(b.loc[both].to_numpy(), a.loc[both].to_numpy())
+    per_episode = (b.loc[both] - a.loc[both]).groupby(level="episode").mean()
+    p = sign_flip_p(per_episode.to_numpy())
     t = table[table.which == "plant J_g"].set_index("distance")
     grows = bool(t.loc[far, "mean"] > t.loc[near, "mean"] and p < significance)
     ratio = t.loc[far, "mean"] / t.loc[near, "mean"]
@@ -93,7 +96,7 @@ def den_claim(frame: pd.DataFrame, cells: dict[str, str], table: pd.DataFrame, s
                       f"(offset {t.loc[d, 'target_offset_mean']:.2f} of the half-range)" for d in placed)
     lines = [Claim("The DEN's Psi error grows with distance from the training data (the paper's stated limit)",
                    grows, f"||Psi - J_g|| / ||J_g|| along the runs: {steps}; {far} / {near} = {ratio:.2f}x, paired "
-                   f"Wilcoxon p = {p:.2g} over {len(both)} runs")]
+                   f"sign-flip p = {p:.2g} over {len(per_episode)} episodes ({len(both)} runs)")]
     dist = sweep[sweep.axis == "distance"]
     for method in dict.fromkeys(dist.method):
         g = dist[dist.method == method].set_index("value")

@@ -1,6 +1,6 @@
 """The report over training seeds (docs/seeds.md): Tables 3-6 with their spread, every claim as "holds in k of S",
-the Monte Carlo study over (draw, seed) pairs, why DK-FOSMC settles on one seed's model and not another's, the
-model ablation, the map's nominal and heaviest cells and the capture over seeds. Seed 0's numbers and sentences
+the Monte Carlo study over (draw, seed) pairs with its two-stage intervals, the model ablation, the map's nominal
+and heaviest cells and the capture over seeds (which network carries a seed's result is ``ffsr.report.model_swap``). Seed 0's numbers and sentences
 stay where they were; this adds the seeds beside them. The numbers are ``ffsr.studies.seeds``'s."""
 from __future__ import annotations
 
@@ -11,13 +11,14 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from ffsr import artifacts, data, plots
-from ffsr.report.claims import Block, Claim, Section
+from ffsr import artifacts, plots
+from ffsr.report.claims import Block, Section
 from ffsr.report.closed_loop import mc_claims
 from ffsr.report.inputs import read_csv, read_json, read_parquet
 from ffsr.report.tables import markdown, mc_markdown
 from ffsr.studies import seeds as seed_study
-from ffsr.study.stats import summarize
+from ffsr.study.inference import clopper_pearson
+from ffsr.study.stats import Grids, relative, summarize
 
 KEY, TITLE = "seeds", "Training seeds: how much each number and claim depends on the training run"
 
@@ -43,7 +44,7 @@ def _fmt(v: float) -> str:
     return "-" if v is None or not np.isfinite(v) else f"{v:.3g}"
 
 
-def over_seeds(out: Path, s, tr, claims0: dict, claims_of: Callable[[int], dict], robot=None) -> OverSeeds:
+def over_seeds(out: Path, s, tr, claims0: dict, claims_of: Callable[[int], dict]) -> OverSeeds:
     """Everything the report says over the seeds ``tr.all`` (``claims0``: seed 0's claims; ``claims_of(k)``: another
     seed's). With one seed, a line saying so."""
     seeds = tr.all
@@ -64,8 +65,6 @@ def over_seeds(out: Path, s, tr, claims0: dict, claims_of: Callable[[int], dict]
     lines += _claims(counts, len(seeds))
     res.sections.append(Section(KEY, TITLE, lines))
     res.sections.append(_monte_carlo(out, s, seeds, res))
-    if 1 in s.cases:
-        res.sections.append(_knife_edge(out, s, seeds, res, robot))
     res.sections.append(_map_and_capture(out, seeds, res))
     return res
 
@@ -148,8 +147,11 @@ def _claims(counts: pd.DataFrame, n_seeds: int) -> list[Block]:
     else:
         lines.append("- No claim changes status once the seeds are counted.")
     t = tested.assign(seed0=tested.seed0.map({True: "holds", False: "fails"}),
-                      k_of_S=[f"{r.holds} of {r.evaluated}" for r in tested.itertuples()])
-    return lines + ["", markdown(t[["claim", "seed0", "k_of_S", "status"]]), ""]
+                      k_of_S=[f"{r.holds} of {r.evaluated}" for r in tested.itertuples()],
+                      share=[f"[{r.share_low:.2f}, {r.share_high:.2f}]" for r in tested.itertuples()])
+    return lines + ["", "share: the share of training runs where the claim holds, 95 % Clopper-Pearson interval from k "
+                    f"of S (S of S bounds it below by {clopper_pearson(n_seeds, n_seeds)[0]:.2f} at S = {n_seeds}).", "",
+                    markdown(t[["claim", "seed0", "k_of_S", "share", "status"]]), ""]
 
 
 def _monte_carlo(out: Path, s, seeds, res: OverSeeds) -> Section:
@@ -162,7 +164,7 @@ def _monte_carlo(out: Path, s, seeds, res: OverSeeds) -> Section:
     mc = provs[0]["mc"]
     abl = min(int(p["mc"]["ablation"]["episodes"]) for p in provs.values())
     summary = summarize(pooled, mc["confidence"], mc["bootstrap_resamples"], int(provs[0]["seed"]), mc["reference"],
-                        min(abl, draws) * len(seeds))
+                        min(abl, draws))
     from ffsr.report.tables import table_mc
     controllers = provs[0]["controllers"]
     table = table_mc(summary, {"fixed": s.paper_table5, "circle": s.paper_table6}, controllers)
@@ -170,99 +172,55 @@ def _monte_carlo(out: Path, s, seeds, res: OverSeeds) -> Section:
     lines: list[Block] = [
         f"The Monte Carlo study over (plant draw, training seed) pairs: draws 0-{draws - 1} on each of the "
         f"{len(seeds)} seeds' models, the same plants, starts and targets on every seed (common random numbers), "
-        f"{draws * len(seeds)} pairs per controller; a success rate counts both sources of randomness, and the "
-        "paired tests pair each (draw, seed) (tables/monte_carlo_summary_over_seeds.csv).", "",
-        mc_markdown(table, controllers), "",
-        *mc_claims(summary, float(mc["confidence"]), controllers, mc["reference"], s.significance), ""]
-    lines += _ablation(frames, provs, seeds, res)
+        f"{draws * len(seeds)} pairs per controller. Every interval and test is the two-stage bootstrap, over seeds and "
+        "then draws (docs/statistics.md): it answers for a new training run, not for these models; the per-seed "
+        "values are the summary's *_seeds columns (tables/monte_carlo_summary_over_seeds.csv).", "",
+        mc_markdown(table, controllers), "", markdown(_per_seed_view(summary, controllers, seeds)), "",
+        *mc_claims(summary, pooled, float(mc["confidence"]), controllers, mc["reference"], s.significance,
+                   int(provs[0]["seed"])), ""]
+    lines += _ablation(pooled, provs, seeds, res)
     return Section("monte_carlo_seeds", "Monte Carlo study over training seeds", lines)
 
 
-def _ablation(frames, provs, seeds, res: OverSeeds) -> list[Block]:
-    """Per ablation controller and model, the RMSE change against no lifting (``linear``) on each seed."""
+def _per_seed_view(summary: pd.DataFrame, controllers: dict, seeds) -> pd.DataFrame:
+    """Per controller, its success rate and mean RMSE on each seed's models beside the two-stage interval."""
+    s = summary[(summary.targets == "all") & summary.variant.isin(list(controllers))]
     rows = []
-    for k in seeds:
-        p = provs[k]["mc"]
-        n = int(p["ablation"]["episodes"])
-        f = frames[k][(frames[k].episode < n) & ~frames[k].failed]
-        mean = f.groupby("variant").rmse.mean()
-        main_model = provs[k]["controller"]["model"]
-        for c in p["ablation"]["controllers"]:
-            ref = mean.get(f"{c}@linear")
-            for m in [main_model, *p["ablation"]["models"]]:
-                v = mean.get(c if m == main_model else f"{c}@{m}")
-                if m != "linear" and ref is not None and v is not None:
-                    rows.append({"controller": c, "model": m, "seed": k, "rmse": v, "rmse_linear": ref,
-                                 "change_vs_linear": v / ref - 1.0})
+    for r in s.itertuples():
+        rates, rmse = r.success_seeds.split(), r.rmse_seeds.split()
+        rows.append({"controller": controllers[r.variant]["label"],
+                     "success over seeds": f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}]",
+                     **{f"seed {k}": f"{float(a):.0%}, {float(b):.3g} m" for k, a, b in zip(seeds, rates, rmse)}})
+    return pd.DataFrame(rows)
+
+
+def _ablation(pooled: pd.DataFrame, provs: dict, seeds, res: OverSeeds) -> list[Block]:
+    """Per ablation controller and model, the RMSE change against no lifting (``linear``) over the pairs both
+    finished: per seed, and over seeds with its two-stage interval."""
+    p, main_model = provs[0]["mc"], provs[0]["controller"]["model"]
+    n = min(int(q["mc"]["ablation"]["episodes"]) for q in provs.values())
+    grids = Grids(pooled[pooled.draw < n])
+    rows, lines = [], []
+    for c in p["ablation"]["controllers"]:
+        for m in [main_model, *p["ablation"]["models"]]:
+            v, nl = (c if m == main_model else f"{c}@{m}"), f"{c}@linear"
+            if m == "linear" or v not in grids.by_variant or nl not in grids.by_variant:
+                continue
+            est = relative(grids, v, nl, "rmse", float(p["confidence"]), int(p["bootstrap_resamples"]),
+                           int(provs[0]["seed"]))
+            rows += [{"controller": c, "model": m, "seed": k, "change_vs_linear": x} for k, x in zip(grids.seeds,
+                                                                                                est.per_seed)]
+            per = dict(zip(grids.seeds, est.per_seed))
+            lower = sum(x < 0 for x in est.per_seed)
+            lines.append(f"- {c} on {m}: {100 * est.value:+.1f} % [{100 * est.low:+.1f}, {100 * est.high:+.1f}] over "
+                         f"the {len(grids.seeds)} seeds (two-stage); per seed " +
+                         ", ".join(f"{k}: {100 * x:+.1f} %" for k, x in per.items()) +
+                         f"; lower than no lifting in {lower} of {len(per)}.")
     if not rows:
         return ["No model ablation with the no-lifting model on every seed: nothing to compare."]
-    t = pd.DataFrame(rows)
-    res.tables["ablation_over_seeds"] = t
-    lines: list[Block] = ["**The closed-loop model ablation over seeds**: each model's mean RMSE against no lifting, "
-                          "same controller, same ablation episodes, per seed (tables/ablation_over_seeds.csv):", ""]
-    for (c, m), g in t.groupby(["controller", "model"], sort=False):
-        ch = g.set_index("seed").change_vs_linear
-        better = int((ch < 0).sum())
-        lines.append(f"- {c} on {m}: {100 * ch.get(0, np.nan):+.1f} % at seed 0, median {100 * ch.median():+.1f} % "
-                     f"[{100 * ch.min():+.1f}, {100 * ch.max():+.1f}] over {len(ch)} seeds; lower than no lifting in "
-                     f"{better} of {len(ch)}.")
-    return lines + [""]
-
-
-def _knife_edge(out: Path, s, seeds, res: OverSeeds, robot) -> Section:
-    """DK-FOSMC's law on each seed's DKN against the plant at the case-1 target (docs/seeds.md)."""
-    from ffsr.learn.export import load_dkn
-    from ffsr.robot import build_model, free_floating_inertia, generalized_jacobian, neutral, scaled
-
-    case = artifacts.control_dir(out, 1)
-    prov = read_json(case / "provenance.json", "control_case1")
-    ctrl, sim = prov["controller"], prov["sim"]
-    final = read_parquet(case / "timeseries_tfo_mpc.parquet", "control_case1")
-    theta = final[data.THETA].to_numpy()[-1]
-    if robot is None:
-        return Section("knife_edge", "Why DK-FOSMC settles on one seed and not another", ["(no robot model given)"])
-    heavier = scaled(robot, sim["mismatch"]["mass_scale"], sim["mismatch"]["inertia_scale"])
-    model = build_model(heavier)
-    robot_data = model.createData()
-    q = neutral(model, theta)
-    H, J = free_floating_inertia(model, robot_data, q), generalized_jacobian(model, robot_data, q)
-    K = np.asarray(ctrl["K"], float)
-    cases = {k: read_csv(artifacts.control_dir(artifacts.seed_root(out, k), 1) / "metrics.csv", _producer("control_case1", k))
-             .set_index("method") for k in seeds}
-    rows = []
-    for k in seeds:
-        m = load_dkn(out, int(ctrl["model"].split("_d")[1].split("_")[0]), artifacts.seeded(ctrl["model"], k),
-                     _producer(f"train_dkn ({ctrl['model']})", k))
-        r = cases[k].loc["dk_fosmc"] if "dk_fosmc" in cases[k].index else None
-        rows.append({"seed": k, **seed_study.knife_edge(m.A, m.B, m.C, K, float(ctrl["kp"]), float(sim["dt"]), H, J),
-                     "settles": bool(r is not None and not r["failed"] and np.isfinite(float(r["settling_time"]))),
-                     "rmse_case1": float(r["rmse"]) if r is not None else np.nan,
-                     "final_error_case1": float(r["final_error"]) if r is not None else np.nan})
-    t = pd.DataFrame(rows)
-    res.tables["knife_edge"] = t
-    settles, not_ = t[t.settles], t[~t.settles]
-    lines: list[Block] = [
-        "DK-FOSMC's law is u = (CB)^+ [e + xi D[e(k)] - (I - K)(e + xi D[e(k-1)])] with the model's 12x6 CB; the "
-        "plant's own CB is [dT^2/2 H*^-1; dT H*^-1] (its position rows dT/2 = "
-        f"{0.5 * float(sim['dt']):g} of its rate rows). Per seed: the model's ratio of position to rate rows, its "
-        "rate rows against the plant's, sigma_min and condition of CB, ||(CB)^+ K||, and the largest |eigenvalue| of "
-        "the law without its fractional terms closed around the plant (20 % heavier, linearised at the case-1 "
-        "target; the arm's self-motion, eigenvalue 1, left out); then whether case 1 settles (tables/knife_edge.csv).",
-        "", markdown(t.round(6)), ""]
-    if len(settles) and len(not_):
-        split = [c for c in ("rho_loop", "cb_position_to_rate", "gain_norm", "cb_condition", "cb_rate_to_plant")
-                 if settles[c].max() < not_[c].min() or settles[c].min() > not_[c].max()]
-        lines.append(Claim("the seeds where DK-FOSMC settles are told apart by the linearised loop's largest "
-                           "eigenvalue", "rho_loop" in split,
-                           f"settling seeds {_span(settles.rho_loop)}, the others {_span(not_.rho_loop)}; "
-                           f"separating columns: {', '.join(split) or 'none'}"))
-    elif len(not_) == 0:
-        lines.append(f"- DK-FOSMC settles in case 1 on all {len(t)} seeds; the linearised loop's largest |eigenvalue| "
-                     f"spans {_span(t.rho_loop)}.")
-    else:
-        lines.append(f"- DK-FOSMC settles in case 1 on none of the {len(t)} seeds; the linearised loop's largest "
-                     f"|eigenvalue| spans {_span(t.rho_loop)}.")
-    return Section("knife_edge", "Why DK-FOSMC settles on one seed and not another", lines)
+    res.tables["ablation_over_seeds"] = pd.DataFrame(rows)
+    return ["**The closed-loop model ablation over seeds**: each model's mean RMSE against no lifting, same controller, "
+            f"the first {n} draws, over the pairs both finished (tables/ablation_over_seeds.csv):", "", *lines, ""]
 
 
 def _per_seed(frames: dict[int, pd.DataFrame], key: list[str], value: str) -> pd.DataFrame:

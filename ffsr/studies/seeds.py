@@ -6,12 +6,13 @@ every other seed k trained the same rows again (``models/<name>_seed<k>``) and r
 - :func:`claim_counts`: every claim of the report evaluated per seed, "holds in k of n";
 - :func:`pooled_episodes`: the Monte Carlo episodes over (plant draw, training seed) pairs, draw for draw the same
   plants on every seed (common random numbers), numbered so that a pair's variants stay paired;
-- :func:`knife_edge`: what decides whether DK-FOSMC's law settles on a seed's model, from the model and the plant.
 """
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+
+from ffsr.study.inference import clopper_pearson
 
 SETTLED = "settling_time"     # a case run settles where its error stays in the band before the end (finite)
 
@@ -51,7 +52,8 @@ def case_over_seeds(tables: dict[int, pd.DataFrame], metrics=("rmse", "itse", "i
 def claim_counts(per_seed: dict[int, dict[str, dict]]) -> pd.DataFrame:
     """Every claim (``per_seed[seed]``: that seed's claims.json, name -> {text, holds, ...}) with seed 0's verdict,
     in how many of the seeds that evaluated it it holds, and its status: a finding only where it holds in every
-    seed that evaluated it (the rule, chosen before the seeds were run: all of them)."""
+    seed that evaluated it (the rule, chosen before the seeds were run: all of them); and the share of training runs
+    where it holds, k of n's two-sided 95 % Clopper-Pearson interval."""
     names = list(dict.fromkeys(n for claims in per_seed.values() for n in claims))
     rows = []
     for n in names:
@@ -61,11 +63,13 @@ def claim_counts(per_seed: dict[int, dict[str, dict]]) -> pd.DataFrame:
         seed0 = verdicts.get(0)
         status = ("not tested" if not total else "seed 0 only" if total == 1 else
                   "finding" if k == total else "fails in every seed" if k == 0 else "depends on the seed")
+        low, high = clopper_pearson(k, total)
         rows.append({"claim": n, "text": text, "seed0": seed0, "holds": k, "evaluated": total, "status": status,
+                     "share_low": low, "share_high": high,
                      "changes": bool(total > 1 and seed0 is not None and (seed0 and k < total or not seed0 and k > 0)),
                      "seeds_holding": " ".join(str(s) for s, v in verdicts.items() if v)})
-    return pd.DataFrame(rows, columns=["claim", "text", "seed0", "holds", "evaluated", "status", "changes",
-                                       "seeds_holding"])
+    return pd.DataFrame(rows, columns=["claim", "text", "seed0", "holds", "evaluated", "status", "share_low",
+                                       "share_high", "changes", "seeds_holding"])
 
 
 def pooled_episodes(frames: dict[int, pd.DataFrame]) -> tuple[pd.DataFrame, int]:
@@ -83,34 +87,3 @@ def pooled_episodes(frames: dict[int, pd.DataFrame]) -> tuple[pd.DataFrame, int]
         f["episode"] = f.draw * len(seeds) + i
         parts.append(f)
     return pd.concat(parts, ignore_index=True).sort_values(["episode", "variant"], kind="stable"), draws
-
-
-def knife_edge(A_lift: np.ndarray, B_lift: np.ndarray, C: np.ndarray, K: np.ndarray, kp: float, dt: float,
-               H: np.ndarray, J: np.ndarray) -> dict:
-    """DK-FOSMC's law u = (CB)^+ K e (eq. 31 without its fractional terms) on one seed's model (the lifted A, B, C)
-    and the plant at a configuration (``H``: the free-floating joint inertia H*, ``J``: the generalized Jacobian
-    J_g). The plant over one period with the torque held: theta+ = theta + dt omega + dt^2/2 H^-1 u, omega+ = omega +
-    dt H^-1 u; the reference layer linearised at the target: e = [-k_p dt P dtheta; -k_p P dtheta - domega], P =
-    J^+ J. Returns the model's CB against the plant's (the ratio of its position rows to its rate rows, dt/2 for
-    the plant), sigma_min and the condition number of CB, the gain's norm, and the largest |eigenvalue| of the
-    closed loop on the plant other than the self-motion modes (eigenvalue 1: the arm's null space, which the
-    law leaves alone)."""
-    CB = C @ B_lift
-    gain = np.linalg.pinv(CB) @ np.diag(K)
-    n = H.shape[0]
-    Hinv = np.linalg.inv(H)
-    plant_cb = np.vstack([0.5 * dt ** 2 * Hinv, dt * Hinv])
-    P = np.linalg.pinv(J) @ J
-    E = np.block([[-kp * dt * P, np.zeros((n, n))], [-kp * P, -np.eye(n)]])
-    Phi = np.block([[np.eye(n), dt * np.eye(n)], [np.zeros((n, n)), np.eye(n)]])
-    loop = Phi + plant_cb @ gain @ E
-    lam = np.linalg.eigvals(loop)
-    moving = lam[np.abs(lam - 1.0) > 1e-9]
-    sv = np.linalg.svd(CB, compute_uv=False)
-    return {"cb_position_to_rate": float(np.linalg.norm(CB[:n]) / np.linalg.norm(CB[n:])),
-            "plant_position_to_rate": 0.5 * dt,
-            "cb_rate_to_plant": float(np.linalg.norm(CB[n:]) / np.linalg.norm(plant_cb[n:])),
-            "cb_sigma_min": float(sv[-1]), "cb_condition": float(sv[0] / sv[-1]),
-            "gain_norm": float(np.linalg.norm(gain, 2)),
-            "rho_loop": float(np.abs(moving).max()) if len(moving) else float("nan"),
-            "rho_model": float(np.abs(np.linalg.eigvals(A_lift)).max())}
