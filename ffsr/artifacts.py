@@ -102,6 +102,10 @@ def monte_carlo_dir(out: PathLike) -> Path:
     return Path(out) / "monte_carlo"
 
 
+def model_swap_dir(out: PathLike) -> Path:
+    return Path(out) / "model_swap"
+
+
 def monte_carlo_store(out: PathLike, key: str) -> Path:
     """Finished Monte Carlo episodes of the inputs hashed as ``key`` (ffsr.study.store)."""
     return store_dir(out, "monte_carlo", key)

@@ -106,43 +106,6 @@ def test_pooled_episodes_keep_each_pair_paired():
     assert row == frames[1][(frames[1].episode == 3) & (frames[1].variant == "b")].rmse.item()
 
 
-def test_knife_edge_eigenvalue_is_the_simulated_growth():
-    """The linearised loop's largest |eigenvalue| against the same law and plant stepped one period at a time (a
-    6x6 J: no self-motion, every mode seen; then a 3x6 J, whose three self-motion modes are left out)."""
-    rng = np.random.default_rng(1)
-    n, dt, kp = 6, 0.01, 1.0
-    M = rng.normal(size=(n, n))
-    H = M @ M.T + n * np.eye(n)
-    J = rng.normal(size=(n, n))
-    K = np.array([200.0] * 6 + [0.2] * 6)
-    Hinv = np.linalg.inv(H)
-    B_true = np.vstack([0.5 * dt ** 2 * Hinv, dt * Hinv])
-    P = np.linalg.pinv(J) @ J
-    rhos = []
-    for scale in (1.0, 3.0, 30.0):                             # a learned CB whose position rows are off
-        B = B_true.copy()
-        B[:n] *= scale
-        r = seed_study.knife_edge(np.eye(12), B, np.eye(12), K, kp, dt, H, J)
-        assert r["cb_position_to_rate"] == pytest.approx(scale * 0.5 * dt)
-        assert r["cb_rate_to_plant"] == pytest.approx(1.0)
-        gain = np.linalg.pinv(B) @ np.diag(K)
-        x = rng.normal(size=2 * n)
-        seen = np.linalg.norm
-        logs = []
-        for _ in range(3000):
-            th, om = x[:n], x[n:]
-            u = gain @ np.concatenate([-kp * dt * P @ th, -kp * P @ th - om])
-            before = seen(x)
-            x = np.concatenate([th + dt * om + 0.5 * dt ** 2 * Hinv @ u, om + dt * Hinv @ u])
-            logs.append(np.log(seen(x) / before))
-            x /= seen(x)
-        assert np.exp(np.mean(logs[-1500:])) == pytest.approx(r["rho_loop"], rel=1e-2), scale
-        rhos.append(r["rho_loop"])
-    assert len(set(np.round(rhos, 6))) == 3
-    arm = seed_study.knife_edge(np.eye(12), B_true, np.eye(12), K, kp, dt, H, J[:3])   # the self-motion left out, not 1
-    assert arm["rho_loop"] < 1
-
-
 @pytest.fixture(scope="module")
 def seed1_outputs(seed1_models, cases_out, mc_out, prediction_out):
     """Seed 1's closed loop: both cases with all four controllers, the Monte Carlo study (seed 0's copied beside it)."""
@@ -182,12 +145,37 @@ def test_tables_over_seeds(seed1_outputs, robot):
     assert counts.loc[c, "evaluated"] == 2 and bool(counts.loc[c, "seed0"]) == claims[c]["holds"]
     pooled = pd.read_csv(d / "monte_carlo_summary_over_seeds.csv")
     assert pooled[(pooled.targets == "all") & (pooled.variant == "tfo_mpc")].episodes.item() == 2 * 4
-    knife = pd.read_csv(d / "knife_edge.csv")
-    assert list(knife.seed) == [0, 1] and (knife.cb_condition > 1).all()
     report = artifacts.report_path(out).read_text()
     assert "## Training seeds" in report and "## Monte Carlo study over training seeds" in report
-    assert "## Why DK-FOSMC settles on one seed and not another" in report
-    assert {"table3_over_seeds", "claims_over_seeds", "knife_edge"} <= set(res["seeds"])
+    assert "## Why DK-FOSMC settles on one seed and not another" not in report
+    assert {"table3_over_seeds", "claims_over_seeds", "ablation_over_seeds"} <= set(res["seeds"])
+
+
+@pytest.mark.slow
+def test_the_model_swap_crosses_the_seeds_and_its_diagonal_is_each_seeds_own_study(seed1_outputs):
+    """Seeds 0 and 1 crossed: four pairings on the Monte Carlo's draws; (k, k) gives seed k's own Monte Carlo rows
+    (the same plants, starts and targets, the same models), the other two name the other seed's network."""
+    from pipelines import model_swap
+
+    out = seed1_outputs
+    tiny = [o for o in TINY_MC if not o.startswith("record.")]
+    res = model_swap.run(compose_stage("model_swap", out, [*tiny, "model_swap.seeds=[0,1]", "model_swap.episodes=4",
+                                                          "model_swap.psi_every=10"]))
+    frame = res["frame"]
+    assert sorted(set(zip(frame.den_seed, frame.dkn_seed))) == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    prov = json.loads((artifacts.model_swap_dir(out) / "provenance.json").read_text())
+    assert prov["pairings"]["1,0"] == {"store_key": prov["pairings"]["1,0"]["store_key"], "jacobian": "den_l3_seed1",
+                                       "model": "dkn_d16"}
+    for k in (0, 1):
+        own = pd.read_parquet(artifacts.monte_carlo_dir(artifacts.seed_root(out, k)) / "episodes.parquet")
+        own = own[~own.variant.str.contains("@")].set_index(["episode", "variant"]).sort_index()
+        mine = frame[(frame.den_seed == k) & (frame.dkn_seed == k)].set_index(["episode", "variant"]).sort_index()
+        assert list(mine.index) == list(own.index)
+        assert np.allclose(mine.rmse, own.rmse, rtol=1e-9, atol=0) and (mine.success == own.success).all()
+    ok = frame[~frame.failed]
+    assert (np.isfinite(ok.psi_error) & (ok.psi_error > 0)).all() and ok.torque_limit_share.between(0, 1).all()
+    summary = pd.read_csv(artifacts.model_swap_dir(out) / "summary.csv")
+    assert len(summary) == 4 * frame.method.nunique()
 
 
 def test_bad_seed_lists_are_one_line():

@@ -21,7 +21,7 @@ import numpy as np
 
 from ffsr.cases import run_controller
 from ffsr.config import ConfigError, MCSettings
-from ffsr.episode import FAULTS
+from ffsr.episode import FAULTS, EpisodeResult
 from ffsr.studies.draws import EpisodeDraw, TargetSampler, draw_episode
 from ffsr.study.lockstep import ClosedLoop, LockstepRobot, outcome
 
@@ -105,6 +105,10 @@ class MonteCarlo:
         return {**cols, "variant": v.name, "method": v.method, "model": v.model,
                 **outcome(metrics, METRICS, "success", reached, reason, wall)}
 
+    def more_columns(self, result: EpisodeResult | None, b: int, draw: EpisodeDraw) -> dict:
+        """Columns a study built on this one adds to robot ``b`` of ``result`` (None: the run failed); none here."""
+        return {}
+
     def rows(self, chunk: list[int]) -> dict[int, list[dict]]:
         return self.rows_alone(chunk) if self.mc.batch == 1 else self.rows_lockstep(chunk)
 
@@ -122,7 +126,8 @@ class MonteCarlo:
                 except FAULTS as e_:
                     reason = f"{type(e_).__name__}: {e_}"
                 rows.append(self._row(cols, v, run.metrics if run else {}, reason,
-                                      run.wall_time_s if run else float("nan")))
+                                      run.wall_time_s if run else float("nan"))
+                            | self.more_columns(run.result if run else None, 0, draw))
             out[e] = rows
         return out
 
@@ -137,5 +142,6 @@ class MonteCarlo:
         cols = {e: d.columns(self.loop.robot) for e, d in draws.items()}
         for i, (d, v) in enumerate(jobs):
             metrics, reason = run.metrics(i, self.loop.plant.dt, self.mc.success_window)
-            rows[d.episode].append(self._row(cols[d.episode], v, metrics, reason, run.wall_per_robot))
+            rows[d.episode].append(self._row(cols[d.episode], v, metrics, reason, run.wall_per_robot)
+                                   | self.more_columns(None if reason else run.result, i, d))
         return rows

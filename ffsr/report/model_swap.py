@@ -1,0 +1,157 @@
+"""The report's section on the model swap (stage model_swap, docs/seeds.md): which network carries a training seed's
+closed-loop result. For each controller whose Monte Carlo success differs between the seeds' own models, the best
+and the worst seed's networks crossed (2 x 2, the same draws), paired tests of swapping one network at a time, the
+draws that fail only on the worst seed split by what they have in common, and the seeds' model properties beside
+their success."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ffsr.report.claims import Block, Claim, Section
+from ffsr.report.inputs import not_run, stage_outputs
+from ffsr.report.tables import markdown
+from ffsr.study.inference import holm, mcnemar_p
+
+KEY, TITLE = "model_swap", "Which network carries a training seed's closed-loop result"
+
+
+def section(d: Path, significance: float) -> Section:
+    """The section from the model_swap stage's folder ``d`` (or a line saying it has not run)."""
+    out = stage_outputs(d, "model_swap")
+    if out is None:
+        return Section(KEY, TITLE, not_run("model_swap", "docs/seeds.md"))
+    frame, models = out.parquet("episodes.parquet"), out.csv("models.csv")
+    return Section(KEY, TITLE, sentences(frame, models, out.labels, significance))
+
+
+def success_grid(frame: pd.DataFrame, method: str) -> pd.DataFrame:
+    """Success rate of ``method`` per pairing: rows the DEN's seed, columns the lifted model's."""
+    g = frame[frame.method == method]
+    return g.pivot_table(index="den_seed", columns="dkn_seed", values="success", aggfunc="mean")
+
+
+def _successes(frame: pd.DataFrame, method: str, den: int, dkn: int) -> pd.Series:
+    g = frame[(frame.method == method) & (frame.den_seed == den) & (frame.dkn_seed == dkn)]
+    return g.set_index("episode").success.astype(bool).sort_index()
+
+
+def swap_tests(frame: pd.DataFrame, method: str, worst: int, best: int) -> dict[str, tuple[float, float]]:
+    """Swapping one network of the worst seed's pair for the best seed's, paired by draw (McNemar): the success
+    change and p of the DKN swapped (DEN kept) and of the DEN swapped (DKN kept)."""
+    base = _successes(frame, method, worst, worst)
+    out = {}
+    for what, (den, dkn) in (("lifted model", (worst, best)), ("DEN", (best, worst))):
+        other = _successes(frame, method, den, dkn).reindex(base.index)
+        out[what] = (float(other.mean() - base.mean()), mcnemar_p(other.to_numpy(), base.to_numpy()))
+    return out
+
+
+def split(frame: pd.DataFrame, method: str, worst: int, best: int) -> pd.DataFrame:
+    """The draws, split by what the per-draw analysis asks: all, fixed and circle targets, the nearer and the farther
+    half of the targets, each with how many draws fail only on the worst seed's models (and only on the best's),
+    the worst seed's mean share of steps at the torque limit and its DEN's Jacobian error on those draws."""
+    w = frame[(frame.method == method) & (frame.den_seed == worst) & (frame.dkn_seed == worst)].set_index("episode")
+    b = frame[(frame.method == method) & (frame.den_seed == best) & (frame.dkn_seed == best)].set_index("episode")
+    w, b = w.sort_index(), b.reindex(w.index)
+    only_worst = ~w.success.astype(bool) & b.success.astype(bool)
+    only_best = w.success.astype(bool) & ~b.success.astype(bool)
+    near = w.target_distance <= w.target_distance.median()
+    groups = {"all": np.ones(len(w), bool), "fixed": (w.kind == "fixed").to_numpy(),
+              "circle": (w.kind == "circle").to_numpy(), "nearer half": near.to_numpy(), "farther half": (~near).to_numpy()}
+    rows = []
+    for name, m in groups.items():
+        fail = only_worst.to_numpy() & m
+        ok = (w.success.astype(bool) & b.success.astype(bool)).to_numpy() & m
+        rows.append({"draws": name, "n": int(m.sum()), f"fail only on seed {worst}": int(fail.sum()),
+                     f"fail only on seed {best}": int((only_best.to_numpy() & m).sum()),
+                     "failed runs (fault)": int((w.failed.to_numpy() & fail).sum()),
+                     "torque limit share, failing": _mean(w.torque_limit_share[fail]),
+                     "torque limit share, both succeed": _mean(w.torque_limit_share[ok]),
+                     "DEN error, failing": _mean(w.psi_error[fail]), "DEN error, both succeed": _mean(w.psi_error[ok])})
+    return pd.DataFrame(rows)
+
+
+def _mean(x: pd.Series) -> float:
+    x = x.to_numpy(float)
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if len(x) else float("nan")
+
+
+def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significance: float) -> list[Block]:
+    seeds = sorted(set(frame.den_seed))
+    draws = frame.episode.nunique()
+    lines: list[Block] = [
+        f"Every training seed's DEN (the Jacobian model of eq. 22) crossed with every seed's lifted model (the DKN), "
+        f"{len(seeds)} x {len(seeds)} pairings on the same {draws} Monte Carlo draws; the diagonal is each seed's own "
+        "study (model_swap/episodes.parquet, summary.csv, models.csv). Success rate per pairing (rows: the DEN's "
+        "seed, columns: the lifted model's):", ""]
+    varying = []
+    for method in dict.fromkeys(frame.method):
+        grid = success_grid(frame, method)
+        diagonal = pd.Series({k: grid.loc[k, k] for k in seeds})
+        view = grid.map(lambda v: f"{v:.0%}")
+        view.index = [f"DEN seed {k}" for k in view.index]
+        view.columns = [f"DKN seed {k}" for k in view.columns]
+        lines += [f"**{labels.get(method, method)}**", "", markdown(view.reset_index(names="")), ""]
+        if diagonal.max() > diagonal.min():
+            varying.append((method, int(diagonal.idxmin()), int(diagonal.idxmax()), diagonal))
+    if not varying:
+        return lines + ["- No controller's success differs between the seeds' own models: nothing to attribute."]
+    tests = {(m, what): r for m, worst, best, _ in varying for what, r in swap_tests(frame, m, worst, best).items()}
+    adjusted = dict(zip(tests, holm([p for _, p in tests.values()])))
+    lines.append(f"Swapping one network at a time from the worst seed's pair to the best seed's, paired by draw "
+                 f"(McNemar, Holm over the {len(tests)} swaps):")
+    lines.append("")
+    for method, worst, best, diagonal in varying:
+        name = labels.get(method, method)
+        (d_dkn, p_dkn), (d_den, p_den) = tests[(method, "lifted model")], tests[(method, "DEN")]
+        a_dkn, a_den = adjusted[(method, "lifted model")], adjusted[(method, "DEN")]
+        grid = success_grid(frame, method)
+        dkn_effect = float(np.mean([grid.loc[a].max() - grid.loc[a].min() for a in seeds]))
+        den_effect = float(np.mean([grid[b].max() - grid[b].min() for b in seeds]))
+        by_dkn = a_dkn < significance and abs(d_dkn) > abs(d_den) and not a_den < significance
+        by_den = a_den < significance and abs(d_den) > abs(d_dkn) and not a_dkn < significance
+        evidence = (f"seed {worst}'s own pair {diagonal[worst]:.0%}, seed {best}'s {diagonal[best]:.0%}; seed {best}'s "
+                    f"lifted model with seed {worst}'s DEN {d_dkn:+.0%} (p = {p_dkn:.2g}, Holm {a_dkn:.2g}), seed "
+                    f"{best}'s DEN with seed {worst}'s lifted model {d_den:+.0%} (p = {p_den:.2g}, Holm {a_den:.2g}); "
+                    f"over all pairings the lifted model's seed moves success by {dkn_effect:.0%} on average, the "
+                    f"DEN's by {den_effect:.0%}")
+        lines.append(Claim(f"{name}'s success follows the training seed of its lifted model (DKN), not of its DEN",
+                           by_dkn, evidence, "" if by_dkn else "it follows the DEN" if by_den else
+                           "neither swap alone carries the difference"))
+        t = split(frame, method, worst, best)
+        lines += ["", f"{name}: the draws that fail only on seed {worst}'s models against seed {best}'s (the "
+                  "worst seed's runs: mean share of steps at the torque limit, its DEN's mean ||Psi - J_g|| / ||J_g||):",
+                  "", markdown(t.round(4)), ""]
+    lines += model_lines(models, frame, [m for m, *_ in varying], labels)
+    return lines
+
+
+def model_lines(models: pd.DataFrame, frame: pd.DataFrame, methods: list[str], labels: dict) -> list[Block]:
+    """The seeds' networks beside their own pair's success: which measured property of a model tells a bad one
+    before a study runs on it. A property separates the seeds where its order over the seeds is the success's
+    (reversed or not) for every controller; a random order does so with probability 2 / S!, which the line says."""
+    seeds = sorted(models.seed)
+    own = {m: {k: float(frame[(frame.method == m) & (frame.den_seed == k) & (frame.dkn_seed == k)].success.mean())
+               for k in seeds} for m in methods}
+    t = models.set_index("seed").loc[seeds]
+    for m in methods:
+        t[f"success {labels.get(m, m)}"] = [own[m][k] for k in seeds]
+    props = [c for c in models.columns if c != "seed"]
+    order = lambda v: tuple(np.argsort(np.asarray(v, float), kind="stable"))   # noqa: E731
+    separating = [c for c in props if all(order(t[c]) in (order(list(own[m].values())),
+                                                          order(list(own[m].values()))[::-1]) for m in methods)
+                  and len(set(np.round(t[c].to_numpy(float), 12))) == len(seeds)]
+    view = t.T.reset_index(names="per seed")
+    chance = min(1.0, 2 / math.factorial(len(seeds)))
+    return ["**The seeds' networks and their own pair's success** (model_swap/models.csv): the training metrics and "
+            "the lifted model's largest |eigenvalue| of A, and of CB (12 x 6: DK-FOSMC inverts it, eq. 31) the ratio of "
+            "its position to its rate rows (the plant's: dT / 2), its smallest singular value and condition number.",
+            "", markdown(view), "",
+            f"- Properties ordered over the {len(seeds)} seeds as the success is: {', '.join(separating) or 'none'}. By "
+            f"chance a property orders {len(seeds)} seeds so (or reversed) with probability {chance:.0%}, so about "
+            f"{chance * len(props):.1f} of these {len(props)} would: a lead to test on more seeds, not a selection rule."]
