@@ -1,6 +1,7 @@
 """Did this workspace reproduce the committed run? Per stage: identical (DVC finds every output's hash equal to
 ``dvc.lock``'s), equal within tolerance (the bytes differ, the numbers agree with the committed ``reference/`` to
-``RTOL``), or differs (what, and by how much).
+``RTOL``), within training noise (a stage trained, or run on models trained, over training seeds: its metrics lie
+where another training run's would, :func:`within_training_noise`), or differs (what, and by how much).
 
 DVC says which outputs changed (``dvc status``); what DVC cannot say is whether a change matters, so every
 output's numbers are read the same way for the reference and for the check (:func:`numbers`): a JSON's numeric
@@ -20,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from ffsr.io import InputDataError
+from ffsr.study.inference import prediction_interval
 
 RTOL = 1e-9      # relative: last-bit noise of a different kernel (~1e-15 in the data, ~1e-12 downstream) is far below
 ATOL = 1e-10     # absolute floor for roundoff-sized quantities (momentum drift ~1e-11)
@@ -100,7 +102,7 @@ def flat(by_file: dict[str, dict[str, float]]) -> dict[str, float]:
 @dataclass(frozen=True)
 class Verdict:
     stage: str
-    state: str        # identical | equal within tolerance | differs | not verified
+    state: str        # identical | equal within tolerance | within training noise | differs | not verified
     detail: str = ""
 
     def line(self, width: int) -> str:
@@ -130,3 +132,54 @@ def compare(reference: dict, got: dict) -> tuple[bool, str]:
         if rel > worst:
             worst, where = rel, k
     return True, f"largest relative difference {worst:.1e} at {where}" if where else "the numbers are equal"
+
+
+NOISE_LEVEL = 0.95   # the family-wise level of the training-noise band: a rerun like the seeds passes with this chance
+SEEDS_STAGE = re.compile(r"^(?P<base>.+)_seeds@(?P<seed>\d+)(?:-(?P<item>.+))?$")
+SEED_ROOT = re.compile(r"seeds/seed\d+/")       # out_dir/seeds/seed<k>/: a closed-loop stage on seed k's models
+SEED_NAME = re.compile(r"_seed\d+(?=/)")         # models/<name>_seed<k>/: seed k's model
+
+
+def seed_family(stage: str, stages: list[str]) -> list[str]:
+    """The stages that ran ``stage``'s work on another training seed's models, with ``stage`` itself: ``train_den@3``
+    and ``train_den_seeds@<k>-3``, ``monte_carlo`` and ``monte_carlo_seeds@<k>``; just ``[stage]`` where none did."""
+    m = SEEDS_STAGE.match(stage)
+    base, item = (m["base"], m["item"]) if m else (stage.split("@")[0], stage.split("@")[1] if "@" in stage else None)
+    zero = f"{base}@{item}" if item else base
+    others = [s for s in stages if (n := SEEDS_STAGE.match(s)) and n["base"] == base and n["item"] == item]
+    return ([zero] if zero in stages else []) + others
+
+
+def seed_metrics(by_file: dict[str, dict[str, float]]) -> dict[str, float]:
+    """A stage's metrics (its metrics.json files), named without the training seed in their path, so that the same
+    metric of another seed's stage has the same name."""
+    return {f"{SEED_NAME.sub('', SEED_ROOT.sub('', f))}:{k}": v
+            for f, nums in by_file.items() if Path(f).name == "metrics.json" for k, v in nums.items()}
+
+
+def within_training_noise(family: list[dict], got: dict, level: float = NOISE_LEVEL) -> tuple[bool, str]:
+    """Do the rerun's metrics (``got``: a stage's numbers by file) lie where one more training run's would? ``family``:
+    the committed numbers of the same stage on every training seed. The rule: every metric that every seed has lies
+    inside its prediction interval from the S committed seeds (normal, Student's t at S - 1 degrees of freedom) at
+    level ``level`` ** (1 / K) for K metrics (Sidak: a rerun drawn like the seeds passes with probability ``level``).
+    Returns the verdict and a detail naming the rule, or the first metric outside."""
+    per_seed = [seed_metrics(f) for f in family]
+    mine = seed_metrics(got)
+    keys = [k for k in mine if all(k in p for p in per_seed) and all(np.isfinite(p[k]) for p in per_seed)]
+    if len(per_seed) < 2 or not keys:
+        return False, "no metrics of other training seeds to compare with"
+    each = level ** (1 / len(keys))
+    worst, where = -1.0, ""
+    for k in keys:
+        lo, hi = prediction_interval([p[k] for p in per_seed], each)
+        v = mine[k]
+        if not (lo <= v <= hi) or not np.isfinite(v):
+            return False, (f"{k}: {v:.6g} outside the training-noise band [{lo:.6g}, {hi:.6g}] of the {len(per_seed)} "
+                           f"committed training seeds (rule: every metric inside its {each:.4f} prediction interval, "
+                           f"{level:.0%} over the {len(keys)} metrics)")
+        edge = 0.0 if hi == lo else abs(v - (lo + hi) / 2) / ((hi - lo) / 2)
+        if edge > worst:
+            worst, where = edge, k
+    return True, (f"all {len(keys)} metrics inside the prediction interval of the {len(per_seed)} committed training "
+                  f"seeds, {level:.0%} over the metrics (Student's t, Sidak); nearest its edge: {where}, "
+                  f"{worst:.0%} of the half-width")

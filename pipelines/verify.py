@@ -2,11 +2,14 @@
 
     simulate            identical
     train_den@3         equal within tolerance (largest relative difference 2.1e-13 at ...)
+    train_dkn@30        within training noise (all 9 metrics inside the prediction interval of the 3 ...)
     monte_carlo         differs (outputs/monte_carlo/summary.csv:all/tfo_mpc/rmse_mean: ...)
 
 DVC says which outputs' hashes differ from dvc.lock (``dvc status``); where they do, the stage's numbers
-(``ffsr.verify.numbers``) are compared with the committed ``reference/<stage>.json`` at ``ffsr.verify.RTOL``.
-Exit status 0 when every stage reproduced (identically or within tolerance), 1 when one differs or has other
+(``ffsr.verify.numbers``) are compared with the committed ``reference/<stage>.json`` at ``ffsr.verify.RTOL``; where
+they differ and the stage also ran on other training seeds' models (``ffsr.verify.seed_family``), its metrics are
+checked against the committed seeds' spread (``ffsr.verify.within_training_noise``, the rule in the line).
+Exit status 0 when every stage reproduced (identically, within tolerance or within training noise), 1 when one differs or has other
 bytes and no reference to compare with ("not verified"), 2 for bad input (no outputs, an unreadable output).
 ``verify.refresh=true`` writes the reference of a workspace whose outputs equal dvc.lock's (after a `dvc repro`
 that is to be committed).
@@ -28,7 +31,7 @@ from omegaconf import DictConfig
 
 from ffsr.config import ConfigError, VerifySettings
 from ffsr.io import MissingInputError, atomic_write_text
-from ffsr.verify import Verdict, compare, numbers
+from ffsr.verify import Verdict, compare, numbers, seed_family, within_training_noise
 from pipelines._app import entry, launch, settings
 
 NOT_NUMBERS = ("recordings/",)   # outputs that change every run by design (their ids); they count as identical
@@ -79,7 +82,8 @@ def changed_outs(root: Path) -> dict[str, dict[str, str]]:
     return out
 
 
-def verdict(root: Path, stage: str, outs: list[str], changed: dict[str, str], reference: Path) -> Verdict:
+def verdict(root: Path, stage: str, outs: list[str], changed: dict[str, str], reference: Path,
+            stages: list[str] | None = None) -> Verdict:
     missing = [o for o in outs if not (root / o).exists()]
     if missing:
         return Verdict(stage, "differs", f"missing {', '.join(missing)}")
@@ -90,8 +94,16 @@ def verdict(root: Path, stage: str, outs: list[str], changed: dict[str, str], re
     if not ref_file.is_file():
         return Verdict(stage, "not verified", f"other bytes than dvc.lock's, and no {ref_file.relative_to(root)} "
                                               "to compare the numbers with")
-    ok, detail = compare(json.loads(ref_file.read_text()), numbers(root, outs))
-    return Verdict(stage, "equal within tolerance" if ok else "differs", detail)
+    got = numbers(root, outs)
+    ok, detail = compare(json.loads(ref_file.read_text()), got)
+    if ok:
+        return Verdict(stage, "equal within tolerance", detail)
+    family = [reference / f"{st}.json" for st in seed_family(stage, stages or [stage])]
+    if len(family) > 1 and all(f.is_file() for f in family):
+        noise, why = within_training_noise([json.loads(f.read_text()) for f in family], got)
+        return Verdict(stage, "within training noise", why) if noise else Verdict(stage, "differs",
+                                                                                  f"{detail}; {why}")
+    return Verdict(stage, "differs", detail)
 
 
 def run(cfg: DictConfig) -> list[Verdict]:
@@ -109,7 +121,7 @@ def run(cfg: DictConfig) -> list[Verdict]:
         return refresh(root, stages, changed, reference)
     for st, outs in relocked_outs(committed, here).items():
         changed[st] = outs | changed.get(st, {})      # DVC's own word first where it has one
-    verdicts = [verdict(root, st, outs, changed.get(st, {}), reference) for st, outs in stages.items()]
+    verdicts = [verdict(root, st, outs, changed.get(st, {}), reference, list(stages)) for st, outs in stages.items()]
     width = max(len(v.stage) for v in verdicts)
     print("\n".join(v.line(width) for v in verdicts))
     if any(v.state in ("differs", "not verified") for v in verdicts):

@@ -1,7 +1,8 @@
 """`python -m pipelines.verify` on a small DVC project of the tiny pipeline's outputs (its dvc.lock committed by
 `dvc commit`, its reference written by `verify.refresh=true`): identical as committed; one number moved by 1e-6
 relative: that stage differs; the simulate stage rerun on other kernels (last-bit noise): equal within tolerance;
-bad input: one line, exit 2."""
+a trained model whose metrics moved inside the committed training seeds' spread: within training noise, and outside
+it: differs; bad input: one line, exit 2."""
 import json
 import shutil
 import subprocess
@@ -25,6 +26,13 @@ DVC_YAML = """stages:
     cmd: "true"
     outs: ["outputs/models/den_l${item.l}/den.npz"]
     metrics: ["outputs/models/den_l${item.l}/metrics.json"]
+  train_den_seeds:
+    matrix:
+      seed: [1, 2]
+      l: [3]
+    cmd: "true"
+    outs: ["outputs/models/den_l${item.l}_seed${item.seed}/den.npz"]
+    metrics: ["outputs/models/den_l${item.l}_seed${item.seed}/metrics.json"]
 """
 
 
@@ -35,10 +43,19 @@ def verify(root, *args):
 
 @pytest.fixture(scope="module")
 def committed(tmp_path_factory, data_out, den_out):
+    from pipelines import train_den
+    from tests.conftest import TINY_DEN
+    from tests.stage_utils import compose_stage, inputs_only
+
+    seeds = inputs_only(data_out, tmp_path_factory.mktemp("verify_seeds") / "out", ("dataset",))
+    for k in (1, 2):
+        train_den.run(compose_stage("train_den", seeds, [*TINY_DEN, f"train.seed={k}"]))
     root = tmp_path_factory.mktemp("verify") / "project"
     for part in ("sim", "dataset", "models/den_l3", "recordings/simulate"):
         if (data_out / part).exists():
             shutil.copytree(data_out / part, root / "outputs" / part)
+    for k in (1, 2):
+        shutil.copytree(seeds / "models" / f"den_l3_seed{k}", root / "outputs" / "models" / f"den_l3_seed{k}")
     (root / "outputs" / "recordings" / "simulate").mkdir(parents=True, exist_ok=True)
     (root / "outputs" / "recordings" / "simulate" / "traj000.rrd").write_bytes(b"a recording")
     (root / "dvc.yaml").write_text(DVC_YAML)
@@ -64,19 +81,22 @@ def lines(out: str) -> dict[str, str]:
 def test_the_committed_run_is_identical_and_a_new_recording_changes_nothing(project):
     (project / "outputs" / "recordings" / "simulate" / "traj000.rrd").write_bytes(b"another recording")
     code, out = verify(project)
-    assert code == 0 and lines(out) == {"simulate": "identical", "dataset": "identical", "train_den@3": "identical"}, out
+    assert code == 0 and lines(out) == {"simulate": "identical", "dataset": "identical", "train_den@3": "identical",
+                                        "train_den_seeds@1-3": "identical", "train_den_seeds@2-3": "identical"}, out
 
 
 @pytest.mark.slow
 def test_one_number_moved_by_a_millionth_is_named(project):
-    path = project / "outputs" / "models" / "den_l3" / "metrics.json"
+    """A stage no training seed decides (simulate): a number moved by 1e-6 relative differs, named."""
+    path = project / "outputs" / "sim" / "summary.json"
     m = json.loads(path.read_text())
-    m["test_rmse_one_step"] *= 1 + 1e-6
+    key = max((k for k, v in m.items() if type(v) in (int, float)), key=lambda k: abs(m[k]))   # above the floor ATOL
+    m[key] *= 1 + 1e-6
     path.write_text(json.dumps(m, indent=2, sort_keys=True) + "\n")
     code, out = verify(project)
     got = lines(out)
-    assert code == 1 and got["simulate"] == "identical" and got["train_den@3"].startswith("differs"), out
-    assert "metrics.json:test_rmse_one_step" in got["train_den@3"] and "relative 1.0e-06" in got["train_den@3"]
+    assert code == 1 and got["dataset"] == "identical" and got["simulate"].startswith("differs"), out
+    assert f"summary.json:{key}" in got["simulate"] and "relative 1.0e-06" in got["simulate"]
 
 
 @pytest.mark.slow
@@ -89,6 +109,44 @@ def test_last_bit_noise_of_other_kernels_is_equal_within_tolerance(project):
     got = lines(out)
     assert code == 0 and got["simulate"].startswith("equal within tolerance (largest relative difference"), out
     assert got["dataset"] == "identical"
+
+
+def _seed_metrics(project) -> list[dict]:
+    models = project / "outputs" / "models"
+    return [json.loads((models / n / "metrics.json").read_text()) for n in ("den_l3", "den_l3_seed1", "den_l3_seed2")]
+
+
+@pytest.mark.slow
+def test_a_model_that_moved_inside_the_seeds_spread_is_within_training_noise(project):
+    """Seed 0's metrics replaced by the mean over the three committed seeds (inside every prediction interval by
+    construction): not equal to 1e-9, within training noise, exit 0; the rule is in the line."""
+    per_seed = _seed_metrics(project)
+    path = project / "outputs" / "models" / "den_l3" / "metrics.json"
+    m = per_seed[0]
+    for k, v in m.items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            m[k] = sum(p[k] for p in per_seed) / 3
+    path.write_text(json.dumps(m, indent=2, sort_keys=True) + "\n")
+    code, out = verify(project)
+    got = lines(out)
+    assert code == 0 and got["train_den@3"].startswith("within training noise (all "), out
+    assert "prediction interval of the 3 committed training seeds" in got["train_den@3"]
+    assert got["train_den_seeds@1-3"] == "identical" and got["simulate"] == "identical"
+
+
+@pytest.mark.slow
+def test_a_model_outside_the_seeds_spread_differs_and_says_where(project):
+    """Seed 1's one-step RMSE ten times the committed seeds' largest: differs, naming the metric and the band."""
+    per_seed = _seed_metrics(project)
+    path = project / "outputs" / "models" / "den_l3_seed1" / "metrics.json"
+    m = per_seed[1]
+    m["test_rmse_one_step"] = 10 * max(p["test_rmse_one_step"] for p in per_seed)
+    path.write_text(json.dumps(m, indent=2, sort_keys=True) + "\n")
+    code, out = verify(project)
+    got = lines(out)
+    assert code == 1 and got["train_den_seeds@1-3"].startswith("differs"), out
+    assert "metrics.json:test_rmse_one_step" in got["train_den_seeds@1-3"]
+    assert "outside the training-noise band" in got["train_den_seeds@1-3"] and got["train_den@3"] == "identical"
 
 
 @pytest.mark.slow
@@ -109,14 +167,15 @@ def test_a_rerun_that_rewrote_dvc_lock_is_checked_against_the_committed_lock(pro
     for cmd in (["git", "init", "-q"], ["git", "add", "dvc.lock", "dvc.yaml"],
                 ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "run"]):
         subprocess.run(cmd, cwd=project, check=True, capture_output=True)
-    path = project / "outputs" / "models" / "den_l3" / "metrics.json"
+    path = project / "outputs" / "sim" / "summary.json"
     m = json.loads(path.read_text())
-    m["test_rmse_one_step"] *= 1 + 1e-6
+    key = max((k for k, v in m.items() if type(v) in (int, float)), key=lambda k: abs(m[k]))   # above the floor ATOL
+    m[key] *= 1 + 1e-6
     path.write_text(json.dumps(m, indent=2, sort_keys=True) + "\n")
     subprocess.run(["dvc", "commit", "-f", "-q"], cwd=project, check=True, capture_output=True)
     code, out = verify(project)
     got = lines(out)
-    assert code == 1 and got["train_den@3"].startswith("differs") and got["simulate"] == "identical", out
+    assert code == 1 and got["simulate"].startswith("differs") and got["dataset"] == "identical", out
 
 
 @pytest.mark.slow
