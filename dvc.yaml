@@ -110,7 +110,8 @@ stages:
       - ${out_dir}/models/den_l${item.l}/logs
       - ${out_dir}/recordings/train/den_l${item.l}
     metrics:
-      - ${out_dir}/models/den_l${item.l}/metrics.json
+      - ${out_dir}/models/den_l${item.l}/metrics.json:
+          cache: false
 
   train_dkn:
     matrix:
@@ -157,7 +158,8 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}
     metrics:
-      - ${out_dir}/models/dkn_d${item.d}/metrics.json
+      - ${out_dir}/models/dkn_d${item.d}/metrics.json:
+          cache: false
 
   train_dkn_multistep:
     matrix:
@@ -206,7 +208,8 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}_multistep/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}_multistep
     metrics:
-      - ${out_dir}/models/dkn_d${item.d}_multistep/metrics.json
+      - ${out_dir}/models/dkn_d${item.d}_multistep/metrics.json:
+          cache: false
 
   train_dkn_bz:
     cmd: >-
@@ -253,7 +256,8 @@ stages:
       - ${out_dir}/models/dkn_d40_bz/logs
       - ${out_dir}/recordings/train/dkn_d40_bz
     metrics:
-      - ${out_dir}/models/dkn_d40_bz/metrics.json
+      - ${out_dir}/models/dkn_d40_bz/metrics.json:
+          cache: false
 
   train_dkn_dmdc:
     cmd: >-
@@ -297,7 +301,8 @@ stages:
       - ${out_dir}/models/dkn_d12_multistep/logs
       - ${out_dir}/recordings/train/dkn_d12_multistep
     metrics:
-      - ${out_dir}/models/dkn_d12_multistep/metrics.json
+      - ${out_dir}/models/dkn_d12_multistep/metrics.json:
+          cache: false
 
   prediction:
     # every lifted model of conf/prediction/default.yaml against the horizon (Table 4 extended)
@@ -362,7 +367,8 @@ stages:
       - ${out_dir}/prediction/provenance.json
       - ${out_dir}/prediction/horizon.png
     metrics:
-      - ${out_dir}/prediction/metrics.json
+      - ${out_dir}/prediction/metrics.json:
+          cache: false
 
   control_case1:
     cmd: >-
@@ -440,7 +446,8 @@ stages:
       - ${out_dir}/control/case1/tfo_vs_dk_mpc.png
       - ${out_dir}/recordings/control/case1
     metrics:
-      - ${out_dir}/control/case1/metrics.json
+      - ${out_dir}/control/case1/metrics.json:
+          cache: false
 
   control_case2:
     cmd: >-
@@ -518,7 +525,8 @@ stages:
       - ${out_dir}/control/case2/tfo_vs_dk_mpc.png
       - ${out_dir}/recordings/control/case2
     metrics:
-      - ${out_dir}/control/case2/metrics.json
+      - ${out_dir}/control/case2/metrics.json:
+          cache: false
 
   monte_carlo:
     # finished episodes persist in ${out_dir}/.cache/monte_carlo/<input hash>/ (not an output): an
@@ -599,7 +607,8 @@ stages:
       - ${out_dir}/monte_carlo/ablation.png
       - ${out_dir}/recordings/monte_carlo
     metrics:
-      - ${out_dir}/monte_carlo/metrics.json
+      - ${out_dir}/monte_carlo/metrics.json:
+          cache: false
 
   robustness:
     # where each controller stops succeeding (docs/robustness.md); finished units persist in
@@ -682,7 +691,8 @@ stages:
       - ${out_dir}/robustness/heatmap.png
       - ${out_dir}/robustness/psi_error.png
     metrics:
-      - ${out_dir}/robustness/metrics.json
+      - ${out_dir}/robustness/metrics.json:
+          cache: false
 
   capture:
     # the satellite-capture scenario (docs/robustness.md); units persist in ${out_dir}/.cache/capture/
@@ -760,7 +770,8 @@ stages:
       - ${out_dir}/capture/error.png
       - ${out_dir}/recordings/capture
     metrics:
-      - ${out_dir}/capture/metrics.json
+      - ${out_dir}/capture/metrics.json:
+          cache: false
 
   adaptation:
     # what online self-learning buys (docs/adaptation.md); units persist in ${out_dir}/.cache/adaptation/
@@ -812,7 +823,10 @@ stages:
       - ffsr/studies/capture.py
       - ffsr/studies/draws.py
       - ffsr/studies/robustness.py
-      - ffsr/study
+      - ffsr/study/inference.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
       - conf/adaptation.yaml
       - conf/adaptation/default.yaml
       - conf/capture/default.yaml
@@ -843,7 +857,8 @@ stages:
       - ${out_dir}/adaptation/adaptation.png
       - ${out_dir}/recordings/adaptation
     metrics:
-      - ${out_dir}/adaptation/metrics.json
+      - ${out_dir}/adaptation/metrics.json:
+          cache: false
 
   # -- training seeds (docs/seeds.md): the rows of train.den_layers / train.dkn_dims again, for every seed of
   # train.seeds (seed 0 is the stages above), then the closed loop on each seed's models
@@ -894,7 +909,8 @@ stages:
       - ${out_dir}/models/den_l${item.l}_seed${item.seed}/logs
       - ${out_dir}/recordings/train/den_l${item.l}_seed${item.seed}
     metrics:
-      - ${out_dir}/models/den_l${item.l}_seed${item.seed}/metrics.json
+      - ${out_dir}/models/den_l${item.l}_seed${item.seed}/metrics.json:
+          cache: false
 
   train_dkn_seeds:
     matrix:
@@ -942,7 +958,8 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}_seed${item.seed}
     metrics:
-      - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/metrics.json
+      - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/metrics.json:
+          cache: false
 
   train_dkn_multistep_seeds:
     matrix:
@@ -992,7 +1009,8 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}_multistep_seed${item.seed}
     metrics:
-      - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/metrics.json
+      - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/metrics.json:
+          cache: false
 
   control_case1_seeds:
     matrix:
@@ -1344,6 +1362,83 @@ stages:
       - ${out_dir}/seeds/seed${item.seed}/capture
       - ${out_dir}/seeds/seed${item.seed}/recordings/capture
 
+  model_swap:
+    # every seed's DEN crossed with every seed's lifted model (conf/train/default.yaml's seeds, kept equal to
+    # params.yaml's train; tested), on the Monte Carlo's draws (docs/seeds.md)
+    cmd: >-
+      python -m pipelines.model_swap out_dir=${out_dir} seed=${seed}
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+      mc.duration=${mc.duration}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/model_swap.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/studies/draws.py
+      - ffsr/studies/model_swap.py
+      - ffsr/studies/monte_carlo.py
+      - ffsr/studies/robustness.py
+      - ffsr/study
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/mc/default.yaml
+      - conf/model_swap.yaml
+      - conf/model_swap/default.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models          # every seed's models (train.seeds)
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - controller
+      - mc.duration
+    outs:
+      - ${out_dir}/model_swap/episodes.parquet
+      - ${out_dir}/model_swap/provenance.json
+      - ${out_dir}/model_swap/summary.csv:
+          cache: false
+      - ${out_dir}/model_swap/models.csv:
+          cache: false
+    metrics:
+      - ${out_dir}/model_swap/metrics.json:
+          cache: false
+
   tables:
     # collects the models listed in conf/tables/default.yaml (kept equal to params.yaml's ablation; tested)
     # the seeds it counts are conf/train/default.yaml's (kept equal to params.yaml's train; tested)
@@ -1358,14 +1453,13 @@ stages:
       - ffsr/inertia.py
       - ffsr/io.py
       - ffsr/kernels.py
-      - ffsr/learn/export.py
       - ffsr/plots.py
       - ffsr/report
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/studies/seeds.py
+      - ffsr/study/inference.py
       - ffsr/study/stats.py
-      - conf/robot/ffsr6.yaml
       - conf/stage.yaml
       - conf/tables.yaml
       - conf/tables/default.yaml
@@ -1392,7 +1486,11 @@ stages:
       - ${out_dir}/control/case2/metrics.csv
       - ${out_dir}/control/case2/provenance.json
       - ${out_dir}/monte_carlo/summary.csv
+      - ${out_dir}/monte_carlo/episodes.parquet
       - ${out_dir}/monte_carlo/provenance.json
+      - ${out_dir}/model_swap/episodes.parquet
+      - ${out_dir}/model_swap/models.csv
+      - ${out_dir}/model_swap/provenance.json
       - ${out_dir}/robustness/sweep.csv
       - ${out_dir}/robustness/psi_error.csv
       - ${out_dir}/robustness/units.parquet
@@ -1406,10 +1504,13 @@ stages:
       - docs/split_study.csv
       - docs/choices.md
     outs:
-      - ${out_dir}/tables
-      - ${out_dir}/report.md
+      - ${out_dir}/tables:       # the tables, the claims over seeds and the report's figures: in git
+          cache: false
+      - ${out_dir}/report.md:
+          cache: false
     metrics:
-      - ${out_dir}/claims.json
+      - ${out_dir}/claims.json:
+          cache: false
 
 plots:
   - dkn_ablation:

@@ -124,6 +124,21 @@ class VerifySettings(Settings):
                               "dvc.lock's)")
 
 
+class CheckSettings(Settings):
+    """`python -m pipelines.check`: a short slice of the chain rerun into a scratch folder and compared with the
+    committed run (docs/reproducibility.md)."""
+
+    KEY: ClassVar[str] = "check"
+    stages: tuple[str, ...] = param(doc="the stages of dvc.yaml rerun, in order (each reads what the previous wrote)")
+    scratch: str = param(doc="the scratch folder: its outputs/ replaces out_dir (emptied first)")
+    prefix: str = param(doc="a command put before every stage's interpreter (an emulator: 'qemu-x86_64 -cpu "
+                            "Haswell'); '' = none")
+
+    def check(self) -> None:
+        if not self.stages:
+            raise ConfigError(f"{self.key('stages')}: need at least one stage")
+
+
 # ----------------------------------------------------------------------------------------------
 # robot (conf/robot/ffsr6.yaml): Table 2
 # ----------------------------------------------------------------------------------------------
@@ -576,7 +591,7 @@ class MCSettings(StudyRunSettings):
     success_window: Real = param("s", gt=0, doc="the final window of success and final_error")
     record: Bool = param(doc="rerun recordings of the reference controller's best, median and worst episode "
                              "(by RMSE), and of every controller on the median one")
-    reference: str = param(doc="the controller every other variant is paired against (Wilcoxon tests)")
+    reference: str = param(doc="the controller every other variant is paired against (the summary's paired tests)")
     draws: MCDrawSettings = param()
     targets: MCTargetSettings = param()
     ablation: MCAblationSettings = param()
@@ -728,3 +743,17 @@ class AdaptationStudySettings(StudyRunSettings):
         if self.record_episode >= self.capture_episodes:
             raise ConfigError(f"{self.key('record_episode')}: must lie in [-1, {self.capture_episodes - 1}] "
                               f"(adaptation.capture_episodes), got {self.record_episode}")
+
+
+class ModelSwapSettings(Settings):
+    """Which network carries a training run's closed-loop result (stage model_swap, docs/seeds.md): the Monte Carlo
+    draws with the DEN of one training seed and the lifted model of another, every ordered pair of ``seeds``."""
+
+    KEY: ClassVar[str] = "model_swap"
+    seeds: ints(0) = param(doc="the training seeds crossed; [] = 0 and every seed of train.seeds")
+    episodes: Int = param(ge=1, doc="the Monte Carlo draws 0 .. episodes - 1 each pairing runs")
+    psi_every: Int = param(ge=1, doc="control steps between two checks of the DEN's Jacobian along a run")
+
+    def check(self) -> None:
+        if len(set(self.seeds)) != len(self.seeds):
+            raise ConfigError(f"{self.key('seeds')}: a seed repeated in {list(self.seeds)}")

@@ -109,11 +109,14 @@ TIMING_SUFFIX = {"train_den": ("den.hidden_layers",), "train_dkn": ("dkn.d", "dk
 
 
 def timing_name(stage: str, cfg: DictConfig) -> str:
-    """``stage``, or ``stage@<value>[_<value>]`` for a matrix run (a shard of -1 is the whole study)."""
+    """``stage``, or ``stage@<value>[_<value>]`` for a matrix run (a shard of -1 is the whole study), with
+    ``_seed<k>`` for a run on training seed k (``train.seed``): every run of the chain its own record."""
     values = [OmegaConf.select(cfg, k) for k in TIMING_SUFFIX.get(stage, ())]
     values = [v for k, v in zip(TIMING_SUFFIX.get(stage, ()), values)
               if v not in (None, "") and not (k.endswith(".shard") and v == -1)]
-    return f"{stage}@{'_'.join(str(v) for v in values)}" if values else stage
+    seed = OmegaConf.select(cfg, "train.seed", default=0) or 0
+    name = f"{stage}@{'_'.join(str(v) for v in values)}" if values else stage
+    return f"{name}_seed{seed}" if seed else name
 
 
 def write_timing(out_dir: str, name: str, seconds: float) -> None:

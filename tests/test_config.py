@@ -25,6 +25,7 @@ GROUP_FILES = {
     "case/case2.yaml": config.CaseSettings, "robustness/default.yaml": config.RobustnessSettings,
     "capture/default.yaml": config.CaptureSettings, "adaptation/default.yaml": config.AdaptationStudySettings,
     "verify/default.yaml": config.VerifySettings, "train/default.yaml": config.TrainSeedSettings,
+    "check/default.yaml": config.CheckSettings, "model_swap/default.yaml": config.ModelSwapSettings,
     **{str(p.relative_to(CONF)): ControllerSettings for p in (CONF / "controller").glob("*.yaml")},
 }
 FREE_FORM = {"plugins/none.yaml"} | {f"dkn_study/{p.name}" for p in (CONF / "dkn_study").glob("*.yaml")}

@@ -24,7 +24,22 @@ from tools import dvc_deps
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = "${out_dir}"
-STAGES = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+RAW_STAGES = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+
+
+def _path(entry) -> str:
+    """An outs or metrics entry's path (``path`` or ``{path: {cache: false}}``)."""
+    return entry if isinstance(entry, str) else next(iter(entry))
+
+
+def _uncached(entry) -> bool:
+    return not isinstance(entry, str) and next(iter(entry.values())).get("cache") is False
+
+
+# every stage with its outs and metrics as paths; what git keeps (cache: false) in UNCACHED
+STAGES = {n: {**st, **{k: [_path(o) for o in st[k]] for k in ("outs", "metrics") if k in st}}
+          for n, st in RAW_STAGES.items()}
+UNCACHED = {_path(o) for st in RAW_STAGES.values() for k in ("outs", "metrics") for o in st.get(k, []) if _uncached(o)}
 DATA_FILES = {"docs/split_study.csv", "docs/choices.md"}   # tracked data a stage reads
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
 
@@ -230,3 +245,32 @@ def test_every_param_a_stage_declares_reaches_its_command(name):
     wanted = {k for p in declared for k, _ in (flat(PARAMS[p], p) if isinstance(PARAMS.get(p), dict)
                                                 else [(p, None)])}
     assert wanted == passed - {"out_dir", "seed", "item.l", "item.d", "item.seed"}, name
+
+
+def test_the_small_results_are_in_git_and_the_rest_in_dvc():
+    """Every stage's metrics, the tables (with the report's figures), the claims and the report are cache: false
+    outputs that git tracks (`dvc metrics show` on a fresh clone prints them); a parquet, a checkpoint, an export or a
+    recording never is."""
+    metrics = {m for st in STAGES.values() for m in st.get("metrics", [])}
+    assert metrics <= UNCACHED and len(metrics) >= 15
+    assert {f"{OUT}/tables", f"{OUT}/report.md", f"{OUT}/claims.json"} <= UNCACHED
+    assert not [p for p in UNCACHED if p.endswith((".parquet", ".ckpt", ".npz", ".rrd")) or "recordings" in p]
+    concrete = [p.replace("${out_dir}", PARAMS["out_dir"]).replace("${item.l}", "3").replace("${item.d}", "30")
+                .replace("${item.seed}", "1") for p in UNCACHED]
+    probe = [c + ("/table3_den.csv" if c.endswith("/tables") else "") for c in concrete]
+    ignored = _ignored(probe)
+    assert ignored == [], ignored
+    cached = ["outputs/models/den_l3/den.npz", "outputs/monte_carlo/episodes.parquet", "outputs/dataset/train.parquet",
+              "outputs/seeds/seed1/monte_carlo/metrics.json"]
+    assert _ignored(cached) == cached
+
+
+def _ignored(paths: list[str]) -> list[str]:
+    """Which of ``paths`` the repository's root .gitignore ignores (in a scratch repository: no workspace's own
+    outputs/**/.gitignore files in the way)."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        subprocess.run(["git", "init", "-q", d], check=True)
+        (Path(d) / ".gitignore").write_text((ROOT / ".gitignore").read_text())
+        res = subprocess.run(["git", "-C", d, "check-ignore", "--no-index", *paths], capture_output=True, text=True)
+    return res.stdout.split()
