@@ -318,3 +318,36 @@ def test_the_reports_figures_are_copied_under_tables_and_relinked():
                                           "![m](tables/figures/monte_carlo_ablation.png)")
     assert relinked(page, copies, "tables/") == ("![e](figures/control_case1_error.png) and ![t](table3_den.png), "
                                                  "![m](figures/monte_carlo_ablation.png)")
+
+
+def _swap_frame(rate) -> pd.DataFrame:
+    """model_swap episodes: DK-FOSMC succeeds on the first round(rate(den, dkn) * 100) draws of each pairing, TFO-MPC
+    on every draw."""
+    rows = []
+    for a in (0, 1):
+        for b in (0, 1):
+            for e in range(100):
+                for m, ok in (("dk_fosmc", e < round(100 * rate(a, b))), ("tfo_mpc", True)):
+                    rows.append({"den_seed": a, "dkn_seed": b, "episode": e, "method": m, "success": ok,
+                                 "failed": False, "kind": "fixed" if e % 2 else "circle", "target_distance": e / 100,
+                                 "torque_limit_share": 0.0 if ok else 0.2, "psi_error": 0.05})
+    return pd.DataFrame(rows)
+
+
+def _swap_models() -> pd.DataFrame:
+    return pd.DataFrame({"seed": [0, 1], "den_test_rmse_one_step": [1e-4, 2e-4], "dkn_cb_condition": [40.0, 50.0]})
+
+
+def test_the_model_swap_says_which_network_carries_a_seeds_result():
+    from ffsr.report.model_swap import sentences
+    labels = {"dk_fosmc": "DK-FOSMC", "tfo_mpc": "TFO-MPC"}
+    follows_dkn = render(sentences(_swap_frame(lambda a, b: 0.9 if b == 0 else 0.1), _swap_models(), labels, 0.01))
+    (claim,) = [l for l in follows_dkn if l.startswith("- DK-FOSMC's success follows")]
+    assert "**holds**" in claim and "seed 0's lifted model with seed 1's DEN +80%" in claim
+    assert any("within the draws' noise: TFO-MPC (100%-100%" in l for l in follows_dkn)
+    assert any("(the DEN's left out" in l and ": dkn_cb_condition." in l for l in follows_dkn)
+    follows_den = render(sentences(_swap_frame(lambda a, b: 0.9 if a == 0 else 0.1), _swap_models(), labels, 0.01))
+    (claim,) = [l for l in follows_den if l.startswith("- DK-FOSMC's success follows")]
+    assert "**fails**: it follows the DEN" in claim
+    steady = render(sentences(_swap_frame(lambda a, b: 0.5), _swap_models(), labels, 0.01))
+    assert steady[-1] == "- No controller's success differs between the seeds' own models: nothing to attribute."

@@ -176,6 +176,11 @@ def test_the_model_swap_crosses_the_seeds_and_its_diagonal_is_each_seeds_own_stu
     assert (np.isfinite(ok.psi_error) & (ok.psi_error > 0)).all() and ok.torque_limit_share.between(0, 1).all()
     summary = pd.read_csv(artifacts.model_swap_dir(out) / "summary.csv")
     assert len(summary) == 4 * frame.method.nunique()
+    from ffsr.report import model_swap as swap_report
+    from ffsr.report.claims import render
+    text = "\n".join(render(swap_report.section(artifacts.model_swap_dir(out), 0.01).blocks))
+    assert "2 x 2 pairings on the same 4 Monte Carlo draws" in text and "| DEN seed 1 |" in text
+    assert "The seeds' networks and their own pair's success" in text or "nothing to attribute" in text
 
 
 def test_bad_seed_lists_are_one_line():

@@ -84,12 +84,13 @@ def _mean(x: pd.Series) -> float:
 def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significance: float) -> list[Block]:
     seeds = sorted(set(frame.den_seed))
     draws = frame.episode.nunique()
+    # a controller whose own pairs' success differs between the worst and the best seed (McNemar below the level)
     lines: list[Block] = [
         f"Every training seed's DEN (the Jacobian model of eq. 22) crossed with every seed's lifted model (the DKN), "
         f"{len(seeds)} x {len(seeds)} pairings on the same {draws} Monte Carlo draws; the diagonal is each seed's own "
         "study (model_swap/episodes.parquet, summary.csv, models.csv). Success rate per pairing (rows: the DEN's "
         "seed, columns: the lifted model's):", ""]
-    varying = []
+    varying, steady = [], []
     for method in dict.fromkeys(frame.method):
         grid = success_grid(frame, method)
         diagonal = pd.Series({k: grid.loc[k, k] for k in seeds})
@@ -97,12 +98,21 @@ def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significa
         view.index = [f"DEN seed {k}" for k in view.index]
         view.columns = [f"DKN seed {k}" for k in view.columns]
         lines += [f"**{labels.get(method, method)}**", "", markdown(view.reset_index(names="")), ""]
-        if diagonal.max() > diagonal.min():
-            varying.append((method, int(diagonal.idxmin()), int(diagonal.idxmax()), diagonal))
+        worst, best = int(diagonal.idxmin()), int(diagonal.idxmax())
+        p = mcnemar_p(_successes(frame, method, best, best).to_numpy(),
+                      _successes(frame, method, worst, worst).reindex(_successes(frame, method, best, best).index)
+                      .to_numpy())
+        if p < significance:
+            varying.append((method, worst, best, diagonal))
+        else:
+            steady.append(f"{labels.get(method, method)} ({diagonal.min():.0%}-{diagonal.max():.0%}, McNemar p = {p:.2g})")
+    if steady:
+        lines += [f"- The same success on every seed's own pair, within the draws' noise: {'; '.join(steady)}.", ""]
     if not varying:
         return lines + ["- No controller's success differs between the seeds' own models: nothing to attribute."]
     tests = {(m, what): r for m, worst, best, _ in varying for what, r in swap_tests(frame, m, worst, best).items()}
     adjusted = dict(zip(tests, holm([p for _, p in tests.values()])))
+    carriers: set[str] = set()
     lines.append(f"Swapping one network at a time from the worst seed's pair to the best seed's, paired by draw "
                  f"(McNemar, Holm over the {len(tests)} swaps):")
     lines.append("")
@@ -120,6 +130,7 @@ def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significa
                     f"{best}'s DEN with seed {worst}'s lifted model {d_den:+.0%} (p = {p_den:.2g}, Holm {a_den:.2g}); "
                     f"over all pairings the lifted model's seed moves success by {dkn_effect:.0%} on average, the "
                     f"DEN's by {den_effect:.0%}")
+        carriers.add("dkn" if by_dkn else "den" if by_den else "both")
         lines.append(Claim(f"{name}'s success follows the training seed of its lifted model (DKN), not of its DEN",
                            by_dkn, evidence, "" if by_dkn else "it follows the DEN" if by_den else
                            "neither swap alone carries the difference"))
@@ -127,31 +138,40 @@ def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significa
         lines += ["", f"{name}: the draws that fail only on seed {worst}'s models against seed {best}'s (the "
                   "worst seed's runs: mean share of steps at the torque limit, its DEN's mean ||Psi - J_g|| / ||J_g||):",
                   "", markdown(t.round(4)), ""]
-    lines += model_lines(models, frame, [m for m, *_ in varying], labels)
+    lines += model_lines(models, frame, [m for m, *_ in varying], labels, carriers)
     return lines
 
 
-def model_lines(models: pd.DataFrame, frame: pd.DataFrame, methods: list[str], labels: dict) -> list[Block]:
+def model_lines(models: pd.DataFrame, frame: pd.DataFrame, methods: list[str], labels: dict,
+                carriers: set[str] = frozenset()) -> list[Block]:
     """The seeds' networks beside their own pair's success: which measured property of a model tells a bad one
     before a study runs on it. A property separates the seeds where its order over the seeds is the success's
-    (reversed or not) for every controller; a random order does so with probability 2 / S!, which the line says."""
+    (reversed or not) for every controller; a random order does so with probability 2 / S!, which the line says.
+    Where the swap showed one network carries every difference (``carriers``: {"dkn"} or {"den"}), only that
+    network's properties are candidates."""
     seeds = sorted(models.seed)
     own = {m: {k: float(frame[(frame.method == m) & (frame.den_seed == k) & (frame.dkn_seed == k)].success.mean())
                for k in seeds} for m in methods}
     t = models.set_index("seed").loc[seeds]
     for m in methods:
         t[f"success {labels.get(m, m)}"] = [own[m][k] for k in seeds]
-    props = [c for c in models.columns if c != "seed"]
+    carrier = next(iter(carriers)) if len(carriers) == 1 and carriers <= {"dkn", "den"} else None
+    props = [c for c in models.columns if c != "seed" and (carrier is None or c.startswith(f"{carrier}_"))]
+    left_out = ({"dkn": " (the DEN's left out: the swap shows it does not carry the difference)",
+                 "den": " (the DKN's left out: the swap shows it does not carry the difference)"}[carrier]
+                if carrier else "")
     order = lambda v: tuple(np.argsort(np.asarray(v, float), kind="stable"))   # noqa: E731
     separating = [c for c in props if all(order(t[c]) in (order(list(own[m].values())),
                                                           order(list(own[m].values()))[::-1]) for m in methods)
                   and len(set(np.round(t[c].to_numpy(float), 12))) == len(seeds)]
     view = t.T.reset_index(names="per seed")
+    view.columns = ["per seed", *(f"seed {k}" for k in seeds)]
     chance = min(1.0, 2 / math.factorial(len(seeds)))
     return ["**The seeds' networks and their own pair's success** (model_swap/models.csv): the training metrics and "
             "the lifted model's largest |eigenvalue| of A, and of CB (12 x 6: DK-FOSMC inverts it, eq. 31) the ratio of "
             "its position to its rate rows (the plant's: dT / 2), its smallest singular value and condition number.",
             "", markdown(view), "",
-            f"- Properties ordered over the {len(seeds)} seeds as the success is: {', '.join(separating) or 'none'}. By "
+            f"- Properties ordered over the {len(seeds)} seeds as the success is{left_out}: "
+            f"{', '.join(separating) or 'none'}. By "
             f"chance a property orders {len(seeds)} seeds so (or reversed) with probability {chance:.0%}, so about "
             f"{chance * len(props):.1f} of these {len(props)} would: a lead to test on more seeds, not a selection rule."]
