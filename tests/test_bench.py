@@ -39,6 +39,17 @@ def test_train_bench_times_both_loaders(data_out):
     r = bench_train(group(DENSettings, "train_den", TINY_DEN), data_out, 1, 0)
     assert [row["loader"] for row in r.rows] == ["in-memory slices (ours)", "per-sample TensorDataset"]
     assert all(row["s_per_epoch"] > 0 for row in r.rows)
+    (plain,) = r.more[0].rows
+    assert plain["product"] == "64x32 @ 32x32" and plain["GFLOP/s"] > 0
+    assert all(row["share_of_plain_product"] == pytest.approx(row["GFLOP/s"] / plain["GFLOP/s"]) for row in r.rows)
+
+
+def test_an_epochs_flops_are_its_weight_matrices_multiply_adds_times_six():
+    import torch
+
+    from ffsr.bench.train import epoch_flops
+    net = torch.nn.Sequential(torch.nn.Linear(10, 4), torch.nn.ELU(), torch.nn.Linear(4, 3))
+    assert epoch_flops(net, 100) == 6.0 * (10 * 4 + 4 * 3) * 100   # biases are not products
 
 
 def test_control_bench_times_every_controller_and_re_solves_tfo_mpcs_qps(setup, uncertain_plant, case1):
