@@ -34,7 +34,7 @@ from ffsr.io import atomic_dirs, write_json
 from ffsr.record import Recorder, adaptation_blueprint, urdf_file
 from ffsr.studies import adaptation
 from ffsr.studies.capture import payload_centres
-from ffsr.study.inference import Estimate, relative_change, sign_flip_p, two_stage
+from ffsr.study.inference import Estimate, ratio_margin_p, relative_change, sign_flip_p, two_stage
 from pipelines._app import entry, launch, plain, settings
 from pipelines._study import StudyStage, draws_node
 
@@ -107,9 +107,9 @@ def paired_table(frame: pd.DataFrame, confidence: float, resamples: int, seed: i
                  speedup_target: float, tolerance: float) -> pd.DataFrame:
     """Per scenario, condition (payload mass or map cell), controller and metric: the fixed and adaptive
     means, the relative change with its paired bootstrap interval, the sign-flip p of a zero mean difference,
-    the one-sided p of "not ``speedup_target`` faster" (``p_speedup``: the change is at least -target) and the
-    two one-sided tests' p of "not within +-``tolerance``" (``p_within``), the pairs, and for the capture how many
-    runs never recovered in each arm."""
+    the one-sided sign-flip p of "not ``speedup_target`` faster" (``p_speedup``: of adaptive - (1 - target) fixed)
+    and the two one-sided tests' p of "not within +-``tolerance``" (``p_within``), the pairs, and for the capture how
+    many runs never recovered in each arm."""
     rows = []
     parts = (("capture", "mass", ["mass", "episode"], CAPTURE_METRICS), ("map", "cell", ["cell", "episode"], MAP_METRICS))
     for scenario, cond, key, metrics in parts:
@@ -127,8 +127,10 @@ def paired_table(frame: pd.DataFrame, confidence: float, resamples: int, seed: i
                        "fixed_median": float(np.median(f)) if len(f) else np.nan,
                        "adaptive_median": float(np.median(a)) if len(a) else np.nan,
                        "change": est.value, "change_ci_low": est.low, "change_ci_high": est.high,
-                       "p": sign_flip_p(a - f, resamples, seed), "p_speedup": est.p_below(-speedup_target),
-                       "p_within": est.p_within(tolerance)}
+                       "p": sign_flip_p(a - f, resamples, seed),
+                       "p_speedup": ratio_margin_p(a, f, 1 - speedup_target, "less", resamples, seed),
+                       "p_within": max(ratio_margin_p(a, f, 1 + tolerance, "less", resamples, seed),
+                                       ratio_margin_p(a, f, 1 - tolerance, "greater", resamples, seed))}
                 if metric == "recovery_time":
                     raw = frame[(frame.scenario == scenario) & (frame[cond] == c) & (frame.method == method)]
                     for arm in ("fixed", "adaptive"):

@@ -153,3 +153,17 @@ def test_a_failed_run_is_out_of_the_means_and_worst_in_the_probability_of_improv
     assert c.improvement.value == pytest.approx((5 * 1.0 + 15 * 0.5) / 20)
     s = compare(grids, "a", "b", "success", 0.95, 1000, 0)
     assert s.difference.value == pytest.approx(0.25) and s.p == pytest.approx(2 * 0.5 ** 5)
+
+
+def test_a_margin_within_one_run_is_a_permutation_test_valid_for_a_handful_of_pairs():
+    """Two pairs both 10 % better than the margin's 5 %: a bootstrap of the ratio would call it certain (every
+    replicate beyond the margin); the one-sided sign-flip test of a - 0.95 b gives 1/4, the smallest two pairs can."""
+    a, b = np.array([0.9, 1.8]), np.array([1.0, 2.0])
+    assert inference.ratio_margin_p(a, b, 0.95, "less") == 0.25
+    est = inference.two_stage((a[None], b[None]), inference.relative_change, 0.95, 2000, 0)
+    assert est.p_below(-0.05) < 0.001                        # the bootstrap's verdict on two pairs
+    rng = np.random.default_rng(1)
+    b = rng.uniform(1, 2, 200)
+    assert inference.ratio_margin_p(0.85 * b, b, 0.95, "less") < 0.001        # 15 % better: beyond 5 %
+    assert inference.ratio_margin_p(0.97 * b, b, 0.95, "less") > 0.5          # 3 % better: not beyond 5 %
+    assert inference.ratio_margin_p(1.2 * b, b, 1.05, "greater") < 0.001      # more than 5 % worse

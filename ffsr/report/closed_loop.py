@@ -14,6 +14,7 @@ import pandas as pd
 
 from ffsr.report.claims import Block, Claim, Skipped
 from ffsr.report.family import Family, resamples_for, strict_best
+from ffsr.study.inference import ratio_margin_p
 from ffsr.study.stats import COMPARED, Grids, compare, p_column, relative, subsets
 
 PROPOSED, DK_MPC, DK_FOSMC, EXP = range(4)   # the paper's columns
@@ -249,9 +250,13 @@ def ablation_report(summary: pd.DataFrame, episodes: pd.DataFrame, controllers: 
         grids = Grids(ablated[ablated.variant.isin([base, *variants])])
         margins = {}
         if f"{base}@linear" in variants:
-            lifting = relative(grids, base, f"{base}@linear", "rmse", confidence,
-                               resamples_for(3 * len(variants) + 1, significance), seed)
-            margins["lifting"] = lifting.p_below(-NEGLIGIBLE)
+            r = resamples_for(3 * len(variants) + 1, significance)
+            lifting = relative(grids, base, f"{base}@linear", "rmse", confidence, r, seed)
+            # gain > margin: one run's pairs by the sign-flip test of main - (1 - margin) linear, several runs' by
+            # the two-stage bootstrap of the relative change
+            margins["lifting"] = (ratio_margin_p(grids(base, "rmse").ravel(), grids(f"{base}@linear", "rmse").ravel(),
+                                                 1 - NEGLIGIBLE, "less", r, seed) if len(grids.seeds) == 1
+                                  else lifting.p_below(-NEGLIGIBLE))
         fam = Family.of(f"{name}'s model ablation", grids, [(v, base, m) for v in variants for m in COMPARED],
                         confidence, significance, seed, margins)
         lines += [f"{name} on the same {len(grids.draws)} draws with each model (the Jacobian model unchanged; "

@@ -131,6 +131,20 @@ def two_stage(grids: np.ndarray | Sequence[np.ndarray], statistic: Statistic = m
     return Estimate(value, float(min(lo, value)), float(max(hi, value)), reps, per_seed)
 
 
+def _flipped_means(d: np.ndarray, resamples: int, seed: int) -> tuple[np.ndarray, bool]:
+    """The means of ``d`` under sign flips: every flip for up to 16 values (exact), else ``resamples`` random ones."""
+    if len(d) <= 16:
+        signs = 1 - 2 * ((np.arange(2 ** len(d))[:, None] >> np.arange(len(d))) & 1)
+        return (signs * d).mean(1), True
+    rng = np.random.default_rng(seed)
+    return (rng.choice(np.array([-1.0, 1.0]), (resamples, len(d))) * d).mean(1), False
+
+
+def _tail(extreme: np.ndarray, exact: bool) -> float:
+    """The share of flips as extreme as the observed: exact over every flip, (count + 1) / (R + 1) over random ones."""
+    return float(np.mean(extreme)) if exact else float((np.count_nonzero(extreme) + 1) / (len(extreme) + 1))
+
+
 def sign_flip_p(d: np.ndarray, resamples: int = 9999, seed: int = 0) -> float:
     """Two-sided p of "the paired differences ``d`` have mean 0" by flipping their signs (a permutation test of the
     mean, exact over every flip for up to 16 pairs, random flips beyond); NaN entries (a pair not both finished)
@@ -139,14 +153,28 @@ def sign_flip_p(d: np.ndarray, resamples: int = 9999, seed: int = 0) -> float:
     d = d[np.isfinite(d)]
     if len(d) < 2:
         return float("nan")
-    observed = abs(d.mean())
-    if len(d) <= 16:
-        signs = 1 - 2 * ((np.arange(2 ** len(d))[:, None] >> np.arange(len(d))) & 1)
-        return float(np.mean(np.abs((signs * d).mean(1)) >= observed * (1 - 1e-12)))
-    rng = np.random.default_rng(seed)
-    signs = rng.choice(np.array([-1.0, 1.0]), (resamples, len(d)))
-    flipped = np.abs((signs * d).mean(1))
-    return float((np.count_nonzero(flipped >= observed * (1 - 1e-12)) + 1) / (resamples + 1))
+    means, exact = _flipped_means(d, resamples, seed)
+    return _tail(np.abs(means) >= abs(d.mean()) * (1 - 1e-12), exact)
+
+
+def sign_flip_one_sided(d: np.ndarray, alternative: str, resamples: int = 9999, seed: int = 0) -> float:
+    """One-sided p of the sign-flip test of the mean of ``d``: against "mean >= 0" for ``alternative="less"``, against
+    "mean <= 0" for ``"greater"``; NaN entries out, NaN with fewer than two."""
+    d = np.asarray(d, float)
+    d = d[np.isfinite(d)]
+    if len(d) < 2:
+        return float("nan")
+    means, exact = _flipped_means(d, resamples, seed)
+    slack = 1e-12 * np.abs(d).mean()
+    return _tail(means <= d.mean() + slack if alternative == "less" else means >= d.mean() - slack, exact)
+
+
+def ratio_margin_p(a: np.ndarray, b: np.ndarray, ratio: float, alternative: str, resamples: int = 9999,
+                   seed: int = 0) -> float:
+    """One training run's test of a relative margin, paired: "mean(a) < ratio mean(b)" (``alternative="less"``) or
+    "> ratio mean(b)" (``"greater"``) as the one-sided sign-flip test of a - ratio b over the pairs both finished;
+    unlike a bootstrap of the ratio it stays valid for a handful of pairs (two pairs give p >= 1/4)."""
+    return sign_flip_one_sided(np.asarray(a, float) - ratio * np.asarray(b, float), alternative, resamples, seed)
 
 
 def mcnemar_p(a: np.ndarray, b: np.ndarray) -> float:
