@@ -18,6 +18,7 @@ does not have, no committed run, a stage that fails).
 from __future__ import annotations
 
 import hashlib
+import re
 import shlex
 import shutil
 import subprocess
@@ -84,7 +85,9 @@ def run(cfg: DictConfig) -> list:
     verdicts, total = [], 0.0
     width = max(len(st) for st in s.stages)
     for st in s.stages:
-        cmd = commands[st].replace(f"out_dir={out_dir} ", f"out_dir={scratch / out_dir} ")
+        cmd, n = re.subn(rf"(?<=\s)out_dir={re.escape(out_dir)}(?=\s|$)", f"out_dir={scratch / out_dir}", commands[st])
+        if n != 1:   # never run a stage that would write into the workspace's outputs
+            raise ConfigError(f"check.stages: {st}'s command does not pass out_dir={out_dir} once: {commands[st]}")
         if cmd.startswith("python "):   # the interpreter running this check, behind the prefix (an emulator)
             cmd = f"{s.prefix} {shlex.quote(sys.executable)} {cmd[len('python '):]}".strip()
         print(f"{st}: {cmd}", file=sys.stderr, flush=True)
