@@ -46,7 +46,8 @@ def episodes(rmse, itse, isci, success=(0.9, 0.5, 0.7, 0.6), extra=(), draws=100
 
     def centred(x):
         for b in blocks:
-            x[b] -= x[b].mean(0)
+            if b.stop > b.start:
+                x[b] -= x[b].mean(0)
         return x
     shared = centred(rng.uniform(-0.5, 0.5, draws))
     rows = []
