@@ -99,9 +99,8 @@ def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significa
         view.columns = [f"DKN seed {k}" for k in view.columns]
         lines += [f"**{labels.get(method, method)}**", "", markdown(view.reset_index(names="")), ""]
         worst, best = int(diagonal.idxmin()), int(diagonal.idxmax())
-        p = mcnemar_p(_successes(frame, method, best, best).to_numpy(),
-                      _successes(frame, method, worst, worst).reindex(_successes(frame, method, best, best).index)
-                      .to_numpy())
+        own_best = _successes(frame, method, best, best)
+        p = mcnemar_p(own_best.to_numpy(), _successes(frame, method, worst, worst).reindex(own_best.index).to_numpy())
         if p < significance:
             varying.append((method, worst, best, diagonal))
         else:
