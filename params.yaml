@@ -24,7 +24,7 @@ ablation:                # Tables 3-4: one DVC matrix stage per value
   den_layers: [1, 2, 3, 4]
   dkn_dims: [20, 30, 40, 50]
 train:                   # training seeds (conf/train/default.yaml, docs/seeds.md): S = 1 + len(seeds)
-  seeds: [1, 2]          # the seeds beside 0 (the pipeline's own models)
+  seeds: [1, 2, 3, 4]    # the seeds beside 0 (the pipeline's own models)
   den_layers: [3]        # DEN rows trained for every seed: the paper's l, the controllers' Jacobian model
   dkn_dims: [30]         # DKN rows (and their multi-step variant): the paper's d, the controllers' model
 controller:              # the scalar controller knobs of conf/controller/paper.yaml

@@ -155,6 +155,19 @@ def test_a_failed_run_is_out_of_the_means_and_worst_in_the_probability_of_improv
     assert s.difference.value == pytest.approx(0.25) and s.p == pytest.approx(2 * 0.5 ** 5)
 
 
+def test_the_other_way_round_is_the_complement_of_the_probability_of_improvement():
+    """The summary reads "b better than a" as 1 - "a better than b" (bounds mirrored): the comparison computed the
+    other way round, over training seeds and with failed runs and ties, gives the same estimate."""
+    frame = _study([0.1, -0.05, 0.2], draws=30, noise=0.2)
+    frame.loc[(frame.variant == "b") & (frame.draw < 4), ["failed", "success"]] = [True, False]
+    frame.loc[(frame.variant == "a") & (frame.draw == 7), ["failed", "success"]] = [True, False]
+    grids = Grids(frame)
+    one, other = (compare(grids, *ab, "rmse", 0.95, 1000, 3).improvement for ab in (("a", "b"), ("b", "a")))
+    mirrored = one.complement()
+    assert (mirrored.value, mirrored.low, mirrored.high) == pytest.approx((other.value, other.low, other.high), abs=1e-12)
+    assert mirrored.per_seed == pytest.approx(other.per_seed, abs=1e-12) and other.low < other.value < other.high
+
+
 def test_a_margin_within_one_run_is_a_permutation_test_valid_for_a_handful_of_pairs():
     """Two pairs both 10 % better than the margin's 5 %: a bootstrap of the ratio would call it certain (every
     replicate beyond the margin); the one-sided sign-flip test of a - 0.95 b gives 1/4, the smallest two pairs can."""

@@ -96,13 +96,20 @@ def test_dkn_export_is_the_same_linear_model_in_physical_units(dkn_out, data_out
 
 
 def test_training_is_deterministic(data_out, den_out, tmp_path):
-    """The README's promise: training reruns to identical exports (den.npz and metrics.json, byte for byte)."""
+    """The README's promise: training reruns in another folder to the same bytes in every file it writes (the
+    checkpoint included: it holds no path of the machine or of the stage's staging folder)."""
     import shutil
 
     shutil.copytree(data_out / "dataset", tmp_path / "dataset")
     train_den.run(compose_stage("train_den", tmp_path, TINY_DEN))
-    for f in ("den.npz", "metrics.json"):
-        assert (tmp_path / "models" / "den_l3" / f).read_bytes() == (den_out[0] / f).read_bytes(), f
+    again = tmp_path / "models" / "den_l3"
+    files = sorted(f.relative_to(den_out[0]) for f in den_out[0].rglob("*") if f.is_file())
+    assert Path("model.ckpt") in files and Path("logs/metrics.csv") in files
+    assert files == sorted(f.relative_to(again) for f in again.rglob("*") if f.is_file())
+    for f in files:
+        assert (again / f).read_bytes() == (den_out[0] / f).read_bytes(), f
+    state = torch.load(again / "model.ckpt", map_location="cpu", weights_only=True)
+    assert str(tmp_path) not in repr(state) and ".tmp-" not in repr(state)
 
 
 def test_the_robot_group_reaches_the_den_stages_analytic_floor(den_out, data_out):

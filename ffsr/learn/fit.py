@@ -66,9 +66,35 @@ def fit(module: L.LightningModule, datamodule: L.LightningDataModule, out: Path,
     with threadpool_limits(limits=s.blas_threads, user_api="blas"):   # the products' split: part of the model's bits
         trainer.fit(module, datamodule=datamodule)
     wall = time.perf_counter() - t0
-    best = type(module).load_from_checkpoint(ckpt.best_model_path, map_location="cpu", weights_only=True)
+    best_path = Path(ckpt.best_model_path)
+    without_machine_paths(best_path, out)
+    best = type(module).load_from_checkpoint(best_path, map_location="cpu", weights_only=True)
     best.eval()
-    return FitResult(best, Path(ckpt.best_model_path), trainer.current_epoch, wall, history.rows)
+    return FitResult(best, best_path, trainer.current_epoch, wall, history.rows)
+
+
+def without_machine_paths(checkpoint: Path, root: Path) -> None:
+    """Rewrite a Lightning checkpoint with every path under ``root`` made relative to it.
+
+    ModelCheckpoint's saved state holds the absolute paths of the folder it wrote into (a stage's staging folder,
+    whose name is random), so two runs with equal weights would differ in bytes. The weights and every other entry
+    are left as they are; the file is rewritten by Lightning's own atomic save."""
+    from lightning.fabric.utilities.cloud_io import _atomic_save
+
+    root_text = str(Path(root).resolve())
+
+    def relative(value):
+        if isinstance(value, str) and (value == root_text or value.startswith(root_text + os.sep)):
+            return os.path.relpath(value, root_text)
+        if isinstance(value, dict):
+            return {relative(k): relative(v) for k, v in value.items()}
+        if isinstance(value, list):
+            return [relative(v) for v in value]
+        return value
+
+    state = torch.load(checkpoint, map_location="cpu", weights_only=True)
+    state["callbacks"] = relative(state.get("callbacks", {}))
+    _atomic_save(state, checkpoint)
 
 
 def quiet_expected_warnings() -> None:

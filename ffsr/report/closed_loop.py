@@ -14,8 +14,8 @@ import pandas as pd
 
 from ffsr.report.claims import Block, Claim, Skipped
 from ffsr.report.family import Family, resamples_for, strict_best
-from ffsr.study.inference import ratio_margin_p
-from ffsr.study.stats import COMPARED, Grids, compare, p_column, relative, subsets
+from ffsr.study.inference import Estimate, ratio_margin_p
+from ffsr.study.stats import COMPARED, Grids, p_column, relative, subsets
 
 PROPOSED, DK_MPC, DK_FOSMC, EXP = range(4)   # the paper's columns
 PAPER_SAVINGS = {1: "18.6 % and 18.1 %", 2: "10.8 % and 12.8 %"}   # ISCI saved vs DK-FOSMC, Exp-CTFOSMC
@@ -199,7 +199,7 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
     lines += claims
     pair = "(draw, seed) pair" if len(grids.seeds) > 1 else "draw"
     lines.append(f"- Probability that TFO-MPC has the lower RMSE on a random {pair} (a failed run ranked worst): " +
-                 ", ".join(f"against {name(v)} {_improvement(grids, tfo, v, confidence, seed)}" for v in four[1:]) + ".")
+                 ", ".join(f"against {name(v)} {_interval(fam.improvement(tfo, v, 'rmse'))}" for v in four[1:]) + ".")
     shown = [m for m in s.index if m in controllers]
     failed = {name(v): int(s.loc[v, "n_failed"]) for v in shown if s.loc[v, "n_failed"]}
     lines.append(f"- Failed runs (left out of the means, counted as no success): "
@@ -212,10 +212,7 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
     return lines
 
 
-def _improvement(grids: Grids, a: str, b: str, confidence: float, seed: int) -> str:
-    """The probability that ``a`` has the lower RMSE than ``b`` on a random pair, with its interval (a description,
-    not a test of the family)."""
-    e = compare(grids, a, b, "rmse", confidence, 2000, seed).improvement
+def _interval(e: Estimate) -> str:
     return f"{e.value:.2f} [{e.low:.2f}, {e.high:.2f}]"
 
 

@@ -8,11 +8,12 @@ more often", with the adjusted p below the level) and quotes :meth:`Family.evide
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ffsr.study.inference import holm
+from ffsr.study.inference import Estimate, holm
 from ffsr.study.stats import Comparison, Grids, compare
 
 Test = tuple[str, str, str]   # (a, b, metric): a against b
@@ -32,6 +33,8 @@ class Family:
     adjusted: dict[Test, float]
     one_run: bool
     extra: dict[str, float]            # a margin test's Holm p, by its name
+    computed_alike: Callable[[Test], Comparison] | None = field(default=None, repr=False)   # on the same episodes
+    described: dict[Test, Comparison] = field(default_factory=dict)   # comparisons quoted, not tested
 
     @classmethod
     def of(cls, name: str, grids: Grids, tests: list[Test], confidence: float, significance: float, seed: int,
@@ -44,7 +47,17 @@ class Family:
         results = {t: compare(grids, *t, confidence, r, seed) for t in unique}
         adjusted = holm([results[t].p for t in unique] + list(extra.values()))
         return cls(name, significance, results, dict(zip(unique, adjusted)), len(grids.seeds) == 1,
-                   dict(zip(extra, adjusted[len(unique):])))
+                   dict(zip(extra, adjusted[len(unique):])), lambda t: compare(grids, *t, confidence, r, seed))
+
+    def improvement(self, a: str, b: str, metric: str) -> Estimate:
+        """The probability that ``a`` is better than ``b`` on a random pair (:class:`Comparison`'s ``improvement``):
+        the family's own comparison where it holds one, else one computed alike and kept, outside the family's
+        adjustment (a description, not a test)."""
+        key = _key((a, b, metric))
+        if key not in self.results and key not in self.described:
+            self.described[key] = self.computed_alike(key)
+        c = self.results.get(key) or self.described[key]
+        return c.improvement if key[0] == a else c.improvement.complement()
 
     def adjusted_p(self, a: str, b: str, metric: str) -> float:
         return self._get(a, b, metric)[1]

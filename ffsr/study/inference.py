@@ -60,6 +60,12 @@ class Estimate:
         """Two one-sided tests (TOST) of "|quantity| >= margin" against "within +- margin": the larger of the two."""
         return max(self.p_above(-margin), self.p_below(margin))
 
+    def complement(self) -> "Estimate":
+        """The estimate of 1 - the quantity (a probability's complement), from the same replicates: its interval is
+        this one's bounds mirrored."""
+        return Estimate(1 - self.value, 1 - self.high, 1 - self.low, 1 - self.replicates,
+                        tuple(1 - v for v in self.per_seed))
+
 
 def grid(frame: pd.DataFrame, value: str, seed: str = "train_seed", draw: str = "draw") -> np.ndarray:
     """``frame[value]`` as a seeds x draws array (rows by ascending seed, columns by ascending draw), NaN where a

@@ -116,16 +116,13 @@ def compare(grids: Grids, a: str, b: str, metric: str, confidence: float, resamp
     xa, xb = grids(a, metric), grids(b, metric)
     fa, fb = grids(a, "rmse"), grids(b, "rmse")
     finished = int((both & np.isfinite(fa) & np.isfinite(fb)).sum())
+    diff = two_stage((xa, xb), mean_difference, confidence, resamples, seed)   # over the pairs both have a value
     if metric == "success":
-        xa, xb = np.where(both, xa, np.nan), np.where(both, xb, np.nan)
-        diff = two_stage((xa, xb), mean_difference, confidence, resamples, seed)
         p = mcnemar_p(xa[both] > 0, xb[both] > 0) if one_run else diff.p_zero()
         scores = np.where(both, 0.5 + 0.5 * (xa - xb), np.nan)
     else:
-        diff = two_stage((xa, xb), mean_difference, confidence, resamples, seed)
         p = sign_flip_p((xa - xb).ravel(), resamples, seed) if one_run else diff.p_zero()
-        scores = np.where(both, win_scores(np.where(np.isfinite(xa), xa, np.inf), np.where(np.isfinite(xb), xb, np.inf)),
-                          np.nan)
+        scores = np.where(both, win_scores(xa, xb), np.nan)   # a failed run ranked worst
     return Comparison(a, b, metric, diff, p, int(both.sum()), finished,
                       two_stage(scores, mean_of, confidence, resamples, seed))
 
@@ -144,7 +141,7 @@ def _compare(row: dict, grids: Grids, variant: str, other: str, suffix: str, set
         row[f"diff_{m}_vs_{suffix}"], row[f"p_{m}_vs_{suffix}"] = c.difference.value, c.p
         if m in COMPARED:
             row[f"diff_{m}_vs_{suffix}_ci_low"], row[f"diff_{m}_vs_{suffix}_ci_high"] = c.difference.low, c.difference.high
-            poi = compare(grids, other, variant, m, *settings).improvement
+            poi = c.improvement.complement()   # the chance that other is better: the scores are antisymmetric
             row[f"poi_{m}_vs_{suffix}"] = poi.value
             row[f"poi_{m}_vs_{suffix}_ci_low"], row[f"poi_{m}_vs_{suffix}_ci_high"] = poi.low, poi.high
     row[f"pairs_vs_{suffix}"], row[f"finished_pairs_vs_{suffix}"] = c.pairs, c.finished
