@@ -110,8 +110,12 @@ class Verdict:
 
 
 def _close(a: float, b: float) -> bool:
+    if a == b:                        # an infinity equals itself (a run that never settles, on both)
+        return True
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
+    if math.isinf(a) or math.isinf(b):   # inf against a finite number, or -inf: not within any tolerance
+        return False
     return abs(a - b) <= RTOL * max(abs(a), abs(b)) + ATOL
 
 
@@ -173,7 +177,8 @@ def within_training_noise(family: list[dict], got: dict, level: float = NOISE_LE
     for k in keys:
         lo, hi = prediction_interval([p[k] for p in per_seed], each)
         v = mine[k]
-        if not (lo <= v <= hi) or not np.isfinite(v):
+        inside = lo <= v <= hi or _close(v, lo) or _close(v, hi)   # a metric no seed moves: equal within tolerance
+        if not inside or not np.isfinite(v):
             return False, (f"{k}: {v:.6g} outside the training-noise band [{lo:.6g}, {hi:.6g}] of the {len(per_seed)} "
                            f"committed training seeds (rule: every metric inside its {each:.4f} prediction interval, "
                            f"{level:.0%} over the {len(keys)} metrics)")

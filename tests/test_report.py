@@ -352,3 +352,33 @@ def test_the_model_swap_says_which_network_carries_a_seeds_result():
     assert "**fails**: it follows the DEN" in claim
     steady = render(sentences(_swap_frame(lambda a, b: 0.5), _swap_models(), labels, 0.01))
     assert steady[-1] == "- No controller's success differs between the seeds' own models: nothing to attribute."
+
+
+def test_a_signed_number_never_prints_minus_zero():
+    """A change that rounds to nothing prints as 0, a small one keeps a digit, every other keeps its sign."""
+    from ffsr.report.numbers import signed, signed_percent
+
+    assert [signed_percent(x) for x in (-0.003, -0.0, 0.0, 0.04, -0.0999, 0.86)] == [
+        "-0.3 %", "0 %", "0 %", "+4 %", "-10 %", "+86 %"]
+    assert signed_percent(-0.00001, space=False) == "0%" and signed_percent(0.2, space=False) == "+20%"
+    assert [signed(x) for x in (-0.0, -1e-12, 0.47, -0.01)] == ["0", "-1e-12", "+0.47", "-0.01"]
+    assert [signed(x, ".0%") for x in (-0.0, -0.004, 0.86)] == ["0%", "0%", "+86%"]
+    assert signed(float("nan")) == "nan"
+
+
+def test_seeds_tied_in_success_constrain_no_order_and_the_validation_rule_is_applied():
+    """Two seeds at 0 % and one at 80 %: a property lower on both 0 % seeds (in either order) than on the 80 % one orders
+    them, one with a 0 % seed above the 80 % one does not; the chance is 2 x 2! / 3!; the lowest validation error's
+    pick is named with its success."""
+    from ffsr.report.model_swap import model_lines
+
+    rate = {0: 0.0, 1: 0.0, 2: 0.8}
+    frame = pd.DataFrame([{"den_seed": k, "dkn_seed": k, "method": "dk_fosmc", "success": e < 100 * rate[k]}
+                          for k in rate for e in range(100)])
+    models = pd.DataFrame({"seed": [0, 1, 2], "dkn_cb_condition": [50.0, 40.0, 60.0], "dkn_rho_A": [1.0, 1.2, 1.1],
+                           "dkn_val_rmse_multistep": [0.05, 0.04, 0.06]})
+    text = render(model_lines(models, frame, ["dk_fosmc"], {"dk_fosmc": "DK-FOSMC"}, {"dkn"}))
+    (order,) = [l for l in text if l.startswith("- Properties ordered")]
+    assert ": dkn_cb_condition, dkn_val_rmse_multistep." in order and "probability 0.67" in order
+    (pick,) = [l for l in text if l.startswith("- Selecting by the lowest dkn_val_rmse_multistep")]
+    assert "picks seed 1: DK-FOSMC 0% (the seeds' best 80%, median 0%)" in pick

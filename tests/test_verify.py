@@ -77,6 +77,33 @@ def lines(out: str) -> dict[str, str]:
     return {l.split()[0]: l.split(None, 1)[1] for l in out.strip().splitlines() if l and not l.startswith("error")}
 
 
+def test_a_run_that_never_settles_on_both_sides_is_equal():
+    """A settling time of inf in the reference and in the rerun is the same number, not a relative difference of nan;
+    inf against a finite value still differs."""
+    from ffsr.verify import compare
+
+    ref = {"outputs/control/case1/metrics.csv": {"dk_fosmc/settling_time": float("inf"), "dk_mpc/rmse": 0.02}}
+    assert compare(ref, {k: dict(v) for k, v in ref.items()}) == (True, "the numbers are equal")
+    moved = {"outputs/control/case1/metrics.csv": {"dk_fosmc/settling_time": 12.0, "dk_mpc/rmse": 0.02}}
+    ok, detail = compare(ref, moved)
+    assert not ok and "settling_time" in detail
+
+
+def test_a_metric_no_training_seed_moves_is_inside_its_band_when_equal_within_tolerance():
+    """A controller that uses no learned model has the same metric on every seed: its band has zero width, and a
+    rerun equal to it within verify's tolerance is inside it; one a millionth off is not."""
+    from ffsr.verify import within_training_noise
+
+    def stage(explicit, learned, root=""):
+        return {f"outputs/{root}control/case1/metrics.json": {"exp_ctfosmc.rmse": explicit, "tfo_mpc.rmse": learned}}
+
+    family = [stage(0.0268027, 0.020), stage(0.0268027, 0.021, "seeds/seed1/"), stage(0.0268027, 0.019, "seeds/seed2/")]
+    ok, detail = within_training_noise(family, stage(0.0268027 * (1 + 1e-12), 0.0205))
+    assert ok, detail
+    ok, detail = within_training_noise(family, stage(0.0268027 * (1 + 1e-6), 0.0205))
+    assert not ok and "exp_ctfosmc.rmse" in detail and "outside the training-noise band" in detail
+
+
 @pytest.mark.slow
 def test_the_committed_run_is_identical_and_a_new_recording_changes_nothing(project):
     (project / "outputs" / "recordings" / "simulate" / "traj000.rrd").write_bytes(b"another recording")

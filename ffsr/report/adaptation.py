@@ -10,6 +10,7 @@ import pandas as pd
 
 from ffsr.report.claims import Block, Claim, Section
 from ffsr.report.inputs import not_run, stage_outputs
+from ffsr.report.numbers import signed_percent
 from ffsr.study.inference import holm
 
 KEY, TITLE = "adaptation", "Online self-learning: what adapting the models buys (the paper's future work)"
@@ -34,11 +35,11 @@ def section(d: Path, significance: float) -> Section:
 
 
 def _pct(x: float) -> str:
-    return f"{x * 100:+.0f} %"
+    return signed_percent(x)
 
 
 def _ci(r) -> str:
-    return f"[{r.change_ci_low * 100:+.0f} %, {r.change_ci_high * 100:+.0f} %]"
+    return f"[{signed_percent(r.change_ci_low)}, {signed_percent(r.change_ci_high)}]"
 
 
 def _get(table: pd.DataFrame, scenario: str, condition, method: str, metric: str):
@@ -125,7 +126,8 @@ def claims(table: pd.DataFrame, frame: pd.DataFrame, labels: dict, s, band: floa
         out.append(Claim(f"With the {heaviest:g} kg payload adaptive {name} recovers to {band * 100:g} cm at least "
                          f"{s.speedup_target:.0%} faster than the fixed one (one-sided test against "
                          f"{s.speedup_target:.0%}, Holm p < {significance:g}, >= 30 pairs)", holds,
-                         f"speed-up {speedup:+.0%} [{-r.change_ci_high:+.0%}, {-r.change_ci_low:+.0%}], p = "
+                         f"speed-up {signed_percent(speedup, False)} [{signed_percent(-r.change_ci_high, False)}, "
+                         f"{signed_percent(-r.change_ci_low, False)}], p = "
                          f"{r.p_speedup:.2g} against the target (Holm {p_adj:.2g}), p = {r.p:.2g} against no change, "
                          f"{r.pairs} pairs", why))
     for m, n in nominal:

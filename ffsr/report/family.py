@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ffsr.report.numbers import signed
 from ffsr.study.inference import Estimate, holm
 from ffsr.study.stats import Comparison, Grids, compare
 
@@ -87,7 +88,8 @@ class Family:
         lo, hi = sorted((sign * c.difference.low, sign * c.difference.high))
         n = c.pairs if metric == "success" else c.finished
         what = "pairs" if metric == "success" else "pairs both finished"
-        return (f"{sign * c.difference.value:+{fmt}} [{lo:+{fmt}}, {hi:+{fmt}}], p = {c.p:.2g}, Holm p = {adj:.2g}, "
+        return (f"{signed(sign * c.difference.value, fmt)} [{signed(lo, fmt)}, {signed(hi, fmt)}], p = {c.p:.2g}, "
+                f"Holm p = {adj:.2g}, "
                 f"{n} {what}")
 
     def describe(self) -> str:

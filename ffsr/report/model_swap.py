@@ -13,6 +13,7 @@ import pandas as pd
 
 from ffsr.report.claims import Block, Claim, Section
 from ffsr.report.inputs import not_run, stage_outputs
+from ffsr.report.numbers import signed
 from ffsr.report.tables import markdown
 from ffsr.study.inference import holm, mcnemar_p
 
@@ -125,8 +126,8 @@ def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significa
         by_dkn = a_dkn < significance and abs(d_dkn) > abs(d_den) and not a_den < significance
         by_den = a_den < significance and abs(d_den) > abs(d_dkn) and not a_dkn < significance
         evidence = (f"seed {worst}'s own pair {diagonal[worst]:.0%}, seed {best}'s {diagonal[best]:.0%}; seed {best}'s "
-                    f"lifted model with seed {worst}'s DEN {d_dkn:+.0%} (p = {p_dkn:.2g}, Holm {a_dkn:.2g}), seed "
-                    f"{best}'s DEN with seed {worst}'s lifted model {d_den:+.0%} (p = {p_den:.2g}, Holm {a_den:.2g}); "
+                    f"lifted model with seed {worst}'s DEN {signed(d_dkn, '.0%')} (p = {p_dkn:.2g}, Holm {a_dkn:.2g}), seed "
+                    f"{best}'s DEN with seed {worst}'s lifted model {signed(d_den, '.0%')} (p = {p_den:.2g}, Holm {a_den:.2g}); "
                     f"over all pairings the lifted model's seed moves success by {dkn_effect:.0%} on average, the "
                     f"DEN's by {den_effect:.0%}")
         carriers.add("dkn" if by_dkn else "den" if by_den else "both")
@@ -141,13 +142,31 @@ def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significa
     return lines
 
 
+def orders_as(prop, success) -> bool:
+    """Does ``prop`` order the seeds as ``success`` does (or reversed)? Every pair of seeds with a lower and a higher
+    success must have a lower and a higher ``prop`` respectively (all the same way); seeds tied in success constrain
+    nothing, a tie in ``prop`` across two different successes breaks the order."""
+    prop, success = np.asarray(prop, float), np.asarray(success, float)
+    pairs = [(i, j) for i in range(len(success)) for j in range(len(success)) if success[i] < success[j]]
+    return bool(pairs) and any(all(sign * (prop[j] - prop[i]) > 0 for i, j in pairs) for sign in (1, -1))
+
+
+def chance_of_order(success) -> float:
+    """The probability that a property with distinct random values orders the seeds as ``success`` does (or reversed):
+    2 x the product of the tied groups' factorials / S!."""
+    counts = pd.Series(np.asarray(success, float)).value_counts()
+    ties = math.prod(math.factorial(int(c)) for c in counts)
+    return min(1.0, (2 if len(counts) > 1 else 1) * ties / math.factorial(len(success)))
+
+
 def model_lines(models: pd.DataFrame, frame: pd.DataFrame, methods: list[str], labels: dict,
                 carriers: set[str] = frozenset()) -> list[Block]:
     """The seeds' networks beside their own pair's success: which measured property of a model tells a bad one
-    before a study runs on it. A property separates the seeds where its order over the seeds is the success's
-    (reversed or not) for every controller; a random order does so with probability 2 / S!, which the line says.
-    Where the swap showed one network carries every difference (``carriers``: {"dkn"} or {"den"}), only that
-    network's properties are candidates."""
+    before a study runs on it. A property separates the seeds where it orders them as the success does (reversed or
+    not, :func:`orders_as`) for every controller; a random one does so with :func:`chance_of_order`, which the line
+    says. Where the swap showed one network carries every difference (``carriers``: {"dkn"} or {"den"}), only that
+    network's properties are candidates. The line after it applies the rule training already has, the lowest
+    validation error, to the seeds: the seed it would select and that seed's success."""
     seeds = sorted(models.seed)
     own = {m: {k: float(frame[(frame.method == m) & (frame.den_seed == k) & (frame.dkn_seed == k)].success.mean())
                for k in seeds} for m in methods}
@@ -159,18 +178,23 @@ def model_lines(models: pd.DataFrame, frame: pd.DataFrame, methods: list[str], l
     left_out = ({"dkn": " (the DEN's left out: the swap shows it does not carry the difference)",
                  "den": " (the DKN's left out: the swap shows it does not carry the difference)"}[carrier]
                 if carrier else "")
-    order = lambda v: tuple(np.argsort(np.asarray(v, float), kind="stable"))   # noqa: E731
-    separating = [c for c in props if all(order(t[c]) in (order(list(own[m].values())),
-                                                          order(list(own[m].values()))[::-1]) for m in methods)
-                  and len(set(np.round(t[c].to_numpy(float), 12))) == len(seeds)]
+    separating = [c for c in props if all(orders_as(t[c], list(own[m].values())) for m in methods)]
     view = t.T.reset_index(names="per seed")
     view.columns = ["per seed", *(f"seed {k}" for k in seeds)]
-    chance = min(1.0, 2 / math.factorial(len(seeds)))
-    return ["**The seeds' networks and their own pair's success** (model_swap/models.csv): the training metrics and "
-            "the lifted model's largest |eigenvalue| of A, and of CB (12 x 6: DK-FOSMC inverts it, eq. 31) the ratio of "
-            "its position to its rate rows (the plant's: dT / 2), its smallest singular value and condition number.",
-            "", markdown(view), "",
-            f"- Properties ordered over the {len(seeds)} seeds as the success is{left_out}: "
-            f"{', '.join(separating) or 'none'}. By "
-            f"chance a property orders {len(seeds)} seeds so (or reversed) with probability {chance:.0%}, so about "
-            f"{chance * len(props):.1f} of these {len(props)} would: a lead to test on more seeds, not a selection rule."]
+    chance = max(chance_of_order(list(own[m].values())) for m in methods)
+    lines: list[Block] = [
+        "**The seeds' networks and their own pair's success** (model_swap/models.csv): the training metrics and "
+        "the lifted model's largest |eigenvalue| of A, and of CB (12 x 6: DK-FOSMC inverts it, eq. 31) the ratio of "
+        "its position to its rate rows (the plant's: dT / 2), its smallest singular value and condition number.",
+        "", markdown(view), "",
+        f"- Properties ordered over the {len(seeds)} seeds as the success is (seeds tied in success in either order)"
+        f"{left_out}: {', '.join(separating) or 'none'}. By chance a property orders {len(seeds)} seeds so (or "
+        f"reversed) with probability {chance:.2g}, so about {chance * len(props):.2g} of these {len(props)} would: "
+        + ("a lead to test on more seeds, not a selection rule." if chance * len(props) >= 0.05 else
+           "more than chance, and still a rule found on these seeds, to be confirmed on seeds that did not pick it.")]
+    for c in (c for c in props if "_val_" in c):
+        pick = int(t[c].astype(float).idxmin())
+        lines.append(f"- Selecting by the lowest {c} picks seed {pick}: " + "; ".join(
+            f"{labels.get(m, m)} {own[m][pick]:.0%} (the seeds' best {max(own[m].values()):.0%}, median "
+            f"{np.median(list(own[m].values())):.0%})" for m in methods) + ".")
+    return lines
