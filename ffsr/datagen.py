@@ -152,6 +152,5 @@ def generate(robot: RobotParams, plant: PlantSettings, gen: DataGenSettings, see
         "jacobian_floor_rmse_m": float(np.sqrt(sum(d.jacobian_sq_err for d in diag) / max(jac_n, 1))),
         "saturation_fraction": (sum(d.saturated for d in diag) / steps).tolist(),
         "sign_flip_fraction": (sum(d.sign_flips for d in diag) / steps).tolist(),
-        "workers": workers,
-    }
+    }   # no worker count: the data do not depend on it (the same bytes from one process or several)
     return GenerationResult(frame, momentum, summary)

@@ -68,6 +68,21 @@ def stage_commands(root: Path, names: list[str]) -> dict[str, str]:
     return out
 
 
+ONE_PROCESS = {"simulate": "sim.excitation.workers=1", "monte_carlo": "mc.workers=1", "model_swap": "mc.workers=1",
+               "robustness": "robustness.workers=1", "capture": "capture.workers=1", "adaptation": "adaptation.workers=1"}
+
+
+def behind(prefix: str, stage: str, cmd: str) -> str:
+    """``cmd`` run by this check's interpreter behind ``prefix``. An emulator (qemu-user) emulates one process: a worker
+    the stage spawned would run natively, so a stage with workers runs in one process behind it (its outputs do not
+    depend on the count: each unit is seeded by itself)."""
+    if not cmd.startswith("python "):
+        return cmd
+    cmd = f"{prefix} {shlex.quote(sys.executable)} {cmd[len('python '):]}".strip()
+    base = re.sub(r"(_seeds)?@.*$", "", stage)
+    return f"{cmd} {ONE_PROCESS[base]}" if prefix and base in ONE_PROCESS else cmd
+
+
 def run(cfg: DictConfig) -> list:
     s, v = settings(cfg, CheckSettings, VerifySettings)
     root = Path(v.root).resolve()
@@ -88,8 +103,7 @@ def run(cfg: DictConfig) -> list:
         cmd, n = re.subn(rf"(?<=\s)out_dir={re.escape(out_dir)}(?=\s|$)", f"out_dir={scratch / out_dir}", commands[st])
         if n != 1:   # never run a stage that would write into the workspace's outputs
             raise ConfigError(f"check.stages: {st}'s command does not pass out_dir={out_dir} once: {commands[st]}")
-        if cmd.startswith("python "):   # the interpreter running this check, behind the prefix (an emulator)
-            cmd = f"{s.prefix} {shlex.quote(sys.executable)} {cmd[len('python '):]}".strip()
+        cmd = behind(s.prefix, st, cmd)
         print(f"{st}: {cmd}", file=sys.stderr, flush=True)
         t0 = time.perf_counter()
         res = subprocess.run(cmd, shell=True, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -106,7 +120,8 @@ def run(cfg: DictConfig) -> list:
         print(f"{got.line(width)}  [{wall:.0f} s]", flush=True)
     from ffsr.kernels import machine
     m = machine()
-    print(f"{len(verdicts)} stages in {total:.0f} s on {m['cpu']} ({m['simd']}, {m['cores']} cores, kernels "
+    where = f"behind `{s.prefix}` on" if s.prefix else "on"
+    print(f"{len(verdicts)} stages in {total:.0f} s {where} {m['cpu']} ({m['simd']}, {m['cores']} cores, kernels "
           f"{m['kernels']}); scratch: {scratch}")
     if any(x.state in ("differs", "not verified") for x in verdicts):
         sys.exit(1)

@@ -51,9 +51,10 @@ def run(cfg: DictConfig) -> dict:
     t0 = time.perf_counter()
     result = generate(robot, plant, gen, stage.seed)
     wall = time.perf_counter() - t0   # logged, and in out_dir/timings/: never in a file a stage depends on
+    sim_settings = plain(cfg, "sim")
+    sim_settings["excitation"].pop("workers", None)   # how many processes ran it: not a setting of the data
     summary = dict(result.summary, seed=stage.seed,
-                   config_hash=config_hash({"robot": plain(cfg, "robot"), "sim": plain(cfg, "sim"),
-                                            "seed": stage.seed}))
+                   config_hash=config_hash({"robot": plain(cfg, "robot"), "sim": sim_settings, "seed": stage.seed}))
     with atomic_dirs(artifacts.sim_dir(out), artifacts.robot_dir(out), artifacts.recordings_dir(out, "simulate")) as (sim_dir, robot_dir,
                                                                                              rec_dir):
         data.write_parquet(result.frame, sim_dir / artifacts.trajectories_path(out).name)

@@ -87,3 +87,37 @@ def test_a_stage_dvc_yaml_lacks_is_one_line(committed, tmp_path):
     code, out, err = check(committed, tmp_path / "scratch", "check.stages=[simulate,no_such]")
     errors = [l for l in err.splitlines() if l.startswith("error")]
     assert code == 2 and len(errors) == 1 and "no_such" in errors[0] and "Traceback" not in err, err
+
+
+def _worker_keys(node, path=""):
+    from omegaconf import DictConfig
+
+    for k, v in node.items():
+        key = f"{path}{k}"
+        if isinstance(v, DictConfig):
+            yield from _worker_keys(v, f"{key}.")
+        elif k == "workers":
+            yield key
+
+
+def test_behind_an_emulator_every_stage_with_workers_runs_in_one_process():
+    """qemu-user emulates one process, so a stage's spawned workers would run natively: behind a prefix, each stage
+    of dvc.yaml whose config has a worker count gets it set to 1 (and its command is dvc.yaml's otherwise); without a
+    prefix the command is dvc.yaml's as it is."""
+    from pipelines.check import ONE_PROCESS, behind
+    from tests.stage_utils import ROOT, compose_config
+
+    names = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    for base in names:
+        if base.endswith("_seeds") or base in ("tables",) or not (ROOT / "conf" / f"{base}.yaml").is_file():
+            continue
+        keys = set(_worker_keys(compose_config(base, ["out_dir=/tmp/x"])))
+        if base in ONE_PROCESS:                   # a key the stage has (Hydra refuses another)
+            assert ONE_PROCESS[base].split("=")[0] in keys, (base, keys)
+        assert f"{base}.workers" not in keys or base in ONE_PROCESS, base   # a stage's own worker count is covered
+    cmd = "python -m pipelines.simulate out_dir=/s seed=0"
+    assert behind("", "simulate", cmd) == f"{sys.executable} -m pipelines.simulate out_dir=/s seed=0"
+    assert behind("qemu-x86_64 -cpu Haswell", "monte_carlo_seeds@2", "python -m pipelines.monte_carlo") == (
+        f"qemu-x86_64 -cpu Haswell {sys.executable} -m pipelines.monte_carlo mc.workers=1")
+    assert behind("qemu-x86_64 -cpu Haswell", "train_den@1", "python -m pipelines.train_den") == (
+        f"qemu-x86_64 -cpu Haswell {sys.executable} -m pipelines.train_den")

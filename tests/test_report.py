@@ -382,3 +382,29 @@ def test_seeds_tied_in_success_constrain_no_order_and_the_validation_rule_is_app
     assert ": dkn_cb_condition, dkn_val_rmse_multistep." in order and "probability 0.67" in order
     (pick,) = [l for l in text if l.startswith("- Selecting by the lowest dkn_val_rmse_multistep")]
     assert "picks seed 1: DK-FOSMC 0% (the seeds' best 80%, median 0%)" in pick
+
+
+def test_a_model_trained_for_seed_0_alone_is_stated_on_that_seed_alone():
+    """The ablation over seeds: a model every seed has is compared over the seeds (two-stage), one only seed 0 has
+    (the B(z) model) on seed 0 alone, with no NaN seeds in its line and its count of 1."""
+    from ffsr.report.seeds import OverSeeds, _ablation
+
+    rng = np.random.default_rng(0)
+    rows = []
+    for k in range(3):
+        for d in range(10):
+            base = 0.02 * (1 + 0.1 * rng.standard_normal())
+            for v, x in (("tfo_mpc@linear", base), ("tfo_mpc", 0.99 * base), ("tfo_mpc@dkn_d40_bz", 0.98 * base)):
+                if v.endswith("bz") and k:
+                    continue
+                rows.append({"train_seed": k, "draw": d, "variant": v, "rmse": x, "failed": False, "success": True})
+    prov = {"mc": {"ablation": {"episodes": 10, "controllers": ["tfo_mpc"], "models": ["linear", "dkn_d40_bz"]},
+                   "confidence": 0.95, "bootstrap_resamples": 200}, "controller": {"model": "dkn_d30"}, "seed": 0}
+    res = OverSeeds([])
+    lines = [l for l in _ablation(pd.DataFrame(rows), {k: prov for k in range(3)}, [0, 1, 2], res) if l.startswith("- ")]
+    main, bz = lines
+    assert main.startswith("- tfo_mpc on dkn_d30: -1.0 % [") and "over the 3 seeds (two-stage)" in main
+    assert "lower than no lifting in 3 of 3." in main
+    assert bz.startswith("- tfo_mpc on dkn_d40_bz: -2.0 % [") and "on seed 0 alone" in bz and "nan" not in bz
+    assert bz.endswith("per seed 0: -2.0 %; lower than no lifting in 1 of 1.")
+    assert sorted(res.tables["ablation_over_seeds"].groupby("model").size().items()) == [("dkn_d30", 3), ("dkn_d40_bz", 1)]

@@ -37,6 +37,14 @@ def test_same_seed_same_bytes_other_seed_differs(sim_out, tmp_path):
     assert (tmp_path / "b" / "sim" / "trajectories.parquet").read_bytes() != ref
 
 
+def test_the_worker_count_changes_no_byte_of_the_simulate_stage(sim_out, tmp_path):
+    """One process or two: the same trajectories, summary and robot, byte for byte (the count is how it ran, not what
+    it computed; `python -m pipelines.check` behind an emulator runs the stage in one process)."""
+    simulate.run(compose_stage("simulate", tmp_path, [*TINY_SIM, "sim.excitation.workers=2", "record.enabled=false"]))
+    for f in ("sim/trajectories.parquet", "sim/summary.json", "robot/ffsr6.urdf"):
+        assert (tmp_path / f).read_bytes() == (sim_out / f).read_bytes(), f
+
+
 def test_recording_verifies_and_has_entities(sim_out):
     path = sim_out / "recordings" / "simulate" / "traj000.rrd"
     verify(path)

@@ -15,6 +15,7 @@ from ffsr import artifacts, plots
 from ffsr.report.claims import Block, Section
 from ffsr.report.closed_loop import mc_claims
 from ffsr.report.inputs import read_csv, read_json, read_parquet
+from ffsr.report.numbers import signed
 from ffsr.report.tables import markdown, mc_markdown
 from ffsr.studies import seeds as seed_study
 from ffsr.study.inference import clopper_pearson
@@ -199,22 +200,26 @@ def _ablation(pooled: pd.DataFrame, provs: dict, seeds, res: OverSeeds) -> list[
     finished: per seed, and over seeds with its two-stage interval."""
     p, main_model = provs[0]["mc"], provs[0]["controller"]["model"]
     n = min(int(q["mc"]["ablation"]["episodes"]) for q in provs.values())
-    grids = Grids(pooled[pooled.draw < n])
+    part = pooled[pooled.draw < n]
+    grids = Grids(part)
+    settings = (float(p["confidence"]), int(p["bootstrap_resamples"]), int(provs[0]["seed"]))
+    pct = lambda x: signed(100 * x, ".1f")   # noqa: E731
     rows, lines = [], []
     for c in p["ablation"]["controllers"]:
         for m in [main_model, *p["ablation"]["models"]]:
             v, nl = (c if m == main_model else f"{c}@{m}"), f"{c}@linear"
             if m == "linear" or v not in grids.by_variant or nl not in grids.by_variant:
                 continue
-            est = relative(grids, v, nl, "rmse", float(p["confidence"]), int(p["bootstrap_resamples"]),
-                           int(provs[0]["seed"]))
-            rows += [{"controller": c, "model": m, "seed": k, "change_vs_linear": x} for k, x in zip(grids.seeds,
-                                                                                                est.per_seed)]
-            per = dict(zip(grids.seeds, est.per_seed))
-            lower = sum(x < 0 for x in est.per_seed)
-            lines.append(f"- {c} on {m}: {100 * est.value:+.1f} % [{100 * est.low:+.1f}, {100 * est.high:+.1f}] over "
-                         f"the {len(grids.seeds)} seeds (two-stage); per seed " +
-                         ", ".join(f"{k}: {100 * x:+.1f} %" for k, x in per.items()) +
+            est = relative(grids, v, nl, "rmse", *settings)
+            per = {k: x for k, x in zip(grids.seeds, est.per_seed) if np.isfinite(x)}
+            if len(per) < len(grids.seeds):   # a model trained for some seeds only (the B(z) model: seed 0)
+                est = relative(Grids(part[part.train_seed.isin(list(per))]), v, nl, "rmse", *settings)
+            rows += [{"controller": c, "model": m, "seed": k, "change_vs_linear": x} for k, x in per.items()]
+            lower = sum(x < 0 for x in per.values())
+            over = (f"over the {len(per)} seeds (two-stage)" if len(per) > 1 else
+                    f"on seed {next(iter(per))} alone (the model trained for it only)")
+            lines.append(f"- {c} on {m}: {pct(est.value)} % [{pct(est.low)}, {pct(est.high)}] {over}; per seed " +
+                         ", ".join(f"{k}: {pct(x)} %" for k, x in per.items()) +
                          f"; lower than no lifting in {lower} of {len(per)}.")
     if not rows:
         return ["No model ablation with the no-lifting model on every seed: nothing to compare."]
