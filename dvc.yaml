@@ -136,6 +136,7 @@ stages:
       - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
+      - ffsr/learn/input_blocks.py
       - ffsr/learn/linear.py
       - ffsr/learn/optim.py
       - ffsr/metrics.py
@@ -185,6 +186,7 @@ stages:
       - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
+      - ffsr/learn/input_blocks.py
       - ffsr/learn/linear.py
       - ffsr/learn/optim.py
       - ffsr/metrics.py
@@ -233,6 +235,7 @@ stages:
       - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
+      - ffsr/learn/input_blocks.py
       - ffsr/learn/linear.py
       - ffsr/learn/optim.py
       - ffsr/metrics.py
@@ -279,6 +282,7 @@ stages:
       - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
+      - ffsr/learn/input_blocks.py
       - ffsr/learn/linear.py
       - ffsr/learn/optim.py
       - ffsr/metrics.py
@@ -304,6 +308,57 @@ stages:
       - ${out_dir}/models/dkn_d12_multistep/metrics.json:
           cache: false
 
+  train_dkn_identity:
+    # the paper's DKN started at A = I, B = 0 (conf/dkn/identity.yaml): a reading of the paper's DKN, on every seed
+    matrix:
+      d: ${train.dkn_dims}
+    cmd: >-
+      python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn=identity dkn.d=${item.d}
+      dkn.max_epochs=${dkn.max_epochs}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_train.py
+      - pipelines/train_dkn.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/inertia.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/data.py
+      - ffsr/learn/dkn.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/learn/input_blocks.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - conf/dkn/default.yaml
+      - conf/dkn/identity.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - conf/train_dkn.yaml
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - dkn
+    outs:
+      - ${out_dir}/models/dkn_d${item.d}_identity/dkn.npz
+      - ${out_dir}/models/dkn_d${item.d}_identity/model.ckpt
+      - ${out_dir}/models/dkn_d${item.d}_identity/rollout.png
+      - ${out_dir}/models/dkn_d${item.d}_identity/logs
+      - ${out_dir}/recordings/train/dkn_d${item.d}_identity
+    metrics:
+      - ${out_dir}/models/dkn_d${item.d}_identity/metrics.json:
+          cache: false
+
   prediction:
     # every lifted model of conf/prediction/default.yaml against the horizon (Table 4 extended)
     cmd: python -m pipelines.prediction out_dir=${out_dir} seed=${seed}
@@ -327,6 +382,7 @@ stages:
       - ffsr/learn/export.py
       - ffsr/learn/horizon.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -401,6 +457,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -480,6 +537,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -562,6 +620,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -592,6 +651,7 @@ stages:
       - ${out_dir}/models/dkn_d30/dkn.npz
       - ${out_dir}/models/dkn_d30_multistep/dkn.npz
       - ${out_dir}/models/dkn_d40_bz/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity/dkn.npz
       - ${out_dir}/dataset
     params:
       - seed
@@ -645,6 +705,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -727,6 +788,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -807,6 +869,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -936,6 +999,7 @@ stages:
       - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
+      - ffsr/learn/input_blocks.py
       - ffsr/learn/linear.py
       - ffsr/learn/optim.py
       - ffsr/metrics.py
@@ -986,6 +1050,7 @@ stages:
       - ffsr/learn/exact.py
       - ffsr/learn/export.py
       - ffsr/learn/fit.py
+      - ffsr/learn/input_blocks.py
       - ffsr/learn/linear.py
       - ffsr/learn/optim.py
       - ffsr/metrics.py
@@ -1010,6 +1075,57 @@ stages:
       - ${out_dir}/recordings/train/dkn_d${item.d}_multistep_seed${item.seed}
     metrics:
       - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/metrics.json:
+          cache: false
+
+  train_dkn_identity_seeds:
+    matrix:
+      seed: ${train.seeds}
+      d: ${train.dkn_dims}
+    cmd: >-
+      python -m pipelines.train_dkn out_dir=${out_dir} seed=${seed} dkn=identity dkn.d=${item.d}
+      dkn.max_epochs=${dkn.max_epochs} train.seed=${item.seed}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_train.py
+      - pipelines/train_dkn.py
+      - ffsr/artifacts.py
+      - ffsr/config.py
+      - ffsr/data.py
+      - ffsr/inertia.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/data.py
+      - ffsr/learn/dkn.py
+      - ffsr/learn/evaluate.py
+      - ffsr/learn/exact.py
+      - ffsr/learn/export.py
+      - ffsr/learn/fit.py
+      - ffsr/learn/input_blocks.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/optim.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/record.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - conf/dkn/default.yaml
+      - conf/dkn/identity.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - conf/train_dkn.yaml
+      - ${out_dir}/dataset
+    params:
+      - seed
+      - dkn
+    outs:
+      - ${out_dir}/models/dkn_d${item.d}_identity_seed${item.seed}/dkn.npz
+      - ${out_dir}/models/dkn_d${item.d}_identity_seed${item.seed}/model.ckpt
+      - ${out_dir}/models/dkn_d${item.d}_identity_seed${item.seed}/rollout.png
+      - ${out_dir}/models/dkn_d${item.d}_identity_seed${item.seed}/logs
+      - ${out_dir}/recordings/train/dkn_d${item.d}_identity_seed${item.seed}
+    metrics:
+      - ${out_dir}/models/dkn_d${item.d}_identity_seed${item.seed}/metrics.json:
           cache: false
 
   control_case1_seeds:
@@ -1046,6 +1162,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -1112,6 +1229,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -1158,7 +1276,7 @@ stages:
       controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
       controller.forgetting=${controller.forgetting}
       mc.episodes=${mc.episodes} mc.duration=${mc.duration} mc.ablation.episodes=${mc.ablation.episodes}
-      mc.ablation.models=[linear,edmdc_poly2,dkn_d30_multistep]
+      mc.ablation.models=[linear,edmdc_poly2,dkn_d30_multistep,dkn_d30_identity,nominal_input]
     deps:
       - pipelines/__init__.py
       - pipelines/_app.py
@@ -1180,6 +1298,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -1209,6 +1328,7 @@ stages:
       - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
       - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
       - ${out_dir}/models/dkn_d30_multistep_seed${item.seed}/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity_seed${item.seed}/dkn.npz
       - ${out_dir}/dataset
     params:
       - seed
@@ -1255,6 +1375,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -1324,6 +1445,7 @@ stages:
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py
@@ -1395,7 +1517,9 @@ stages:
       - ffsr/learn/adaptive.py
       - ffsr/learn/edmd.py
       - ffsr/learn/export.py
+      - ffsr/learn/input_blocks.py
       - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
       - ffsr/learn/registry.py
       - ffsr/lie.py
       - ffsr/metrics.py

@@ -45,7 +45,7 @@ mc:                      # conf/mc/default.yaml
   episodes: 100
   duration: 20.0
   ablation:
-    episodes: 50
+    episodes: 100
 robustness:              # conf/robustness/default.yaml
   episodes: 30           # per cell of the one-axis sweeps
   duration: 10.0

@@ -65,8 +65,9 @@ class ControlSetup:
         return getattr(settings, method, None) if method in type(settings).model_fields else None
 
     def context(self, plant: PlantSettings, model: str | None = None, adapt: str | None = None,
-                method: str | None = None) -> ControlContext:
+                method: str | None = None, changes: tuple = ()) -> ControlContext:
         settings = self.settings if adapt is None else self.settings.replace(adapt=adapt)
+        settings = settings.replace(**dict(changes)) if changes else settings
         return ControlContext.of(self.nominal, self.jacobian, self.lifted[model or self.settings.model],
                                  settings, plant, self.own(method, settings) if method else None)
 
@@ -74,10 +75,11 @@ class ControlSetup:
         """The same controllers and models under other hyperparameters (``settings.replace(...)``)."""
         return replace(self, settings=settings)
 
-    def build(self, method: str, plant: PlantSettings, model: str | None = None, adapt: str | None = None) -> Controller:
+    def build(self, method: str, plant: PlantSettings, model: str | None = None, adapt: str | None = None,
+              changes: tuple = ()) -> Controller:
         """A fresh controller ``method`` for one robot, on ``model`` (default ``controller.model``), with online
-        adaptation ``adapt`` (default ``controller.adapt``)."""
-        return self.specs[method].build(self.context(plant, model, adapt, method))
+        adaptation ``adapt`` (default ``controller.adapt``) and the settings ``changes`` ((key, value) pairs)."""
+        return self.specs[method].build(self.context(plant, model, adapt, method, changes))
 
     def inputs(self, out: Path) -> list[Path]:
         """The files under ``out`` that the models are made from."""
@@ -107,7 +109,7 @@ def load_setup(out: Path, robot: RobotParams, ctrl: ControllerSettings, plugins:
         if name not in wanted:
             wanted[name] = models.resolve(name, "lifted", plugins.models, models_key).under_train_seed(train_seed,
                                                                                                       models_key)
-    lifted = {name: spec.load(out) for name, spec in wanted.items()}
+    lifted = {name: spec.load_from(out, robot) for name, spec in wanted.items()}
     return ControlSetup(robot, ctrl, specs, jac.load(out), lifted, {ctrl.jacobian: jac, **wanted}, plugins.settings)
 
 

@@ -11,7 +11,7 @@ composed into the controller node by ``ffsr.control.registry``; this module hold
 """
 from __future__ import annotations
 
-from typing import Annotated, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -328,6 +328,9 @@ class DKNSettings(TrainSettings):
     alpha1: Real = param(ge=0, doc="weight of the lifted-space term of eq. 19")
     alpha2: Real = param(ge=0, doc="weight of the state term of eq. 19")
     init: Literal["identity", "dmdc"] = param(doc="x-block of A and B at the start: I and 0, or the DMDc fit")
+    input_rows: Literal["unit", "dmdc"] = param(
+        doc="units of B's trained entries: as the scaled x (unit), or each x-row of B in the RMS of the DMDc fit's row, "
+            "so that one Adam step moves every row by the same share of its size (docs/learning.md)")
     input: Literal["constant", "network"] = param(doc="input matrix: the paper's constant B, or B + G(theta)")
     input_width: Int = param(ge=1, doc="neurons per layer of G (input=network)")
     schedule: Literal["constant", "cosine"] = param(doc="learning rate over the epochs")
@@ -345,7 +348,8 @@ class DKNSettings(TrainSettings):
     def check(self) -> None:
         if self.tag and not self.tag.replace("-", "").isalnum():
             raise ConfigError(f"{self.key('tag')}: letters, digits and '-' only, got {self.tag!r}")
-        if not self.tag and (self.objective != "paper" or self.input != "constant" or self.init != "identity"):
+        if not self.tag and (self.objective != "paper" or self.input != "constant" or self.init != "dmdc"
+                             or self.input_rows != "dmdc"):
             raise ConfigError(f"{self.key('tag')}: a DKN other than the paper's needs a name, so that it does not "
                               f"replace models/dkn_d{self.d} (e.g. dkn.tag=multistep; conf/dkn/*.yaml set one)")
         if self.objective != "state" and self.d == 12:
@@ -395,6 +399,8 @@ class TablesSettings(Settings):
     flat_tolerance: Real = param(gt=0, doc="relative change below which the DKN curve is flat")
     significance: Real = param(gt=0, lt=1, doc="every paired test of the report rejects equality below this p")
     cases: ints(1) = param(doc="which control cases get a table (Table 5 = case 1, 6 = case 2)")
+    model_readings: tuple[str, ...] = param(doc="lifted models that are another reading of the paper's DKN: the "
+                                                "Monte Carlo claims are tested again with every controller on each")
     paper_table5: PaperCaseTable = param(doc="case 1, the fixed point")
     paper_table6: PaperCaseTable = param(doc="case 2, the circle")
 
@@ -567,6 +573,25 @@ class MCAblationSettings(Settings):
     episodes: Int = param(ge=0, doc="episodes 0 .. n-1 also run the ablation variants (0 = none)")
     controllers: tuple[str, ...] = param(doc="controllers that run every ablation model (variant <controller>@<model>)")
     models: tuple[str, ...] = param(doc="lifted models (ffsr/learn/registry.py): dkn_d<d>, linear, or a plug-in")
+    readings: tuple[str, ...] = param(doc="other readings of a controller's gains on controller.model, each "
+                                          "'<controller>:<key>=<value>' (variant <controller>[<key>=<value>])")
+
+    def check(self) -> None:
+        for i, r in enumerate(self.readings):
+            reading_change(r, self.key(f"readings[{i}]"))
+
+
+def reading_change(reading: str, key: str) -> tuple[str, str, Any]:
+    """(controller, key, value) of a reading '<controller>:<key>=<value>' (the value parsed as YAML); a ConfigError
+    naming ``key`` for another shape."""
+    import yaml
+
+    head, _, value = reading.partition("=")
+    method, _, name = head.partition(":")
+    if not (method and name and value):
+        raise ConfigError(f"{key}: a reading is '<controller>:<key>=<value>', e.g. dk_fosmc:dk_form=discrete; "
+                          f"got {reading!r}")
+    return method, name, yaml.safe_load(value)
 
 
 class StudyRunSettings(Settings):

@@ -53,7 +53,7 @@ def collect(out: Path) -> pd.DataFrame:
                      "parameters": m["parameters"]})
     for name in BASELINES:
         spec = registry.resolve(name, "lifted")
-        model = spec.load(out)
+        model = spec.load_from(out)
         h = {split: horizon_errors(model, splits[split], (10,), x_std).rmse[10] for split in ("val", "test", "train")}
         rows.append({"study": "baseline", "model": name, "change": spec.label, "objective": "least squares",
                      "val_rmse": h["val"], "test_rmse": h["test"], "train_rmse": h["train"], "phi_rms": None,

@@ -56,7 +56,7 @@ def run(cfg: DictConfig) -> pd.DataFrame:
                           f"trajectories (the longest has {longest} rows: at most {longest - 1})")
     rows, curves = [], {}
     for name, spec in specs.items():
-        model = spec.load(out)
+        model = spec.load_from(out)
         h = horizon_errors(model, frame, s.horizons, x_std)
         rows.append({"model": name, "label": spec.label, "d": int(model.d),
                      "state_dependent_input": bool(model.state_dependent_input),

@@ -24,6 +24,7 @@ from ffsr.config import StageSettings, TablesSettings, TrainSeedSettings
 from ffsr.io import atomic_dir, atomic_write_text
 from ffsr.plots import ablation
 from ffsr.report import adaptation, capture, document, learning, model_swap, robustness, seeds
+from ffsr.report import readings as report_readings
 from ffsr.report import tables as report_tables
 from ffsr.report.claims import Section, claims_json
 from ffsr.report.inputs import read_csv, read_json, read_parquet
@@ -94,9 +95,16 @@ def run(cfg: DictConfig) -> dict:
                 *mc_sections, robustness.section(artifacts.robustness_dir(out), s.significance),
                 capture.section(artifacts.capture_dir(out)), adaptation.section(artifacts.adaptation_dir(out), s.significance)]
     over = seeds.over_seeds(out, s, tr, claims_json(sections), lambda k: seed_claims(out, s, tr, k))
-    sections += [*over.sections, model_swap.section(artifacts.model_swap_dir(out), s.significance),
+    by_reading, reading_lines = reading_verdicts(out, s, tr)
+    over.tables["claims_over_readings"] = by_reading
+    sections += [*over.sections, Section("readings", "The paper's Monte Carlo claims under every reading", reading_lines),
+                 model_swap.section(artifacts.model_swap_dir(out), s.significance),
                  *document.studies_sections(tracked_csv(DOCS / "split_study.csv", "split_study"), out / "timings")]
     claims = claims_json(sections)
+    for row in by_reading.to_dict("records"):
+        if row["claim"] in claims:
+            claims[row["claim"]] |= {"readings": {k: v for k, v in row.items() if k not in ("claim", "text", "verdict")},
+                                     "verdict": row["verdict"]}
     with atomic_dir(artifacts.tables_dir(out)) as d:
         t3.to_csv(d / "table3_den.csv", index=False, float_format="%.6g")
         t4.to_csv(d / "table4_dkn.csv", index=False, float_format="%.6g")
@@ -128,6 +136,13 @@ def run(cfg: DictConfig) -> dict:
     return {"table3": t3.to_dict("records"), "table4": t4.to_dict("records"), "claims": claims,
             "seeds": {k: t.to_dict("records") for k, t in over.tables.items()},
             **{f"case{c}": t.to_dict("records") for c, t in case_tables.items()}}
+
+
+def reading_verdicts(out: Path, s: TablesSettings, tr: TrainSeedSettings):
+    """The Monte Carlo claims on every seed under every reading (``ffsr.report.readings``)."""
+    outputs = {k: mc_outputs(artifacts.seed_root(out, k), k) for k in tr.all}
+    return report_readings.over_readings({k: o[2] for k, o in outputs.items()}, {k: o[1] for k, o in outputs.items()},
+                                         s.model_readings, s.significance)
 
 
 def seed_claims(out: Path, s: TablesSettings, tr: TrainSeedSettings, seed: int) -> dict:

@@ -27,6 +27,7 @@ from ffsr.learn.dkn import DKN
 from ffsr.learn.evaluate import dkn_metrics
 from ffsr.learn.export import ExportedDKN
 from ffsr.learn.fit import fit, seed_everything, training_seed
+from ffsr.learn.input_blocks import input_blocks
 from ffsr.learn.linear import LinearModel
 from ffsr.plots import dkn_rollout
 from ffsr.record import Recorder, rollout_blueprint, training_blueprint
@@ -94,19 +95,23 @@ def run(cfg: DictConfig) -> dict:
               x_mean=x_mean.tolist(), x_scale=x_std.tolist(), u_scale=u_std.tolist(), weight_decay=s.weight_decay,
               objective=s.objective, discount=s.discount, activation=s.activation, input=s.input,
               input_width=s.input_width, schedule=s.schedule, max_epochs=s.max_epochs)
+    linear = LinearModel.fit(splits["train"])       # the start, the units of B and the reference of its blocks
+    if s.input_rows == "dmdc":
+        dkn.rows_from(linear.B)
     if s.init == "dmdc":
-        linear = LinearModel.fit(splits["train"])
         dkn.init_from(linear.A, linear.B)
     with atomic_dirs(target, artifacts.recordings_dir(out, "train", name)) as (stage_dir, rec_dir):
         res = fit(dkn, data, stage_dir, s, seed, name, concurrent_jobs(), monitor=s.monitor)
         metrics = evaluate(res.module, splits, s, x_std)
         test_x = torch.as_tensor(splits["test"][X_COLS].to_numpy().copy(), dtype=torch.float32)
+        exported = ExportedDKN.from_module(res.module)
+        metrics.update({f"cb_{k}": v for k, v in input_blocks(exported.C @ exported.B, linear.B).items()})
         metrics.update(epochs=res.epochs, d=s.d, horizon=s.horizon, objective=s.objective, input=s.input,
                        parameters=sum(p.numel() for p in res.module.parameters()),
                        train_windows=len(data.windows["train"]), seed=seed,
                        **({"train_seed": tr.seed} if tr.seed else {}),
                        **res.module.lift_diagnostics(test_x))
-        ExportedDKN.from_module(res.module).save(stage_dir / "dkn.npz")
+        exported.save(stage_dir / "dkn.npz")
         t, x_true, x_ahead, x_open = rollout_traces(res.module, splits["test"], s.eval_steps)
         dkn_rollout(stage_dir / "rollout.png", t, x_true, x_ahead, x_open, s.eval_steps,
                     f"{name}: {s.eval_steps}-step-ahead and open-loop prediction, test trajectory")

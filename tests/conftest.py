@@ -165,13 +165,15 @@ TINY_TABLES = ["tables.den_layers=[3]", "tables.dkn_dims=[16]", "+tables.paper_t
 
 
 TINY_MC = ["controller.model=dkn_d16", "mc.episodes=4", "mc.duration=0.5", "mc.success_window=0.2",
-           "mc.ablation.episodes=2", "mc.ablation.models=[linear]", "mc.workers=1", "mc.bootstrap_resamples=200",
+           "mc.ablation.episodes=2", "mc.ablation.models=[linear]", "mc.ablation.controllers=[tfo_mpc,dk_mpc]",
+           'mc.ablation.readings=["dk_fosmc:dk_form=discrete"]', "mc.workers=1", "mc.bootstrap_resamples=200",
            "record.every=10"]
 
 
 @pytest.fixture(scope="session")
 def mc_out(data_out, den_out, dkn_out):
-    """The Monte Carlo stage on the tiny models: 4 episodes x 4 controllers + 2 no-lifting ablation runs."""
+    """The Monte Carlo stage on the tiny models: 4 episodes x 4 controllers, and on 2 of them 2 no-lifting ablation
+    runs and DK-FOSMC's other reading."""
     from pipelines import monte_carlo
 
     return data_out, monte_carlo.run(compose_stage("monte_carlo", data_out, TINY_MC))

@@ -19,7 +19,7 @@ GROUP_FILES = {
     "robot/ffsr6.yaml": config.RobotParams, "plant/default.yaml": config.PlantSettings, "plant/uncertain.yaml": config.PlantSettings,
     "sim/default.yaml": config.DataGenSettings, "dataset/default.yaml": config.DatasetSettings,
     "record/default.yaml": config.RecordSettings, "den/default.yaml": config.DENSettings,
-    **{f"dkn/{n}.yaml": config.DKNSettings for n in ("default", "multistep", "input_network", "dmdc_multistep")},
+    **{f"dkn/{n}.yaml": config.DKNSettings for n in ("default", "multistep", "input_network", "dmdc_multistep", "identity")},
     "prediction/default.yaml": config.PredictionSettings,
     "tables/default.yaml": config.TablesSettings, "mc/default.yaml": config.MCSettings, "case/case1.yaml": config.CaseSettings,
     "case/case2.yaml": config.CaseSettings, "robustness/default.yaml": config.RobustnessSettings,

@@ -26,7 +26,7 @@ def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
     dvc = json.loads((d / "metrics.json").read_text())   # per controller, numbers only: what dvc metrics reads
     assert set(dvc) == set(m.method) and dvc["tfo_mpc"]["rmse"] == pytest.approx(m.rmse.iloc[0], rel=1e-5)
     prov = json.loads((d / "provenance.json").read_text())
-    assert prov["controllers"]["dk_mpc"] == {"label": "DK-MPC", "paper_column": 1}
+    assert prov["controllers"]["dk_mpc"] == {"label": "DK-MPC", "paper_column": 1, "uses_model": True}
     assert prov["sim"]["mismatch"]["mass_scale"] == 1.2 and prov["models"]["dkn_d16"]["kind"] == "lifted"
     assert np.all(m.isci > 0) and np.all(np.isfinite(m.rmse)) and not m.failed.any()
     ts = pd.read_parquet(d / "timeseries_tfo_mpc.parquet")

@@ -68,8 +68,9 @@ def test_the_monte_carlo_doc_states_the_studys_defaults():
     assert doc.lower().count(f"episodes 0..{abl['episodes'] - 1}") == 2 and "0..29" not in doc
     half = abl["episodes"] // 2
     assert f"{half}/{abl['episodes'] - half} in the ablation subset" in doc
-    names = {"tfo_mpc": "TFO-MPC", "dk_mpc": "DK-MPC"}
+    names = {"tfo_mpc": "TFO-MPC", "dk_mpc": "DK-MPC", "dk_fosmc": "DK-FOSMC"}
     assert "(default " + " and ".join(names[c] for c in abl["controllers"]) + ")" in doc
+    assert all(f"`{r}`" in doc for r in abl["readings"])
     models = doc[doc.index("of `mc.ablation.models` (default"):doc.index("the Jacobian model unchanged")]
     assert [m for m in abl["models"] if f"`{m}`" in models] == abl["models"]
     assert f"The episodes last {mc['duration']:g} s" in doc and f"<= {mc['success_tolerance'] * 100:g} cm" in doc

@@ -9,6 +9,7 @@ import pytest
 import torch
 
 from ffsr import artifacts, data
+from ffsr.config import ConfigError
 from ffsr.control.qp import CondensedMPC, make_backend
 from ffsr.learn.data import DKNWindows
 from ffsr.learn.dkn import DKN
@@ -133,6 +134,64 @@ def test_the_dmdc_start_is_the_least_squares_fit_in_physical_units():
     m.init_from(A_x, B_x)
     A, B, _ = m.physical_matrices()
     assert np.allclose(A[:12, :12], A_x, atol=1e-6) and np.allclose(B[:12], B_x, atol=1e-6)
+
+
+def test_b_in_the_fits_row_units_is_the_same_model_with_every_row_moved_alike():
+    """input_rows=dmdc: B = diag(r) B~, r the RMS of the fit's rows in the scaled units. The started model is the
+    fit in physical units, the export holds B itself, and one Adam step moves every x-row of B by the same share of
+    its size, where in the scaled units it moves every entry by about lr (a 1e-4 position row by 10x itself)."""
+    rng = np.random.default_rng(0)
+    B_x = 0.1 * rng.normal(size=(12, 6))
+    B_x[:6] *= 0.005                                  # position rows dT/2 of the rate rows, as on the plant
+    A_x = np.eye(12) + 0.01 * rng.normal(size=(12, 12))
+    steps = {}
+    for rows in ("unit", "dmdc"):
+        m = module()
+        if rows == "dmdc":
+            m.rows_from(B_x)
+        m.init_from(A_x, B_x)
+        A, B, _ = m.physical_matrices()
+        assert np.allclose(B[:12], B_x, rtol=1e-5, atol=1e-12) and np.allclose(A[:12, :12], A_x, atol=1e-6)
+        assert np.allclose(ExportedDKN.from_module(m).B, B)
+        opt = torch.optim.Adam(m.parameters(), lr=1e-3)
+        x, u = batch()
+        m.train()
+        m._loss((x, u))["loss"].backward()
+        opt.step()
+        B_after = m.physical_matrices()[1][:12]
+        steps[rows] = np.linalg.norm(B_after - B_x, axis=1) / np.linalg.norm(B_x, axis=1)
+    assert steps["unit"][:6].min() > 5 * steps["unit"][6:].max()          # position rows: noise against their size
+    assert steps["dmdc"].max() < 3 * steps["dmdc"].min() and steps["dmdc"].max() < 0.02
+
+
+def test_a_checkpoint_without_b_rows_loads_with_bs_scaled_units(tmp_path):
+    """A module saved without the ``B_rows`` buffer (B trained in the scaled units) loads with ones there: the same
+    physical model."""
+    import lightning as L
+
+    m = module()
+    path = tmp_path / "model.ckpt"
+    torch.save({"state_dict": {k: v for k, v in m.state_dict().items() if k != "B_rows"},
+                "hyper_parameters": dict(m.hparams), "pytorch-lightning_version": L.__version__}, path)
+    back = DKN.load_from_checkpoint(path, map_location="cpu", weights_only=False)   # this test's own file
+    assert torch.equal(back.B_rows, torch.ones(m.hparams.d))
+    assert all(np.array_equal(a, b) for a, b in zip(back.physical_matrices(), m.physical_matrices()))
+
+
+def test_a_spliced_model_changes_one_block_of_cb_and_nothing_else(data_out, dkn_out):
+    """``<base>+position:<donor>``: base's lift, A and rate rows, donor's position rows (the one-part experiment)."""
+    from ffsr.learn import registry
+
+    base, donor = registry.resolve("linear", "lifted").load(data_out), registry.resolve("dkn_d16", "lifted").load(data_out)
+    for part, rows, other in (("position", slice(0, 6), slice(6, 12)), ("rate", slice(6, 12), slice(0, 6))):
+        spliced = registry.resolve(f"linear+{part}:dkn_d16", "lifted").load(data_out)
+        assert np.array_equal(spliced.B[rows], (donor.C @ donor.B)[rows])
+        assert np.array_equal(spliced.B[other], base.B[other]) and np.array_equal(spliced.A, base.A)
+    spec = registry.resolve("dkn_d16+rate:linear", "lifted")
+    assert spec.for_seed(2).name == "dkn_d16_seed2+rate:linear"     # a training seed reaches the trained part only
+    assert registry.resolve("linear+rate:dkn_d16_seed1", "lifted").for_seed(3).name == "linear+rate:dkn_d16_seed1"
+    with pytest.raises(ConfigError, match="constant input matrix"):
+        registry.resolve("linear+rate:nominal_input", "lifted").load(data_out)
 
 
 def test_edmdc_recovers_a_system_that_is_linear_in_its_dictionary():

@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 
 from ffsr import artifacts
+from ffsr.config import ConfigError
 from ffsr.record import blueprint_views, verify
 from pipelines import monte_carlo
 from tests.conftest import TINY_MC
@@ -25,8 +26,9 @@ def test_outputs(mc_out):
     out, res = mc_out
     d = artifacts.monte_carlo_dir(out)
     ep = pd.read_parquet(d / "episodes.parquet")
-    assert len(ep) == 4 * 4 + 2 * 2 and set(ep.variant) == {"tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc",
-                                                             "tfo_mpc@linear", "dk_mpc@linear"}
+    assert len(ep) == 4 * 4 + 2 * 3 and set(ep.variant) == {"tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc",
+                                                             "tfo_mpc@linear", "dk_mpc@linear",
+                                                             "dk_fosmc[dk_form=discrete]"}
     for col in ("episode", "kind", "mass_scale_0", "inertia_scale_6", "disturbance_amplitude", "disturbance_phase",
                 "theta0_1", "target_x", "target_distance", "rmse", "itse", "isci", "attitude_disturbance",
                 "final_error", "success", "qp_failures", "failed", "reason", "wall_s"):
@@ -67,6 +69,25 @@ def test_workers_and_resume_give_the_same_numbers(mc_out, tmp_path):
     again = monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, "record.enabled=false"]))
     assert again["computed"] == 1
     pd.testing.assert_frame_equal(numbers(again["frame"]), numbers(first["frame"]))
+
+
+def test_a_reading_is_the_controller_run_with_that_setting(mc_out, tmp_path):
+    """Variant dk_fosmc[dk_form=discrete] on the ablation's draws: the rows of a run of DK-FOSMC with
+    controller.dk_form=discrete, and not those of its default reading."""
+    out, first = mc_out
+    work = inputs_only(out, tmp_path / "out")
+    alone = monte_carlo.run(compose_stage("monte_carlo", work, [
+        *TINY_MC, "mc.ablation.episodes=0", "controller=dk_fosmc", "controller.dk_form=discrete",
+        "mc.reference=dk_fosmc", "record.enabled=false"]))
+    frame = first["frame"].set_index(["episode", "variant"])
+    for e in (0, 1):
+        got = frame.loc[(e, "dk_fosmc[dk_form=discrete]")]
+        expect = alone["frame"].set_index(["episode", "variant"]).loc[(e, "dk_fosmc")]
+        for m in ("rmse", "itse", "isci", "final_error"):
+            assert got[m] == pytest.approx(expect[m], rel=1e-9), (e, m)
+        assert got.rmse != pytest.approx(frame.loc[(e, "dk_fosmc")].rmse, rel=1e-3)
+    with pytest.raises(ConfigError, match="readings"):
+        monte_carlo.run(compose_stage("monte_carlo", work, [*TINY_MC, 'mc.ablation.readings=["dk_fosmc:dk_form"]']))
 
 
 def test_without_the_ablation_one_controller_runs_the_same_draws(mc_out, tmp_path):

@@ -408,3 +408,35 @@ def test_a_model_trained_for_seed_0_alone_is_stated_on_that_seed_alone():
     assert bz.startswith("- tfo_mpc on dkn_d40_bz: -2.0 % [") and "on seed 0 alone" in bz and "nan" not in bz
     assert bz.endswith("per seed 0: -2.0 %; lower than no lifting in 1 of 1.")
     assert sorted(res.tables["ablation_over_seeds"].groupby("model").size().items()) == [("dkn_d30", 3), ("dkn_d40_bz", 1)]
+
+
+def test_a_claim_is_reproduced_only_where_every_reading_and_seed_holds_it():
+    """The Monte Carlo claims under the other reading of DK-FOSMC's gains: where that reading makes DK-FOSMC the
+    most accurate, the accuracy claims depend on it; the others are reproduced. A model reading is formed only where
+    every controller that runs on a lifted model ran it."""
+    from ffsr.report import readings
+
+    reading = "dk_fosmc[dk_form=discrete]"
+    frame = episodes(rmse=(*GOOD["rmse"], 0.005), itse=(*GOOD["itse"], 5), isci=(*GOOD["isci"], 300),
+                     success=(0.9, 0.5, 0.7, 0.6, 0.7), extra=(reading,), ablation=100)
+    frame.loc[frame.variant == reading, "method"] = "dk_fosmc"
+    controllers = {v: {**c, "uses_model": v != "exp_ctfosmc"} for v, c in CONTROLLERS.items()}
+    prov = {"mc": {"ablation": {"episodes": 100}, "confidence": 0.95, "bootstrap_resamples": 200,
+                   "reference": "tfo_mpc"}, "controllers": controllers, "seed": 0}
+    reads = readings.readings_of(set(frame.variant) | {"tfo_mpc@m2", "dk_mpc@m2"}, controllers, ("m2",))
+    assert [r.name for r in reads] == ["default", reading]       # dk_fosmc@m2 is missing: no reading m2
+    swapped = readings.under(frame, reads[1], list(controllers), 100)
+    assert set(swapped.variant) == set(controllers)
+    assert np.array_equal(swapped[swapped.variant == "dk_fosmc"].rmse, frame[frame.variant == reading].rmse)
+    table, lines = readings.over_readings({0: frame, 1: frame}, {0: prov, 1: prov}, ("m2",), SIG)
+    by = table.set_index("text")
+    assert set(by["default"]) == {"2 of 2"}
+    lowest = [t for t in by.index if "lowest mean RMSE" in t or "lowest mean ITSE" in t]
+    assert lowest and all(by.loc[t, reading] == "0 of 2" for t in lowest)
+    assert all(by.loc[t, "verdict"] == f"depends on the reading (holds: default; fails: {reading})" for t in lowest)
+    assert "reproduced" in set(by.verdict)
+    assert readings.verdict({"a": {0: True, 1: False}, "b": {0: True, 1: True}}) == \
+        "depends on the reading (holds: b; by seed: a)"
+    assert readings.verdict({"a": {0: True, 1: False}, "b": {0: False, 1: True}}) == "depends on the seed"
+    assert readings.verdict({"a": {0: False, 1: False}, "b": {0: False}}) == "not reproduced"
+    assert readings.verdict({}) == "not tested"

@@ -17,6 +17,7 @@ from ffsr.report import document
 from ffsr.report.claims import claims_json
 from ffsr.report.tables import case_table
 from ffsr.studies import seeds as seed_study
+from ffsr.study.stats import base_of
 from tests.conftest import TINY_CASE, TINY_DEN, TINY_DKN, TINY_DKN_MULTISTEP, TINY_MC, TINY_TABLES
 from tests.stage_utils import compose_stage, group, inputs_only, run_cli, run_stage
 
@@ -168,7 +169,7 @@ def test_the_model_swap_crosses_the_seeds_and_its_diagonal_is_each_seeds_own_stu
                                        "model": "dkn_d16"}
     for k in (0, 1):
         own = pd.read_parquet(artifacts.monte_carlo_dir(artifacts.seed_root(out, k)) / "episodes.parquet")
-        own = own[~own.variant.str.contains("@")].set_index(["episode", "variant"]).sort_index()
+        own = own[own.variant.map(base_of) == own.variant].set_index(["episode", "variant"]).sort_index()
         mine = frame[(frame.den_seed == k) & (frame.dkn_seed == k)].set_index(["episode", "variant"]).sort_index()
         assert list(mine.index) == list(own.index)
         assert np.allclose(mine.rmse, own.rmse, rtol=1e-9, atol=0) and (mine.success == own.success).all()

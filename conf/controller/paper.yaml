@@ -26,9 +26,11 @@ K: [200, 200, 200, 200, 200, 200, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]          # diag(
 # TFO-MPC's own
 fractional_horizon: frozen   # frozen | fixed_point (docs/control.md)
 fixed_point_iterations: 2    # QP solves per step when fixed_point [-]
+# DK-FOSMC's own (eq. 31)
+dk_form: literal         # literal (eq. 31 as printed: rate pole 0.80) | discrete (bracket x dT: rate pole 0.998; docs/control.md)
 # Exp-CTFOSMC's own (eqs. 32-33)
 Kv: [20000, 20000, 20000, 20000, 20000, 20000, 20, 20, 20, 20, 20, 20]   # diag(20000 I6, 20 I6) [-]
-exp_form: discrete       # discrete | literal (eq. 32 read literally diverges at dt = 10 ms)
+exp_form: discrete       # discrete (bracket x dT: rate pole 0.80) | literal (eq. 32 as printed: rate pole -19, diverges; docs/control.md)
 exp_reference: jacobian  # jacobian (explicit nominal J_g) | den (the learned Jacobian model)
 # online self-learning of the lifted model in the MPCs (docs/adaptation.md); none = the paper's fixed model
 adapt: none              # none | rls ([A B] + Jacobian) | rls_model ([A B]) | rls_input (B) | rls_jacobian

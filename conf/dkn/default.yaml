@@ -1,6 +1,9 @@
 # DKN (eqs. 17-19): ResNet encoder, z = [x; Phi(x)] in R^d, z+ = A z + B u. Paper: 3 blocks of 256, ReLU,
-# d = 30, S = 9, alpha1 = alpha2 = 1, Adam lr 1e-3. These defaults are the paper's model;
-# conf/dkn/{multistep,input_network,dmdc_multistep}.yaml are the other models (docs/learning.md).
+# d = 30, S = 9, alpha1 = alpha2 = 1, Adam lr 1e-3. These defaults are the paper's model, with the two choices it
+# leaves open that identify B (docs/learning.md, "A DKN whose input matrix is identified"): A's and B's x-block start
+# at the least-squares fit, and B's x-rows are trained in units of that fit's rows. conf/dkn/identity.yaml is the
+# same model started at A = I, B = 0 in the scaled units; conf/dkn/{multistep,input_network,dmdc_multistep}.yaml
+# are the other models.
 d: 30                    # lifted dimension (>= 12; 12 = no lifting) [-]
 blocks: 3                # residual blocks [-]
 width: 256               # neurons per layer [-]
@@ -10,7 +13,8 @@ objective: paper         # paper (eq. 19) | state (predicted x only) | relative 
 discount: 1.0            # state objective: weight gamma^(i-1) of predicted step i [-]
 alpha1: 1.0              # weight of the lifted-space term [-]
 alpha2: 1.0              # weight of the state term [-]
-init: identity           # identity | dmdc (x-block of A and B from the least-squares fit)
+init: dmdc               # identity (A = I, B = 0) | dmdc (x-block of A and B from the least-squares fit)
+input_rows: dmdc         # unit | dmdc (B's x-rows trained in units of the DMDc fit's row RMS: Adam's step the same share of every row)
 input: constant          # constant (the paper's B) | network (B + G(theta), a state-dependent input matrix)
 input_width: 128         # neurons per layer of G [-]
 schedule: constant       # constant | cosine (learning rate over the epochs)

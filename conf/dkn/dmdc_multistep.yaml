@@ -8,6 +8,7 @@ tag: multistep           # models/dkn_d12_multistep
 objective: state
 horizon: 10
 init: dmdc
+input_rows: unit         # B in the scaled units (its own study chose the rest)
 schedule: cosine
 monitor: rmse
 max_epochs: 20

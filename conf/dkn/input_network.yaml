@@ -13,6 +13,7 @@ input: network
 input_width: 256
 horizon: 10
 init: dmdc
+input_rows: unit         # B in the scaled units (its own study chose the rest)
 schedule: cosine
 monitor: rmse
 weight_decay: 1.0e-3

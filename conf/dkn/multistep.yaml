@@ -14,6 +14,7 @@ blocks: 2
 horizon: 20
 discount: 0.95
 init: dmdc
+input_rows: unit         # B in the scaled units (its own study chose the rest)
 schedule: cosine
 monitor: rmse
 lr: 3.0e-4

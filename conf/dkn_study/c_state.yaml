@@ -3,3 +3,5 @@
 objective: state
 horizon: 10
 tag: study-c
+init: identity
+input_rows: unit

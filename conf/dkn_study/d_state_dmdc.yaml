@@ -4,3 +4,4 @@ objective: state
 horizon: 10
 init: dmdc
 tag: study-d
+input_rows: unit

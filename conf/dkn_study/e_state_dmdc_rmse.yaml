@@ -5,3 +5,4 @@ horizon: 10
 init: dmdc
 monitor: rmse
 tag: study-e
+input_rows: unit

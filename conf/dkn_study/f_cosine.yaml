@@ -8,3 +8,4 @@ schedule: cosine
 max_epochs: 20
 patience: 20
 tag: study-f
+input_rows: unit

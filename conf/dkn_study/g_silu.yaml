@@ -9,3 +9,4 @@ max_epochs: 20
 patience: 20
 activation: silu
 tag: study-g
+input_rows: unit

@@ -14,3 +14,4 @@ weight_decay: 1.0e-3
 lr: 3.0e-4
 batch_size: 512
 tag: study-i
+input_rows: unit

@@ -27,9 +27,14 @@ targets:
   radius: [0.03, 0.08]   # circle radius (eq. 35: 0.071) [m]
   omega: 0.15707963267948966   # circle rate, eq. 35's pi / 20 [rad/s]
   max_tries: 1000        # rejection-sampling attempts per target [-]
-ablation:                # other lifted models on episodes 0 .. episodes-1 (25 fixed, 25 circles)
-  episodes: 50           # [-]
-  controllers: [tfo_mpc, dk_mpc]   # each runs every model below: variant <controller>@<model>
+ablation:                # other lifted models and readings on episodes 0 .. episodes-1 (half fixed, half circles)
+  episodes: 100          # [-]
+  controllers: [tfo_mpc, dk_mpc, dk_fosmc]   # each runs every model below: variant <controller>@<model>
   # ffsr/learn/registry.py: no lifting (Table 4's reference row), EDMDc, the DKN trained on the multi-step
-  # objective (Table 4's second column), the state-dependent input matrix; controller.model is the paper's DKN
-  models: [linear, edmdc_poly2, dkn_d30_multistep, dkn_d40_bz]
+  # objective (Table 4's second column), the state-dependent input matrix, the paper's DKN started at A = I, B = 0,
+  # and the nominal robot's own input matrix at the measured state (the model-based upper reference);
+  # controller.model is the paper's DKN with its input matrix identified (docs/learning.md)
+  models: [linear, edmdc_poly2, dkn_d30_multistep, dkn_d40_bz, dkn_d30_identity, nominal_input]
+  # the other reading of each sliding-mode baseline's gains (docs/control.md), on controller.model:
+  # '<controller>:<key>=<value>', variant <controller>[<key>=<value>]
+  readings: ["dk_fosmc:dk_form=discrete", "exp_ctfosmc:exp_form=literal"]

@@ -56,7 +56,7 @@ def bench_models(out, names: tuple[str, ...], theta0: np.ndarray, plugins=None) 
     for name in names:
         spec = registry.resolve(name, "lifted", plugins, "benchmark.models")
         try:
-            model = spec.load(out)
+            model = spec.load_from(out)
         except MissingInputError as e:
             rows.append({"model": name, "missing": str(e).split("(", 1)[-1].rstrip(")")})
             continue

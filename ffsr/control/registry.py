@@ -19,7 +19,7 @@ from pydantic import create_model
 
 from ffsr import config
 from ffsr.config import ConfigError, PlantSettings, RobotParams
-from ffsr.control.dk_fosmc import DKFOSMC
+from ffsr.control.dk_fosmc import DKFOSMC, DKFOSMCSettings
 from ffsr.control.dk_mpc import DKMPC
 from ffsr.control.exp_ctfosmc import ExpCTFOSMC, ExpCTFOSMCSettings
 from ffsr.control.joint_reference import ExplicitJacobianReference, LearnedJacobianReference
@@ -73,7 +73,7 @@ class ControllerSpec:
 
     def describe(self) -> dict:
         """What the outputs keep of it, so that a report needs no registry (and no plug-in) to label a row."""
-        return {"label": self.label, "paper_column": self.paper_column}
+        return {"label": self.label, "paper_column": self.paper_column, "uses_model": self.uses_model}
 
 
 def _tfo_mpc(c: ControlContext) -> Controller:
@@ -89,7 +89,7 @@ def _dk_mpc(c: ControlContext) -> Controller:
 
 def _dk_fosmc(c: ControlContext) -> Controller:
     s = c.settings
-    return DKFOSMC(c.learned_reference(), c.model, s.fractional, s.sliding, c.dt, s.backend)
+    return DKFOSMC(c.learned_reference(), c.model, s.fractional, s.sliding, c.own, c.dt, s.backend)
 
 
 def _exp_ctfosmc(c: ControlContext) -> Controller:
@@ -102,7 +102,7 @@ def _exp_ctfosmc(c: ControlContext) -> Controller:
 BUILTIN: tuple[ControllerSpec, ...] = (
     ControllerSpec("tfo_mpc", "TFO-MPC", _tfo_mpc, paper_column=0, settings=TFOMPCSettings),
     ControllerSpec("dk_mpc", "DK-MPC", _dk_mpc, paper_column=1),
-    ControllerSpec("dk_fosmc", "DK-FOSMC", _dk_fosmc, paper_column=2),
+    ControllerSpec("dk_fosmc", "DK-FOSMC", _dk_fosmc, paper_column=2, settings=DKFOSMCSettings),
     ControllerSpec("exp_ctfosmc", "Exp-CTFOSMC", _exp_ctfosmc, paper_column=3, uses_model=False,
                    settings=ExpCTFOSMCSettings),
 )

@@ -4,8 +4,10 @@ x = [theta (rad), dtheta (rad/s)] (12), u (6) [N m]. Inside the module the state
 and u enters as u / u_scale (scale only, no centring), so the exported physical-unit model
 A_phys = S A S^-1, B_phys = S B / u_scale with S = diag(x_scale, 1) is exactly linear and bias-free.
 The encoder centres its input itself; it is a ResNet (residual blocks h <- h + act(W h + b), ReLU as eq. 17
-by default) with a bias-free output layer. A starts at the identity (or its x-block at the least-squares
-DMDc fit, ``init_from``) and B at zero. d = 12 is no lifting: no encoder, A and B alone.
+by default) with a bias-free output layer. A starts at the identity and B at zero, or their x-block at the
+least-squares DMDc fit (``init_from``); B's rows are trained in the scaled units, or in units of the fit's rows
+(``rows_from``: B = diag(B_rows) B~, so that one Adam step moves every row by the same share of its size).
+d = 12 is no lifting: no encoder, A and B alone.
 
 The input matrix is the paper's constant B (``input="constant"``), or state-dependent,
 B(z) = B + G(theta) (``input="network"``): G a tanh MLP of the standardised joint angles, (d, 6), zero at
@@ -95,15 +97,34 @@ class DKN(L.LightningModule):
         self.register_buffer("x_mean", torch.tensor(x_mean, dtype=torch.float32))
         self.register_buffer("x_scale", torch.tensor(x_scale, dtype=torch.float32))
         self.register_buffer("u_scale", torch.tensor(u_scale, dtype=torch.float32))
+        self.register_buffer("B_rows", torch.ones(d, dtype=torch.float32))
         self.register_buffer("discounts", torch.tensor([discount ** i for i in range(horizon)], dtype=torch.float32))
+
+    def scaled_input(self, B_x: np.ndarray) -> np.ndarray:
+        """The x-rows (12, 6) of the module's input matrix (scaled units) of a physical-unit B_x [per N m]."""
+        s = self.x_scale.double().numpy()
+        return B_x * self.u_scale.double().numpy()[None, :] / s[:, None]
 
     def init_from(self, A_x: np.ndarray, B_x: np.ndarray) -> None:
         """Start the x-block of A and B at a physical-unit linear model x+ = A_x x + B_x u (the DMDc fit)."""
         s = self.x_scale.double().numpy()
         with torch.no_grad():
             self.A.weight[:N_X, :N_X] = torch.as_tensor(A_x * s[None, :] / s[:, None], dtype=torch.float32)
-            self.B.weight[:N_X] = torch.as_tensor(B_x * self.u_scale.double().numpy()[None, :] / s[:, None],
+            self.B.weight[:N_X] = torch.as_tensor(self.scaled_input(B_x) / self.B_rows[:N_X, None].double().numpy(),
                                                   dtype=torch.float32)
+
+    def rows_from(self, B_x: np.ndarray) -> None:
+        """Train B's x-rows in units of the RMS of a physical-unit B_x's rows (the DMDc fit): B = diag(r) B~, B~ the
+        parameter. Adam moves every entry by about its learning rate a step, whatever the entry's size; B's position
+        rows are about dT/2 times its rate rows, 1e-4 in the scaled units against Adam's 1e-3 steps, so in the
+        scaled units they are noise. In these units a step is the same share of every row."""
+        rms = np.sqrt((self.scaled_input(B_x) ** 2).mean(1))
+        with torch.no_grad():
+            self.B_rows[:N_X] = torch.as_tensor(rms, dtype=torch.float32)
+
+    def on_load_checkpoint(self, checkpoint: dict) -> None:
+        """A checkpoint without ``B_rows`` holds a B trained in the scaled units: its rows' units are ones."""
+        checkpoint["state_dict"].setdefault("B_rows", torch.ones(self.hparams.d, dtype=torch.float32))
 
     # -- model ----------------------------------------------------------------------------------
     def lift(self, x: torch.Tensor) -> torch.Tensor:
@@ -115,7 +136,7 @@ class DKN(L.LightningModule):
 
     def step(self, z: torch.Tensor, us: torch.Tensor) -> torch.Tensor:
         """z(k+1) from z(k) and the scaled input u / u_scale (eq. 18 one step at a time, B at z(k))."""
-        zn = self.A(z) + self.B(us)
+        zn = self.A(z) + self.B(us) * self.B_rows
         if self.G is not None:
             theta_std = (z[..., :6] * self.x_scale[:6] - self.x_mean[:6]) / self.x_scale[:6]
             zn = zn + exact.matvec(self.G(theta_std), us)
@@ -186,7 +207,7 @@ class DKN(L.LightningModule):
         S = np.ones(d)
         S[:N_X] = self.x_scale.numpy()
         A = self.A.weight.detach().double().numpy()
-        B = self.B.weight.detach().double().numpy()
+        B = self.B.weight.detach().double().numpy() * self.B_rows.double().numpy()[:, None]
         A_phys = S[:, None] * A / S[None, :]
         B_phys = S[:, None] * B / self.u_scale.double().numpy()[None, :]
         C = np.zeros((N_X, d))

@@ -5,7 +5,10 @@ Names: ``dkn_d<d>`` (the DKN of ``train_dkn dkn.d=<d>``) and its variants ``dkn_
 state-dependent input matrix, conf/dkn/); ``linear`` (the
 no-lifting least squares x+ = A x + B u on the training split, Table 4's reference row); ``edmdc_poly<k>``
 and ``edmdc_rbf<n>`` (EDMDc with a fixed dictionary, fitted on the training split when loaded,
-``ffsr.learn.edmd``); ``den_l<l>`` (the DEN of ``train_den den.hidden_layers=<l>``); and the plug-ins a run
+``ffsr.learn.edmd``); ``den_l<l>`` (the DEN of ``train_den den.hidden_layers=<l>``); ``nominal_input`` (no lifting, the nominal robot's
+input matrix at the measured state: the closed-loop ablation's model-based upper reference, ``ffsr.learn.nominal``);
+``<base>+position:<donor>`` and ``<base>+rate:<donor>`` (base with one block of rows of its CB from donor: the
+one-part experiment of docs/seeds.md); and the plug-ins a run
 declares (``ffsr.plugins``). ``controller.model`` names a
 ``lifted`` model (``ffsr.interfaces.LiftedModel``), ``controller.jacobian`` a ``jacobian`` one
 (``ffsr.interfaces.JacobianModel``). A trained model of another training seed is ``<name>_seed<k>`` (docs/seeds.md).
@@ -45,10 +48,19 @@ class ModelSpec:
     inputs: Callable[[Path], list[Path]]
     settings: type | None = None
     seeded: Callable[[int], "ModelSpec"] | None = None   # a trained model: its spec for another training seed
+    takes_robot: bool = False   # ``load(out_dir, robot=...)``: a model made from the nominal robot's parameters
     named_seed: int | None = None   # the training seed its name pins (``<name>_seed<k>``); None: a run's train.seed
 
     def describe(self) -> dict:
         return {"label": self.label, "kind": self.kind}
+
+    def load_from(self, out: Path, robot=None):
+        """The model from ``out`` (and the nominal robot's parameters, for a model made from them)."""
+        if not self.takes_robot:
+            return self.load(out)
+        if robot is None:
+            raise ConfigError(f"{self.name} is made from the nominal robot, which this stage does not load")
+        return self.load(out, robot=robot)
 
     def for_seed(self, seed: int) -> "ModelSpec":
         """This model trained with training seed ``seed`` (models/<name>_seed<k>; seed 0: the model's own name); itself
@@ -102,7 +114,8 @@ def _seed_producer(producer: str, seed: int) -> str:
 
 DKN_NAME = r"dkn_d(\d+)(?:_([A-Za-z0-9-]+))?"
 DEN_NAME = r"den_l(\d+)"
-DKN_VARIANTS = {"multistep": ("multistep", "multi-step objective"), "bz": ("input_network", "B(z) = B + G(theta)")}
+DKN_VARIANTS = {"multistep": ("multistep", "multi-step objective"), "bz": ("input_network", "B(z) = B + G(theta)"),
+                "identity": ("identity", "identity start (A = I, B = 0)")}
 
 
 def _dkn(m: re.Match, seed: int = 0) -> ModelSpec:
@@ -153,6 +166,58 @@ def _train_split(out: Path) -> list[Path]:
 LINEAR = ModelSpec("linear", "lifted", "no lifting (least squares)", _fit_linear, _train_split)
 
 
+def _nominal_input(out: Path, robot):
+    from ffsr.learn.nominal import NominalInputModel
+    train = artifacts.load_dataset(out)[0]["train"]
+    dt = float(train.t.iloc[1] - train.t.iloc[0])
+    return NominalInputModel(robot, dt, train[[f"theta{i}" for i in range(1, 7)]].to_numpy(float).mean(0))
+
+
+NOMINAL_INPUT = ModelSpec("nominal_input", "lifted", "the nominal robot's input matrix at the measured state",
+                          _nominal_input, _train_split, takes_robot=True)
+
+
+SPLICE_NAME = r"([^+:]+)\+(position|rate):([^+:]+)"
+
+
+def _load_spliced(out: Path, base: ModelSpec, part: str, donor: ModelSpec):
+    """``base`` with the ``part`` rows of its input-to-state block CB taken from ``donor``'s, all else its own."""
+    import dataclasses
+
+    import numpy as np
+
+    def constant(spec: ModelSpec):
+        model = None if spec.takes_robot else spec.load(out)
+        if model is None or model.state_dependent_input or not dataclasses.is_dataclass(model):
+            raise ConfigError(f"{spec.name}: a spliced model needs a constant input matrix of a model ffsr exports")
+        return model
+
+    b, d = constant(base), constant(donor)
+    rows = slice(0, 6) if part == "position" else slice(6, 12)
+    B = np.array(b.B, copy=True)
+    B[rows] = (d.C @ d.B)[rows]
+    return dataclasses.replace(b, B=B)
+
+
+def _spliced(m: re.Match, seed: int = 0) -> ModelSpec:
+    """``<base>+<part>:<donor>``: the one-part experiment (docs/seeds.md), base's CB with donor's position or rate
+    rows; a training seed applies to each part whose name pins none (``dkn_d30_seed1`` stays seed 1's)."""
+    def of_seed(name: str) -> ModelSpec:
+        spec = resolve(name, "lifted")
+        return spec if spec.named_seed is not None else spec.for_seed(seed)
+
+    base, part, donor = of_seed(m.group(1)), m.group(2), of_seed(m.group(3))
+    name = f"{base.name}+{part}:{donor.name}"
+    return ModelSpec(name, "lifted", f"{base.label} with the {part} rows of CB from {donor.label}",
+                     partial(_load_spliced, base=base, part=part, donor=donor),
+                     partial(_spliced_inputs, base=base, donor=donor),
+                     seeded=partial(_seeded, SPLICE_NAME, _spliced, m.group(0)))
+
+
+def _spliced_inputs(out: Path, base: ModelSpec, donor: ModelSpec) -> list[Path]:
+    return [*base.inputs(out), *donor.inputs(out)]
+
+
 @dataclass(frozen=True)
 class Family:
     """Built-in names matching ``pattern``, e.g. ``den_l(\\d+)``; ``make`` builds the spec from the match;
@@ -167,8 +232,9 @@ FAMILIES: tuple[Family, ...] = (
     Family(DKN_NAME, "dkn_d<d>[_<tag>]", _dkn),
     Family(r"edmdc_(poly|rbf)([1-9]\d*)", "edmdc_poly<k>|edmdc_rbf<n>", _edmdc),
     Family(DEN_NAME, "den_l<l>", _den),
+    Family(SPLICE_NAME, "<model>+position|rate:<model>", _spliced),
 )
-FIXED: tuple[ModelSpec, ...] = (LINEAR,)
+FIXED: tuple[ModelSpec, ...] = (LINEAR, NOMINAL_INPUT)
 
 
 def choices(plugins: Mapping[str, ModelSpec] | None = None) -> list[str]:
@@ -179,7 +245,7 @@ def resolve(name: str, kind: str, plugins: Mapping[str, ModelSpec] | None = None
             key: str = "controller.model") -> ModelSpec:
     """The spec of model ``name`` (``<name>_seed<k>``: that model of training seed k); a ConfigError naming ``key`` for
     an unknown name, a model of another kind, or a seed of a model no training seed decides."""
-    seeded = re.fullmatch(r"(.+)_seed(\d+)", name)
+    seeded = None if re.fullmatch(SPLICE_NAME, name) else re.fullmatch(r"(.+)_seed(\d+)", name)
     if seeded and int(seeded.group(2)) == 0:
         raise ConfigError(f"{key}: training seed 0 is the model's own name, {seeded.group(1)} (not {name})")
     if seeded:

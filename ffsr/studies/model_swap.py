@@ -15,6 +15,7 @@ from typing import ClassVar
 import numpy as np
 
 from ffsr.episode import EpisodeResult
+from ffsr.learn.input_blocks import input_blocks
 from ffsr.robot import build_model
 from ffsr.sim import plant_robot
 from ffsr.studies.draws import EpisodeDraw
@@ -50,9 +51,6 @@ def lifted_properties(model) -> dict:
     """What of a lifted model (A, B, C: ``ffsr.interfaces.LiftedModel``) a controller on it depends on: the largest
     |eigenvalue| of A, and of its input-to-state block CB (12 x 6) the ratio of its position rows to its rate rows
     (the plant's: dT / 2), its smallest singular value and its condition number (DK-FOSMC inverts CB: eq. 31)."""
-    cb = model.C @ model.B
-    sv = np.linalg.svd(cb, compute_uv=False)
-    n = cb.shape[0] // 2
+    cb = input_blocks(model.C @ model.B)
     return {"rho_A": float(np.abs(np.linalg.eigvals(model.A)).max()),
-            "cb_position_to_rate": float(np.linalg.norm(cb[:n]) / np.linalg.norm(cb[n:])),
-            "cb_sigma_min": float(sv[-1]), "cb_condition": float(sv[0] / sv[-1])}
+            **{f"cb_{k}": cb[k] for k in ("position_to_rate", "sigma_min", "condition")}}

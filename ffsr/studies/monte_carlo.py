@@ -3,7 +3,8 @@ plant, disturbance, start and reference, one row each; a unit is one episode.
 
 Variants: every controller of ``controller.methods`` on ``controller.model`` (named after the controller), then,
 on the first ``mc.ablation.episodes`` draws, every controller of ``mc.ablation.controllers`` on every model of
-``mc.ablation.models`` (named ``<controller>@<model>``).
+``mc.ablation.models`` (named ``<controller>@<model>``), and every reading of ``mc.ablation.readings``: a controller
+with one of its settings changed, on ``controller.model`` (named ``<controller>[<key>=<value>]``).
 
 A variant that raises (a solver error, or :class:`ffsr.interfaces.NumericalFault`: a NaN or Inf in the plant
 state, a network output, the QP data or the torque) is a row with ``failed`` set and its ``reason``; its metrics
@@ -20,7 +21,7 @@ from typing import ClassVar
 import numpy as np
 
 from ffsr.cases import run_controller
-from ffsr.config import ConfigError, MCSettings
+from ffsr.config import ConfigError, MCSettings, reading_change
 from ffsr.episode import FAULTS, EpisodeResult
 from ffsr.studies.draws import EpisodeDraw, TargetSampler, draw_episode
 from ffsr.study.lockstep import ClosedLoop, LockstepRobot, outcome
@@ -32,11 +33,13 @@ METRICS = ("rmse", "itse", "itse_seconds", "isci", "isci_first_second", "attitud
 
 @dataclass(frozen=True)
 class Variant:
-    """``name`` = the controller, or ``<controller>@<model>`` in the model ablation."""
+    """``name`` = the controller, ``<controller>@<model>`` in the model ablation, ``<controller>[<key>=<value>]`` for a
+    reading; ``changes`` the settings a reading changes."""
 
     name: str
     method: str
     model: str
+    changes: tuple[tuple[str, object], ...] = ()
 
 
 @dataclass
@@ -58,6 +61,15 @@ class MonteCarlo:
         if missing:
             raise ConfigError(f"mc.ablation.controllers: {missing} not among controller.methods {methods} "
                               "(set mc.ablation.episodes=0, or run them)")
+        for i, r in enumerate(self.mc.ablation.readings if self.mc.ablation.episodes else ()):
+            key = f"mc.ablation.readings[{i}]"
+            method, name, value = reading_change(r, key)
+            if method not in methods:
+                raise ConfigError(f"{key}: {method!r} is not among controller.methods {methods}")
+            try:
+                self.loop.setup.settings.replace(**{name: value})
+            except (TypeError, ConfigError) as e:
+                raise ConfigError(f"{key}: {e}") from None
 
     @property
     def units(self) -> int:
@@ -78,8 +90,12 @@ class MonteCarlo:
         return [Variant(m, m, self.loop.setup.settings.model) for m in self.loop.setup.specs]
 
     def ablation_variants(self) -> list[Variant]:
-        a = self.mc.ablation
-        return [Variant(f"{c}@{m}", c, m) for c in a.controllers for m in a.models]
+        a, model = self.mc.ablation, self.loop.setup.settings.model
+        readings = []
+        for r in a.readings:
+            method, name, value = reading_change(r, "mc.ablation.readings")
+            readings.append(Variant(f"{method}[{name}={value}]", method, model, ((name, value),)))
+        return [Variant(f"{c}@{m}", c, m) for c in a.controllers for m in a.models] + readings
 
     def variants(self, episode: int) -> list[Variant]:
         return self.main_variants() + (self.ablation_variants() if episode < self.mc.ablation.episodes else [])
@@ -88,14 +104,17 @@ class MonteCarlo:
         specs, models = self.loop.setup.specs, self.loop.setup.model_specs
         labels = {v.name: specs[v.method].label for v in self.main_variants()}
         if self.mc.ablation.episodes:   # without it, the ablation's models are not loaded
-            labels |= {v.name: f"{specs[v.method].label}, {models[v.model].label}" for v in self.ablation_variants()}
+            labels |= {v.name: f"{specs[v.method].label}, " + (", ".join(f"{k}={x}" for k, x in v.changes) if v.changes
+                                                                 else models[v.model].label)
+                       for v in self.ablation_variants()}
         return labels
 
     # -- the rows ------------------------------------------------------------------------------------
     def run(self, draw: EpisodeDraw, v: Variant):
         """Variant ``v`` alone on ``draw`` (the reference path; a recording reruns it)."""
         lp = self.loop
-        return run_controller(lp.setup, lp.plant, draw.path(), draw.theta0, self.mc.duration, v.method, v.model,
+        setup = lp.setup.with_settings(lp.setup.settings.replace(**dict(v.changes))) if v.changes else lp.setup
+        return run_controller(setup, lp.plant, draw.path(), draw.theta0, self.mc.duration, v.method, v.model,
                               draw.variation(), self.mc.success_window)
 
     def _row(self, cols: dict, v: Variant, metrics: dict, reason: str, wall: float) -> dict:
@@ -136,7 +155,7 @@ class MonteCarlo:
         ``wall_s`` is the batch's wall time shared equally among its robots."""
         draws = {e: self.draw(e) for e in chunk}
         jobs = [(draws[e], v) for e in chunk for v in self.variants(e)]
-        run = self.loop.lockstep([LockstepRobot(d.variation(), d.theta0, d.path(), v.method, v.model)
+        run = self.loop.lockstep([LockstepRobot(d.variation(), d.theta0, d.path(), v.method, v.model, changes=v.changes)
                                   for d, v in jobs], self.mc.duration)
         rows: dict[int, list[dict]] = {e: [] for e in chunk}
         cols = {e: d.columns(self.loop.robot) for e, d in draws.items()}

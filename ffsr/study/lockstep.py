@@ -42,6 +42,7 @@ class LockstepRobot:
     model: str
     adapt: str | None = None
     grasp: Grasp | None = None
+    changes: tuple[tuple[str, object], ...] = ()   # controller settings changed for this robot (a reading)
 
 
 @dataclass
@@ -92,11 +93,12 @@ def run_lockstep(setup, plant: PlantSettings, robots: list[LockstepRobot], durat
     """Every robot for ``duration`` [s], their plants stepped as one batch, each with its own controller built by
     ``setup`` (``ffsr.cases.ControlSetup``) from the nominal robot (faults isolated per robot). The series hold no
     momentum and disturbance (NaN): no study's row reads them, nor a closed-loop recording."""
-    order = sorted(range(len(robots)), key=lambda i: (robots[i].method, robots[i].model, robots[i].adapt or ""))
+    order = sorted(range(len(robots)), key=lambda i: (robots[i].method, robots[i].model, robots[i].adapt or "",
+                                                      repr(robots[i].changes)))
     inner = [robots[i] for i in order]
     sim = Simulator.of(setup.nominal, plant, [r.variation for r in inner])
     sim.reset(np.stack([r.theta0 for r in inner]))
-    controllers = [setup.build(r.method, plant, r.model, r.adapt) for r in inner]
+    controllers = [setup.build(r.method, plant, r.model, r.adapt, r.changes) for r in inner]
     events: dict[int, list] = {}
     for b, r in enumerate(inner):
         if r.grasp is not None:

@@ -61,8 +61,9 @@ def p_column(metric: str, reference: str) -> str:
 
 
 def base_of(variant: str) -> str:
-    """The main variant an ablation variant ``<controller>@<model>`` changes the model of: ``<controller>``."""
-    return variant.split("@", 1)[0]
+    """The main variant an ablation variant changes: ``<controller>`` of ``<controller>@<model>`` (another model) and of
+    ``<controller>[<key>=<value>]`` (a reading of its settings); a main variant itself."""
+    return variant.split("@", 1)[0].split("[", 1)[0]
 
 
 class Grids:
@@ -179,7 +180,7 @@ def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int,
             row["success_seeds"] = _seeds_text(est.per_seed)
             if variant != reference and reference in grids.by_variant:
                 _compare(row, grids, variant, reference, reference, settings)
-            if "@" in variant and base_of(variant) in grids.by_variant:
+            if base_of(variant) != variant and base_of(variant) in grids.by_variant:
                 _compare(row, grids, variant, base_of(variant), "base", settings)
             rows.append(row)
     return pd.DataFrame(rows)

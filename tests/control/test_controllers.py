@@ -82,6 +82,28 @@ def test_dk_fosmc_is_eq_31_at_every_step(setup, ctrl, plant, case1):
     assert laws_along_a_run("dk_fosmc", setup, ctrl, plant, case1, 40, law) < 1e-9
     # the two sums differ (a law that used D[e(k)] twice, or lambda = 1, would not pass)
     assert laws_along_a_run("dk_fosmc", setup, ctrl.replace(lam=0.9), plant, case1, 5, law) > 1e-3
+    # dk_form=discrete: the same bracket read as a continuous-time rate, times dT
+    discrete = ctrl.replace(dk_form="discrete")
+    assert laws_along_a_run("dk_fosmc", setup, discrete, plant, case1, 40,
+                            lambda m, x_d, hist: plant.dt * law(m, x_d, hist)) < 1e-9
+    assert laws_along_a_run("dk_fosmc", setup, discrete, plant, case1, 5, law) > 0.5
+
+
+@pytest.mark.parametrize("form, pole", [("literal", 0.80), ("discrete", 0.998)])
+def test_dk_fosmc_rate_pole_on_the_nominal_input_matrix(robot, ctrl, plant, form, pole):
+    """theta_dot(k+1) = theta_dot + dT H*^-1 u with u = g (CB)^+ K e, e = [0; -theta_dot] (theta_dot_d = 0), CB the
+    nominal robot's [dT^2/2 I; dT I] H*^-1: d/d theta_dot = I - g K_rate / (1 + dT^2/4), g = 1 or dT."""
+    from ffsr.control.dk_fosmc import bracket_scale
+    from ffsr.learn.nominal import NominalInputModel
+
+    dt = plant.dt
+    B = NominalInputModel(robot, dt, plant.theta0).B
+    gain = bracket_scale(dt, form) * np.linalg.pinv(B)
+    K = ctrl.sliding.K
+    dbracket = np.concatenate([np.zeros((6, 6)), -np.diag(K[6:])])   # K e, e's rate part -theta_dot
+    jac = np.eye(6) + B[6:] @ gain @ dbracket
+    assert np.allclose(jac, np.diag(np.diag(jac)), atol=1e-9)           # the joints decouple: B's H*^-1 cancels
+    assert np.allclose(np.diag(jac), pole, atol=5e-4)
 
 
 def test_exp_ctfosmc_is_eqs_32_33_at_every_step(setup, ctrl, plant, case1):

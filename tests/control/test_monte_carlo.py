@@ -127,7 +127,8 @@ def test_two_substeps_give_the_metrics_of_ten(ctx, mc_plant):
 def test_episode_rows_pair_every_variant_with_the_same_draw(ctx):
     rows = alone(ctx, 1)
     assert [r["variant"] for r in rows] == ["tfo_mpc", "dk_mpc", "dk_fosmc", "exp_ctfosmc", "tfo_mpc@linear",
-                                                "dk_mpc@linear"]
+                                                "dk_mpc@linear", "dk_fosmc@linear", "dk_fosmc[dk_form=discrete]",
+                                                "exp_ctfosmc[exp_form=literal]"]
     assert len({(r["target_x"], r["mass_scale_3"], r["disturbance_phase"]) for r in rows}) == 1
     assert not any(r["failed"] for r in rows) and all(np.isfinite(r["rmse"]) for r in rows)
     assert all(r["success"] == (r["final_error"] <= 0.01) for r in rows)
