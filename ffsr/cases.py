@@ -124,14 +124,14 @@ class CaseRun:
 
 def run_controller(setup: ControlSetup, plant: PlantSettings, path: EEPath, theta0: np.ndarray, duration: float,
                    method: str, model: str | None = None, variation: RobotVariation = RobotVariation(),
-                   final_window: float = 1.0) -> CaseRun:
-    """Controller ``method`` (on lifted ``model``, default ``controller.model``) from rest at ``theta0`` [rad]
-    tracking ``path`` for ``duration`` [s] on a fresh plant (``sim.*`` and the robot's ``variation``); metrics
-    with their final window [s]."""
+                   final_window: float = 1.0, changes: tuple = ()) -> CaseRun:
+    """Controller ``method`` (on lifted ``model``, default ``controller.model``; its settings ``changes``) from rest at
+    ``theta0`` [rad] tracking ``path`` for ``duration`` [s] on a fresh plant (``sim.*`` and the robot's
+    ``variation``); metrics with their final window [s]."""
     steps = int(round(duration / plant.dt))
     sim = Simulator.of(setup.nominal, plant, variation)
     sim.reset(theta0)
-    controller = setup.build(method, plant, model)
+    controller = setup.build(method, plant, model, changes=changes)
     t0 = time.perf_counter()
     res = run_episode(sim, controller, path, steps)
     wall = time.perf_counter() - t0

@@ -75,6 +75,12 @@ def split_by_trajectory(traj_ids: np.ndarray, val_fraction: float, test_fraction
             "train": np.sort(perm[n_test + n_val:])}
 
 
+def control_period(df: pd.DataFrame) -> float:
+    """dt [s] of the dataset, from the time column of one trajectory."""
+    t = df.loc[df.traj == df.traj.iloc[0], "t"].to_numpy()
+    return float(np.median(np.diff(t)))
+
+
 def window_starts(traj: np.ndarray, length: int) -> np.ndarray:
     """Row indices s such that rows s .. s+length-1 are consecutive steps of one trajectory."""
     n = len(traj)

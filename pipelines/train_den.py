@@ -19,8 +19,9 @@ from omegaconf import DictConfig
 from ffsr import artifacts
 from ffsr import data as trajectory_data
 from ffsr.config import DENSettings, RobotParams, StageSettings, TrainModeSettings, TrainSeedSettings
+from ffsr.data import control_period
 from ffsr.io import atomic_dirs, write_json
-from ffsr.learn.data import DENData, control_period
+from ffsr.learn.data import DENData
 from ffsr.learn.den import DEN
 from ffsr.learn.evaluate import analytic_dp, den_metrics
 from ffsr.learn.export import ExportedDEN

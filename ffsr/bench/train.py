@@ -19,7 +19,8 @@ def bench_train(den_s: DENSettings, out: Path, epochs: int, seed: int) -> BenchR
     from torch.utils.data import DataLoader, TensorDataset
 
     from ffsr import data
-    from ffsr.learn.data import DENData, control_period
+    from ffsr.data import control_period
+    from ffsr.learn.data import DENData
     from ffsr.learn.den import DEN
     from ffsr.learn.fit import quiet_expected_warnings
 

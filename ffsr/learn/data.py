@@ -18,12 +18,6 @@ from ffsr import data
 from ffsr.data import window_starts
 
 
-def control_period(df: pd.DataFrame) -> float:
-    """dt [s] of the dataset, from the time column of one trajectory."""
-    t = df.loc[df.traj == df.traj.iloc[0], "t"].to_numpy()
-    return float(np.median(np.diff(t)))
-
-
 class ShuffledBatches(IterableDataset):
     """Yields ``fetch(idx)`` for consecutive slices of a permutation of range(n); new order each epoch."""
 

@@ -167,10 +167,11 @@ LINEAR = ModelSpec("linear", "lifted", "no lifting (least squares)", _fit_linear
 
 
 def _nominal_input(out: Path, robot):
+    from ffsr.data import THETA, control_period
     from ffsr.learn.nominal import NominalInputModel
+
     train = artifacts.load_dataset(out)[0]["train"]
-    dt = float(train.t.iloc[1] - train.t.iloc[0])
-    return NominalInputModel(robot, dt, train[[f"theta{i}" for i in range(1, 7)]].to_numpy(float).mean(0))
+    return NominalInputModel(robot, control_period(train), train[THETA].to_numpy(float).mean(0))
 
 
 NOMINAL_INPUT = ModelSpec("nominal_input", "lifted", "the nominal robot's input matrix at the measured state",

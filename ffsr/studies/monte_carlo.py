@@ -61,13 +61,12 @@ class MonteCarlo:
         if missing:
             raise ConfigError(f"mc.ablation.controllers: {missing} not among controller.methods {methods} "
                               "(set mc.ablation.episodes=0, or run them)")
-        for i, r in enumerate(self.mc.ablation.readings if self.mc.ablation.episodes else ()):
+        for i, v in enumerate(self.reading_variants() if self.mc.ablation.episodes else ()):
             key = f"mc.ablation.readings[{i}]"
-            method, name, value = reading_change(r, key)
-            if method not in methods:
-                raise ConfigError(f"{key}: {method!r} is not among controller.methods {methods}")
+            if v.method not in methods:
+                raise ConfigError(f"{key}: {v.method!r} is not among controller.methods {methods}")
             try:
-                self.loop.setup.settings.replace(**{name: value})
+                self.loop.setup.settings.replace(**dict(v.changes))
             except (TypeError, ConfigError) as e:
                 raise ConfigError(f"{key}: {e}") from None
 
@@ -89,13 +88,17 @@ class MonteCarlo:
     def main_variants(self) -> list[Variant]:
         return [Variant(m, m, self.loop.setup.settings.model) for m in self.loop.setup.specs]
 
+    def reading_variants(self) -> list[Variant]:
+        """Every reading of ``mc.ablation.readings``, on ``controller.model``."""
+        model, out = self.loop.setup.settings.model, []
+        for i, r in enumerate(self.mc.ablation.readings):
+            method, name, value = reading_change(r, f"mc.ablation.readings[{i}]")
+            out.append(Variant(f"{method}[{name}={value}]", method, model, ((name, value),)))
+        return out
+
     def ablation_variants(self) -> list[Variant]:
-        a, model = self.mc.ablation, self.loop.setup.settings.model
-        readings = []
-        for r in a.readings:
-            method, name, value = reading_change(r, "mc.ablation.readings")
-            readings.append(Variant(f"{method}[{name}={value}]", method, model, ((name, value),)))
-        return [Variant(f"{c}@{m}", c, m) for c in a.controllers for m in a.models] + readings
+        a = self.mc.ablation
+        return [Variant(f"{c}@{m}", c, m) for c in a.controllers for m in a.models] + self.reading_variants()
 
     def variants(self, episode: int) -> list[Variant]:
         return self.main_variants() + (self.ablation_variants() if episode < self.mc.ablation.episodes else [])
@@ -113,9 +116,8 @@ class MonteCarlo:
     def run(self, draw: EpisodeDraw, v: Variant):
         """Variant ``v`` alone on ``draw`` (the reference path; a recording reruns it)."""
         lp = self.loop
-        setup = lp.setup.with_settings(lp.setup.settings.replace(**dict(v.changes))) if v.changes else lp.setup
-        return run_controller(setup, lp.plant, draw.path(), draw.theta0, self.mc.duration, v.method, v.model,
-                              draw.variation(), self.mc.success_window)
+        return run_controller(lp.setup, lp.plant, draw.path(), draw.theta0, self.mc.duration, v.method, v.model,
+                              draw.variation(), self.mc.success_window, v.changes)
 
     def _row(self, cols: dict, v: Variant, metrics: dict, reason: str, wall: float) -> dict:
         if reason:
