@@ -1,6 +1,7 @@
 """The paper's figures as PNG files (matplotlib, headless)."""
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -195,21 +196,27 @@ def solve_times(path: Path, runs: dict, title: str) -> None:
 
 def mc_distributions(path: Path, frame, variants: list[str], labels: dict, metrics: list[tuple[str, str]],
                      title: str) -> None:
-    """One box plot per metric (log scale), a box per variant; failed runs left out (their count in the label)."""
-    fig, ax = plt.subplots(1, len(metrics), figsize=(3.3 * len(metrics), 4.2), squeeze=False)
+    """One box plot per metric (log scale), a horizontal box per variant, the variants named once at the left (long
+    labels wrapped) and the figure as tall as they need; failed runs left out (their count in the label)."""
+    names = []
+    for v in variants:
+        failed = int(frame[frame.variant == v].failed.sum())
+        names.append(textwrap.fill(labels.get(v, v), 48) + (f" ({failed} failed)" if failed else ""))
+    rows = sum(n.count("\n") + 1 for n in names)
+    fig, ax = plt.subplots(1, len(metrics), figsize=(3.3 * len(metrics) + 3.0, max(2.8, 1.4 + 0.22 * rows + 0.1 * len(names))),
+                           squeeze=False, sharey=True)
     for a, (m, unit) in zip(ax[0], metrics):
-        data, names = [], []
+        data = []
         for v in variants:
             g = frame[(frame.variant == v)]
             ok = g.loc[~g.failed, m].to_numpy(float)
-            ok = ok[np.isfinite(ok) & (ok > 0)]
-            data.append(ok)
-            failed = int(g.failed.sum())
-            names.append(labels.get(v, v) + (f"\n({failed} failed)" if failed else ""))
-        a.boxplot(data, whis=(5, 95), showmeans=True, flierprops={"markersize": 3})
-        a.set_xticks(range(1, len(names) + 1), names, rotation=35, ha="right", fontsize=7)
-        a.set_yscale("log")
+            data.append(ok[np.isfinite(ok) & (ok > 0)])
+        a.boxplot(data, whis=(5, 95), showmeans=True, flierprops={"markersize": 3}, vert=False)
+        a.set_xscale("log")
+        a.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())   # a narrow decade: no crowded minor labels
         a.set_title(f"{m} [{unit}]" if unit else m, fontsize=9)
+    ax[0, 0].set_yticks(range(1, len(names) + 1), names, fontsize=7)
+    ax[0, 0].invert_yaxis()                 # the first variant on top
     fig.suptitle(title, fontsize=10)
     _save(fig, path)
 
