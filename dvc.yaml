@@ -469,6 +469,7 @@ stages:
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/variants.py
       - conf/case/case1.yaml
       - conf/control_case1.yaml
       - conf/controller/all.yaml
@@ -476,18 +477,21 @@ stages:
       - conf/plant/default.yaml
       - conf/plant/uncertain.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
       - conf/train/default.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity/dkn.npz   # readings.models
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
       - controller
     outs:
       - ${out_dir}/control/case1/metrics.csv
+      - ${out_dir}/control/case1/readings.csv
       - ${out_dir}/control/case1/provenance.json
       - ${out_dir}/control/case1/error.csv
       - ${out_dir}/control/case1/timing.csv
@@ -549,6 +553,7 @@ stages:
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/variants.py
       - conf/case/case2.yaml
       - conf/control_case2.yaml
       - conf/controller/all.yaml
@@ -556,18 +561,21 @@ stages:
       - conf/plant/default.yaml
       - conf/plant/uncertain.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
       - conf/train/default.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity/dkn.npz   # readings.models
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
       - controller
     outs:
       - ${out_dir}/control/case2/metrics.csv
+      - ${out_dir}/control/case2/readings.csv
       - ${out_dir}/control/case2/provenance.json
       - ${out_dir}/control/case2/error.csv
       - ${out_dir}/control/case2/timing.csv
@@ -585,6 +593,210 @@ stages:
     metrics:
       - ${out_dir}/control/case2/metrics.json:
           cache: false
+
+  paper_scale:
+    # the start and run length of each case that the paper's Tables 5-6 imply (ffsr/scale.py, docs/control.md)
+    cmd: >-
+      python -m pipelines.paper_scale out_dir=${out_dir} seed=${seed}
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/paper_scale.py
+      - ffsr/artifacts.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/references.py
+      - ffsr/report/tables.py
+      - ffsr/robot.py
+      - ffsr/scale.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/variants.py
+      - conf/case/case1.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/paper_scale.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/scale/default.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - conf/tables/default.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/paper_scale:      # the reconstruction, small: in git
+          cache: false
+
+  control_case1_paper_scale:
+    # case 1 from the start and over the length the paper's Table 5 implies (docs/control.md)
+    cmd: >-
+      python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed} case=case1_paper_scale
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/control.py
+      - pipelines/control_case1.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/variants.py
+      - conf/case/case1.yaml
+      - conf/case/case1_paper_scale.yaml
+      - conf/control_case1.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity/dkn.npz   # readings.models
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/control/case1_paper_scale
+      - ${out_dir}/recordings/control/case1_paper_scale
+
+  control_case2_paper_scale:
+    # case 2 from the start and over the length the paper's Table 6 implies (docs/control.md)
+    cmd: >-
+      python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed} case=case2_paper_scale
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/control.py
+      - pipelines/control_case2.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/variants.py
+      - conf/case/case2.yaml
+      - conf/case/case2_paper_scale.yaml
+      - conf/control_case2.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity/dkn.npz   # readings.models
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/control/case2_paper_scale
+      - ${out_dir}/recordings/control/case2_paper_scale
 
   monte_carlo:
     # finished episodes persist in ${out_dir}/.cache/monte_carlo/<input hash>/ (not an output): an
@@ -633,15 +845,18 @@ stages:
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/studies/diagnose.py
       - ffsr/studies/draws.py
       - ffsr/studies/monte_carlo.py
       - ffsr/study
+      - ffsr/variants.py
       - conf/controller/all.yaml
       - conf/controller/paper.yaml
       - conf/mc/default.yaml
       - conf/monte_carlo.yaml
       - conf/plant/default.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/sim/default.yaml
@@ -662,6 +877,7 @@ stages:
       - ${out_dir}/monte_carlo/summary.csv
       - ${out_dir}/monte_carlo/provenance.json
       - ${out_dir}/monte_carlo/quantiles.csv
+      - ${out_dir}/monte_carlo/bad_episodes.csv
       - ${out_dir}/monte_carlo/distributions.png
       - ${out_dir}/monte_carlo/success_vs_draw.png
       - ${out_dir}/monte_carlo/ablation.png
@@ -720,6 +936,7 @@ stages:
       - ffsr/studies/draws.py
       - ffsr/studies/robustness.py
       - ffsr/study
+      - ffsr/variants.py
       - conf/controller/all.yaml
       - conf/controller/paper.yaml
       - conf/plant/default.yaml
@@ -804,6 +1021,7 @@ stages:
       - ffsr/studies/capture.py
       - ffsr/studies/draws.py
       - ffsr/study
+      - ffsr/variants.py
       - conf/capture.yaml
       - conf/capture/default.yaml
       - conf/controller/all.yaml
@@ -811,6 +1029,7 @@ stages:
       - conf/mc/default.yaml
       - conf/plant/default.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/sim/default.yaml
@@ -890,6 +1109,7 @@ stages:
       - ffsr/study/lockstep.py
       - ffsr/study/runner.py
       - ffsr/study/store.py
+      - ffsr/variants.py
       - conf/adaptation.yaml
       - conf/adaptation/default.yaml
       - conf/capture/default.yaml
@@ -898,6 +1118,7 @@ stages:
       - conf/mc/default.yaml
       - conf/plant/default.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/robustness/default.yaml
@@ -1174,6 +1395,7 @@ stages:
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/variants.py
       - conf/case/case1.yaml
       - conf/control_case1.yaml
       - conf/controller/all.yaml
@@ -1181,12 +1403,14 @@ stages:
       - conf/plant/default.yaml
       - conf/plant/uncertain.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
       - conf/train/default.yaml
       - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
       - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity_seed${item.seed}/dkn.npz   # readings.models
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
@@ -1241,6 +1465,7 @@ stages:
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/variants.py
       - conf/case/case2.yaml
       - conf/control_case2.yaml
       - conf/controller/all.yaml
@@ -1248,12 +1473,14 @@ stages:
       - conf/plant/default.yaml
       - conf/plant/uncertain.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/stage.yaml
       - conf/train/default.yaml
       - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
       - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity_seed${item.seed}/dkn.npz   # readings.models
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
@@ -1261,6 +1488,150 @@ stages:
     outs:
       - ${out_dir}/seeds/seed${item.seed}/control/case2
       - ${out_dir}/seeds/seed${item.seed}/recordings/control/case2
+
+  control_case1_paper_scale_seeds:
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed} train.seed=${item.seed}
+      case=case1_paper_scale
+      record.enabled=false
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/control.py
+      - pipelines/control_case1.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/variants.py
+      - conf/case/case1.yaml
+      - conf/case/case1_paper_scale.yaml
+      - conf/control_case1.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity_seed${item.seed}/dkn.npz   # readings.models
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/seeds/seed${item.seed}/control/case1_paper_scale
+      - ${out_dir}/seeds/seed${item.seed}/recordings/control/case1_paper_scale
+
+  control_case2_paper_scale_seeds:
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed} train.seed=${item.seed}
+      case=case2_paper_scale
+      record.enabled=false
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/control.py
+      - pipelines/control_case2.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/variants.py
+      - conf/case/case2.yaml
+      - conf/case/case2_paper_scale.yaml
+      - conf/control_case2.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/models/dkn_d30_identity_seed${item.seed}/dkn.npz   # readings.models
+      - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/seeds/seed${item.seed}/control/case2_paper_scale
+      - ${out_dir}/seeds/seed${item.seed}/recordings/control/case2_paper_scale
 
   monte_carlo_seeds:
     # the ablation without the B(z) model, which trains only for seed 0 (docs/seeds.md)
@@ -1311,15 +1682,18 @@ stages:
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/studies/diagnose.py
       - ffsr/studies/draws.py
       - ffsr/studies/monte_carlo.py
       - ffsr/study
+      - ffsr/variants.py
       - conf/controller/all.yaml
       - conf/controller/paper.yaml
       - conf/mc/default.yaml
       - conf/monte_carlo.yaml
       - conf/plant/default.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/sim/default.yaml
@@ -1390,6 +1764,7 @@ stages:
       - ffsr/studies/draws.py
       - ffsr/studies/robustness.py
       - ffsr/study
+      - ffsr/variants.py
       - conf/controller/all.yaml
       - conf/controller/paper.yaml
       - conf/plant/default.yaml
@@ -1461,6 +1836,7 @@ stages:
       - ffsr/studies/capture.py
       - ffsr/studies/draws.py
       - ffsr/study
+      - ffsr/variants.py
       - conf/capture.yaml
       - conf/capture/default.yaml
       - conf/controller/all.yaml
@@ -1468,6 +1844,7 @@ stages:
       - conf/mc/default.yaml
       - conf/plant/default.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/record/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/sim/default.yaml
@@ -1535,6 +1912,7 @@ stages:
       - ffsr/studies/monte_carlo.py
       - ffsr/studies/robustness.py
       - ffsr/study
+      - ffsr/variants.py
       - conf/controller/all.yaml
       - conf/controller/paper.yaml
       - conf/mc/default.yaml
@@ -1542,6 +1920,7 @@ stages:
       - conf/model_swap/default.yaml
       - conf/plant/default.yaml
       - conf/plugins/none.yaml
+      - conf/readings/default.yaml
       - conf/robot/ffsr6.yaml
       - conf/sim/default.yaml
       - conf/stage.yaml
@@ -1575,15 +1954,24 @@ stages:
       - ffsr/config.py
       - ffsr/data.py
       - ffsr/inertia.py
+      - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/kernels.py
+      - ffsr/learn/nominal.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/report
       - ffsr/robot.py
       - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/studies/diagnose.py
       - ffsr/studies/seeds.py
       - ffsr/study/inference.py
       - ffsr/study/stats.py
+      - ffsr/variants.py
+      - conf/readings/default.yaml
       - conf/stage.yaml
       - conf/tables.yaml
       - conf/tables/default.yaml
@@ -1606,12 +1994,18 @@ stages:
       - ${out_dir}/prediction/dmdc.json
       - ${out_dir}/prediction/provenance.json
       - ${out_dir}/control/case1/metrics.csv
+      - ${out_dir}/control/case1/readings.csv
       - ${out_dir}/control/case1/provenance.json
       - ${out_dir}/control/case2/metrics.csv
+      - ${out_dir}/control/case2/readings.csv
       - ${out_dir}/control/case2/provenance.json
+      - ${out_dir}/control/case1_paper_scale
+      - ${out_dir}/control/case2_paper_scale
+      - ${out_dir}/paper_scale/reconstruction.json
       - ${out_dir}/monte_carlo/summary.csv
       - ${out_dir}/monte_carlo/episodes.parquet
       - ${out_dir}/monte_carlo/provenance.json
+      - ${out_dir}/monte_carlo/bad_episodes.csv
       - ${out_dir}/model_swap/episodes.parquet
       - ${out_dir}/model_swap/models.csv
       - ${out_dir}/model_swap/provenance.json

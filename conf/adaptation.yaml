@@ -8,6 +8,7 @@ defaults:
   - controller: all
   - plugins: none
   - mc: default
+  - readings: default      # other fair readings of the paper (every claim is tested under each)
   - capture: default
   - robustness: default
   - adaptation: default

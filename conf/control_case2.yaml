@@ -5,6 +5,7 @@ defaults:
   - plant: uncertain
   - case: case2
   - controller: all
+  - readings: default      # other fair readings of the paper (every claim is tested under each)
   - plugins: none
   - record: default
   - override hydra/job_logging: stdout

@@ -9,6 +9,7 @@ defaults:
   - controller: all
   - plugins: none
   - mc: default
+  - readings: default      # other fair readings of the paper (every claim is tested under each)
   - model_swap: default
   - override hydra/job_logging: stdout
   - _self_

@@ -10,6 +10,7 @@ defaults:
   - controller: all
   - plugins: none
   - mc: default
+  - readings: default      # other fair readings of the paper (every claim is tested under each)
   - record: default
   - override hydra/job_logging: stdout
   - override hydra/launcher: joblib

@@ -93,9 +93,19 @@ def claims_path(out: PathLike) -> Path:
     return Path(out) / "claims.json"
 
 
-def control_dir(out: PathLike, case: int) -> Path:
-    """Closed-loop results of paper case 1 (fixed point) or 2 (circle)."""
-    return Path(out) / "control" / f"case{case}"
+def case_name(case: int, variant: str = "") -> str:
+    """case<n>, or case<n>_<variant> for a declared variant of it (``case.variant``, e.g. paper_scale)."""
+    return f"case{case}" + (f"_{variant}" if variant else "")
+
+
+def control_dir(out: PathLike, case: int, variant: str = "") -> Path:
+    """Closed-loop results of paper case 1 (fixed point) or 2 (circle), or of a variant of it."""
+    return Path(out) / "control" / case_name(case, variant)
+
+
+def paper_scale_dir(out: PathLike) -> Path:
+    """The reconstruction of the cases at the paper's scale (``ffsr.scale``)."""
+    return Path(out) / "paper_scale"
 
 
 def monte_carlo_dir(out: PathLike) -> Path:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ffsr.config import CaseSettings, ConfigError, ControllerSettings, PlantSettings, RobotParams
+from ffsr.config import CaseSettings, ConfigError, ControllerSettings, PlantSettings, ReadingSettings, RobotParams
 from ffsr.control import registry as controllers
 from ffsr.control.registry import ControlContext, ControllerSpec
 from ffsr.episode import EpisodeResult, run_episode
@@ -26,6 +26,7 @@ from ffsr.plugins import Plugins
 from ffsr.references import EEPath
 from ffsr.robot import arm_reach, build_model, shoulder_position
 from ffsr.sim import RobotVariation, Simulator
+from ffsr.variants import Variant, check_gain_variants, gain_variants, model_variants
 
 log = logging.getLogger(__name__)
 
@@ -110,7 +111,8 @@ def load_setup(out: Path, robot: RobotParams, ctrl: ControllerSettings, plugins:
             wanted[name] = models.resolve(name, "lifted", plugins.models, models_key).under_train_seed(train_seed,
                                                                                                       models_key)
     lifted = {name: spec.load_from(out, robot) for name, spec in wanted.items()}
-    return ControlSetup(robot, ctrl, specs, jac.load(out), lifted, {ctrl.jacobian: jac, **wanted}, plugins.settings)
+    return ControlSetup(robot, ctrl, specs, jac.load_from(out, robot), lifted, {ctrl.jacobian: jac, **wanted},
+                        plugins.settings)
 
 
 @dataclass
@@ -135,15 +137,32 @@ def run_controller(setup: ControlSetup, plant: PlantSettings, path: EEPath, thet
     t0 = time.perf_counter()
     res = run_episode(sim, controller, path, steps)
     wall = time.perf_counter() - t0
-    metrics = control_metrics(res, plant.dt, final_window=final_window)
+    metrics = control_metrics(res, plant.dt, final_window=final_window, torque_limit=plant.torque_limit)
     metrics["qp_failures"] = int(getattr(controller, "qp_failures", 0))
     metrics["wall_s_per_simulated_s"] = wall / duration
     return CaseRun(res, metrics, wall)
 
 
 def run_case(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, method: str) -> CaseRun:
-    run = run_controller(setup, plant, EEPath.from_case(case), case.theta0, case.duration, method)
+    return run_variant(setup, plant, case, Variant(method, method, setup.settings.model))
+
+
+def reading_variants(setup: ControlSetup, readings: ReadingSettings, plugins: Plugins) -> list[Variant]:
+    """The case variants of ``readings`` among the controllers run: every controller that uses a model on every model
+    of ``readings.models`` (other than ``controller.model``), then every gain reading of a controller run (one of a
+    controller not run is left out; of no controller at all, or of a setting it lacks, a ConfigError)."""
+    users = [m for m, spec in setup.specs.items() if spec.uses_model]
+    gains = gain_variants(readings.gains, setup.settings.model, "readings.gains")
+    check_gain_variants(gains, list(setup.specs), setup.settings, "readings.gains",
+                        known=controllers.available(plugins.controllers))
+    return (model_variants(users, [m for m in readings.models if m != setup.settings.model])
+            + [v for v in gains if v.method in setup.specs])
+
+
+def run_variant(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, v: Variant) -> CaseRun:
+    run = run_controller(setup, plant, EEPath.from_case(case), case.theta0, case.duration, v.method, v.model,
+                         changes=v.changes)
     m = run.metrics
-    log.info("case %d %s: RMSE %.4g m, ITSE %.4g, ISCI %.4g, final %.2e m, %.1f s wall", case.id, method,
+    log.info("case %d %s: RMSE %.4g m, ITSE %.4g, ISCI %.4g, final %.2e m, %.1f s wall", case.id, v.name,
              m["rmse"], m["itse"], m["isci"], m["final_error"], run.wall_time_s)
     return run

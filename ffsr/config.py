@@ -399,8 +399,13 @@ class TablesSettings(Settings):
     flat_tolerance: Real = param(gt=0, doc="relative change below which the DKN curve is flat")
     significance: Real = param(gt=0, lt=1, doc="every paired test of the report rejects equality below this p")
     cases: ints(1) = param(doc="which control cases get a table (Table 5 = case 1, 6 = case 2)")
-    model_readings: tuple[str, ...] = param(doc="lifted models that are another reading of the paper's DKN: the "
-                                                "Monte Carlo claims are tested again with every controller on each")
+    case_variants: tuple[str, ...] = param(doc="declared variants of each case collected where they ran "
+                                               "(control/case<n>_<variant>): another table and a reading of the claims")
+    model_readings: tuple[str, ...] = param(doc="lifted models that are another reading of the paper's DKN "
+                                                "(readings.models): every claim is tested again with every "
+                                                "controller on each")
+    success_readings: tuple[Positive, ...] = param("m", doc="success thresholds the Monte Carlo claims are tested "
+                                                            "at besides mc.success_tolerance (readings of the verdict)")
     paper_table5: PaperCaseTable = param(doc="case 1, the fixed point")
     paper_table6: PaperCaseTable = param(doc="case 2, the circle")
 
@@ -519,6 +524,8 @@ class CaseSettings(Settings):
 
     KEY: ClassVar[str] = "case"
     id: Int = param(ge=1, doc="case number, names out_dir/control/case{id}")
+    variant: str = param(doc="a declared variant of the case ('' = the case itself): outputs under "
+                             "out_dir/control/case{id}_{variant} (conf/case/case1_paper_scale.yaml)")
     reference: Literal["fixed", "circle"] = param(doc="kind of EE reference")
     target: Array = array("m", shape=(3,), doc="the fixed point, or the centre of the circle")
     axis_a: Array = array("m", shape=(3,), doc="circle: offset multiplying cos(omega t)")
@@ -564,6 +571,39 @@ class TargetSettings(Settings):
 
 class MCTargetSettings(TargetSettings):
     box_fraction: Real = param(gt=0, le=1, doc="target configurations ~ sim.theta0 + U(-f, f) sim.excitation.theta_range")
+
+
+class ScaleSettings(Settings):
+    """The reconstruction of the paper's case scale (ffsr/scale.py, docs/control.md)."""
+
+    KEY: ClassVar[str] = "scale"
+    cases: ints(1) = param(doc="the cases reconstructed (1: Table 5, 2: Table 6)")
+    controller: str = param(doc="the controller whose error curve the rule assumes (the paper's proposed method)")
+    grid: tuple[Real, ...] = param(doc="the starts s >= 1 tried along the ray, ascending (1 = the case itself)")
+    max_duration: Real = param("s", gt=0, doc="how long each start runs")
+    iterations: Int = param(ge=0, doc="bisection steps inside the bracket")
+    tolerance: Real = param("m", gt=0, doc="the success tolerance of a run's outcome (a usable start stays on the target)")
+
+    def check(self) -> None:
+        g = list(self.grid)
+        if len(g) < 2 or g != sorted(g) or g[0] < 1:
+            raise ConfigError(f"{self.key('grid')}: at least two starts s >= 1, ascending; got {g}")
+
+
+class ReadingSettings(Settings):
+    """Other fair readings of what the paper leaves open (docs/control.md, docs/learning.md): every closed-loop
+    stage that honours them runs each controller again under each, and the tables stage tests every paper claim
+    under every one (ffsr/report/readings.py)."""
+
+    KEY: ClassVar[str] = "readings"
+    models: tuple[str, ...] = param(doc="lifted models that read the paper's DKN otherwise: every controller that uses a "
+                                        "model runs on each (variant <controller>@<model>)")
+    gains: tuple[str, ...] = param(doc="other readings of a controller's gains on controller.model, each "
+                                       "'<controller>:<key>=<value>' (variant <controller>[<key>=<value>])")
+
+    def check(self) -> None:
+        for i, r in enumerate(self.gains):
+            reading_change(r, self.key(f"gains[{i}]"))
 
 
 class MCAblationSettings(Settings):
@@ -617,6 +657,8 @@ class MCSettings(StudyRunSettings):
     record: Bool = param(doc="rerun recordings of the reference controller's best, median and worst episode "
                              "(by RMSE), and of every controller on the median one")
     reference: str = param(doc="the controller every other variant is paired against (the summary's paired tests)")
+    diagnose: Int = param(ge=0, doc="bad episodes (outcome lost, saturated, far or faulted) rerun with their "
+                                    "diagnostics per main controller, with its worst (bad_episodes.csv); 0 = none")
     draws: MCDrawSettings = param()
     targets: MCTargetSettings = param()
     ablation: MCAblationSettings = param()

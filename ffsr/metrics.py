@@ -21,7 +21,41 @@ def ee_error(result, b: int = 0) -> np.ndarray:
     return np.linalg.norm(result.p_ref[:, b] - result.ee[:, b], axis=-1)
 
 
-def control_metrics(result, dt: float, b: int = 0, settle_band: float = 0.01, final_window: float = 1.0) -> dict:
+def saturated(result, torque_limit: float, b: int = 0) -> np.ndarray:
+    """(T, 6) whether each joint's applied torque is at the limit ``torque_limit`` [N m] at each step (clipped by the
+    plant, or held there by the controller's own bound)."""
+    return np.abs(result.u[:, b]) >= torque_limit * (1.0 - 1e-9)
+
+
+OUTCOMES = ("success", "offset", "far", "saturated", "lost", "faulted")
+LOST_FACTOR = 5.0   # an error this many tolerances above the target is far from it
+
+
+def outcome(failed: bool, final_error: float, peak_after_reach: float, saturation_final: float,
+            tolerance: float) -> str:
+    """What a closed-loop run did against the success ``tolerance`` [m] (the first that applies): ``faulted`` (a
+    numerical fault stopped it), ``lost`` (it reached the settle band, then its error grew beyond LOST_FACTOR
+    tolerances), ``saturated`` (a torque at the limit in the final window: the loop is not at rest),
+    ``far`` (it ends beyond LOST_FACTOR tolerances), ``offset`` (it ends above the tolerance, within LOST_FACTOR),
+    ``success``."""
+    if failed:
+        return "faulted"
+    if np.isfinite(peak_after_reach) and peak_after_reach > LOST_FACTOR * tolerance:
+        return "lost"
+    if saturation_final > 0.0:
+        return "saturated"
+    if not final_error <= LOST_FACTOR * tolerance:
+        return "far"
+    return "success" if bool(reached(final_error, tolerance)) else "offset"
+
+
+def reached(final_error, tolerance: float):
+    """Success: the mean EE error over the final window at or below ``tolerance`` [m] (NaN, a failed run: never)."""
+    return np.asarray(final_error) <= tolerance
+
+
+def control_metrics(result, dt: float, b: int = 0, settle_band: float = 0.01, final_window: float = 1.0,
+                    torque_limit: float = np.inf) -> dict:
     """The case metrics of robot b (docs/control.md):
 
     rmse [m] (eq. 29 over every step); itse = sum_k k ||e_k||^2 (eq. 34, time counted in steps, the
@@ -30,7 +64,10 @@ def control_metrics(result, dt: float, b: int = 0, settle_band: float = 0.01, fi
     ||e_0|| [m]; final_error:
     mean ||e|| over the last ``final_window`` s [m]; settling_time: the time after which ||e|| stays
     below ``settle_band`` [s] (inf if it never does); isci_first_second: ISCI over the first second (the
-    early effort the paper compares); controller time per step [ms].
+    early effort the paper compares); reach_time: the first time ||e|| is below ``settle_band`` [s] (inf if never)
+    and peak_after_reach the largest ||e|| from then on [m] (NaN if never): a run that grows after it settled;
+    saturation_first_second and saturation_final: the share of the joint torques at the limit ``torque_limit``
+    [N m] in the first second and in the final window [-]; controller time per step [ms].
     """
     e = ee_error(result, b)
     k = np.arange(len(e))
@@ -44,12 +81,18 @@ def control_metrics(result, dt: float, b: int = 0, settle_band: float = 0.01, fi
     n_final = max(1, int(round(final_window / dt)))
     n_first = max(1, int(round(1.0 / dt)))
     ms = 1e3 * result.controller_time[:, b]
+    reached_at = np.flatnonzero(below)
+    at_limit = saturated(result, torque_limit, b)
     return {"rmse": rmse(e[:, None]), "itse": float(np.sum(k * e ** 2)),
             "itse_seconds": float(np.sum(t * e ** 2) * dt),
             "isci": float(np.sum(result.u[:, b] ** 2)),
             "isci_first_second": float(np.sum(result.u[:n_first, b] ** 2)),
             "attitude_disturbance": float(np.sum(result.base_omega[:, b] ** 2)),
             "initial_error": float(e[0]), "final_error": float(np.mean(e[-n_final:])), "settling_time": settling,
+            "reach_time": float(t[reached_at[0]]) if len(reached_at) else float("inf"),
+            "peak_after_reach": float(np.max(e[reached_at[0]:])) if len(reached_at) else float("nan"),
+            "saturation_first_second": float(np.mean(at_limit[:n_first])),
+            "saturation_final": float(np.mean(at_limit[-n_final:])),
             "solve_ms_mean": float(np.mean(ms)), "solve_ms_p99": float(np.percentile(ms, 99)),
             "solve_ms_max": float(np.max(ms))}
 

@@ -211,7 +211,7 @@ def mc_distributions(path: Path, frame, variants: list[str], labels: dict, metri
             g = frame[(frame.variant == v)]
             ok = g.loc[~g.failed, m].to_numpy(float)
             data.append(ok[np.isfinite(ok) & (ok > 0)])
-        a.boxplot(data, whis=(5, 95), showmeans=True, flierprops={"markersize": 3}, vert=False)
+        a.boxplot(data, whis=(5, 95), showmeans=True, flierprops={"markersize": 3}, orientation="horizontal")
         a.set_xscale("log")
         a.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())   # a narrow decade: no crowded minor labels
         a.set_title(f"{m} [{unit}]" if unit else m, fontsize=9)
@@ -238,6 +238,51 @@ def mc_success(path: Path, frame, variants: list[str], labels: dict, draws: list
         a.set_ylim(-0.05, 1.05)
     ax[0, 0].legend(fontsize=7)
     fig.suptitle("Success (mean error over the last window below tolerance) against the draw", fontsize=10)
+    _save(fig, path)
+
+
+def success_vs_threshold(path: Path, curve, variants: list[str], labels: dict, tolerance_cm: float) -> None:
+    """Success rate against the success threshold [cm], a line per variant (the mean over training seeds) with the
+    seeds' range shaded. ``curve``: rows (train_seed, variant, threshold_cm, success)."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for v in variants:
+        g = curve[curve.variant == v].groupby("threshold_cm").success
+        if not len(g):
+            continue
+        line, = ax.plot(g.mean().index, g.mean().to_numpy(), "o-", ms=3, lw=1.4, label=labels.get(v, v))
+        ax.fill_between(g.mean().index, g.min().to_numpy(), g.max().to_numpy(), color=line.get_color(), alpha=0.15,
+                        lw=0)
+    ax.axvline(tolerance_cm, color="grey", lw=0.8, ls=":", label=f"the study's threshold ({tolerance_cm:g} cm)")
+    ax.set_xlabel("success threshold on the final mean EE error [cm]")
+    ax.set_ylabel("success rate (mean over seeds; range shaded)")
+    ax.set_ylim(-0.03, 1.03)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title("Monte Carlo success against where its line is drawn", fontsize=10)
+    _save(fig, path)
+
+
+def scale_ray(path: Path, ray, targets: dict) -> None:
+    """ITSE over N(s) steps against the start s along the ray, a panel per case, the paper's ITSE as a line and the
+    start found marked. ``ray``: rows (case, s, itse, outcome); ``targets``: case<n> -> (paper ITSE, s found)."""
+    cases = sorted(ray.case.unique()) if len(ray) else []
+    fig, ax = plt.subplots(1, max(1, len(cases)), figsize=(4.6 * max(1, len(cases)), 3.6), squeeze=False)
+    for a, c in zip(ax[0], cases):
+        g = ray[ray.case == c].sort_values("s")
+        ok = g.outcome.isin(["success", "offset"]) & (g.steps > 0)
+        a.semilogy(g.s[ok], g.itse[ok], "o-", ms=4, label="ITSE over N(s) (usable start)")
+        if (~ok).any():
+            a.semilogy(g.s[~ok], np.where(np.isfinite(g.itse[~ok]), g.itse[~ok], np.nan), "x", color="C3",
+                       label="start that goes bad or never reaches the paper's RMSE")
+        itse, found = targets.get(f"case{c}", (np.nan, None))
+        a.axhline(itse, color="grey", ls=":", lw=0.9, label=f"the paper's ITSE ({itse:g})")
+        if found is not None:
+            a.axvline(found, color="C2", lw=0.9, label=f"s found ({found:.3f})")
+        a.set_xlabel("start along the ray, s (1 = our case)")
+        a.set_title(f"case {c}", fontsize=9)
+    ax[0, 0].set_ylabel("ITSE")
+    ax[0, 0].legend(fontsize=7)
+    fig.suptitle("Where the paper's case starts: the start whose ITSE, over the steps that give the paper's RMSE, "
+                 "is the paper's", fontsize=9)
     _save(fig, path)
 
 

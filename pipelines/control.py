@@ -1,10 +1,12 @@
 """The case stages' app: paper cases 1 and 2 (`control_case1`, `control_case2` preset `case=`).
 
 Reads the models ``controller.jacobian`` (default out_dir/models/den_l3/den.npz) and ``controller.model``
-(default out_dir/models/dkn_d30/dkn.npz); runs every controller of ``controller.methods`` (built-ins and the
+(default out_dir/models/dkn_d30/dkn.npz), and every model of ``readings.models``; runs every controller of ``controller.methods`` (built-ins and the
 run's plug-ins; ``controller=<name>`` picks one) on the plant of ``sim.*`` (20 % heavier, disturbed:
 conf/plant/uncertain.yaml) and writes out_dir/control/case{id}/ (metrics.json per controller for `dvc
-metrics`, metrics.csv with a failed flag and reason per controller, timing.csv (wall clock), error.csv,
+metrics`, metrics.csv with a failed flag and reason per controller, readings.csv (the same metrics of every variant of
+``readings.*``: each controller that uses a model on each model of ``readings.models``, each gain reading of
+``readings.gains``; docs/control.md), timing.csv (wall clock), error.csv,
 provenance.json (the set-up and every controller's label and paper column, for the report),
 timeseries_<method>.parquet, the figures) and out_dir/recordings/control/case{id}/ (<method>.rrd and
 comparison.rrd, every controller in one file). ``train.seed=k`` (k > 0) runs on training seed k's models and
@@ -22,8 +24,16 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts, plots
 from ffsr.backend import resolve as resolve_backend
-from ffsr.cases import ControlSetup, check_reachable, load_setup, run_case
-from ffsr.config import CaseSettings, PlantSettings, RecordSettings, RobotParams, StageSettings, TrainSeedSettings
+from ffsr.cases import ControlSetup, check_reachable, load_setup, reading_variants, run_case, run_variant
+from ffsr.config import (
+    CaseSettings,
+    PlantSettings,
+    ReadingSettings,
+    RecordSettings,
+    RobotParams,
+    StageSettings,
+    TrainSeedSettings,
+)
 from ffsr.control.registry import ControllerSettings
 from ffsr.interfaces import NumericalFault
 from ffsr.io import atomic_dirs, write_json
@@ -36,14 +46,15 @@ from pipelines._plugins import run_plugins
 log = logging.getLogger(__name__)
 ERROR_CURVE_PERIOD = 0.05   # [s] between the rows of error.csv
 METRIC_COLUMNS = ["method", "failed", "reason", "rmse", "itse", "itse_seconds", "isci", "isci_first_second",
-                  "attitude_disturbance", "initial_error", "final_error", "settling_time", "qp_failures"]
+                  "saturation_first_second", "attitude_disturbance", "initial_error", "final_error", "settling_time",
+                  "reach_time", "peak_after_reach", "saturation_final", "qp_failures"]
 # wall-clock numbers: timing.csv, which no stage reads (metrics.csv feeds the tables and stays reproducible)
 TIMING_COLUMNS = ["method", "solve_ms_mean", "solve_ms_p99", "solve_ms_max", "wall_s_per_simulated_s"]
 
 
 def figures(d: Path, runs: dict, setup: ControlSetup, case: CaseSettings, torque_limit: float) -> None:
     labelled = {setup.specs[m].label: r.result for m, r in runs.items()}
-    name = f"case {case.id}"
+    name = f"case {case.id}" + (f" ({case.variant})" if case.variant else "")
     plots.case_trajectories(d / "trajectory_3d.png", labelled, f"EE paths, {name}")
     plots.case_errors(d / "error.png", labelled, f"EE error, {name}")
     plots.case_torques(d / "torques.png", labelled, torque_limit, f"Joint torques, {name}")
@@ -79,12 +90,13 @@ def record(rec_dir: Path, robot: RobotParams, runs: dict, setup: ControlSetup, c
         urdf = Path(tmp) / f"{robot.name}.urdf"
         urdf.write_text(urdf_text(robot))
         for m, r in runs.items():
-            title = f"{setup.specs[m].label}, case {case.id}"
-            with Recorder(rec_dir / f"{m}.rrd", f"ffsr_control_case{case.id}_{m}", episode_blueprint(title)) as rec:
+            title = f"{setup.specs[m].label}, case {case.id}" + (f" ({case.variant})" if case.variant else "")
+            with Recorder(rec_dir / f"{m}.rrd", f"ffsr_control_{artifacts.case_name(case.id, case.variant)}_{m}",
+                          episode_blueprint(title)) as rec:
                 rec.log_episode(urdf, r.result, every, torque_limit)
         if runs:
             names = {m: setup.specs[m].label for m in runs}
-            with Recorder(rec_dir / "comparison.rrd", f"ffsr_control_case{case.id}_comparison",
+            with Recorder(rec_dir / "comparison.rrd", f"ffsr_control_{artifacts.case_name(case.id, case.variant)}_comparison",
                           comparison_blueprint(names)) as rec:
                 for i, (m, r) in enumerate(runs.items()):
                     rec.log_episode(urdf, r.result, every, torque_limit, prefix=m, label=names[m],
@@ -92,12 +104,16 @@ def record(rec_dir: Path, robot: RobotParams, runs: dict, setup: ControlSetup, c
 
 
 def run(cfg: DictConfig) -> pd.DataFrame:
-    stage, robot, plant, case, ctrl, rec, tr = settings(cfg, StageSettings, RobotParams, PlantSettings, CaseSettings,
-                                                        ControllerSettings, RecordSettings, TrainSeedSettings)
+    stage, robot, plant, case, ctrl, reads, rec, tr = settings(cfg, StageSettings, RobotParams, PlantSettings,
+                                                               CaseSettings, ControllerSettings, ReadingSettings,
+                                                               RecordSettings, TrainSeedSettings)
     out = Path(stage.out_dir)
     root = artifacts.seed_root(out, tr.seed)
     check_reachable(robot, case)
-    setup, backend = resolve_backend(load_setup(out, robot, ctrl, run_plugins(cfg), train_seed=tr.seed), plant)
+    plugins = run_plugins(cfg)
+    setup, backend = resolve_backend(load_setup(out, robot, ctrl, plugins, extra_models=reads.models,
+                                                models_key="readings.models", train_seed=tr.seed), plant)
+    variants = reading_variants(setup, reads, plugins)
     runs, rows = {}, []
     for m in setup.specs:
         try:
@@ -106,14 +122,27 @@ def run(cfg: DictConfig) -> pd.DataFrame:
         except NumericalFault as e:   # a NaN or Inf stops this controller's run; the others go on
             log.warning("case %d %s failed: %s", case.id, m, e)
             rows.append({"method": m, "failed": True, "reason": str(e)})
+    reading_rows = []
+    for v in variants:
+        try:
+            reading_rows.append({"variant": v.name, "method": v.method, "failed": False, "reason": "",
+                                 **run_variant(setup, plant, case, v).metrics})
+        except NumericalFault as e:
+            log.warning("case %d %s failed: %s", case.id, v.name, e)
+            reading_rows.append({"variant": v.name, "method": v.method, "failed": True, "reason": str(e)})
     table = pd.DataFrame(rows).reindex(columns=METRIC_COLUMNS)
     timing = pd.DataFrame(rows).reindex(columns=TIMING_COLUMNS)
+    under_readings = pd.DataFrame(reading_rows).reindex(columns=["variant", *METRIC_COLUMNS])
     provenance = {"case": plain(cfg, "case"), "sim": plain(cfg, "sim"), "controller": plain(cfg, "controller"),
+                  "readings": plain(cfg, "readings"),
                   **({"train_seed": tr.seed} if tr.seed else {}),
                   **({"controller_backend_choice": backend.describe()} if backend.asked != "numpy" else {}),
                   **setup.describe()}
-    with atomic_dirs(artifacts.control_dir(root, case.id), artifacts.recordings_dir(root, "control", f"case{case.id}")) as (d, rec_dir):
+    name = artifacts.case_name(case.id, case.variant)
+    with atomic_dirs(artifacts.control_dir(root, case.id, case.variant),
+                     artifacts.recordings_dir(root, "control", name)) as (d, rec_dir):
         table.to_csv(d / "metrics.csv", index=False, float_format="%.6g")
+        under_readings.to_csv(d / "readings.csv", index=False, float_format="%.6g")
         write_json(d / "metrics.json", dvc_metrics(table))
         write_json(d / "provenance.json", provenance)
         timing.to_csv(d / "timing.csv", index=False, float_format="%.6g")
@@ -126,4 +155,7 @@ def run(cfg: DictConfig) -> pd.DataFrame:
         if rec.enabled:
             record(rec_dir, robot, runs, setup, case, rec.every, plant.torque_limit)
     print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    if variants:
+        print("under the other readings (readings.csv):\n"
+              + under_readings.drop(columns=["method"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     return table

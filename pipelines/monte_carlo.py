@@ -6,8 +6,10 @@ eq.-35-like circle); every controller of ``controller.methods`` runs it, and the
 ``mc.ablation.episodes`` also run the controllers of ``mc.ablation.controllers`` on the models of
 ``mc.ablation.models``. Finished episodes are stored per input hash under out_dir/.cache/monte_carlo/ and
 never recomputed. ``mc.shard=k`` runs only shard k; ``mc.shard=-1`` (default) runs what is missing, then merges
-into out_dir/monte_carlo/ (episodes.parquet, summary.csv, metrics.json, quantiles.csv, figures) and
-out_dir/recordings/monte_carlo/.
+into out_dir/monte_carlo/ (episodes.parquet, summary.csv, metrics.json, quantiles.csv, bad_episodes.csv: the bad
+episodes of every main controller and its worst rerun with their diagnostics, figures) and
+out_dir/recordings/monte_carlo/ (with <reference>_bad.rrd: its worst bad episode beside the same draw on the nominal
+models).
 
 Reads the models of controller.jacobian, controller.model and mc.ablation.models (out_dir/models/..., and
 out_dir/dataset/train.parquet for the no-lifting model ``linear``).
@@ -25,8 +27,10 @@ from ffsr import artifacts, plots
 from ffsr.config import MCSettings, RecordSettings
 from ffsr.io import atomic_dirs, write_json
 from ffsr.record import PALETTE, Recorder, comparison_blueprint, episode_blueprint, urdf_file
-from ffsr.studies.monte_carlo import MonteCarlo, Variant
+from ffsr.studies import diagnose
+from ffsr.studies.monte_carlo import MonteCarlo
 from ffsr.study.stats import SUMMARY_METRICS, summarize
+from ffsr.variants import Variant
 from pipelines._app import entry, launch, settings
 from pipelines._study import StudyStage
 
@@ -44,7 +48,7 @@ def run(cfg: DictConfig) -> dict:
                 "store": str(result.store)}
     frame = result.frame
     summary = summarize(frame, mc.confidence, mc.bootstrap_resamples, st.stage.seed, mc.reference, mc.ablation.episodes)
-    write_outputs(st.root, frame, summary, study, rec, provenance)
+    write_outputs(st.root, frame, summary, study, rec, provenance, st.out)
     print(summary_text(summary, mc.reference))
     return {"summary": summary, "frame": frame, "computed": result.computed}
 
@@ -86,7 +90,9 @@ def summary_text(summary: pd.DataFrame, reference: str) -> str:
 
 
 def write_outputs(out: Path, frame: pd.DataFrame, summary: pd.DataFrame, study: MonteCarlo, rec: RecordSettings,
-                  provenance: dict) -> None:
+                  provenance: dict, models_out: Path) -> None:
+    """Everything under ``out`` (out_dir, or a training seed's root); ``models_out``: out_dir, where the models and the
+    data are."""
     mc, setup = study.mc, study.loop.setup
     main = [v.name for v in study.main_variants()]
     abl = [v.name for v in study.ablation_variants()] if mc.ablation.episodes else []
@@ -112,6 +118,57 @@ def write_outputs(out: Path, frame: pd.DataFrame, summary: pd.DataFrame, study: 
                                    f"Closed-loop model ablation, episodes 0-{mc.ablation.episodes - 1}")
         if chosen:
             record(rec_dir, study, chosen, rec.every)
+        if mc.diagnose:
+            bad = bad_episodes(study, frame, main, models_out)
+            bad.to_csv(d / "bad_episodes.csv", index=False, float_format="%.6g")
+            if mc.record and rec.enabled:
+                record_bad(rec_dir, study, bad, models_out, rec.every)
+
+
+def bad_episodes(study: MonteCarlo, frame: pd.DataFrame, main: list[str], out: Path) -> pd.DataFrame:
+    """Every main controller's bad episodes (up to ``mc.diagnose``) and its worst, rerun with their diagnostics
+    (``ffsr.studies.diagnose``)."""
+    todo = diagnose.chosen(frame, main, study.mc.diagnose)
+    if not todo:
+        return pd.DataFrame(columns=["variant", "episode", "worst"])
+    others = diagnose.counterfactuals(study, nominal_input(study, out))
+    rows = []
+    for i, (v, e, worst) in enumerate(todo):
+        log.info("diagnosing %s episode %d (%d of %d)", v, e, i + 1, len(todo))
+        rows.append({**diagnose.diagnose(study, e, v, others), "worst": worst})
+    return pd.DataFrame(rows)
+
+
+def nominal_input(study: MonteCarlo, out: Path):
+    from ffsr.learn import registry as models
+
+    return models.resolve(diagnose.NOMINAL_INPUT, "lifted").load_from(out, study.loop.robot)
+
+
+def record_bad(rec_dir: Path, study: MonteCarlo, bad: pd.DataFrame, out: Path, every: int) -> None:
+    """The reference controller's worst bad episode (by RMSE) as it ran, beside the same draw on the nominal
+    Jacobian and on the nominal input matrix: one comparison file, ``<reference>_bad.rrd``."""
+    ref = study.mc.reference
+    mine = bad[(bad.variant == ref) & bad.outcome.isin(diagnose.BAD)].sort_values("rmse", ascending=False)
+    if mine.empty:
+        return
+    e = int(mine.episode.iloc[0])
+    others = diagnose.counterfactuals(study, nominal_input(study, out))
+    runs = {"as run": (study, study.loop.setup.settings.model), "nominal Jacobian": (others["nominal_jacobian"],
+            study.loop.setup.settings.model), "nominal input matrix": (others[diagnose.NOMINAL_INPUT],
+                                                                       diagnose.NOMINAL_INPUT)}
+    label = study.loop.setup.specs[ref].label
+    names = {f"run{i}": f"{label}, {k}" for i, k in enumerate(runs)}
+    limit = study.loop.plant.torque_limit
+    with urdf_file(study.loop.robot) as urdf, Recorder(
+            rec_dir / f"{ref}_bad.rrd", f"ffsr_monte_carlo_{ref}_bad_episode{e}", comparison_blueprint(names)) as r:
+        for i, (who, (s, model)) in enumerate(runs.items()):
+            try:
+                result = s.run(s.draw(e), Variant(ref, ref, model)).result
+            except (ArithmeticError, ValueError, RuntimeError):
+                continue
+            r.log_episode(urdf, result, every, limit, prefix=f"run{i}", label=names[f"run{i}"],
+                          color=PALETTE[i % len(PALETTE)])
 
 
 def record(rec_dir: Path, study: MonteCarlo, chosen: dict[str, int], every: int) -> None:

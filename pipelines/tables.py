@@ -3,8 +3,8 @@ claim's verdict as data.
 
 Reads out_dir/models/den_l{l}/metrics.json, out_dir/models/dkn_d{d}/metrics.json and
 out_dir/models/dkn_d{d}_<tables.dkn_second>/metrics.json (Table 4's second column), out_dir/prediction/{horizon.csv,
-dmdc.json, provenance.json}, out_dir/control/case{n}/{metrics.csv, provenance.json}, out_dir/monte_carlo/{summary.csv,
-episodes.parquet, provenance.json}, and, where those stages ran (the report says "not run" otherwise), out_dir/robustness/,
+dmdc.json, provenance.json}, out_dir/control/case{n}/{metrics.csv, readings.csv, provenance.json}, out_dir/monte_carlo/{summary.csv,
+episodes.parquet, provenance.json, bad_episodes.csv where mc.diagnose ran it}, and, where those stages ran (the report says "not run" otherwise), out_dir/robustness/,
 out_dir/capture/ and out_dir/adaptation/; docs/split_study.csv, docs/dkn_study.csv, docs/choices.md and, not as a
 dependency, out_dir/timings/. Writes out_dir/tables/{table3_den.csv, table4_dkn.csv, table4_models.csv,
 table5_case1.csv, table6_case2.csv, table_mc.csv, table_mc_ablation.csv, report.md, *.png}, out_dir/report.md and
@@ -19,12 +19,13 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from ffsr import artifacts
+from ffsr import artifacts, plots
 from ffsr.config import StageSettings, TablesSettings, TrainSeedSettings
 from ffsr.io import atomic_dir, atomic_write_text
 from ffsr.plots import ablation
-from ffsr.report import adaptation, capture, document, learning, model_swap, robustness, seeds
+from ffsr.report import adaptation, bad_episodes, capture, document, learning, model_swap, robustness, seeds, threshold
 from ffsr.report import readings as report_readings
+from ffsr.report import scale as report_scale
 from ffsr.report import tables as report_tables
 from ffsr.report.claims import Section, claims_json
 from ffsr.report.inputs import read_csv, read_json, read_parquet
@@ -53,17 +54,31 @@ def learned_tables(out: Path, s: TablesSettings, seed: int = 0):
     return report_tables.table3(den_m, s.paper_table3), report_tables.table4(dkn_m, s.paper_table4, dmdc, second, s.dkn_second)
 
 
+def case_runs(root: Path, s: TablesSettings) -> list[tuple[int, str]]:
+    """(case, variant) of every case of ``tables.cases`` and of each of its ``tables.case_variants`` that ran under
+    ``root`` (a case itself is required: its stage is in the chain)."""
+    return [(c, v) for c in s.cases for v in ("", *s.case_variants)
+            if not v or (artifacts.control_dir(root, c, v) / "metrics.csv").is_file()]
+
+
+def case_producer(c: int, v: str, seed: int) -> str:
+    return f"control_case{c}" + (f" case=case{c}_{v}" if v else "") + (f" train.seed={seed}" if seed else "")
+
+
 def case_sections(root: Path, s: TablesSettings, seed: int = 0):
-    """Per case of ``tables.cases``: its table, section and provenance, from ``root`` (a seed's outputs)."""
+    """Per case of ``tables.cases`` and variant of it that ran: its table, section and provenance, from ``root`` (a
+    seed's outputs); keyed (case, variant)."""
     tables, sections, provs = {}, [], []
-    for c in s.cases:
-        d = artifacts.control_dir(root, c)
-        producer = f"control_case{c}" + (f" train.seed={seed}" if seed else "")
+    for c, v in case_runs(root, s):
+        d = artifacts.control_dir(root, c, v)
+        producer = case_producer(c, v, seed)
         prov = read_json(d / "provenance.json", producer)
-        tables[c] = report_tables.case_table(read_csv(d / "metrics.csv", producer), getattr(s, f"paper_table{report_tables.CASE_TABLE[c]}"),
-                                 prov["controllers"])
-        sections.append(document.case_section(c, tables[c], prov["controllers"]))
-        provs.append((c, prov))
+        tables[c, v] = report_tables.case_table(read_csv(d / "metrics.csv", producer),
+                                                getattr(s, f"paper_table{report_tables.CASE_TABLE[c]}"),
+                                                prov["controllers"])
+        sections.append(document.case_section(c, tables[c, v], prov["controllers"], v))
+        if not v:
+            provs.append((c, prov))
     return tables, sections, provs
 
 
@@ -92,24 +107,34 @@ def run(cfg: DictConfig) -> dict:
     t_mc = mc_table(summary, mc_prov, s)
     mc_sections, t_abl = document.monte_carlo_sections(summary, episodes, t_mc, mc_prov, horizon, s.significance)
     sections = [document.setup_section(case_prov, mc_prov), document.choices_section(), *learned, *cases,
+                Section("paper_scale", "The cases at the paper's scale", paper_scale_lines(out, s, case_tables, cases)),
                 *mc_sections, robustness.section(artifacts.robustness_dir(out), s.significance),
                 capture.section(artifacts.capture_dir(out)), adaptation.section(artifacts.adaptation_dir(out), s.significance)]
     over = seeds.over_seeds(out, s, tr, claims_json(sections), lambda k: seed_claims(out, s, tr, k))
-    by_reading, reading_lines = reading_verdicts(out, s, tr)
+    mc_seeds = {k: report_readings.MonteCarloOutputs(o[2], o[1])
+                for k, o in ((k, mc_outputs(artifacts.seed_root(out, k), k)) for k in tr.all)}
+    by_reading, reading_lines = reading_verdicts(out, s, tr, mc_seeds)
     over.tables["claims_over_readings"] = by_reading
-    sections += [*over.sections, Section("readings", "The paper's Monte Carlo claims under every reading", reading_lines),
+    success_curve, success_lines, success_figure = success_against_threshold(mc_seeds, by_reading, s)
+    over.tables["success_vs_threshold"] = success_curve
+    over.plots.append(success_figure)
+    sections += [*over.sections, Section("readings", "The paper's closed-loop claims under every reading", reading_lines),
+                 Section("threshold", "Success against its threshold", success_lines),
+                 Section("bad_episodes", "Bad episodes, explained", bad_lines(out, tr, mc_prov)),
                  model_swap.section(artifacts.model_swap_dir(out), s.significance),
                  *document.studies_sections(tracked_csv(DOCS / "split_study.csv", "split_study"), out / "timings")]
     claims = claims_json(sections)
     for row in by_reading.to_dict("records"):
         if row["claim"] in claims:
-            claims[row["claim"]] |= {"readings": {k: v for k, v in row.items() if k not in ("claim", "text", "verdict")},
+            claims[row["claim"]] |= {"readings": {k: v for k, v in row.items()
+                                                  if k not in ("claim", "where", "text", "verdict") and v != "-"},
                                      "verdict": row["verdict"]}
     with atomic_dir(artifacts.tables_dir(out)) as d:
         t3.to_csv(d / "table3_den.csv", index=False, float_format="%.6g")
         t4.to_csv(d / "table4_dkn.csv", index=False, float_format="%.6g")
-        for c, table in case_tables.items():
-            table.to_csv(d / f"table{report_tables.CASE_TABLE[c]}_case{c}.csv", index=False, float_format="%.6g")
+        for (c, v), table in case_tables.items():
+            table.to_csv(d / f"table{report_tables.CASE_TABLE[c]}_{artifacts.case_name(c, v)}.csv", index=False,
+                         float_format="%.6g")
         t_mc.to_csv(d / "table_mc.csv", index=False, float_format="%.6g")
         learning.horizon_table(horizon, list(pred["horizons"])).to_csv(d / "table4_models.csv", index=False,
                                                                         float_format="%.6g")
@@ -135,14 +160,64 @@ def run(cfg: DictConfig) -> dict:
     print(f"{len(claims)} claims, {held} hold: {artifacts.claims_path(out)}, {artifacts.report_path(out)}")
     return {"table3": t3.to_dict("records"), "table4": t4.to_dict("records"), "claims": claims,
             "seeds": {k: t.to_dict("records") for k, t in over.tables.items()},
-            **{f"case{c}": t.to_dict("records") for c, t in case_tables.items()}}
+            **{artifacts.case_name(c, v): t.to_dict("records") for (c, v), t in case_tables.items()}}
 
 
-def reading_verdicts(out: Path, s: TablesSettings, tr: TrainSeedSettings):
-    """The Monte Carlo claims on every seed under every reading (``ffsr.report.readings``)."""
-    outputs = {k: mc_outputs(artifacts.seed_root(out, k), k) for k in tr.all}
-    return report_readings.over_readings({k: o[2] for k, o in outputs.items()}, {k: o[1] for k, o in outputs.items()},
-                                         s.model_readings, s.significance)
+def case_outputs(root: Path, s: TablesSettings, seed: int = 0) -> list[report_readings.CaseOutputs]:
+    """Every case (and case variant) of ``root`` (a seed's outputs) with its runs under the other readings."""
+    out = []
+    for c, v in case_runs(root, s):
+        d = artifacts.control_dir(root, c, v)
+        producer = case_producer(c, v, seed)
+        out.append(report_readings.CaseOutputs(c, read_csv(d / "metrics.csv", producer),
+                                               read_csv(d / "readings.csv", producer),
+                                               read_json(d / "provenance.json", producer),
+                                               getattr(s, f"paper_table{report_tables.CASE_TABLE[c]}"), v))
+    return out
+
+
+def reading_verdicts(out: Path, s: TablesSettings, tr: TrainSeedSettings,
+                     mc: dict[int, report_readings.MonteCarloOutputs]):
+    """The closed-loop claims on every seed under every reading (``ffsr.report.readings``); ``mc``: every seed's Monte
+    Carlo outputs."""
+    cases = {k: case_outputs(artifacts.seed_root(out, k), s, k) for k in tr.all}
+    return report_readings.over_readings(mc, cases, s.model_readings, s.significance, s.success_readings)
+
+
+def success_against_threshold(mc: dict[int, report_readings.MonteCarloOutputs], by_reading, s: TablesSettings):
+    """Every main controller's Monte Carlo success against its threshold over seeds (``ffsr.report.threshold``): the
+    curve, the section's lines, and the figure's drawing (into the tables folder)."""
+    first = mc[min(mc)].provenance
+    tolerance = float(first["mc"]["success_tolerance"])
+    controllers = dict(sorted(first["controllers"].items(),   # the paper's columns first, in order, then plug-ins
+                              key=lambda kv: (kv[1]["paper_column"] is None, kv[1]["paper_column"] or 0, kv[0])))
+    labels = {c: spec["label"] for c, spec in controllers.items()}
+    curve = threshold.curve({k: o.episodes for k, o in mc.items()}, list(controllers))
+    names = [report_readings.tolerance_name(t) for t in s.success_readings]
+    lines = threshold.lines(curve, labels, tolerance, len(mc), by_reading, names)
+    return curve, lines, lambda d: plots.success_vs_threshold(d / "success_vs_threshold.png", curve, list(controllers),
+                                                              labels, tolerance * 100)
+
+
+def paper_scale_lines(out: Path, s: TablesSettings, case_tables: dict, cases: list) -> list:
+    """The reconstruction of the paper's case scale and the cases there (``ffsr.report.scale``)."""
+    path = artifacts.paper_scale_dir(out) / "reconstruction.json"
+    recon = read_json(path, "paper_scale") if path.is_file() else None
+    provs = {}
+    for c in s.cases:
+        d = artifacts.control_dir(out, c, report_scale.VARIANT)
+        provs[c] = read_json(d / "provenance.json", case_producer(c, report_scale.VARIANT, 0)) \
+            if (d / "provenance.json").is_file() else None
+    return report_scale.section(recon, provs, case_tables, claims_json(cases))
+
+
+def bad_lines(out: Path, tr: TrainSeedSettings, provenance: dict) -> list[str]:
+    """The Monte Carlo's diagnosed bad episodes of every seed (``ffsr.report.bad_episodes``)."""
+    frames = {}
+    for k in tr.all:
+        path = artifacts.monte_carlo_dir(artifacts.seed_root(out, k)) / "bad_episodes.csv"
+        frames[k] = read_csv(path, "monte_carlo" + (f" train.seed={k}" if k else "")) if path.is_file() else None
+    return bad_episodes.section(frames, provenance["controllers"], provenance["mc"]["reference"])
 
 
 def seed_claims(out: Path, s: TablesSettings, tr: TrainSeedSettings, seed: int) -> dict:

@@ -161,7 +161,8 @@ def prediction_out(data_out, dkn_out, dkn_multistep_out):
 
 
 # what `tables` collects from the tiny pipeline: DEN l=3, DKN d=16 and its multi-step variant
-TINY_TABLES = ["tables.den_layers=[3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1", "train.seeds=[]"]
+TINY_TABLES = ["tables.den_layers=[3]", "tables.dkn_dims=[16]", "+tables.paper_table4.16=0.1", "train.seeds=[]",
+               "readings.models=[linear]"]
 
 
 TINY_MC = ["controller.model=dkn_d16", "mc.episodes=4", "mc.duration=0.5", "mc.success_window=0.2",
@@ -179,7 +180,8 @@ def mc_out(data_out, den_out, dkn_out):
     return data_out, monte_carlo.run(compose_stage("monte_carlo", data_out, TINY_MC))
 
 
-TINY_CASE = ["controller.jacobian=den_l3", "controller.model=dkn_d16", "case.duration=1.0", "record.every=20"]
+TINY_CASE = ["controller.jacobian=den_l3", "controller.model=dkn_d16", "case.duration=1.0", "record.every=20",
+             "readings.models=[linear]"]
 
 
 @pytest.fixture(scope="session")

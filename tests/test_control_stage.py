@@ -7,7 +7,7 @@ import pytest
 
 from ffsr import artifacts
 from ffsr.record import blueprint_views, entity_paths, verify
-from pipelines import tables
+from pipelines import control_case1, tables
 from tests.conftest import TINY_CASE, TINY_TABLES
 from tests.stage_utils import compose_stage, run_cli, run_stage, tree_digest
 
@@ -45,6 +45,28 @@ def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
     assert ("3D", "TFO-MPC, case 1", "/") in views and ("TimeSeries", "EE error [m]", "/signals/ee_error") in views
     assert {origin for kind, _, origin in views if kind == "TimeSeries"} == {
         "/signals/ee_error", "/signals/torque", "/signals/base_quat", "/signals/base_omega", "/signals/controller_ms"}
+
+
+def test_case1_runs_every_reading_as_the_controller_run_with_that_reading(cases_out, tmp_path):
+    """readings.csv: every controller that uses a model on readings.models, and each gain reading; a reading's row is
+    the case run of that controller with the setting changed (and of a model variant, on that model)."""
+    from tests.stage_utils import inputs_only
+
+    out = cases_out[0]
+    r = pd.read_csv(artifacts.control_dir(out, 1) / "readings.csv")
+    assert list(r.variant) == ["tfo_mpc@linear", "dk_mpc@linear", "dk_fosmc@linear", "dk_fosmc[dk_form=discrete]",
+                               "exp_ctfosmc[exp_form=literal]"]
+    assert list(r.method) == ["tfo_mpc", "dk_mpc", "dk_fosmc", "dk_fosmc", "exp_ctfosmc"]
+    assert json.loads((artifacts.control_dir(out, 1) / "provenance.json").read_text())["readings"]["models"] == ["linear"]
+    work = inputs_only(out, tmp_path / "out", ("dataset", "models"))
+    for variant, overrides in (("exp_ctfosmc[exp_form=literal]", ["controller=exp_ctfosmc", "controller.exp_form=literal"]),
+                               ("dk_mpc@linear", ["controller=dk_mpc", "controller.model=linear"])):
+        alone = control_case1.run(compose_stage("control_case1", work, [
+            *TINY_CASE, *overrides, "readings.models=[]", "readings.gains=[]", "record.enabled=false"]))
+        row = r[r.variant == variant].iloc[0]
+        for k in ("rmse", "itse", "isci", "final_error"):
+            assert row[k] == pytest.approx(float(alone[k].iloc[0]), rel=1e-5), (variant, k)
+    assert pd.read_csv(artifacts.control_dir(work, 1) / "readings.csv").empty
 
 
 def test_case1_comparison_recording_holds_every_controller(cases_out):
@@ -102,6 +124,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     assert "![success against each axis](tables/figures/robustness_sweep.png)" in full and "robustness_heatmap.png" in full
     assert "## Satellite capture" in full and "- 20 kg:" in full
     assert [l for l in full.splitlines() if l.startswith("Not run")] == [
+        "Not run: `python -m pipelines.paper_scale` reconstructs the start and length (docs/control.md).",
         "Not run: `python -m pipelines.model_swap` writes it (docs/seeds.md)."]   # one seed here: nothing to cross
     assert "## Online self-learning" in full and "With the 20 kg payload adaptive TFO-MPC recovers" in full
     # every claim is also data: its verdict in claims.json is the one the page prints
@@ -110,6 +133,19 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     for c in claims.values():
         if c["holds"] is not None:
             assert f"- {c['text']}: {'**holds**' if c['holds'] else '**fails**'}" in full, c
+    # case 1's claims under every reading its stage ran; the Monte Carlo's under the thresholds, not on linear (it did
+    # not run DK-FOSMC there)
+    case1 = {k: c for k, c in claims.items() if k.startswith("case1/") and c["holds"] is not None}
+    assert case1 and all(set(c["readings"]) == {"default", "linear", "dk_fosmc[dk_form=discrete]",
+                                                 "exp_ctfosmc[exp_form=literal]"} and c["verdict"] for c in case1.values())
+    mc = [c for k, c in claims.items() if k.startswith("monte_carlo/") and "readings" in c]
+    assert mc and all(set(c["readings"]) == {"default", "dk_fosmc[dk_form=discrete]", "success<=0.5cm", "success<=2cm"}
+                      for c in mc)
+    assert "## Success against its threshold" in full and (artifacts.tables_dir(out) / "success_vs_threshold.png").is_file()
+    bad = pd.read_csv(artifacts.monte_carlo_dir(out) / "bad_episodes.csv")
+    told = bad[bad.outcome.isin(["lost", "saturated", "far", "faulted"])]
+    assert "## Bad episodes, explained" in full and all(
+        f"seed 0, draw {r.episode} ({r.kind})" in full for r in told.itertuples())
 
 
 
@@ -134,7 +170,8 @@ def test_a_network_fault_marks_those_controllers_failed_and_the_rest_run(cases_o
     z = dict(np.load(path))
     z["w_out"] = np.full_like(z["w_out"], np.nan)
     np.savez(path, **z)
-    code, err = run_stage("pipelines.control_case1", f"out_dir={tmp_path}", *TINY_CASE, "record.enabled=false")
+    code, err = run_stage("pipelines.control_case1", f"out_dir={tmp_path}", *TINY_CASE, "readings.models=[]",
+                          "record.enabled=false")
     assert code == 0, err
     m = pd.read_csv(artifacts.control_dir(tmp_path, 1) / "metrics.csv").set_index("method")
     assert list(m.failed) == [True, True, False, False]
@@ -152,3 +189,39 @@ def test_corrupt_model_export_is_one_line(cases_out, tmp_path):
     code, err = run_stage("pipelines.control_case1", f"out_dir={tmp_path}", *TINY_CASE)
     assert code == 2 and err.startswith(f"error: {tmp_path}/models/dkn_d16/dkn.npz: not a readable DKN export")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["models"]
+
+
+TINY_SCALE = ["controller.jacobian=den_l3", "controller.model=dkn_d16", "scale.cases=[1]", "scale.grid=[1.0,1.5,2.0]",
+              "scale.max_duration=2.0", "scale.iterations=2", "scale.tolerance=0.05"]
+
+
+def test_the_paper_scale_stage_and_the_case_variant_reach_the_report(cases_out, mc_out, prediction_out,
+                                                                           tmp_path):
+    """paper_scale on the tiny models: every start of the grid tried (s = 1 is the case's own start), the
+    reconstruction's file and the stage's answer alike; the case-1 variant runs from the committed conf and the
+    report holds Table 5 at both scales and says why there is no reconstruction."""
+    import yaml
+
+    from pipelines import paper_scale
+    from tests.stage_utils import inputs_only
+
+    work = inputs_only(cases_out[0], tmp_path / "out", ("dataset", "models", "prediction", "control", "monte_carlo"))
+    res = paper_scale.run(compose_stage("paper_scale", work, TINY_SCALE))
+    d = artifacts.paper_scale_dir(work)
+    ray = pd.read_csv(d / "ray.csv")
+    assert set(ray.s) >= {1.0, 1.5, 2.0} and (d / "ray.png").stat().st_size > 1000
+    assert ray[ray.s == 1.0].distance_m.iloc[0] == pytest.approx(0.171, abs=0.002)   # s = 1: the case's own start
+    entry = json.loads((d / "reconstruction.json").read_text())["cases"]["case1"]
+    assert entry == res["case1"] and ("theta0" in entry) == entry["found"]
+    committed = yaml.safe_load(open("conf/case/case1_paper_scale.yaml"))
+    assert committed["variant"] == "paper_scale" and len(committed["theta0"]) == 6
+    run = lambda extra: control_case1.run(compose_stage("control_case1", work, [   # noqa: E731
+        *TINY_CASE[:2], "record.enabled=false", "readings.models=[]", "readings.gains=[]", "case=case1_paper_scale",
+        *extra]))
+    run(["case.duration=1.0"])
+    tables.run(compose_stage("tables", work, [*TINY_TABLES, "tables.cases=[1]"]))
+    full = artifacts.report_path(work).read_text()
+    assert "## The cases at the paper's scale" in full and "## Table 5: case 1 (paper scale)" in full
+    assert "Case 1 at both scales" in full
+    # the tiny models saturate from every start: no reconstruction, said so (the rule's own test: tests/control/)
+    assert not entry["found"] and f"- Case 1: no start ({entry['why']})." in full

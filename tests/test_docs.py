@@ -70,7 +70,8 @@ def test_the_monte_carlo_doc_states_the_studys_defaults():
     assert f"{half}/{abl['episodes'] - half} in the ablation subset" in doc
     names = {"tfo_mpc": "TFO-MPC", "dk_mpc": "DK-MPC", "dk_fosmc": "DK-FOSMC"}
     assert "(default " + " and ".join(names[c] for c in abl["controllers"]) + ")" in doc
-    assert all(f"`{r}`" in doc for r in abl["readings"])
+    readings = yaml.safe_load((ROOT / "conf" / "readings" / "default.yaml").read_text())
+    assert abl["readings"] == "${readings.gains}" and all(f"`{r}`" in doc for r in readings["gains"])
     models = doc[doc.index("of `mc.ablation.models` (default"):doc.index("the Jacobian model unchanged")]
     assert [m for m in abl["models"] if f"`{m}`" in models] == abl["models"]
     assert f"The episodes last {mc['duration']:g} s" in doc and f"<= {mc['success_tolerance'] * 100:g} cm" in doc

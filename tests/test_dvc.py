@@ -257,7 +257,7 @@ def test_the_small_results_are_in_git_and_the_rest_in_dvc():
     assert not [p for p in UNCACHED if p.endswith((".parquet", ".ckpt", ".npz", ".rrd")) or "recordings" in p]
     concrete = [p.replace("${out_dir}", PARAMS["out_dir"]).replace("${item.l}", "3").replace("${item.d}", "30")
                 .replace("${item.seed}", "1") for p in UNCACHED]
-    probe = [c + ("/table3_den.csv" if c.endswith("/tables") else "") for c in concrete]
+    probe = [c if "." in c.rsplit("/", 1)[-1] else c + "/a_file.csv" for c in concrete]   # a folder: a file in it
     ignored = _ignored(probe)
     assert ignored == [], ignored
     cached = ["outputs/models/den_l3/den.npz", "outputs/monte_carlo/episodes.parquet", "outputs/dataset/train.parquet",

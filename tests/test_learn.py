@@ -152,10 +152,11 @@ def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out,
     assert "Analytic generalized-Jacobian floor" in (work / "tables" / "report.md").read_text()
     # every Monte Carlo claim under the default and DK-FOSMC's other reading (the tiny study ran it), with its verdict
     readings = pd.read_csv(work / "tables" / "claims_over_readings.csv")
-    assert {"default", "dk_fosmc[dk_form=discrete]", "verdict"} <= set(readings.columns) and len(readings) == 7
+    names = {"default", "dk_fosmc[dk_form=discrete]", "success<=0.5cm", "success<=2cm"}
+    assert names | {"verdict"} <= set(readings.columns) and len(readings) == 7
     claims = json.loads((work / "claims.json").read_text())
     mc = {k: v for k, v in claims.items() if k.startswith("monte_carlo/")}
-    assert mc and all(set(v["readings"]) == {"default", "dk_fosmc[dk_form=discrete]"} and v["verdict"] for v in mc.values())
+    assert mc and all(set(v["readings"]) == names and v["verdict"] for v in mc.values())
     assert "under every reading" in (work / "report.md").read_text()
     with pytest.raises(ConfigError, match=r"^tables\.paper_table4: no paper value for \[16\]"):
         tables.run(compose_stage("tables", work, ["tables.den_layers=[1,3]", "tables.dkn_dims=[16]",

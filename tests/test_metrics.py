@@ -40,3 +40,27 @@ def test_never_settling_and_rmse_of_constant():
 def test_settles_after_the_last_excursion():
     err = np.r_[np.full(10, 0.1), np.full(10, 0.0), np.full(5, 0.02), np.zeros(100)]
     assert control_metrics(fake_episode(err, 0.1), 0.1)["settling_time"] == pytest.approx(2.5)
+
+
+def test_a_run_that_grows_after_it_settled_is_lost_and_one_saturated_at_the_end_is_not_at_rest():
+    """Reach time, the peak after it, the share of torques at the limit, and the outcome each implies (1 cm
+    tolerance)."""
+    from ffsr.metrics import outcome
+
+    dt = 0.1
+    err = np.r_[np.linspace(0.2, 0.005, 20), np.full(30, 0.005), np.linspace(0.005, 0.3, 30), np.full(20, 0.3)]
+    res = fake_episode(err, dt)
+    res.u_cmd[70:, 0, 0] = 9.0                         # joint 1 commanded beyond a 5 N m limit from step 70 on
+    res.u[70:, 0, 0] = 5.0
+    res.u[60:70, 0, 1] = -4.9                          # near the limit, not at it
+    m = control_metrics(res, dt, final_window=1.0, torque_limit=5.0)
+    assert m["reach_time"] == pytest.approx(1.9) and m["peak_after_reach"] == pytest.approx(0.3)
+    assert m["saturation_first_second"] == 0.0 and m["saturation_final"] == pytest.approx(1 / 6)
+    assert outcome(False, m["final_error"], m["peak_after_reach"], m["saturation_final"], 0.01) == "lost"
+    never = control_metrics(fake_episode(np.full(50, 0.2), dt), dt)
+    assert never["reach_time"] == float("inf") and np.isnan(never["peak_after_reach"])
+    assert outcome(False, never["final_error"], never["peak_after_reach"], never["saturation_final"], 0.01) == "far"
+    assert outcome(False, 0.004, 0.006, 0.1, 0.01) == "saturated"       # at the target, a joint at its limit
+    assert outcome(False, 0.012, 0.02, 0.0, 0.01) == "offset"
+    assert outcome(False, 0.01, 0.02, 0.0, 0.01) == "success"           # at the tolerance: in
+    assert outcome(True, np.nan, np.nan, np.nan, 0.01) == "faulted"

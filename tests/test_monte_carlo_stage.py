@@ -50,6 +50,21 @@ def test_outputs(mc_out):
         verify(artifacts.recordings_dir(out, "monte_carlo") / f"tfo_mpc_{which}.rrd")
     comparison = artifacts.recordings_dir(out, "monte_carlo") / "comparison_median.rrd"
     assert sum(kind == "3D" for kind, _, _ in blueprint_views(comparison)) == 4
+    # every main controller's worst episode and its bad ones, rerun with their diagnostics
+    bad = pd.read_csv(d / "bad_episodes.csv")
+    assert bad.groupby("variant").worst.sum().to_dict() == {v: 1 for v in ("dk_fosmc", "dk_mpc", "exp_ctfosmc",
+                                                                          "tfo_mpc")}
+    mine = ep[ep.variant.isin(bad.variant.unique())].set_index(["variant", "episode"])
+    for r in bad.itertuples():
+        assert r.outcome == mine.loc[(r.variant, r.episode), "outcome"] and r.final_error == pytest.approx(
+            mine.loc[(r.variant, r.episode), "final_error"], rel=1e-5)   # the csv keeps 6 digits
+    assert set(bad[bad.outcome.isin(["lost", "saturated", "far"])].cause) <= {"the DEN", "the lifted model",
+                                                                               "either model", "the method"}
+    if (bad[bad.variant == "tfo_mpc"].outcome.isin(["lost", "saturated", "far"])).any():
+        rec = artifacts.recordings_dir(out, "monte_carlo") / "tfo_mpc_bad.rrd"
+        assert sum(kind == "3D" for kind, _, _ in blueprint_views(rec)) == 3
+    assert set(ep.outcome) <= {"success", "offset", "far", "saturated", "lost", "faulted"}
+    assert {"n_lost", "n_saturated", "n_far"} <= set(s.columns)
     prov = json.loads((d / "provenance.json").read_text())
     assert prov["controllers"]["tfo_mpc"]["paper_column"] == 0 and prov["mc"]["reference"] == "tfo_mpc"
     assert prov["models"]["linear"]["kind"] == "lifted"

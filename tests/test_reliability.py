@@ -89,7 +89,7 @@ BAD_INPUTS = [
     ("control_case1", [*TINY_CASE, "controller.methods=[tfo_mpc,pid]"], f"error: controller.methods[1]: unknown controller 'pid' (choose: {', '.join(s.name for s in BUILTIN)})"),
     ("control_case1", [*TINY_CASE, "controller.methods=[]"], "error: controller.methods: need at least one controller"),
     ("control_case1", [*TINY_CASE, "controller=foo"], "error: controller: unknown option 'foo'"),
-    ("control_case1", [*TINY_CASE, "controller.model=dkn_x"], "error: controller.model: unknown model 'dkn_x' (choose: dkn_d<d>[_<tag>], edmdc_poly<k>|edmdc_rbf<n>, den_l<l>, <model>+position|rate:<model>, linear, nominal_input)"),
+    ("control_case1", [*TINY_CASE, "controller.model=dkn_x"], "error: controller.model: unknown model 'dkn_x' (choose: dkn_d<d>[_<tag>], edmdc_poly<k>|edmdc_rbf<n>, den_l<l>, <model>+position|rate:<model>, linear, nominal_input, nominal_jacobian)"),
     ("control_case1", [*TINY_CASE, "controller.model=den_l3"], "error: controller.model: den_l3 is a jacobian model; a lifted model is needed here"),
     ("control_case1", [*TINY_CASE, "controller.model=dkn_d99"], "error: missing input {out}/models/dkn_d99/dkn.npz (run the `train_dkn dkn.d=99` stage first)"),
     ("control_case1", [*TINY_CASE, "out_dir={tmp}/wrong_kind"], "error: {tmp}/wrong_kind/models/dkn_d16/dkn.npz: a DEN export, not a DKN one"),

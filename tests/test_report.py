@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from ffsr.config import PaperCaseTable
 from ffsr.report import closed_loop, study
@@ -110,7 +111,7 @@ def test_holm_turns_a_claim_that_one_test_alone_would_pass():
 def test_a_failed_run_counts_against_success_and_is_out_of_the_means():
     frame = episodes(**GOOD, success=(1.0, 0.5, 0.7, 0.6), failed={"tfo_mpc": 30})
     lines = render(mc(frame))
-    assert "- Failed runs (left out of the means, counted as no success): TFO_MPC 30." in lines
+    assert "- Faulted runs (left out of the means, counted as no success): TFO_MPC 30." in lines
     (claim,) = [l for l in lines if "succeeds most often" in l]
     assert "TFO_MPC 0.7" in claim
     (itse,) = [l for l in lines if "lowest mean ITSE" in l]
@@ -428,7 +429,8 @@ def test_a_claim_is_reproduced_only_where_every_reading_and_seed_holds_it():
     swapped = readings.under(frame, reads[1], list(controllers), 100)
     assert set(swapped.variant) == set(controllers)
     assert np.array_equal(swapped[swapped.variant == "dk_fosmc"].rmse, frame[frame.variant == reading].rmse)
-    table, lines = readings.over_readings({0: frame, 1: frame}, {0: prov, 1: prov}, ("m2",), SIG)
+    mc = readings.MonteCarloOutputs(frame, prov)
+    table, lines = readings.over_readings({0: mc, 1: mc}, {}, ("m2",), SIG)
     by = table.set_index("text")
     assert set(by["default"]) == {"2 of 2"}
     lowest = [t for t in by.index if "lowest mean RMSE" in t or "lowest mean ITSE" in t]
@@ -440,3 +442,72 @@ def test_a_claim_is_reproduced_only_where_every_reading_and_seed_holds_it():
     assert readings.verdict({"a": {0: True, 1: False}, "b": {0: False, 1: True}}) == "depends on the seed"
     assert readings.verdict({"a": {0: False, 1: False}, "b": {0: False}}) == "not reproduced"
     assert readings.verdict({}) == "not tested"
+
+
+def _case_rows(values: dict[str, float], variant: bool = False) -> pd.DataFrame:
+    """Case metrics (metrics.csv, or with ``variant`` readings.csv) with RMSE = ITSE = attitude = r, ISCI = 1 / r."""
+    rows = [{**({"variant": m} if variant else {}), "method": m.split("[")[0].split("@")[0], "failed": False,
+             "reason": "", "rmse": r, "itse": r, "isci": 1.0 / r, "initial_error": 0.1, "final_error": 0.0,
+             "settling_time": 1.0, "attitude_disturbance": r, "isci_first_second": 1.0 / r, "qp_failures": 0}
+            for m, r in values.items()]
+    return pd.DataFrame(rows)
+
+
+def test_a_case_claim_under_a_reading_uses_the_variant_in_place_of_its_controller():
+    """Case 1 where TFO-MPC has the lowest RMSE and ITSE; DK-FOSMC's other reading (readings.csv) is more accurate
+    still, so under it the claim fails on both seeds; the seed-1 case also ran a model reading the Monte Carlo did
+    not, which is tested on the case alone."""
+    from ffsr.config import PaperCaseTable
+    from ffsr.report import readings
+
+    reading = "dk_fosmc[dk_form=discrete]"
+    paper = PaperCaseTable(rmse=np.ones(4), itse=np.ones(4), isci=np.ones(4))
+    controllers = {v: {**c, "uses_model": v != "exp_ctfosmc"} for v, c in CONTROLLERS.items()}
+    main = {"tfo_mpc": 1.0, "dk_mpc": 4.0, "dk_fosmc": 2.0, "exp_ctfosmc": 3.0}
+    models = {"tfo_mpc@m2": 1.0, "dk_mpc@m2": 4.0, "dk_fosmc@m2": 2.0}
+    case = lambda extra: readings.CaseOutputs(1, _case_rows(main), _case_rows({reading: 0.5, **extra}, True),   # noqa: E731
+                                              {"controllers": controllers}, paper)
+    frame = episodes(**GOOD)
+    prov = {"mc": {"ablation": {"episodes": 50}, "confidence": 0.95, "bootstrap_resamples": 200,
+                   "reference": "tfo_mpc"}, "controllers": controllers, "seed": 0}
+    mc = readings.MonteCarloOutputs(frame, prov)
+    swapped = readings.case_under(case({}), readings.Reading(reading, "", {"dk_fosmc": reading}))
+    assert list(swapped.method) == list(main) and swapped.rmse.tolist() == [1.0, 4.0, 0.5, 3.0]
+    table, _ = readings.over_readings({0: mc, 1: mc}, {0: [case(models)], 1: [case(models)]}, ("m2",), SIG)
+    by = table.set_index("claim")
+    lowest = by.loc["case1/tfo_mpc_has_the_lowest_itse"]
+    assert (lowest["default"], lowest[reading], lowest["m2"]) == ("2 of 2", "0 of 2", "2 of 2")
+    assert lowest.verdict == f"depends on the reading (holds: default, m2; fails: {reading})"
+    assert by.loc["monte_carlo/tfo_mpc_has_the_lowest_mean_itse_significantly_below_each_baseline", "m2"] == "-"
+
+
+def test_success_is_read_against_its_threshold_and_a_claim_it_moves_is_named():
+    """TFO-MPC ends 0.1 cm from the target on every draw, DK-MPC at 0.8-1.2 cm (an offset at the 1 cm line): DK-MPC's
+    rate is the line's (0 % at 0.5 cm, 100 % at 2 cm) and is named so; TFO-MPC's is 100 % at every threshold. At
+    1 cm DK-MPC succeeds in about half the draws; at 2 cm it ties TFO-MPC and "TFO-MPC succeeds most often" fails
+    there, which the section names."""
+    from ffsr.report import readings, threshold
+
+    frame = episodes(**GOOD, success=(1.0, 0.5, 0.7, 0.6))
+    finals = {"tfo_mpc": np.full(100, 0.001), "dk_mpc": np.linspace(0.008, 0.012, 100),
+              "dk_fosmc": np.full(100, 0.03), "exp_ctfosmc": np.full(100, 0.03)}
+    for v, f in finals.items():
+        frame.loc[frame.variant == v, "final_error"] = f
+    frame = threshold.with_tolerance(frame, 0.01)
+    assert frame[frame.variant == "dk_mpc"].success.mean() == pytest.approx(0.5, abs=0.02)
+    curve = threshold.curve({0: frame, 1: frame}, list(CONTROLLERS))
+    at = curve.groupby(["variant", "threshold_cm"]).success.mean()
+    assert at["tfo_mpc"].eq(1.0).all() and at["dk_mpc", 0.5] == 0.0 and at["dk_mpc", 2.0] == 1.0
+    assert threshold.decided_by_the_line(curve) == {"dk_mpc": (0.0, 1.0)}
+    t = threshold.table(curve, {"dk_mpc": "DK-MPC"}).set_index("controller")
+    assert t.loc["DK-MPC", "1 cm"] == "50% (50%-50%)" and t.loc["DK-MPC", "median final error [cm]"] == "1 (1-1)"
+    controllers = {v: {**c, "uses_model": True} for v, c in CONTROLLERS.items()}
+    prov = {"mc": {"ablation": {"episodes": 0}, "confidence": 0.95, "bootstrap_resamples": 200,
+                   "reference": "tfo_mpc"}, "controllers": controllers, "seed": 0}
+    mc = readings.MonteCarloOutputs(frame, prov)
+    by, _ = readings.over_readings({0: mc, 1: mc}, {}, (), SIG, (0.005, 0.02))
+    most = by.set_index("text").loc["TFO-MPC succeeds most often"]
+    assert (most["default"], most["success<=0.5cm"], most["success<=2cm"]) == ("2 of 2", "2 of 2", "0 of 2")
+    text = "\n".join(threshold.lines(curve, {"dk_mpc": "DK-MPC"}, 0.01, 2, by, ["success<=0.5cm", "success<=2cm"]))
+    assert "DK-MPC succeeds in 0% of the episodes at 0.5 cm and 100% at 2 cm" in text
+    assert "- TFO-MPC succeeds most often: 2 of 2 seeds at the study's threshold; success<=2cm: 0 of 2." in text

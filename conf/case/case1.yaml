@@ -1,5 +1,6 @@
 # Case 1 (paper section 6.3): a fixed EE target, 20 % heavier plant, joint disturbance (conf/plant/uncertain).
 id: 1
+variant: ''                  # the case itself (a variant writes control/case<id>_<variant>)
 reference: fixed
 target: [0.5, 0.0, 0.5]      # p_ref [m], world frame
 axis_a: [0.0, 0.0, 0.0]      # [m] (unused by a fixed target)

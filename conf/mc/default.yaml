@@ -13,6 +13,7 @@ bootstrap_resamples: 2000   # [-]
 record: true             # rerun recordings of mc.reference's best, median and worst episode by RMSE, and of
                          # every controller on the median one (one comparison file)
 reference: tfo_mpc       # the controller every other variant is paired against (the summary's paired tests)
+diagnose: 10             # bad episodes per main controller rerun with their diagnostics, with its worst (docs/monte_carlo.md)
 draws:
   mass_spread: 0.2       # each body's mass x U(0.8, 1.2), independently [-]
   inertia_spread: 0.2    # each body's inertia x U(0.8, 1.2), independently [-]
@@ -35,6 +36,6 @@ ablation:                # other lifted models and readings on episodes 0 .. epi
   # and the nominal robot's own input matrix at the measured state (the model-based upper reference);
   # controller.model is the paper's DKN with its input matrix identified (docs/learning.md)
   models: [linear, edmdc_poly2, dkn_d30_multistep, dkn_d40_bz, dkn_d30_identity, nominal_input]
-  # the other reading of each sliding-mode baseline's gains (docs/control.md), on controller.model:
+  # the other readings of the baselines' gains, on controller.model (conf/readings/default.yaml):
   # '<controller>:<key>=<value>', variant <controller>[<key>=<value>]
-  readings: ["dk_fosmc:dk_form=discrete", "exp_ctfosmc:exp_form=literal"]
+  readings: ${readings.gains}

@@ -15,7 +15,9 @@ paper_table4:                    # ten-step RMSE of x [paper gives no unit]
 flat_tolerance: 0.1              # relative change below which the DKN curve counts as flat [-]
 significance: 0.01               # every paired test of the report rejects equality below this p [-]
 cases: [1, 2]                    # control cases collected from outputs/control/case{n}/metrics.csv
-model_readings: [dkn_d30_identity]   # other readings of the paper's DKN (the identity start): its Monte Carlo ablation variants
+case_variants: [paper_scale]     # and their variants, where they ran (outputs/control/case{n}_{variant}): the paper's scale
+success_readings: [0.005, 0.02]  # [m] the success threshold drawn at 0.5 and 2 cm too: readings of the verdict (the study's is mc.success_tolerance)
+model_readings: ${readings.models}   # other readings of the paper's DKN (conf/readings): their variants stand in for the default's
 paper_table5:                    # case 1; columns: TFO-MPC, DK-MPC, DK-FOSMC, Exp-CTFOSMC
   rmse: [0.124, 0.168, 0.122, 0.127]     # [m]
   itse: [830.0, 3600.0, 860.0, 1040.0]   # sum_k k ||e_k||^2 [m^2]

@@ -1,4 +1,5 @@
-"""The model-based upper reference of the closed-loop model ablation: the nominal robot's own input matrix.
+"""The model-based upper references of the closed-loop model ablation: the nominal robot's own input matrix and its
+own generalized Jacobian.
 
 z = x = [theta (rad), dtheta (rad/s)], no lifting, and over one period dT
 
@@ -11,6 +12,11 @@ the physics' at the measured state: what a learned model's CB should be near. DK
 exact (CB)^+; the MPCs freeze B(x(k)) over the horizon as for any state-dependent input matrix.
 
 It is not learned: it uses the nominal robot that Exp-CTFOSMC uses, and no data (the period dT is the data's).
+
+:class:`NominalJacobian` is the DEN's counterpart: Psi = J_g(Q, theta) of eq. 12 on the nominal robot at the measured
+base attitude and joint angles (the DEN learns J_g of the data's plant, which is the nominal one). With it as
+``controller.jacobian`` a closed loop runs on the physics' Jacobian wherever the arm goes, inside the data's box or
+far outside it, so a run that fails on the DEN and not on it fails on the DEN's error there.
 """
 from __future__ import annotations
 
@@ -56,4 +62,27 @@ class NominalInputModel:
         return np.vstack([0.5 * self.dt ** 2 * Minv, self.dt * Minv])
 
     def __getstate__(self):        # the pinocchio model is rebuilt where the model lands (a Monte Carlo worker)
+        return {**self.__dict__, "_pin": None}
+
+
+class NominalJacobian:
+    """A ``ffsr.interfaces.JacobianModel``: the nominal robot's generalized Jacobian J_g (3, 6) [m/rad] at the base
+    attitude ``quat`` (xyzw) and the joint angles ``theta`` [rad] (the base position does not enter it)."""
+
+    def __init__(self, robot: RobotParams):
+        self.robot = robot
+        self._pin = None
+
+    def psi(self, quat: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        from ffsr.robot import build_model, generalized_jacobian, neutral
+
+        if self._pin is None:
+            model = build_model(self.robot)
+            self._pin = (model, model.createData())
+        model, data = self._pin
+        q = neutral(model, np.asarray(theta, float))
+        q[3:7] = quat
+        return generalized_jacobian(model, data, q)
+
+    def __getstate__(self):
         return {**self.__dict__, "_pin": None}

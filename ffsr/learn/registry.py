@@ -178,6 +178,20 @@ NOMINAL_INPUT = ModelSpec("nominal_input", "lifted", "the nominal robot's input 
                           _nominal_input, _train_split, takes_robot=True)
 
 
+def _no_inputs(out: Path) -> list[Path]:
+    return []
+
+
+def _nominal_jacobian(out: Path, robot):
+    from ffsr.learn.nominal import NominalJacobian
+
+    return NominalJacobian(robot)
+
+
+NOMINAL_JACOBIAN = ModelSpec("nominal_jacobian", "jacobian", "the nominal robot's generalized Jacobian (eq. 12)",
+                             _nominal_jacobian, _no_inputs, takes_robot=True)
+
+
 SPLICE_NAME = r"([^+:]+)\+(position|rate):([^+:]+)"
 
 
@@ -235,7 +249,7 @@ FAMILIES: tuple[Family, ...] = (
     Family(DEN_NAME, "den_l<l>", _den),
     Family(SPLICE_NAME, "<model>+position|rate:<model>", _spliced),
 )
-FIXED: tuple[ModelSpec, ...] = (LINEAR, NOMINAL_INPUT)
+FIXED: tuple[ModelSpec, ...] = (LINEAR, NOMINAL_INPUT, NOMINAL_JACOBIAN)
 
 
 def choices(plugins: Mapping[str, ModelSpec] | None = None) -> list[str]:

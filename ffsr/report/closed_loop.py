@@ -15,7 +15,7 @@ import pandas as pd
 from ffsr.report.claims import Block, Claim, Skipped
 from ffsr.report.family import Family, resamples_for, strict_best
 from ffsr.study.inference import Estimate, ratio_margin_p
-from ffsr.study.stats import COMPARED, Grids, p_column, relative, subsets
+from ffsr.study.stats import BAD_OUTCOMES, COMPARED, Grids, p_column, relative, subsets
 
 PROPOSED, DK_MPC, DK_FOSMC, EXP = range(4)   # the paper's columns
 PAPER_SAVINGS = {1: "18.6 % and 18.1 %", 2: "10.8 % and 12.8 %"}   # ISCI saved vs DK-FOSMC, Exp-CTFOSMC
@@ -91,7 +91,10 @@ def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Cla
               f"ISCI {_fmt(col('isci_ours'), tfo)} vs {_fmt(col('isci_ours'), fo)} and {_fmt(col('isci_ours'), ex)} "
               f"({saved}; paper: {PAPER_SAVINGS.get(case, '?')})", failed_why(tfo, fo, ex)),
         Claim("the FOSMC baselines spend the most effort in the first second", bool(late > early) and not failed & {fo, ex},
-              f"ISCI over 0-1 s: {_ranking(col('isci_first_second'), controllers)}",
+              f"ISCI over 0-1 s: {_ranking(col('isci_first_second'), controllers)}" + (
+                  "; torques at the limit in 0-1 s: " + ", ".join(
+                      f"{_label(controllers, m)} {v:.0%}" for m, v in col("saturation_first_second").items())
+                  if "saturation_first_second" in s and s.saturation_first_second.notna().all() else ""),
               "a FOSMC run failed: its effort is not measured" if failed & {fo, ex} else ""),
         Claim("DK-MPC disturbs the base attitude least", attitude[0],
               f"sum ||omega_0||^2: {_ranking(col('attitude_disturbance'), controllers)}", attitude[1]),
@@ -201,15 +204,31 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
     lines.append(f"- Probability that TFO-MPC has the lower RMSE on a random {pair} (a failed run ranked worst): " +
                  ", ".join(f"against {name(v)} {_interval(fam.improvement(tfo, v, 'rmse'))}" for v in four[1:]) + ".")
     shown = [m for m in s.index if m in controllers]
-    failed = {name(v): int(s.loc[v, "n_failed"]) for v in shown if s.loc[v, "n_failed"]}
-    lines.append(f"- Failed runs (left out of the means, counted as no success): "
-                 f"{', '.join(f'{k} {v}' for k, v in failed.items()) if failed else 'none'}.")
+    lines.append(went_bad(s, shown, name))
     for m in (m for m in shown if m not in four):
         r = s.loc[m]
         lines.append(f"- {name(m)} (not in the paper): RMSE {_ci(r, 'rmse')} m (p = {_p(r, 'rmse', reference):.2g} "
                      f"against {name(reference)}, unadjusted), ISCI {_ci(r, 'isci')}, success {r.success_rate:.0%}; "
                      "no claim.")
     return lines
+
+
+def went_bad(s: pd.DataFrame, shown: list[str], name) -> str:
+    """The runs that faulted, and (where the episodes carry an outcome: ``ffsr.metrics.outcome``) those that were lost
+    after reaching the target, ended with a torque at its limit, or ended far from the target, per controller."""
+    failed = {name(v): int(s.loc[v, "n_failed"]) for v in shown if s.loc[v, "n_failed"]}
+    text = (f"- Faulted runs (left out of the means, counted as no success): "
+            f"{', '.join(f'{k} {v}' for k, v in failed.items()) if failed else 'none'}.")
+    kinds = [o for o in BAD_OUTCOMES if f"n_{o}" in s.columns]
+    if not kinds:
+        return text
+    bad = {name(v): ", ".join(f"{int(s.loc[v, f'n_{o}'])} {o}" for o in kinds if s.loc[v, f"n_{o}"])
+           for v in shown}
+    bad = {k: v for k, v in bad.items() if v}
+    return (text + " Runs that went bad (counted in the means and as no success where they end off the target; "
+            "lost: reached the target, then strayed beyond 5 tolerances; saturated: a torque at its limit in the "
+            "final window; far: ended beyond 5 tolerances; monte_carlo/bad_episodes.csv says why): "
+            + ("; ".join(f"{k} {v}" for k, v in bad.items()) if bad else "none") + ".")
 
 
 def _interval(e: Estimate) -> str:

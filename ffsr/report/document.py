@@ -53,12 +53,15 @@ def setup_section(cases: list[tuple[int, dict]], mc: dict) -> Section:
     return Section("setup", "Set-up", lines)
 
 
-def case_section(case: int, table: pd.DataFrame, controllers: dict) -> Section:
-    """One paper case: its table beside the paper's, its figures and the paper's claims tested on it."""
+def case_section(case: int, table: pd.DataFrame, controllers: dict, variant: str = "") -> Section:
+    """One paper case (or a declared variant of it, e.g. paper_scale): its table beside the paper's, its figures and
+    the paper's claims tested on it."""
     claims, notes = case_claims(case, table, controllers)
-    return Section(f"case{case}", f"Table {CASE_TABLE[case]}: case {case}",
-                   [markdown(table), "", f"![case {case} error](control/case{case}/error.png) "
-                    f"![case {case} path](control/case{case}/trajectory_3d.png)", "",
+    name = f"case{case}" + (f"_{variant}" if variant else "")
+    title = f"Table {CASE_TABLE[case]}: case {case}" + (f" ({variant.replace('_', ' ')})" if variant else "")
+    return Section(name, title,
+                   [markdown(table), "", f"![{name} error](control/{name}/error.png) "
+                    f"![{name} path](control/{name}/trajectory_3d.png)", "",
                     "The paper's claims on this case:", "", *claims, *notes])
 
 

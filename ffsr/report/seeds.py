@@ -107,25 +107,30 @@ def _learning(out: Path, s, tr, res: OverSeeds) -> list[Block]:
 def _cases(out: Path, s, seeds, res: OverSeeds) -> list[Block]:
     lines: list[Block] = []
     panels = {}
-    for c in s.cases:
-        tables = {k: read_csv(artifacts.control_dir(artifacts.seed_root(out, k), c) / "metrics.csv", _producer(f"control_case{c}", k))
-                  for k in seeds}
+    runs = [(c, v) for c in s.cases for v in ("", *s.case_variants)
+            if not v or all((artifacts.control_dir(artifacts.seed_root(out, k), c, v) / "metrics.csv").is_file()
+                            for k in seeds)]
+    for c, v in runs:
+        name = artifacts.case_name(c, v)
+        tables = {k: read_csv(artifacts.control_dir(artifacts.seed_root(out, k), c, v) / "metrics.csv",
+                              _producer(f"control_case{c}" + (f" case={name}" if v else ""), k)) for k in seeds}
         t = seed_study.case_over_seeds(tables)
-        res.tables[f"table{4 + c}_case{c}_over_seeds"] = t
+        res.tables[f"table{4 + c}_{name}_over_seeds"] = t
         view = pd.DataFrame({"method": t.method,
                              **{m.upper(): [f"{_fmt(r[f'{m}_seed0'])}; {_fmt(r[f'{m}_median'])} "
                                             f"[{_fmt(r[f'{m}_min'])}, {_fmt(r[f'{m}_max'])}]" for _, r in t.iterrows()]
                                 for m in ("rmse", "itse", "isci")},
                              "settles in": [f"{r.settled} of {r.seeds}" for r in t.itertuples()]})
-        lines += [f"**Table {4 + c} (case {c}) over seeds**: seed 0; median [min, max] over the {len(seeds)} seeds; "
+        where = f"case {c}" + (f", {v.replace('_', ' ')}" if v else "")
+        lines += [f"**Table {4 + c} ({where}) over seeds**: seed 0; median [min, max] over the {len(seeds)} seeds; "
                   "how many seeds' runs settle (the error stays in the band before the end).", "", markdown(view), ""]
         unsettled = [r.method for r in t.itertuples() if 0 < r.settled < r.seeds or (r.settled == 0 and r.seeds > 1)]
         if unsettled:
-            lines.append(f"- Case {c}: " + "; ".join(
+            lines.append(f"- {where.capitalize()}: " + "; ".join(
                 f"{r.method} settles in {r.settled} of {r.seeds} seeds ({r.settled_seeds or 'none'}), RMSE "
                 f"{_fmt(r.rmse_min)} to {_fmt(r.rmse_max)} m" for r in t.itertuples() if r.method in unsettled) + ".")
             lines.append("")
-        panels[f"case {c}: RMSE [m]"] = {m: {k: float(tables[k].set_index("method").loc[m, "rmse"])
+        panels[f"{where}: RMSE [m]"] = {m: {k: float(tables[k].set_index("method").loc[m, "rmse"])
                                             for k in seeds if m in set(tables[k].method)} for m in t.method}
     res.plots.append(lambda d: plots.seed_points(d / "cases_over_seeds.png", panels, "RMSE [m]",
                                                  "Tables 5-6, one point per training seed"))

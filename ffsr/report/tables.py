@@ -15,6 +15,7 @@ TABLE4_METRICS = ("test_rmse_multistep", "test_rmse_multistep_normalized", "trai
                   "test_rmse_multistep_theta_rad", "test_rmse_multistep_dtheta_rad_s", "eval_steps", "epochs")
 CASE_TABLE = {1: 5, 2: 6}                 # the paper's table of each case
 KIND_TABLE = {"fixed": 5, "circle": 6}    # the paper's single run that each MC target kind resembles
+BAD_COUNTS = ("n_lost", "n_saturated", "n_far")   # runs that went bad (ffsr.metrics.outcome), where counted
 
 
 def table3(metrics: dict[int, dict], paper: dict[int, float]) -> pd.DataFrame:
@@ -70,8 +71,8 @@ def case_table(metrics: pd.DataFrame, paper, controllers: dict) -> pd.DataFrame:
             ref = paper_value(paper, k, column)
             row.update({f"{k}_ours": m[k], f"{k}_paper": ref, f"{k}_ratio": m[k] / ref})
         for k in ("initial_error", "final_error", "settling_time", "attitude_disturbance", "isci_first_second",
-                  "qp_failures"):
-            row[k] = m[k]
+                  "saturation_first_second", "qp_failures"):
+            row[k] = m.get(k, np.nan)
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -85,7 +86,7 @@ def table_mc(summary: pd.DataFrame, paper: dict[str, object], controllers: dict)
         for r in part.itertuples():
             column = controllers[r.variant]["paper_column"]
             row = {"targets": kind, "paper_table": table, "method": r.variant, "episodes": r.episodes,
-                   "n_failed": r.n_failed}
+                   "n_failed": r.n_failed, **{k: getattr(r, k) for k in BAD_COUNTS if hasattr(r, k)}}
             for k in ("rmse", "itse", "isci"):
                 ref = paper_value(paper[kind], k, column)
                 mean = getattr(r, f"{k}_mean")
@@ -97,16 +98,23 @@ def table_mc(summary: pd.DataFrame, paper: dict[str, object], controllers: dict)
     return pd.DataFrame(rows)
 
 
+def went_bad(r) -> str:
+    """A table_mc row's faulted and bad runs (ffsr.metrics.outcome), e.g. "1 lost, 2 saturated"; "0" for none."""
+    parts = [f"{int(getattr(r, 'n_failed'))} faulted"] if getattr(r, "n_failed", 0) else []
+    parts += [f"{int(getattr(r, k))} {k[2:]}" for k in BAD_COUNTS if getattr(r, k, 0) and not pd.isna(getattr(r, k))]
+    return ", ".join(parts) or "0"
+
+
 def mc_markdown(t: pd.DataFrame, controllers: dict) -> str:
     """table_mc in a readable width: mean [CI] per metric, the paper's single run, the ratio."""
     def num(v, f=".3g"):
         return "-" if np.isnan(v) else f"{v:{f}}"
-    rows = ["| targets (paper table) | method | RMSE [m] | paper | ratio | ITSE | paper | ISCI | paper | success |",
-            "|---|---|---|---|---|---|---|---|---|---|"]
+    rows = ["| targets (paper table) | method | RMSE [m] | paper | ratio | ITSE | paper | ISCI | paper | success | went bad |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in t.itertuples():
         ci = lambda k: f"{getattr(r, k + '_mc_mean'):.3g} [{getattr(r, k + '_mc_ci_low'):.3g}, {getattr(r, k + '_mc_ci_high'):.3g}]"  # noqa: E731
         rows.append(f"| {r.targets} ({r.paper_table}) | {controllers[r.method]['label']} | {ci('rmse')} | "
                     f"{num(r.rmse_paper)} | {num(r.rmse_ratio, '.2f')} | {ci('itse')} | {num(r.itse_paper)} | "
                     f"{ci('isci')} | {num(r.isci_paper)} | "
-                    f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}] |")
+                    f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}] | {went_bad(r)} |")
     return "\n".join(rows)

@@ -21,25 +21,18 @@ from typing import ClassVar
 import numpy as np
 
 from ffsr.cases import run_controller
-from ffsr.config import ConfigError, MCSettings, reading_change
+from ffsr.config import ConfigError, MCSettings
 from ffsr.episode import FAULTS, EpisodeResult
+from ffsr.metrics import outcome as run_outcome
+from ffsr.metrics import reached as success_reached
 from ffsr.studies.draws import EpisodeDraw, TargetSampler, draw_episode
 from ffsr.study.lockstep import ClosedLoop, LockstepRobot, outcome
+from ffsr.variants import Variant, check_gain_variants, gain_variants, model_variants
 
 log = logging.getLogger(__name__)
 METRICS = ("rmse", "itse", "itse_seconds", "isci", "isci_first_second", "attitude_disturbance", "initial_error",
-           "final_error", "settling_time", "solve_ms_mean", "solve_ms_p99", "solve_ms_max")
-
-
-@dataclass(frozen=True)
-class Variant:
-    """``name`` = the controller, ``<controller>@<model>`` in the model ablation, ``<controller>[<key>=<value>]`` for a
-    reading; ``changes`` the settings a reading changes."""
-
-    name: str
-    method: str
-    model: str
-    changes: tuple[tuple[str, object], ...] = ()
+           "final_error", "settling_time", "reach_time", "peak_after_reach", "saturation_first_second",
+           "saturation_final", "solve_ms_mean", "solve_ms_p99", "solve_ms_max")
 
 
 @dataclass
@@ -49,7 +42,7 @@ class MonteCarlo:
     loop: ClosedLoop
     mc: MCSettings
     name: ClassVar[str] = "monte_carlo"
-    not_hashed: ClassVar[tuple[str, ...]] = ("record", "reference")
+    not_hashed: ClassVar[tuple[str, ...]] = ("record", "reference", "diagnose")
     _sampler: TargetSampler | None = field(default=None, repr=False)
 
     def __post_init__(self):
@@ -61,14 +54,8 @@ class MonteCarlo:
         if missing:
             raise ConfigError(f"mc.ablation.controllers: {missing} not among controller.methods {methods} "
                               "(set mc.ablation.episodes=0, or run them)")
-        for i, v in enumerate(self.reading_variants() if self.mc.ablation.episodes else ()):
-            key = f"mc.ablation.readings[{i}]"
-            if v.method not in methods:
-                raise ConfigError(f"{key}: {v.method!r} is not among controller.methods {methods}")
-            try:
-                self.loop.setup.settings.replace(**dict(v.changes))
-            except (TypeError, ConfigError) as e:
-                raise ConfigError(f"{key}: {e}") from None
+        if self.mc.ablation.episodes:
+            check_gain_variants(self.reading_variants(), methods, self.loop.setup.settings, "mc.ablation.readings")
 
     @property
     def units(self) -> int:
@@ -90,15 +77,11 @@ class MonteCarlo:
 
     def reading_variants(self) -> list[Variant]:
         """Every reading of ``mc.ablation.readings``, on ``controller.model``."""
-        model, out = self.loop.setup.settings.model, []
-        for i, r in enumerate(self.mc.ablation.readings):
-            method, name, value = reading_change(r, f"mc.ablation.readings[{i}]")
-            out.append(Variant(f"{method}[{name}={value}]", method, model, ((name, value),)))
-        return out
+        return gain_variants(self.mc.ablation.readings, self.loop.setup.settings.model, "mc.ablation.readings")
 
     def ablation_variants(self) -> list[Variant]:
         a = self.mc.ablation
-        return [Variant(f"{c}@{m}", c, m) for c in a.controllers for m in a.models] + self.reading_variants()
+        return model_variants(a.controllers, a.models) + self.reading_variants()
 
     def variants(self, episode: int) -> list[Variant]:
         return self.main_variants() + (self.ablation_variants() if episode < self.mc.ablation.episodes else [])
@@ -122,9 +105,11 @@ class MonteCarlo:
     def _row(self, cols: dict, v: Variant, metrics: dict, reason: str, wall: float) -> dict:
         if reason:
             log.warning("episode %d %s failed: %s", cols["episode"], v.name, reason)
-        reached = not reason and metrics["final_error"] <= self.mc.success_tolerance
-        return {**cols, "variant": v.name, "method": v.method, "model": v.model,
-                **outcome(metrics, METRICS, "success", reached, reason, wall)}
+        reached = not reason and bool(success_reached(metrics["final_error"], self.mc.success_tolerance))
+        row = outcome(metrics, METRICS, "success", reached, reason, wall)
+        what = run_outcome(bool(reason), row["final_error"], row["peak_after_reach"], row["saturation_final"],
+                           self.mc.success_tolerance)
+        return {**cols, "variant": v.name, "method": v.method, "model": v.model, **row, "outcome": what}
 
     def more_columns(self, result: EpisodeResult | None, b: int, draw: EpisodeDraw) -> dict:
         """Columns a study built on this one adds to robot ``b`` of ``result`` (None: the run failed); none here."""

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from ffsr.config import DISTANCES, MAP_AXES, RobustnessSettings
+from ffsr.metrics import reached as success_reached
 from ffsr.references import EEPath
 from ffsr.robot import N_BODIES, build_model, generalized_jacobian
 from ffsr.sim import RobotVariation, plant_robot
@@ -197,7 +198,7 @@ class RobustnessMap:
                             reason)
             row = {"unit": u, **draws[u].columns(), "method": method, "model": model,
                    **({"adapt": adapt} if variants else {})}
-            reached = not reason and metrics["final_error"] <= self.s.success_tolerance
+            reached = not reason and bool(success_reached(metrics["final_error"], self.s.success_tolerance))
             rows[u].append(row | outcome(metrics, METRICS, "success", reached, reason, run.wall_per_robot))
         return rows, run, jobs
 

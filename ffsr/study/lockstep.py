@@ -53,6 +53,7 @@ class Lockstep:
     result: EpisodeResult
     controllers: list
     wall_per_robot: float
+    torque_limit: float = np.inf   # [N m] (the share of torques at it is a metric)
 
     def metrics(self, i: int, dt: float, final_window: float, start: int = 0) -> tuple[dict, str]:
         """Robot i's control metrics (over steps start..end) and its fault ('' if none)."""
@@ -60,7 +61,7 @@ class Lockstep:
         if reason:
             return {}, reason
         res = self.result if start == 0 else self.result.after(start)
-        m = control_metrics(res, dt, b=i, final_window=final_window)
+        m = control_metrics(res, dt, b=i, final_window=final_window, torque_limit=self.torque_limit)
         m["qp_failures"] = qp_failures(self.controllers[i])
         return m, ""
 
@@ -110,7 +111,7 @@ def run_lockstep(setup, plant: PlantSettings, robots: list[LockstepRobot], durat
                           diagnostics=False)
     wall = (time.perf_counter() - t0) / len(robots)
     back = np.argsort(order)
-    return Lockstep(res.robots(back), [controllers[i] for i in back], wall)
+    return Lockstep(res.robots(back), [controllers[i] for i in back], wall, plant.torque_limit)
 
 
 def outcome(metrics: dict, names: tuple[str, ...], flag: str, reached: bool, reason: str, wall: float) -> dict:

@@ -35,6 +35,7 @@ from ffsr.study.inference import (
 )
 
 SUMMARY_METRICS = ("rmse", "itse", "isci", "attitude_disturbance", "final_error")
+BAD_OUTCOMES = ("lost", "saturated", "far")   # ffsr.metrics.outcome; "faulted" is n_failed, "offset" a near miss
 
 
 COMPARED = ("rmse", "itse", "isci")    # the metrics whose paired difference and probability of improvement are kept
@@ -162,7 +163,8 @@ def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int,
         for variant, g in grids.by_variant.items():
             row = {"targets": targets, "variant": variant, "method": g.method.iloc[0], "model": g.model.iloc[0],
                    "seeds": g.train_seed.nunique(), "episodes": len(g), "n_failed": int(g.failed.sum()),
-                   "qp_failures": int(g.qp_failures.sum())}
+                   "qp_failures": int(g.qp_failures.sum()),
+                   **({f"n_{o}": int((g.outcome == o).sum()) for o in BAD_OUTCOMES} if "outcome" in g else {})}
             for m in SUMMARY_METRICS:
                 est = two_stage(grids(variant, m), mean_of, *settings)
                 row[f"{m}_mean"], row[f"{m}_ci_low"], row[f"{m}_ci_high"] = est.value, est.low, est.high

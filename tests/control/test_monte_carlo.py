@@ -12,10 +12,11 @@ from ffsr.config import ConfigError, DataGenSettings, MCSettings, PlantSettings
 from ffsr.robot import build_model, generalized_jacobian, neutral
 from ffsr.sim import RobotVariation, Simulator, disturbance
 from ffsr.studies.draws import is_fixed
-from ffsr.studies.monte_carlo import METRICS, MonteCarlo, Variant
+from ffsr.studies.monte_carlo import METRICS, MonteCarlo
 from ffsr.study.inference import bootstrap_mean, wilson
 from ffsr.study.lockstep import ClosedLoop
 from ffsr.study.stats import summarize
+from ffsr.variants import Variant
 from tests.stage_utils import group
 
 SHORT = {"duration": 2.0, "success_window": 0.5, "ablation.episodes": 2, "ablation.models": ("linear",)}
@@ -255,7 +256,8 @@ def test_an_injected_plant_fault_stops_the_loop(ctx, monkeypatch):
     assert row["failed"] and row["reason"].startswith("NumericalFault: non-finite plant state at t = 0.5")
 
 
-COMPARED = [m for m in METRICS if not m.startswith("solve_ms")] + ["success", "failed", "reason", "qp_failures"]
+COMPARED = [m for m in METRICS if not m.startswith("solve_ms")] + ["success", "outcome", "failed", "reason",
+                                                                   "qp_failures"]
 
 
 def test_lockstep_batches_give_the_rows_each_episode_gives_alone(ctx):
@@ -269,8 +271,38 @@ def test_lockstep_batches_give_the_rows_each_episode_gives_alone(ctx):
         for a, b in zip(solo[e], batch[e]):
             for k in COMPARED:
                 if isinstance(a[k], float):
-                    assert b[k] == pytest.approx(a[k], rel=1e-9, abs=1e-15), (e, a["variant"], k)
+                    assert b[k] == pytest.approx(a[k], rel=1e-9, abs=1e-15, nan_ok=True), (e, a["variant"], k)
                 else:
                     assert b[k] == a[k], (e, a["variant"], k)
     other = ctx.rows_lockstep([2])[2]
-    assert all(a[k] == b[k] for a, b in zip(batch[2], other) for k in COMPARED)
+    assert all(a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]) for a, b in zip(batch[2], other) for k in COMPARED)
+
+
+class _Flipped:
+    """A Jacobian model pointing every EE velocity the wrong way: a DEN that is wrong everywhere."""
+
+    def __init__(self, den):
+        self.den = den
+
+    def psi(self, quat, theta):
+        return -self.den.psi(quat, theta)
+
+
+def test_a_bad_episode_is_diagnosed_and_its_cause_is_the_model_whose_nominal_twin_repairs_it(ctx):
+    """TFO-MPC on a DEN whose sign is flipped runs away from the target; rerun on the nominal Jacobian it reaches it,
+    on the nominal input matrix (the same flipped DEN) it does not: the diagnosis names the DEN, and its numbers are
+    the run's (the DEN's error against J_g is 2: -J against J)."""
+    from ffsr.learn.nominal import NominalInputModel
+    from ffsr.studies import diagnose
+
+    setup = dataclasses.replace(ctx.loop.setup, jacobian=_Flipped(ctx.loop.setup.jacobian))
+    study = on_loop(ctx, setup=setup)
+    nominal = NominalInputModel(setup.nominal, study.loop.plant.dt, study.loop.plant.theta0)
+    row = diagnose.diagnose(study, 0, "tfo_mpc", diagnose.counterfactuals(study, nominal))
+    assert row["outcome"] in diagnose.BAD and row["nominal_input_outcome"] in diagnose.BAD
+    assert row["nominal_jacobian_outcome"] in diagnose.GOOD and row["cause"] == "the DEN"
+    assert row["den_error_max"] == pytest.approx(2.0, rel=0.2)
+    alone_row = next(r for r in alone(study, 0) if r["variant"] == "tfo_mpc")
+    assert row["final_error"] == pytest.approx(alone_row["final_error"], rel=1e-9)
+    assert diagnose.cause(False, True, True) == "the method" and diagnose.cause(True, True, True) == "either model"
+    assert diagnose.cause(True, False, True) == "the lifted model" and diagnose.cause(True, False, False) == "the method"
