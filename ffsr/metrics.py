@@ -54,7 +54,10 @@ def reached(final_error, tolerance: float):
     return np.asarray(final_error) <= tolerance
 
 
-def control_metrics(result, dt: float, b: int = 0, settle_band: float = 0.01, final_window: float = 1.0,
+SETTLE_BAND = 0.01   # [m] settling_time's band, and the cases' success tolerance for their outcome
+
+
+def control_metrics(result, dt: float, b: int = 0, settle_band: float = SETTLE_BAND, final_window: float = 1.0,
                     torque_limit: float = np.inf) -> dict:
     """The case metrics of robot b (docs/control.md):
 

@@ -37,7 +37,7 @@ from ffsr.config import (
 from ffsr.control.registry import ControllerSettings
 from ffsr.interfaces import NumericalFault
 from ffsr.io import atomic_dirs, write_json
-from ffsr.metrics import ee_error
+from ffsr.metrics import SETTLE_BAND, ee_error, outcome
 from ffsr.record import PALETTE, Recorder, comparison_blueprint, episode_blueprint
 from ffsr.robot import urdf_text
 from pipelines._app import plain, settings
@@ -45,7 +45,7 @@ from pipelines._plugins import run_plugins
 
 log = logging.getLogger(__name__)
 ERROR_CURVE_PERIOD = 0.05   # [s] between the rows of error.csv
-METRIC_COLUMNS = ["method", "failed", "reason", "rmse", "itse", "itse_seconds", "isci", "isci_first_second",
+METRIC_COLUMNS = ["method", "failed", "reason", "outcome", "rmse", "itse", "itse_seconds", "isci", "isci_first_second",
                   "saturation_first_second", "attitude_disturbance", "initial_error", "final_error", "settling_time",
                   "reach_time", "peak_after_reach", "saturation_final", "qp_failures"]
 # wall-clock numbers: timing.csv, which no stage reads (metrics.csv feeds the tables and stays reproducible)
@@ -103,6 +103,14 @@ def record(rec_dir: Path, robot: RobotParams, runs: dict, setup: ControlSetup, c
                                     color=PALETTE[i % len(PALETTE)])
 
 
+def row_of(method: str, metrics: dict, fault: str = "") -> dict:
+    """A metrics.csv row: the run's metrics and its outcome against the settle band (``ffsr.metrics.outcome``)."""
+    if fault:
+        return {"method": method, "failed": True, "reason": fault, "outcome": "faulted"}
+    what = outcome(False, metrics["final_error"], metrics["peak_after_reach"], metrics["saturation_final"], SETTLE_BAND)
+    return {"method": method, "failed": False, "reason": "", "outcome": what, **metrics}
+
+
 def run(cfg: DictConfig) -> pd.DataFrame:
     stage, robot, plant, case, ctrl, reads, rec, tr = settings(cfg, StageSettings, RobotParams, PlantSettings,
                                                                CaseSettings, ControllerSettings, ReadingSettings,
@@ -118,18 +126,17 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     for m in setup.specs:
         try:
             runs[m] = run_case(setup, plant, case, m)
-            rows.append({"method": m, "failed": False, "reason": "", **runs[m].metrics})
+            rows.append(row_of(m, runs[m].metrics))
         except NumericalFault as e:   # a NaN or Inf stops this controller's run; the others go on
             log.warning("case %d %s failed: %s", case.id, m, e)
-            rows.append({"method": m, "failed": True, "reason": str(e)})
+            rows.append(row_of(m, {}, str(e)))
     reading_rows = []
     for v in variants:
         try:
-            reading_rows.append({"variant": v.name, "method": v.method, "failed": False, "reason": "",
-                                 **run_variant(setup, plant, case, v).metrics})
+            reading_rows.append({"variant": v.name, **row_of(v.method, run_variant(setup, plant, case, v).metrics)})
         except NumericalFault as e:
             log.warning("case %d %s failed: %s", case.id, v.name, e)
-            reading_rows.append({"variant": v.name, "method": v.method, "failed": True, "reason": str(e)})
+            reading_rows.append({"variant": v.name, **row_of(v.method, {}, str(e))})
     table = pd.DataFrame(rows).reindex(columns=METRIC_COLUMNS)
     timing = pd.DataFrame(rows).reindex(columns=TIMING_COLUMNS)
     under_readings = pd.DataFrame(reading_rows).reindex(columns=["variant", *METRIC_COLUMNS])

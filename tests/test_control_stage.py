@@ -29,6 +29,7 @@ def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
     assert prov["controllers"]["dk_mpc"] == {"label": "DK-MPC", "paper_column": 1, "uses_model": True}
     assert prov["sim"]["mismatch"]["mass_scale"] == 1.2 and prov["models"]["dkn_d16"]["kind"] == "lifted"
     assert np.all(m.isci > 0) and np.all(np.isfinite(m.rmse)) and not m.failed.any()
+    assert set(m.outcome) <= {"success", "offset", "far", "saturated", "lost"}
     ts = pd.read_parquet(d / "timeseries_tfo_mpc.parquet")
     assert len(ts) == 100 and np.allclose(ts[["p_ref_x", "p_ref_y", "p_ref_z"]].to_numpy(), [0.5, 0.0, 0.5])
     err = np.linalg.norm(ts[["ee_x", "ee_y", "ee_z"]].to_numpy() - [0.5, 0.0, 0.5], axis=1)

@@ -511,3 +511,13 @@ def test_success_is_read_against_its_threshold_and_a_claim_it_moves_is_named():
     text = "\n".join(threshold.lines(curve, {"dk_mpc": "DK-MPC"}, 0.01, 2, by, ["success<=0.5cm", "success<=2cm"]))
     assert "DK-MPC succeeds in 0% of the episodes at 0.5 cm and 100% at 2 cm" in text
     assert "- TFO-MPC succeeds most often: 2 of 2 seeds at the study's threshold; success<=2cm: 0 of 2." in text
+
+
+def test_a_case_run_that_went_bad_is_named_beside_the_claims():
+    paper = PaperCaseTable(rmse=np.ones(4), itse=np.ones(4), isci=np.ones(4))
+    rows = [{"method": m, "failed": False, "outcome": o, "rmse": 1.0, "itse": 1.0, "isci": 1.0, "initial_error": 0.1,
+             "final_error": 0.0, "settling_time": 1.0, "attitude_disturbance": 1.0, "isci_first_second": 1.0,
+             "qp_failures": 0} for m, o in (("tfo_mpc", "lost"), ("dk_mpc", "offset"), ("dk_fosmc", "success"),
+                                             ("exp_ctfosmc", "saturated"))]
+    _, notes = closed_loop.case_claims(1, case_table(pd.DataFrame(rows), paper, CONTROLLERS), CONTROLLERS)
+    assert any(n.startswith("- Runs that went bad") and n.endswith("TFO_MPC lost, EXP_CTFOSMC saturated.") for n in notes)

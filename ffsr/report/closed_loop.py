@@ -108,6 +108,11 @@ def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Cla
                         "(see metrics.csv)."]
     else:
         notes_failed = []
+    bad = {m: s.loc[m, "outcome"] for m in four if m not in failed and "outcome" in s
+           and s.loc[m, "outcome"] in ("lost", "saturated", "far")}
+    if bad:
+        notes_failed.append("- Runs that went bad (docs/monte_carlo.md, \"Outcomes\"; in every number above): " + ", ".join(
+            f"{_label(controllers, m)} {o}" for m, o in bad.items()) + ".")
     scale = float(np.median(t.set_index("method").loc[[m for m in four if m not in failed] or four, "rmse_ratio"]))
     notes = notes_failed + [f"- Our RMSE is {scale:.2g}x the paper's (median over methods). The paper gives neither its "
              f"initial configuration nor its run length; ours starts {r_tfo.initial_error:.3g} m from the "

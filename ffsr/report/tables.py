@@ -73,6 +73,7 @@ def case_table(metrics: pd.DataFrame, paper, controllers: dict) -> pd.DataFrame:
         for k in ("initial_error", "final_error", "settling_time", "attitude_disturbance", "isci_first_second",
                   "saturation_first_second", "qp_failures"):
             row[k] = m.get(k, np.nan)
+        row["outcome"] = m.get("outcome", "")   # ffsr.metrics.outcome against the settle band
         rows.append(row)
     return pd.DataFrame(rows)
 
