@@ -664,6 +664,7 @@ stages:
     # case 1 from the start and over the length the paper's Table 5 implies (docs/control.md)
     cmd: >-
       python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed} case=case1_paper_scale
+      readings.models=[] readings.gains=[]
       controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
       controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
@@ -720,7 +721,6 @@ stages:
       - conf/train/default.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
-      - ${out_dir}/models/dkn_d30_identity/dkn.npz   # readings.models
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
@@ -733,6 +733,7 @@ stages:
     # case 2 from the start and over the length the paper's Table 6 implies (docs/control.md)
     cmd: >-
       python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed} case=case2_paper_scale
+      readings.models=[] readings.gains=[]
       controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
       controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
       controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
@@ -789,7 +790,6 @@ stages:
       - conf/train/default.yaml
       - ${out_dir}/models/den_l3/den.npz
       - ${out_dir}/models/dkn_d30/dkn.npz
-      - ${out_dir}/models/dkn_d30_identity/dkn.npz   # readings.models
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
@@ -1494,7 +1494,7 @@ stages:
       seed: ${train.seeds}
     cmd: >-
       python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed} train.seed=${item.seed}
-      case=case1_paper_scale
+      case=case1_paper_scale readings.models=[] readings.gains=[]
       record.enabled=false
       controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
       controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
@@ -1552,7 +1552,6 @@ stages:
       - conf/train/default.yaml
       - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
       - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
-      - ${out_dir}/models/dkn_d30_identity_seed${item.seed}/dkn.npz   # readings.models
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
@@ -1566,7 +1565,7 @@ stages:
       seed: ${train.seeds}
     cmd: >-
       python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed} train.seed=${item.seed}
-      case=case2_paper_scale
+      case=case2_paper_scale readings.models=[] readings.gains=[]
       record.enabled=false
       controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
       controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
@@ -1624,7 +1623,6 @@ stages:
       - conf/train/default.yaml
       - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
       - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
-      - ${out_dir}/models/dkn_d30_identity_seed${item.seed}/dkn.npz   # readings.models
       - ${out_dir}/dataset          # controller.model=linear is fitted on its training split
     params:
       - seed
@@ -1954,23 +1952,16 @@ stages:
       - ffsr/config.py
       - ffsr/data.py
       - ffsr/inertia.py
-      - ffsr/interfaces.py
       - ffsr/io.py
       - ffsr/kernels.py
-      - ffsr/learn/nominal.py
-      - ffsr/lie.py
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/report
       - ffsr/robot.py
       - ffsr/schema.py
-      - ffsr/sim.py
-      - ffsr/sim_compiled.py
-      - ffsr/studies/diagnose.py
       - ffsr/studies/seeds.py
       - ffsr/study/inference.py
       - ffsr/study/stats.py
-      - ffsr/variants.py
       - conf/readings/default.yaml
       - conf/stage.yaml
       - conf/tables.yaml

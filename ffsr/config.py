@@ -588,6 +588,9 @@ class ScaleSettings(Settings):
         g = list(self.grid)
         if len(g) < 2 or g != sorted(g) or g[0] < 1:
             raise ConfigError(f"{self.key('grid')}: at least two starts s >= 1, ascending; got {g}")
+        if not set(self.cases) <= {1, 2}:
+            raise ConfigError(f"{self.key('cases')}: the paper's cases are 1 (Table 5) and 2 (Table 6); got "
+                              f"{list(self.cases)}")
 
 
 class ReadingSettings(Settings):

@@ -28,6 +28,9 @@ def saturated(result, torque_limit: float, b: int = 0) -> np.ndarray:
 
 
 OUTCOMES = ("success", "offset", "far", "saturated", "lost", "faulted")
+GOOD_OUTCOMES = ("success", "offset")                 # the run is at rest near the target
+BAD_OUTCOMES = ("lost", "saturated", "far", "faulted")
+COUNTED_OUTCOMES = ("lost", "saturated", "far")       # counted beside the faulted runs (n_<outcome>)
 LOST_FACTOR = 5.0   # an error this many tolerances above the target is far from it
 
 
@@ -47,6 +50,16 @@ def outcome(failed: bool, final_error: float, peak_after_reach: float, saturatio
     if not final_error <= LOST_FACTOR * tolerance:
         return "far"
     return "success" if bool(reached(final_error, tolerance)) else "offset"
+
+
+def outcome_of(metrics: dict, tolerance: float) -> str:
+    """:func:`outcome` of a finished run's :func:`control_metrics`."""
+    return outcome(False, metrics["final_error"], metrics["peak_after_reach"], metrics["saturation_final"], tolerance)
+
+
+def box_excursion(theta: np.ndarray, centre: np.ndarray, half_range: np.ndarray) -> np.ndarray:
+    """The largest |theta_j - centre_j| / half_range_j over the joints (last axis): 1 = the edge of the box."""
+    return np.max(np.abs((np.asarray(theta, float) - centre) / half_range), axis=-1)
 
 
 def reached(final_error, tolerance: float):

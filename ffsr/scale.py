@@ -26,10 +26,11 @@ import numpy as np
 
 from ffsr.cases import ControlSetup, run_controller
 from ffsr.config import CaseSettings, PlantSettings
-from ffsr.metrics import ee_error, outcome
+from ffsr.episode import FAULTS
+from ffsr.metrics import GOOD_OUTCOMES, ee_error, outcome_of
 from ffsr.references import EEPath
 
-GOOD = ("success", "offset")
+ACCEPT = 0.02   # the start found has an ITSE within this share of the paper's (else the bisection stopped short)
 
 
 @dataclass
@@ -48,7 +49,7 @@ class RayPoint:
 
     @property
     def usable(self) -> bool:
-        return self.steps is not None and self.outcome in GOOD
+        return self.steps is not None and self.outcome in GOOD_OUTCOMES
 
     def row(self) -> dict:
         return {"s": self.s, "distance_m": self.distance, "steps": self.steps if self.steps is not None else -1,
@@ -83,11 +84,14 @@ def final_configuration(setup: ControlSetup, plant: PlantSettings, case: CaseSet
 def point(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, method: str, theta_f: np.ndarray, s: float,
           max_duration: float, paper_rmse: float, tolerance: float) -> RayPoint:
     start = theta_f + s * (np.asarray(case.theta0, float) - theta_f)
-    run = run_controller(setup, plant, EEPath.from_case(case), start, max_duration, method)
+    try:
+        run = run_controller(setup, plant, EEPath.from_case(case), start, max_duration, method)
+    except FAULTS:   # a start the controller faults from is not usable
+        return RayPoint(float(s), start, float("nan"), None, float("nan"), float("nan"), "faulted", float("nan"))
     e, m = ee_error(run.result), run.metrics
     n = steps_to(e, paper_rmse)
     k = np.arange(len(e))
-    what = outcome(False, m["final_error"], m["peak_after_reach"], m["saturation_final"], tolerance)
+    what = outcome_of(m, tolerance)
     itse = float(np.sum(k[:n] * e[:n] ** 2)) if n else float("nan")
     rmse = float(np.sqrt(np.mean(e[:n] ** 2))) if n else float("nan")
     return RayPoint(float(s), start, float(e[0]), n, itse, rmse, what, m["saturation_first_second"])
@@ -104,25 +108,41 @@ def reconstruct(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, m
     bracket = next(((a, b) for a, b in zip(rec.points, rec.points[1:])
                     if a.usable and b.usable and (a.itse - paper_itse) * (b.itse - paper_itse) <= 0), None)
     if bracket is None:
-        usable = [p for p in rec.points if p.usable]
-        top = max(usable, key=lambda p: p.itse) if usable else None
-        rec.why = ("no start of the ray reaches the paper's RMSE within the run and stays on the target"
-                   if top is None else
-                   f"the largest ITSE of a usable start is {top.itse:.3g} (s = {top.s:g}, {top.distance:.2f} m), "
-                   f"below the paper's {paper_itse:g}; farther starts "
-                   + ", ".join(f"s = {p.s:g}: {p.outcome}" + ("" if p.steps else ", RMSE above the paper's")
-                               for p in rec.points if p.s > top.s and not p.usable))
+        rec.why = no_bracket(rec.points, paper_itse)
         return rec
     lo, hi = bracket
     for _ in range(iterations):
         mid = at(0.5 * (lo.s + hi.s))
+        rec.points.append(mid)
         if not mid.usable:
             break
         if (lo.itse - paper_itse) * (mid.itse - paper_itse) <= 0:
             hi = mid
         else:
             lo = mid
-        rec.points.append(mid)
-    rec.found = min((lo, hi), key=lambda p: abs(p.itse - paper_itse))
     rec.points.sort(key=lambda p: p.s)
+    best = min((lo, hi), key=lambda p: abs(p.itse - paper_itse))
+    if abs(best.itse - paper_itse) > ACCEPT * paper_itse:
+        rec.why = (f"the bisection stopped at s = {best.s:g} with ITSE {best.itse:.4g} against the paper's "
+                   f"{paper_itse:g} (a start between went bad)")
+        return rec
+    rec.found = best
     return rec
+
+
+def no_bracket(points: list[RayPoint], paper_itse: float) -> str:
+    """Why no two neighbouring usable starts of the grid straddle the paper's ITSE."""
+    usable = [p for p in points if p.usable]
+    if not usable:
+        return "no start of the ray reaches the paper's RMSE within the run and stays on the target"
+    if min(p.itse for p in usable) > paper_itse:
+        return (f"every usable start's ITSE is above the paper's {paper_itse:g} (the smallest {min(p.itse for p in usable):.3g}"
+                " at s = 1 or beyond): the paper's start would lie closer than ours")
+    top = max(usable, key=lambda p: p.itse)
+    if top.itse < paper_itse:
+        return (f"the largest ITSE of a usable start is {top.itse:.3g} (s = {top.s:g}, {top.distance:.2f} m), below the "
+                f"paper's {paper_itse:g}; farther starts " + ", ".join(
+                    f"s = {p.s:g}: {p.outcome}" + ("" if p.steps else ", RMSE above the paper's")
+                    for p in points if p.s > top.s and not p.usable))
+    return (f"usable starts lie on both sides of the paper's ITSE {paper_itse:g}, but a start between them is not "
+            "usable: " + ", ".join(f"s = {p.s:g}: {p.outcome}" for p in points if not p.usable))

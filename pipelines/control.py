@@ -37,7 +37,7 @@ from ffsr.config import (
 from ffsr.control.registry import ControllerSettings
 from ffsr.interfaces import NumericalFault
 from ffsr.io import atomic_dirs, write_json
-from ffsr.metrics import SETTLE_BAND, ee_error, outcome
+from ffsr.metrics import SETTLE_BAND, ee_error, outcome_of
 from ffsr.record import PALETTE, Recorder, comparison_blueprint, episode_blueprint
 from ffsr.robot import urdf_text
 from pipelines._app import plain, settings
@@ -107,8 +107,7 @@ def row_of(method: str, metrics: dict, fault: str = "") -> dict:
     """A metrics.csv row: the run's metrics and its outcome against the settle band (``ffsr.metrics.outcome``)."""
     if fault:
         return {"method": method, "failed": True, "reason": fault, "outcome": "faulted"}
-    what = outcome(False, metrics["final_error"], metrics["peak_after_reach"], metrics["saturation_final"], SETTLE_BAND)
-    return {"method": method, "failed": False, "reason": "", "outcome": what, **metrics}
+    return {"method": method, "failed": False, "reason": "", "outcome": outcome_of(metrics, SETTLE_BAND), **metrics}
 
 
 def run(cfg: DictConfig) -> pd.DataFrame:

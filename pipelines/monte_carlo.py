@@ -25,7 +25,9 @@ from omegaconf import DictConfig
 
 from ffsr import artifacts, plots
 from ffsr.config import MCSettings, RecordSettings
+from ffsr.episode import FAULTS
 from ffsr.io import atomic_dirs, write_json
+from ffsr.metrics import BAD_OUTCOMES
 from ffsr.record import PALETTE, Recorder, comparison_blueprint, episode_blueprint, urdf_file
 from ffsr.studies import diagnose
 from ffsr.studies.monte_carlo import MonteCarlo
@@ -119,19 +121,19 @@ def write_outputs(out: Path, frame: pd.DataFrame, summary: pd.DataFrame, study: 
         if chosen:
             record(rec_dir, study, chosen, rec.every)
         if mc.diagnose:
-            bad = bad_episodes(study, frame, main, models_out)
+            others = diagnose.counterfactuals(study, nominal_input(study, models_out))
+            bad = bad_episodes(study, frame, main, others)
             bad.to_csv(d / "bad_episodes.csv", index=False, float_format="%.6g")
             if mc.record and rec.enabled:
-                record_bad(rec_dir, study, bad, models_out, rec.every)
+                record_bad(rec_dir, study, bad, others, rec.every)
 
 
-def bad_episodes(study: MonteCarlo, frame: pd.DataFrame, main: list[str], out: Path) -> pd.DataFrame:
+def bad_episodes(study: MonteCarlo, frame: pd.DataFrame, main: list[str], others: dict) -> pd.DataFrame:
     """Every main controller's bad episodes (up to ``mc.diagnose``) and its worst, rerun with their diagnostics
-    (``ffsr.studies.diagnose``)."""
+    (``ffsr.studies.diagnose``; ``others``: its counterfactual studies)."""
     todo = diagnose.chosen(frame, main, study.mc.diagnose)
     if not todo:
         return pd.DataFrame(columns=["variant", "episode", "worst"])
-    others = diagnose.counterfactuals(study, nominal_input(study, out))
     rows = []
     for i, (v, e, worst) in enumerate(todo):
         log.info("diagnosing %s episode %d (%d of %d)", v, e, i + 1, len(todo))
@@ -145,15 +147,14 @@ def nominal_input(study: MonteCarlo, out: Path):
     return models.resolve(diagnose.NOMINAL_INPUT, "lifted").load_from(out, study.loop.robot)
 
 
-def record_bad(rec_dir: Path, study: MonteCarlo, bad: pd.DataFrame, out: Path, every: int) -> None:
+def record_bad(rec_dir: Path, study: MonteCarlo, bad: pd.DataFrame, others: dict, every: int) -> None:
     """The reference controller's worst bad episode (by RMSE) as it ran, beside the same draw on the nominal
-    Jacobian and on the nominal input matrix: one comparison file, ``<reference>_bad.rrd``."""
+    Jacobian and on the nominal input matrix (``others``): one comparison file, ``<reference>_bad.rrd``."""
     ref = study.mc.reference
-    mine = bad[(bad.variant == ref) & bad.outcome.isin(diagnose.BAD)].sort_values("rmse", ascending=False)
+    mine = bad[(bad.variant == ref) & bad.outcome.isin(BAD_OUTCOMES)].sort_values("rmse", ascending=False)
     if mine.empty:
         return
     e = int(mine.episode.iloc[0])
-    others = diagnose.counterfactuals(study, nominal_input(study, out))
     runs = {"as run": (study, study.loop.setup.settings.model), "nominal Jacobian": (others["nominal_jacobian"],
             study.loop.setup.settings.model), "nominal input matrix": (others[diagnose.NOMINAL_INPUT],
                                                                        diagnose.NOMINAL_INPUT)}
@@ -165,7 +166,7 @@ def record_bad(rec_dir: Path, study: MonteCarlo, bad: pd.DataFrame, out: Path, e
         for i, (who, (s, model)) in enumerate(runs.items()):
             try:
                 result = s.run(s.draw(e), Variant(ref, ref, model)).result
-            except (ArithmeticError, ValueError, RuntimeError):
+            except FAULTS:
                 continue
             r.log_episode(urdf, result, every, limit, prefix=f"run{i}", label=names[f"run{i}"],
                           color=PALETTE[i % len(PALETTE)])

@@ -22,6 +22,7 @@ from ffsr import artifacts, plots
 from ffsr.cases import load_setup
 from ffsr.config import (
     CaseSettings,
+    ConfigError,
     DataGenSettings,
     PlantSettings,
     RobotParams,
@@ -31,6 +32,7 @@ from ffsr.config import (
 )
 from ffsr.control.registry import ControllerSettings
 from ffsr.io import atomic_dir, write_json
+from ffsr.metrics import box_excursion
 from ffsr.report.tables import CASE_TABLE
 from ffsr.scale import point, reconstruct
 from pipelines._app import CONF, entry, launch, settings
@@ -53,7 +55,7 @@ def summary(rec, theta0: np.ndarray, theta_range: np.ndarray, dt: float) -> dict
     return base | {"found": True, "s": p.s, "theta0": p.theta0.tolist(), "distance_m": p.distance,
                    "steps": p.steps, "duration_s": round(p.steps * dt, 6), "rmse": p.rmse, "itse": p.itse,
                    "saturation_first_second": p.saturation_first_second,
-                   "box_excursion": float(np.max(np.abs((p.theta0 - theta0) / theta_range)))}
+                   "box_excursion": float(box_excursion(p.theta0, theta0, theta_range))}
 
 
 def run(cfg: DictConfig) -> dict:
@@ -62,13 +64,16 @@ def run(cfg: DictConfig) -> dict:
                                                           TablesSettings)
     out = Path(stage.out_dir)
     setup = load_setup(out, robot, ctrl, run_plugins(cfg), methods=[scale.controller], methods_key="scale.controller")
+    column = setup.specs[scale.controller].paper_column
+    if column is None:
+        raise ConfigError(f"scale.controller: {scale.controller!r} has no column in the paper's tables (the rule "
+                          "matches the paper's numbers of the controller it names)")
     setup = setup.with_settings(setup.settings.replace(backend="numpy"))
     theta0, theta_range = np.asarray(plant.theta0, float), np.asarray(gen.excitation.theta_range, float)
     results, rows, recs = {}, [], {}
     for c in scale.cases:
         case = case_settings(cfg, c)
         paper = getattr(tab, f"paper_table{CASE_TABLE[c]}")
-        column = setup.specs[scale.controller].paper_column or 0
         log.info("case %d: the start and length where %s has RMSE %g and ITSE %g", c, scale.controller,
                  paper.rmse[column], paper.itse[column])
         recs[c] = rec = reconstruct(setup, plant, case, scale.controller, float(paper.rmse[column]),
@@ -84,7 +89,7 @@ def run(cfg: DictConfig) -> dict:
                       scale.tolerance)
             results[f"case{c}"]["fallback"] = {
                 "s": found, "theta0": p.theta0.tolist(), "distance_m": p.distance, "duration_s": case.duration,
-                "outcome": p.outcome, "box_excursion": float(np.max(np.abs((p.theta0 - theta0) / theta_range)))}
+                "outcome": p.outcome, "box_excursion": float(box_excursion(p.theta0, theta0, theta_range))}
     ray = pd.DataFrame(rows)
     with atomic_dir(artifacts.paper_scale_dir(out)) as d:
         write_json(d / "reconstruction.json", {"controller": scale.controller, "cases": results})

@@ -479,6 +479,15 @@ def test_a_case_claim_under_a_reading_uses_the_variant_in_place_of_its_controlle
     assert (lowest["default"], lowest[reading], lowest["m2"]) == ("2 of 2", "0 of 2", "2 of 2")
     assert lowest.verdict == f"depends on the reading (holds: default, m2; fails: {reading})"
     assert by.loc["monte_carlo/tfo_mpc_has_the_lowest_mean_itse_significantly_below_each_baseline", "m2"] == "-"
+    # the case at another scale is a reading of its own, tested on that variant only, where every seed ran it
+    scaled = lambda: readings.CaseOutputs(1, _case_rows({**main, "tfo_mpc": 5.0}), _case_rows({}, True),   # noqa: E731
+                                          {"controllers": controllers}, paper, "paper_scale")
+    table, _ = readings.over_readings({0: mc, 1: mc}, {0: [case({}), scaled()], 1: [case({}), scaled()]}, (), SIG)
+    lowest = table.set_index("claim").loc["case1/tfo_mpc_has_the_lowest_itse"]
+    assert (lowest["default"], lowest["paper_scale"]) == ("2 of 2", "0 of 2")
+    assert table.set_index("claim").loc["monte_carlo/tfo_mpc_succeeds_most_often", "paper_scale"] == "-"
+    table, _ = readings.over_readings({0: mc, 1: mc}, {0: [case({}), scaled()], 1: [case({})]}, (), SIG)
+    assert "paper_scale" not in table.columns     # one seed of two ran it: not a reading
 
 
 def test_success_is_read_against_its_threshold_and_a_claim_it_moves_is_named():

@@ -7,8 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ffsr.metrics import BAD_OUTCOMES as BAD
+from ffsr.metrics import SETTLE_BAND
 from ffsr.report.tables import markdown
-from ffsr.studies.diagnose import BAD
 
 WHAT = {"lost": "lost the target after reaching it", "saturated": "ended with a torque at its limit",
         "far": "ended far from the target", "faulted": "stopped on a numerical fault"}
@@ -27,8 +28,8 @@ def sentence(r, label: str) -> str:
     head = f"- {label}, seed {r.train_seed}, draw {r.episode} ({r.kind}): {WHAT[r.outcome]}"
     if r.outcome == "faulted":
         return head + "."
-    reach = (f"it reached the 1 cm band at {r.reach_time:.1f} s" if _finite(r.reach_time)
-             else "it never reached the 1 cm band")
+    reach = (f"it reached the {SETTLE_BAND * 100:g} cm band at {r.reach_time:.1f} s" if _finite(r.reach_time)
+             else f"it never reached the {SETTLE_BAND * 100:g} cm band")
     when = f" at {r.onset_time:.1f} s ({reach})" if _finite(r.onset_time) else f" ({reach})"
     box = (f"the joints {_num(r.box_excursion_onset)} data half-ranges from the box's centre then (1 = the data's "
            f"edge), {_num(r.box_excursion_max)} at most" if _finite(r.box_excursion_onset)

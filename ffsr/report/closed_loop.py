@@ -12,10 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ffsr.metrics import COUNTED_OUTCOMES, LOST_FACTOR, SETTLE_BAND
 from ffsr.report.claims import Block, Claim, Skipped
 from ffsr.report.family import Family, resamples_for, strict_best
 from ffsr.study.inference import Estimate, ratio_margin_p
-from ffsr.study.stats import BAD_OUTCOMES, COMPARED, Grids, p_column, relative, subsets
+from ffsr.study.stats import COMPARED, Grids, p_column, relative, subsets
 
 PROPOSED, DK_MPC, DK_FOSMC, EXP = range(4)   # the paper's columns
 PAPER_SAVINGS = {1: "18.6 % and 18.1 %", 2: "10.8 % and 12.8 %"}   # ISCI saved vs DK-FOSMC, Exp-CTFOSMC
@@ -109,7 +110,7 @@ def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Cla
     else:
         notes_failed = []
     bad = {m: s.loc[m, "outcome"] for m in four if m not in failed and "outcome" in s
-           and s.loc[m, "outcome"] in ("lost", "saturated", "far")}
+           and s.loc[m, "outcome"] in COUNTED_OUTCOMES}
     if bad:
         notes_failed.append("- Runs that went bad (docs/monte_carlo.md, \"Outcomes\"; in every number above): " + ", ".join(
             f"{_label(controllers, m)} {o}" for m, o in bad.items()) + ".")
@@ -224,15 +225,16 @@ def went_bad(s: pd.DataFrame, shown: list[str], name) -> str:
     failed = {name(v): int(s.loc[v, "n_failed"]) for v in shown if s.loc[v, "n_failed"]}
     text = (f"- Faulted runs (left out of the means, counted as no success): "
             f"{', '.join(f'{k} {v}' for k, v in failed.items()) if failed else 'none'}.")
-    kinds = [o for o in BAD_OUTCOMES if f"n_{o}" in s.columns]
+    kinds = [o for o in COUNTED_OUTCOMES if f"n_{o}" in s.columns]
     if not kinds:
         return text
     bad = {name(v): ", ".join(f"{int(s.loc[v, f'n_{o}'])} {o}" for o in kinds if s.loc[v, f"n_{o}"])
            for v in shown}
     bad = {k: v for k, v in bad.items() if v}
     return (text + " Runs that went bad (counted in the means and as no success where they end off the target; "
-            "lost: reached the target, then strayed beyond 5 tolerances; saturated: a torque at its limit in the "
-            "final window; far: ended beyond 5 tolerances; monte_carlo/bad_episodes.csv says why): "
+            f"lost: reached the {SETTLE_BAND * 100:g} cm band, then strayed beyond {LOST_FACTOR:g} tolerances; saturated: "
+            f"a torque at its limit in the final window; far: ended beyond {LOST_FACTOR:g} tolerances; "
+            "monte_carlo/bad_episodes.csv says why): "
             + ("; ".join(f"{k} {v}" for k, v in bad.items()) if bad else "none") + ".")
 
 

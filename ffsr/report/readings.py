@@ -121,7 +121,7 @@ class CaseOutputs:
 
     @property
     def variants(self) -> set[str]:
-        return set(self.metrics.method) | set(self.readings.variant)
+        return set(self.metrics.method) | (set(self.readings.variant) if "variant" in self.readings else set())
 
 
 @dataclass(frozen=True)
@@ -138,6 +138,8 @@ class MonteCarloOutputs:
 
 def case_under(c: CaseOutputs, reading: Reading) -> pd.DataFrame:
     """The case's metrics with each swapped controller's row replaced by its variant's (in the main order)."""
+    if not reading.swaps:
+        return c.metrics
     swapped = c.readings[c.readings.variant.isin(list(reading.swaps.values()))].drop(columns=["variant"])
     frame = pd.concat([c.metrics[~c.metrics.method.isin(list(reading.swaps))], swapped])
     order = {m: i for i, m in enumerate(c.metrics.method)}
@@ -172,8 +174,8 @@ def over_readings(mc: dict[int, MonteCarloOutputs], cases: dict[int, list[CaseOu
     sources = {k: [mc[k], *cases.get(k, [])] for k in seeds}
     controllers = mc[seeds[0]].provenance["controllers"]
     variants = set.intersection(*(set.union(*(src.variants for src in sources[k])) for k in seeds))
-    case_variants = sorted({src.variant for k in seeds for src in sources[k]
-                            if isinstance(src, CaseOutputs) and src.variant})
+    case_variants = sorted(set.intersection(*({src.variant for src in sources[k]
+                                              if isinstance(src, CaseOutputs) and src.variant} for k in seeds)))
     reads = readings_of(variants, controllers, model_readings, tolerances) + [
         Reading(v, f"the cases at {v.replace('_', ' ')}", case_variant=v) for v in case_variants]
     verdicts: dict[str, dict[str, dict[int, bool]]] = {}

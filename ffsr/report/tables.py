@@ -9,13 +9,15 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ffsr.metrics import COUNTED_OUTCOMES
+
 TABLE3_METRICS = ("test_rmse_one_step", "analytic_rmse_one_step", "train_rmse_one_step", "psi_rel_frobenius_error",
                   "epochs")
 TABLE4_METRICS = ("test_rmse_multistep", "test_rmse_multistep_normalized", "train_rmse_multistep",
                   "test_rmse_multistep_theta_rad", "test_rmse_multistep_dtheta_rad_s", "eval_steps", "epochs")
 CASE_TABLE = {1: 5, 2: 6}                 # the paper's table of each case
 KIND_TABLE = {"fixed": 5, "circle": 6}    # the paper's single run that each MC target kind resembles
-BAD_COUNTS = ("n_lost", "n_saturated", "n_far")   # runs that went bad (ffsr.metrics.outcome), where counted
+BAD_COUNTS = tuple(f"n_{o}" for o in COUNTED_OUTCOMES)   # runs that went bad (ffsr.metrics.outcome), where counted
 
 
 def table3(metrics: dict[int, dict], paper: dict[int, float]) -> pd.DataFrame:

@@ -14,7 +14,7 @@ from ffsr.metrics import reached
 from ffsr.report.tables import markdown
 
 CURVE_CM = np.round(np.arange(0.25, 3.0001, 0.25), 2)   # [cm] the curve's thresholds
-TABLE_CM = (0.5, 0.75, 1.0, 1.5, 2.0)                    # [cm] the table's columns (the 0.5-2 cm)
+TABLE_CM = (0.5, 0.75, 1.0, 1.5, 2.0)                    # [cm] the table's columns
 TURNS = 0.25   # a success rate that moves by more than this between 0.5 and 2 cm is decided by the line
 
 

@@ -28,15 +28,23 @@ import dataclasses
 
 import numpy as np
 
+from ffsr.episode import FAULTS
 from ffsr.learn.nominal import NominalJacobian
-from ffsr.metrics import LOST_FACTOR, ee_error, saturated
+from ffsr.metrics import (
+    BAD_OUTCOMES,
+    GOOD_OUTCOMES,
+    LOST_FACTOR,
+    SETTLE_BAND,
+    box_excursion,
+    ee_error,
+    outcome_of,
+    saturated,
+)
 from ffsr.robot import build_model, generalized_jacobian
 from ffsr.sim import plant_robot
 from ffsr.variants import Variant
 
 EVERY = 10                 # steps between the samples of the DEN's error
-GOOD = ("success", "offset")
-BAD = ("lost", "saturated", "far", "faulted")
 NOMINAL_INPUT = "nominal_input"
 
 
@@ -50,7 +58,7 @@ def chosen(frame, variants: list[str], limit: int) -> list[tuple[str, int, bool]
         if g.empty:
             continue
         worst = int(g.episode.iloc[0])
-        bad = [int(e) for e in g[g.outcome.isin(BAD)].episode][:limit]
+        bad = [int(e) for e in g[g.outcome.isin(BAD_OUTCOMES)].episode][:limit]
         out += [(v, e, e == worst) for e in ([worst] + [e for e in bad if e != worst] if limit else [worst])]
     return out
 
@@ -71,13 +79,6 @@ def counterfactuals(study, nominal_input) -> dict:
             NOMINAL_INPUT: _with(study, lifted={**setup.lifted, NOMINAL_INPUT: nominal_input})}
 
 
-def _outcome_of(study, run) -> str:
-    from ffsr.metrics import outcome
-
-    m = run.metrics
-    return outcome(False, m["final_error"], m["peak_after_reach"], m["saturation_final"], study.mc.success_tolerance)
-
-
 def cause(uses_model: bool, jacobian_good: bool, input_good: bool) -> str:
     if not uses_model or not (jacobian_good or input_good):
         return "the method"
@@ -89,31 +90,29 @@ def cause(uses_model: bool, jacobian_good: bool, input_good: bool) -> str:
 def diagnose(study, episode: int, method: str, others: dict) -> dict:
     """One episode of ``method`` (on ``controller.model``) rerun with its diagnostics (module docstring); ``others``:
     :func:`counterfactuals`. A rerun that raises is the outcome ``faulted``."""
-    from ffsr.interfaces import NumericalFault
-
     lp, setup, tol = study.loop, study.loop.setup, study.mc.success_tolerance
     draw = study.draw(episode)
     variant = Variant(method, method, setup.settings.model)
     row: dict = {"variant": method, "episode": episode, "kind": draw.kind}
     try:
         run = study.run(draw, variant)
-    except (NumericalFault, ArithmeticError, ValueError, RuntimeError) as e:
+    except FAULTS as e:
         return row | {"outcome": "faulted", "reason": str(e)}
     r, m = run.result, run.metrics
     e = ee_error(r)
     t = r.t - r.t[0]
     at_limit = saturated(r, lp.plant.torque_limit).any(axis=1)
-    reach = np.flatnonzero(e < 0.01)
-    what = _outcome_of(study, run)
+    reach = np.flatnonzero(e < SETTLE_BAND)
+    what = outcome_of(m, tol)
     onset = None
+    steps = np.arange(len(e))
     if what == "lost":
-        after = np.flatnonzero((np.arange(len(e)) >= reach[0]) & (e > LOST_FACTOR * tol))
-        onset = int(after[0])
-    elif what == "saturated":
-        start = reach[0] if len(reach) else 0
-        onset = int(np.flatnonzero(at_limit & (np.arange(len(e)) >= start))[0])
+        onset = int(np.flatnonzero((steps >= reach[0]) & (e > LOST_FACTOR * tol))[0])
+    elif what == "saturated":   # the first torque at the limit after the reach, else the first at all
+        late = np.flatnonzero(at_limit & (steps >= (reach[0] if len(reach) else 0)))
+        onset = int(late[0] if len(late) else np.flatnonzero(at_limit)[0])
     theta0, theta_range = np.asarray(lp.plant.theta0, float), np.asarray(lp.theta_range, float)
-    excursion = np.max(np.abs((r.theta[:, 0] - theta0) / theta_range), axis=1)
+    excursion = box_excursion(r.theta[:, 0], theta0, theta_range)
     v = draw.variation()
     plant = build_model(plant_robot(setup.nominal, lp.plant, (v.mass_scales, v.inertia_scales)))
     data = plant.createData()
@@ -136,7 +135,7 @@ def diagnose(study, episode: int, method: str, others: dict) -> dict:
             "qp_failures": m["qp_failures"],
             "box_excursion_onset": float(excursion[onset]) if onset is not None else np.nan,
             "box_excursion_max": float(excursion.max()),
-            "target_box_excursion": float(np.max(np.abs((draw.target_theta - theta0) / theta_range))),
+            "target_box_excursion": float(box_excursion(draw.target_theta, theta0, theta_range)),
             "den_error_onset": float(den[onset]) if onset is not None else np.nan,
             "den_error_max": float(np.nanmax(den)),
             "lifted_error_before_onset": (float(one_step[max(0, onset - second):max(1, onset)].mean())
@@ -148,11 +147,11 @@ def diagnose(study, episode: int, method: str, others: dict) -> dict:
         model = NOMINAL_INPUT if name == NOMINAL_INPUT else other.loop.setup.settings.model
         try:
             rerun = other.run(draw, Variant(method, method, model))
-            row[f"{name}_outcome"], row[f"{name}_final_error"] = _outcome_of(study, rerun), rerun.metrics["final_error"]
-        except (NumericalFault, ArithmeticError, ValueError, RuntimeError):
+            row[f"{name}_outcome"], row[f"{name}_final_error"] = outcome_of(rerun.metrics, tol), rerun.metrics["final_error"]
+        except FAULTS:
             row[f"{name}_outcome"], row[f"{name}_final_error"] = "faulted", np.nan
-        good[name] = row[f"{name}_outcome"] in GOOD
+        good[name] = row[f"{name}_outcome"] in GOOD_OUTCOMES
     uses = setup.specs[method].uses_model
     row["cause"] = cause(uses, good.get("nominal_jacobian", False), good.get(NOMINAL_INPUT, False)) \
-        if what in BAD else ""
+        if what in BAD_OUTCOMES else ""
     return row

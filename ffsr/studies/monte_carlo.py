@@ -23,7 +23,7 @@ import numpy as np
 from ffsr.cases import run_controller
 from ffsr.config import ConfigError, MCSettings
 from ffsr.episode import FAULTS, EpisodeResult
-from ffsr.metrics import outcome as run_outcome
+from ffsr.metrics import outcome_of as run_outcome
 from ffsr.metrics import reached as success_reached
 from ffsr.studies.draws import EpisodeDraw, TargetSampler, draw_episode
 from ffsr.study.lockstep import ClosedLoop, LockstepRobot, outcome
@@ -107,8 +107,7 @@ class MonteCarlo:
             log.warning("episode %d %s failed: %s", cols["episode"], v.name, reason)
         reached = not reason and bool(success_reached(metrics["final_error"], self.mc.success_tolerance))
         row = outcome(metrics, METRICS, "success", reached, reason, wall)
-        what = run_outcome(bool(reason), row["final_error"], row["peak_after_reach"], row["saturation_final"],
-                           self.mc.success_tolerance)
+        what = "faulted" if reason else run_outcome(metrics, self.mc.success_tolerance)
         return {**cols, "variant": v.name, "method": v.method, "model": v.model, **row, "outcome": what}
 
     def more_columns(self, result: EpisodeResult | None, b: int, draw: EpisodeDraw) -> dict:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ffsr.metrics import COUNTED_OUTCOMES
 from ffsr.study.inference import (
     Estimate,
     bootstrap_mean,
@@ -35,7 +36,6 @@ from ffsr.study.inference import (
 )
 
 SUMMARY_METRICS = ("rmse", "itse", "isci", "attitude_disturbance", "final_error")
-BAD_OUTCOMES = ("lost", "saturated", "far")   # ffsr.metrics.outcome; "faulted" is n_failed, "offset" a near miss
 
 
 COMPARED = ("rmse", "itse", "isci")    # the metrics whose paired difference and probability of improvement are kept
@@ -164,7 +164,7 @@ def summarize(frame: pd.DataFrame, confidence: float, resamples: int, seed: int,
             row = {"targets": targets, "variant": variant, "method": g.method.iloc[0], "model": g.model.iloc[0],
                    "seeds": g.train_seed.nunique(), "episodes": len(g), "n_failed": int(g.failed.sum()),
                    "qp_failures": int(g.qp_failures.sum()),
-                   **({f"n_{o}": int((g.outcome == o).sum()) for o in BAD_OUTCOMES} if "outcome" in g else {})}
+                   **({f"n_{o}": int((g.outcome == o).sum()) for o in COUNTED_OUTCOMES} if "outcome" in g else {})}
             for m in SUMMARY_METRICS:
                 est = two_stage(grids(variant, m), mean_of, *settings)
                 row[f"{m}_mean"], row[f"{m}_ci_low"], row[f"{m}_ci_high"] = est.value, est.low, est.high

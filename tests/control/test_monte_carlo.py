@@ -293,15 +293,18 @@ def test_a_bad_episode_is_diagnosed_and_its_cause_is_the_model_whose_nominal_twi
     on the nominal input matrix (the same flipped DEN) it does not: the diagnosis names the DEN, and its numbers are
     the run's (the DEN's error against J_g is 2: -J against J)."""
     from ffsr.learn.nominal import NominalInputModel
+    from ffsr.metrics import BAD_OUTCOMES, GOOD_OUTCOMES
     from ffsr.studies import diagnose
 
     setup = dataclasses.replace(ctx.loop.setup, jacobian=_Flipped(ctx.loop.setup.jacobian))
     study = on_loop(ctx, setup=setup)
     nominal = NominalInputModel(setup.nominal, study.loop.plant.dt, study.loop.plant.theta0)
     row = diagnose.diagnose(study, 0, "tfo_mpc", diagnose.counterfactuals(study, nominal))
-    assert row["outcome"] in diagnose.BAD and row["nominal_input_outcome"] in diagnose.BAD
-    assert row["nominal_jacobian_outcome"] in diagnose.GOOD and row["cause"] == "the DEN"
+    assert row["outcome"] in BAD_OUTCOMES and row["nominal_input_outcome"] in BAD_OUTCOMES
+    assert row["nominal_jacobian_outcome"] in GOOD_OUTCOMES and row["cause"] == "the DEN"
     assert row["den_error_max"] == pytest.approx(2.0, rel=0.2)
+    assert np.isnan(row["onset_time"]) == (row["outcome"] == "far") and row["box_excursion_max"] > 0
+    assert row["target_box_excursion"] <= study.mc.targets.box_fraction + 1e-9
     alone_row = next(r for r in alone(study, 0) if r["variant"] == "tfo_mpc")
     assert row["final_error"] == pytest.approx(alone_row["final_error"], rel=1e-9)
     assert diagnose.cause(False, True, True) == "the method" and diagnose.cause(True, True, True) == "either model"

@@ -8,7 +8,7 @@ from ffsr.config import CaseSettings
 from ffsr.metrics import ee_error
 from ffsr.references import EEPath
 from ffsr.report import scale as report_scale
-from ffsr.scale import final_configuration, point, reconstruct, steps_to
+from ffsr.scale import RayPoint, final_configuration, no_bracket, reconstruct, steps_to
 from tests.conftest import group
 
 
@@ -30,7 +30,20 @@ def test_the_rule_recovers_the_start_and_length_of_a_run_it_is_given(setup, unce
     assert rec.found is not None, rec.why
     assert rec.found.s == pytest.approx(1.6, abs=0.01) and rec.found.steps == pytest.approx(n, abs=3)
     assert rec.found.itse == pytest.approx(itse, rel=0.02)
-    assert np.allclose(point(setup, uncertain_plant, case, "tfo_mpc", theta_f, 1.0, 1.0, 1.0, 0.05).theta0, case.theta0)
+
+
+def _at(s, itse, outcome="success", steps=100):
+    return RayPoint(s, np.zeros(6), 0.1 * s, steps, itse, 0.1, outcome, 0.0)
+
+
+def test_without_a_bracket_the_rule_says_which_way_the_paper_lies():
+    assert no_bracket([_at(1, 10), _at(2, 50), _at(3, np.nan, "lost", None)], 100).startswith(
+        "the largest ITSE of a usable start is 50 (s = 2, 0.20 m), below the paper's 100; farther starts s = 3: lost, "
+        "RMSE above the paper's")
+    assert no_bracket([_at(1, 200), _at(2, 300)], 100).startswith("every usable start's ITSE is above the paper's 100")
+    assert no_bracket([_at(1, 50), _at(2, np.nan, "saturated"), _at(3, 300)], 100).startswith(
+        "usable starts lie on both sides of the paper's ITSE 100, but a start between them is not usable: s = 2")
+    assert no_bracket([_at(1, np.nan, "far", None)], 100).startswith("no start of the ray reaches")
 
 
 def test_a_variant_away_from_the_reconstruction_is_flagged():
