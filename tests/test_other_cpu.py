@@ -21,7 +21,7 @@ from tests.stage_utils import CLOCK, TINY_SIM, run_cli
 
 QEMU = shutil.which("qemu-x86_64")
 CASE = ["controller.jacobian=den_l3", "controller.model=dkn_d16", "case.duration=0.5", "record.enabled=false",
-        "controller.backend=numba"]
+        "controller.backend=numba", "readings.models=[]", "readings.gains=[]"]
 STAGES = (("simulate", [*TINY_SIM, *TINY_DATA]), ("dataset", []), ("train_den", [*TINY_DEN, "den.blas_threads=2"]),
           ("train_dkn", [*TINY_DKN, "dkn.blas_threads=2"]), ("control_case1", CASE))
 FILES = ("sim/trajectories.parquet", "sim/summary.json", "dataset/train.parquet", "dataset/test.parquet",
