@@ -270,9 +270,12 @@ def scale_ray(path: Path, ray, targets: dict) -> None:
         g = ray[ray.case == c].sort_values("s")
         ok = g.outcome.isin(["success", "offset"]) & (g.steps > 0)
         a.semilogy(g.s[ok], g.itse[ok], "o-", ms=4, label="ITSE over N(s) (usable start)")
-        if (~ok).any():
-            a.semilogy(g.s[~ok], np.where(np.isfinite(g.itse[~ok]), g.itse[~ok], np.nan), "x", color="C3",
-                       label="start that goes bad or never reaches the paper's RMSE")
+        if (~ok).any():   # no ITSE over N(s): marked along the bottom of the panel, with the outcome
+            a.plot(g.s[~ok], np.full((~ok).sum(), 0.04), "x", color="C3", transform=a.get_xaxis_transform(),
+                   label="start that goes bad or never reaches the paper's RMSE")
+            for r in g[~ok].itertuples():
+                a.annotate(r.outcome, (r.s, 0.08), xycoords=("data", "axes fraction"), fontsize=6, ha="center",
+                           color="C3")
         itse, found = targets.get(f"case{c}", (np.nan, None))
         a.axhline(itse, color="grey", ls=":", lw=0.9, label=f"the paper's ITSE ({itse:g})")
         if found is not None:
@@ -280,7 +283,7 @@ def scale_ray(path: Path, ray, targets: dict) -> None:
         a.set_xlabel("start along the ray, s (1 = our case)")
         a.set_title(f"case {c}", fontsize=9)
     ax[0, 0].set_ylabel("ITSE")
-    ax[0, 0].legend(fontsize=7)
+    ax[0, 0].legend(fontsize=7, loc="upper left")
     fig.suptitle("Where the paper's case starts: the start whose ITSE, over the steps that give the paper's RMSE, "
                  "is the paper's", fontsize=9)
     _save(fig, path)
