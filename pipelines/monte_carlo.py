@@ -155,7 +155,7 @@ def record_bad(rec_dir: Path, study: MonteCarlo, bad: pd.DataFrame, others: dict
     if mine.empty:
         return
     e = int(mine.episode.iloc[0])
-    runs = {"as run": (study, study.loop.setup.settings.model), "nominal Jacobian": (others["nominal_jacobian"],
+    runs = {"as run": (study, study.loop.setup.settings.model), "nominal Jacobian": (others[diagnose.NOMINAL_JACOBIAN],
             study.loop.setup.settings.model), "nominal input matrix": (others[diagnose.NOMINAL_INPUT],
                                                                        diagnose.NOMINAL_INPUT)}
     label = study.loop.setup.specs[ref].label

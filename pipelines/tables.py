@@ -28,7 +28,7 @@ from ffsr.report import readings as report_readings
 from ffsr.report import scale as report_scale
 from ffsr.report import tables as report_tables
 from ffsr.report.claims import Section, claims_json
-from ffsr.report.inputs import read_csv, read_json, read_parquet
+from ffsr.report.inputs import case_producer, read_csv, read_json, read_parquet
 from pipelines._app import entry, launch, settings
 
 log = logging.getLogger(__name__)
@@ -59,10 +59,6 @@ def case_runs(root: Path, s: TablesSettings) -> list[tuple[int, str]]:
     ``root`` (a case itself is required: its stage is in the chain)."""
     return [(c, v) for c in s.cases for v in ("", *s.case_variants)
             if not v or (artifacts.control_dir(root, c, v) / "metrics.csv").is_file()]
-
-
-def case_producer(c: int, v: str, seed: int) -> str:
-    return f"control_case{c}" + (f" case=case{c}_{v}" if v else "") + (f" train.seed={seed}" if seed else "")
 
 
 def case_sections(root: Path, s: TablesSettings, seed: int = 0):

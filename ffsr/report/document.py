@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ffsr import artifacts
 from ffsr.report import study
 from ffsr.report.claims import Section
 from ffsr.report.closed_loop import ablation_report, case_claims, mc_claims
@@ -57,7 +58,7 @@ def case_section(case: int, table: pd.DataFrame, controllers: dict, variant: str
     """One paper case (or a declared variant of it, e.g. paper_scale): its table beside the paper's, its figures and
     the paper's claims tested on it."""
     claims, notes = case_claims(case, table, controllers)
-    name = f"case{case}" + (f"_{variant}" if variant else "")
+    name = artifacts.case_name(case, variant)
     title = f"Table {CASE_TABLE[case]}: case {case}" + (f" ({variant.replace('_', ' ')})" if variant else "")
     return Section(name, title,
                    [markdown(table), "", f"![{name} error](control/{name}/error.png) "

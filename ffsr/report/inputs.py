@@ -11,6 +11,11 @@ import pandas as pd
 from ffsr.io import InputDataError, require_file
 
 
+def case_producer(case: int, variant: str = "", seed: int = 0) -> str:
+    """The command that writes a case's outputs (a variant of it, a training seed's)."""
+    return f"control_case{case}" + (f" case=case{case}_{variant}" if variant else "") + (f" train.seed={seed}" if seed else "")
+
+
 def _read(path: Path, producer: str, reader):
     require_file(path, producer)
     try:

@@ -14,7 +14,7 @@ import pandas as pd
 from ffsr import artifacts, plots
 from ffsr.report.claims import Block, Section
 from ffsr.report.closed_loop import mc_claims
-from ffsr.report.inputs import read_csv, read_json, read_parquet
+from ffsr.report.inputs import case_producer, read_csv, read_json, read_parquet
 from ffsr.report.numbers import signed
 from ffsr.report.tables import markdown, mc_markdown
 from ffsr.studies import seeds as seed_study
@@ -113,7 +113,7 @@ def _cases(out: Path, s, seeds, res: OverSeeds) -> list[Block]:
     for c, v in runs:
         name = artifacts.case_name(c, v)
         tables = {k: read_csv(artifacts.control_dir(artifacts.seed_root(out, k), c, v) / "metrics.csv",
-                              _producer(f"control_case{c}" + (f" case={name}" if v else ""), k)) for k in seeds}
+                              case_producer(c, v, k)) for k in seeds}
         t = seed_study.case_over_seeds(tables)
         res.tables[f"table{4 + c}_{name}_over_seeds"] = t
         view = pd.DataFrame({"method": t.method,

@@ -29,6 +29,7 @@ import dataclasses
 import numpy as np
 
 from ffsr.episode import FAULTS
+from ffsr.learn import registry as models
 from ffsr.learn.nominal import NominalJacobian
 from ffsr.metrics import (
     BAD_OUTCOMES,
@@ -45,7 +46,8 @@ from ffsr.sim import plant_robot
 from ffsr.variants import Variant
 
 EVERY = 10                 # steps between the samples of the DEN's error
-NOMINAL_INPUT = "nominal_input"
+NOMINAL_INPUT = models.NOMINAL_INPUT.name          # the counterfactuals' names: the registry's models
+NOMINAL_JACOBIAN = models.NOMINAL_JACOBIAN.name
 
 
 def chosen(frame, variants: list[str], limit: int) -> list[tuple[str, int, bool]]:
@@ -75,7 +77,7 @@ def counterfactuals(study, nominal_input) -> dict:
     """The studies that rerun a draw with the nominal Jacobian as the DEN, and with ``nominal_input`` as the lifted
     model (``ffsr.learn.nominal``)."""
     setup = study.loop.setup
-    return {"nominal_jacobian": _with(study, jacobian=NominalJacobian(setup.nominal)),
+    return {NOMINAL_JACOBIAN: _with(study, jacobian=NominalJacobian(setup.nominal)),
             NOMINAL_INPUT: _with(study, lifted={**setup.lifted, NOMINAL_INPUT: nominal_input})}
 
 
@@ -152,6 +154,6 @@ def diagnose(study, episode: int, method: str, others: dict) -> dict:
             row[f"{name}_outcome"], row[f"{name}_final_error"] = "faulted", np.nan
         good[name] = row[f"{name}_outcome"] in GOOD_OUTCOMES
     uses = setup.specs[method].uses_model
-    row["cause"] = cause(uses, good.get("nominal_jacobian", False), good.get(NOMINAL_INPUT, False)) \
+    row["cause"] = cause(uses, good.get(NOMINAL_JACOBIAN, False), good.get(NOMINAL_INPUT, False)) \
         if what in BAD_OUTCOMES else ""
     return row
