@@ -440,6 +440,7 @@ stages:
       - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/control.py
       - pipelines/control_case1.py
       - ffsr/artifacts.py
@@ -463,12 +464,16 @@ stages:
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
+      - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
       - ffsr/variants.py
       - conf/case/case1.yaml
       - conf/control_case1.yaml
@@ -524,6 +529,7 @@ stages:
       - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/control.py
       - pipelines/control_case2.py
       - ffsr/artifacts.py
@@ -547,12 +553,16 @@ stages:
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
+      - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
       - ffsr/variants.py
       - conf/case/case2.yaml
       - conf/control_case2.yaml
@@ -676,6 +686,7 @@ stages:
       - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/control.py
       - pipelines/control_case1.py
       - ffsr/artifacts.py
@@ -699,12 +710,16 @@ stages:
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
+      - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
       - ffsr/variants.py
       - conf/case/case1.yaml
       - conf/case/case1_paper_scale.yaml
@@ -745,6 +760,7 @@ stages:
       - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/control.py
       - pipelines/control_case2.py
       - ffsr/artifacts.py
@@ -768,12 +784,16 @@ stages:
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
+      - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
       - ffsr/variants.py
       - conf/case/case2.yaml
       - conf/case/case2_paper_scale.yaml
@@ -1138,6 +1158,8 @@ stages:
       - ${out_dir}/adaptation/units.parquet
       - ${out_dir}/adaptation/paired.csv
       - ${out_dir}/adaptation/provenance.json
+      - ${out_dir}/tuning         # every controller's study (trials.csv, best.yaml, importance.csv)
+      - ${out_dir}/tuned          # the closed-loop stages with the tuned gains, every seed
       - ${out_dir}/adaptation/adaptation.png
       - ${out_dir}/recordings/adaptation
     metrics:
@@ -1366,6 +1388,7 @@ stages:
       - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/control.py
       - pipelines/control_case1.py
       - ffsr/artifacts.py
@@ -1389,12 +1412,16 @@ stages:
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
+      - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
       - ffsr/variants.py
       - conf/case/case1.yaml
       - conf/control_case1.yaml
@@ -1436,6 +1463,7 @@ stages:
       - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/control.py
       - pipelines/control_case2.py
       - ffsr/artifacts.py
@@ -1459,12 +1487,16 @@ stages:
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
+      - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
       - ffsr/variants.py
       - conf/case/case2.yaml
       - conf/control_case2.yaml
@@ -1507,6 +1539,7 @@ stages:
       - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/control.py
       - pipelines/control_case1.py
       - ffsr/artifacts.py
@@ -1530,12 +1563,16 @@ stages:
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
+      - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
       - ffsr/variants.py
       - conf/case/case1.yaml
       - conf/case/case1_paper_scale.yaml
@@ -1578,6 +1615,7 @@ stages:
       - pipelines/__init__.py
       - pipelines/_app.py
       - pipelines/_plugins.py
+      - pipelines/_study.py
       - pipelines/control.py
       - pipelines/control_case2.py
       - ffsr/artifacts.py
@@ -1601,12 +1639,16 @@ stages:
       - ffsr/metrics.py
       - ffsr/plots.py
       - ffsr/plugins.py
+      - ffsr/provenance.py
       - ffsr/record.py
       - ffsr/references.py
       - ffsr/robot.py
       - ffsr/schema.py
       - ffsr/sim.py
       - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
       - ffsr/variants.py
       - conf/case/case2.yaml
       - conf/case/case2_paper_scale.yaml
@@ -1859,6 +1901,556 @@ stages:
       - ${out_dir}/seeds/seed${item.seed}/capture
       - ${out_dir}/seeds/seed${item.seed}/recordings/capture
 
+  tune:
+    # every controller's gains tuned with the same budget on seed 0's models and the tuning draws (docs/tuning.md)
+    matrix:
+      controller: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]
+    cmd: >-
+      python -m pipelines.tune out_dir=${out_dir} seed=${seed} controller.methods=[${item.controller}]
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+      mc.duration=${mc.duration} tune.trials=${tune.trials} tune.draws=${tune.draws}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/tune.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/studies/draws.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
+      - ffsr/tuning/objective.py
+      - ffsr/tuning/space.py
+      - ffsr/tuning/study.py
+      - ffsr/variants.py
+      - conf/controller/paper.yaml
+      - conf/controller/tfo_mpc.yaml
+      - conf/mc/default.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - conf/tune.yaml
+      - conf/tune/default.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+    params:
+      - seed
+      - controller
+      - mc.duration
+      - tune
+    outs:
+      - ${out_dir}/tuning/${item.controller}/best.yaml:     # what controller.gains=tuned reads: in git
+          cache: false
+      - ${out_dir}/tuning/${item.controller}/trials.csv:
+          cache: false
+      - ${out_dir}/tuning/${item.controller}/importance.csv:
+          cache: false
+      - ${out_dir}/tuning/${item.controller}/curve.png:
+          cache: false
+      - ${out_dir}/tuning/${item.controller}/importance.png:
+          cache: false
+      - ${out_dir}/tuning/${item.controller}/provenance.json
+      - ${out_dir}/tuning/${item.controller}/study.journal   # optuna-dashboard opens it
+
+  control_case1_tuned:
+    # case 1 with every controller's tuned gains (docs/tuning.md)
+    cmd: >-
+      python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed} controller.gains=tuned
+      readings.models=[] readings.gains=[]
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/control.py
+      - pipelines/control_case1.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
+      - ffsr/variants.py
+      - conf/case/case1.yaml
+      - conf/control_case1.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/tuning/tfo_mpc/best.yaml
+      - ${out_dir}/tuning/dk_mpc/best.yaml
+      - ${out_dir}/tuning/dk_fosmc/best.yaml
+      - ${out_dir}/tuning/exp_ctfosmc/best.yaml
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/tuned/control/case1
+      - ${out_dir}/tuned/recordings/control/case1
+
+  control_case2_tuned:
+    # case 2 with every controller's tuned gains (docs/tuning.md)
+    cmd: >-
+      python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed} controller.gains=tuned
+      readings.models=[] readings.gains=[]
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/control.py
+      - pipelines/control_case2.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
+      - ffsr/variants.py
+      - conf/case/case2.yaml
+      - conf/control_case2.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/tuning/tfo_mpc/best.yaml
+      - ${out_dir}/tuning/dk_mpc/best.yaml
+      - ${out_dir}/tuning/dk_fosmc/best.yaml
+      - ${out_dir}/tuning/exp_ctfosmc/best.yaml
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/tuned/control/case2
+      - ${out_dir}/tuned/recordings/control/case2
+
+  monte_carlo_tuned:
+    # the Monte Carlo study with every controller's tuned gains: held-out draws and, over seeds, held-out models
+    cmd: >-
+      python -m pipelines.monte_carlo out_dir=${out_dir} seed=${seed} controller.gains=tuned
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+      mc.episodes=${mc.episodes} mc.duration=${mc.duration} mc.ablation.episodes=0
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/monte_carlo.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/studies/diagnose.py
+      - ffsr/studies/draws.py
+      - ffsr/studies/monte_carlo.py
+      - ffsr/study
+      - ffsr/variants.py
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/mc/default.yaml
+      - conf/monte_carlo.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3/den.npz
+      - ${out_dir}/models/dkn_d30/dkn.npz
+      - ${out_dir}/tuning/tfo_mpc/best.yaml
+      - ${out_dir}/tuning/dk_mpc/best.yaml
+      - ${out_dir}/tuning/dk_fosmc/best.yaml
+      - ${out_dir}/tuning/exp_ctfosmc/best.yaml
+    params:
+      - seed
+      - controller
+      - mc.episodes
+      - mc.duration
+    outs:
+      - ${out_dir}/tuned/monte_carlo
+      - ${out_dir}/tuned/recordings/monte_carlo
+
+  control_case1_tuned_seeds:
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.control_case1 out_dir=${out_dir} seed=${seed} train.seed=${item.seed} record.enabled=false controller.gains=tuned
+      readings.models=[] readings.gains=[]
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/control.py
+      - pipelines/control_case1.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
+      - ffsr/variants.py
+      - conf/case/case1.yaml
+      - conf/control_case1.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/tuning/tfo_mpc/best.yaml
+      - ${out_dir}/tuning/dk_mpc/best.yaml
+      - ${out_dir}/tuning/dk_fosmc/best.yaml
+      - ${out_dir}/tuning/exp_ctfosmc/best.yaml
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/tuned/seeds/seed${item.seed}/control/case1
+      - ${out_dir}/tuned/seeds/seed${item.seed}/recordings/control/case1
+
+  control_case2_tuned_seeds:
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.control_case2 out_dir=${out_dir} seed=${seed} train.seed=${item.seed} record.enabled=false controller.gains=tuned
+      readings.models=[] readings.gains=[]
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/control.py
+      - pipelines/control_case2.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/study/lockstep.py
+      - ffsr/study/runner.py
+      - ffsr/study/store.py
+      - ffsr/variants.py
+      - conf/case/case2.yaml
+      - conf/control_case2.yaml
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/plant/default.yaml
+      - conf/plant/uncertain.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/tuning/tfo_mpc/best.yaml
+      - ${out_dir}/tuning/dk_mpc/best.yaml
+      - ${out_dir}/tuning/dk_fosmc/best.yaml
+      - ${out_dir}/tuning/exp_ctfosmc/best.yaml
+    params:
+      - seed
+      - controller
+    outs:
+      - ${out_dir}/tuned/seeds/seed${item.seed}/control/case2
+      - ${out_dir}/tuned/seeds/seed${item.seed}/recordings/control/case2
+
+  monte_carlo_tuned_seeds:
+    matrix:
+      seed: ${train.seeds}
+    cmd: >-
+      python -m pipelines.monte_carlo out_dir=${out_dir} seed=${seed} train.seed=${item.seed} record.enabled=false controller.gains=tuned
+      controller.kp=${controller.kp} controller.horizon=${controller.horizon} controller.alpha=${controller.alpha}
+      controller.lam=${controller.lam} controller.terminal_scale=${controller.terminal_scale}
+      controller.gl_memory=${controller.gl_memory} controller.qp_solver=${controller.qp_solver}
+      controller.fractional_horizon=${controller.fractional_horizon}
+      controller.model=${controller.model} controller.jacobian=${controller.jacobian}
+      controller.adapt=${controller.adapt} controller.adapt_every=${controller.adapt_every}
+      controller.forgetting=${controller.forgetting}
+      mc.episodes=${mc.episodes} mc.duration=${mc.duration} mc.ablation.episodes=0
+    deps:
+      - pipelines/__init__.py
+      - pipelines/_app.py
+      - pipelines/_plugins.py
+      - pipelines/_study.py
+      - pipelines/monte_carlo.py
+      - ffsr/artifacts.py
+      - ffsr/backend.py
+      - ffsr/cases.py
+      - ffsr/config.py
+      - ffsr/control
+      - ffsr/data.py
+      - ffsr/episode.py
+      - ffsr/inertia.py
+      - ffsr/interfaces.py
+      - ffsr/io.py
+      - ffsr/kernels.py
+      - ffsr/learn/adaptive.py
+      - ffsr/learn/edmd.py
+      - ffsr/learn/export.py
+      - ffsr/learn/linear.py
+      - ffsr/learn/nominal.py
+      - ffsr/learn/registry.py
+      - ffsr/lie.py
+      - ffsr/metrics.py
+      - ffsr/plots.py
+      - ffsr/plugins.py
+      - ffsr/provenance.py
+      - ffsr/record.py
+      - ffsr/references.py
+      - ffsr/robot.py
+      - ffsr/schema.py
+      - ffsr/sim.py
+      - ffsr/sim_compiled.py
+      - ffsr/studies/diagnose.py
+      - ffsr/studies/draws.py
+      - ffsr/studies/monte_carlo.py
+      - ffsr/study
+      - ffsr/variants.py
+      - conf/controller/all.yaml
+      - conf/controller/paper.yaml
+      - conf/mc/default.yaml
+      - conf/monte_carlo.yaml
+      - conf/plant/default.yaml
+      - conf/plugins/none.yaml
+      - conf/readings/default.yaml
+      - conf/record/default.yaml
+      - conf/robot/ffsr6.yaml
+      - conf/sim/default.yaml
+      - conf/stage.yaml
+      - conf/train/default.yaml
+      - ${out_dir}/models/den_l3_seed${item.seed}/den.npz
+      - ${out_dir}/models/dkn_d30_seed${item.seed}/dkn.npz
+      - ${out_dir}/tuning/tfo_mpc/best.yaml
+      - ${out_dir}/tuning/dk_mpc/best.yaml
+      - ${out_dir}/tuning/dk_fosmc/best.yaml
+      - ${out_dir}/tuning/exp_ctfosmc/best.yaml
+    params:
+      - seed
+      - controller
+      - mc.episodes
+      - mc.duration
+    outs:
+      - ${out_dir}/tuned/seeds/seed${item.seed}/monte_carlo
+      - ${out_dir}/tuned/seeds/seed${item.seed}/recordings/monte_carlo
+
   model_swap:
     # every seed's DEN crossed with every seed's lifted model (conf/train/default.yaml's seeds, kept equal to
     # params.yaml's train; tested), on the Monte Carlo's draws (docs/seeds.md)
@@ -1962,6 +2554,7 @@ stages:
       - ffsr/studies/seeds.py
       - ffsr/study/inference.py
       - ffsr/study/stats.py
+      - ffsr/tuning/objective.py
       - conf/readings/default.yaml
       - conf/stage.yaml
       - conf/tables.yaml

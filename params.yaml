@@ -58,3 +58,6 @@ capture:                 # conf/capture/default.yaml
 adaptation:              # conf/adaptation/default.yaml: fixed against adaptive, paired
   capture_episodes: 30   # per payload mass
   map_episodes: 30       # per map cell
+tune:                    # conf/tune/default.yaml: the budget every controller gets
+  trials: 40
+  draws: 32

@@ -13,17 +13,17 @@ import numpy as np
 
 from ffsr.control.registry import ControlContext, ControllerSpec
 from ffsr.interfaces import Measurement, ReferenceSample
-from ffsr.schema import Int, Real, Settings, param
+from ffsr.schema import Int, Real, Settings, param, search
 
 
 class LQRSettings(Settings):
     """The plug-in's settings (``plugins.lqr.*``), checked like a built-in's."""
 
     KEY: ClassVar[str] = "plugins.lqr"
-    horizon: Int = param(ge=1, doc="Riccati steps")
+    horizon: Int = param(ge=1, doc="Riccati steps", tune=search(5, 100, log=True))
     q_theta: Real = param(ge=0, doc="weight of the joint-angle error, as the MPCs' Q_z")
-    q_rate: Real = param(ge=0, doc="weight of the joint-rate error")
-    r: Real = param(gt=0, doc="input weight")
+    q_rate: Real = param(ge=0, doc="weight of the joint-rate error", tune=search(0.001, 10.0, log=True))
+    r: Real = param(gt=0, doc="input weight", tune=search(1e-4, 1.0, log=True))
 
 
 def riccati_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, horizon: int) -> np.ndarray:

@@ -51,10 +51,22 @@ def seeded(name: str, seed: int) -> str:
     return name if seed == 0 else f"{name}_seed{seed}"
 
 
-def seed_root(out: PathLike, seed: int) -> Path:
+def seed_root(out: PathLike, seed: int, gains: str = "paper") -> Path:
     """Where the closed-loop stages write what they ran on training seed ``seed``'s models: ``out`` itself for
-    seed 0, ``out/seeds/seed<k>`` (the same layout: control/, monte_carlo/, ...) for another."""
-    return Path(out) if seed == 0 else Path(out) / "seeds" / f"seed{seed}"
+    seed 0, ``out/seeds/seed<k>`` (the same layout: control/, monte_carlo/, ...) for another; with the tuned gains
+    (``controller.gains=tuned``) the same under ``out/tuned/``."""
+    base = Path(out) if gains == "paper" else Path(out) / gains
+    return base if seed == 0 else base / "seeds" / f"seed{seed}"
+
+
+def tuning_dir(out: PathLike, method: str) -> Path:
+    """The tuning study of controller ``method`` (stage `tune`)."""
+    return Path(out) / "tuning" / method
+
+
+def tuned_gains_path(out: PathLike, method: str) -> Path:
+    """Controller ``method``'s tuned gains: what ``controller.gains=tuned`` sets (stage `tune`)."""
+    return tuning_dir(out, method) / "best.yaml"
 
 
 def models_dir(out: PathLike) -> Path:

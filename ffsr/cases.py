@@ -14,11 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ffsr import artifacts
 from ffsr.config import CaseSettings, ConfigError, ControllerSettings, PlantSettings, ReadingSettings, RobotParams
 from ffsr.control import registry as controllers
 from ffsr.control.registry import ControlContext, ControllerSpec
 from ffsr.episode import EpisodeResult, run_episode
 from ffsr.interfaces import Controller, JacobianModel, LiftedModel
+from ffsr.io import InputDataError, require_file
 from ffsr.learn import registry as models
 from ffsr.learn.registry import ModelSpec
 from ffsr.metrics import control_metrics
@@ -58,6 +60,7 @@ class ControlSetup:
     lifted: dict[str, LiftedModel]
     model_specs: dict[str, ModelSpec] = field(default_factory=dict)
     plugin_settings: dict = field(default_factory=dict)
+    tuned: dict = field(default_factory=dict)   # method -> its tuned gains' (key, value) pairs (controller.gains=tuned)
 
     def own(self, method: str, settings: ControllerSettings):
         """Controller ``method``'s own settings, or None when it has none."""
@@ -67,10 +70,27 @@ class ControlSetup:
 
     def context(self, plant: PlantSettings, model: str | None = None, adapt: str | None = None,
                 method: str | None = None, changes: tuple = ()) -> ControlContext:
+        """``changes``: (key, value) pairs on top of the tuned gains (``tuned``); a key ``plugins.<name>.<field>``
+        changes a plug-in's own settings, any other the controller node."""
         settings = self.settings if adapt is None else self.settings.replace(adapt=adapt)
-        settings = settings.replace(**dict(changes)) if changes else settings
+        settings, own = self.settings_of(method, settings, (*self.tuned.get(method, ()), *changes) if method
+                                         else tuple(changes))
         return ControlContext.of(self.nominal, self.jacobian, self.lifted[model or self.settings.model],
-                                 settings, plant, self.own(method, settings) if method else None)
+                                 settings, plant, own)
+
+    def settings_of(self, method: str | None, settings: ControllerSettings, changes: tuple):
+        """(controller node, own settings) of ``method`` with ``changes`` applied; a ConfigError or TypeError for a
+        change that is not a valid setting."""
+        own = self.own(method, settings) if method else None
+        plugin = own is not None and method in self.plugin_settings
+        if plugin:
+            mine = {k[len(own.path) + 1:]: v for k, v in changes if k.startswith(f"{own.path}.")}
+            changes = tuple((k, v) for k, v in changes if not k.startswith(f"{own.path}."))
+            own = own.replace(**mine) if mine else own
+        if changes:
+            settings = settings.replace(**dict(changes))
+            own = own if plugin else self.own(method, settings) if method else None
+        return settings, own
 
     def with_settings(self, settings: ControllerSettings) -> "ControlSetup":
         """The same controllers and models under other hyperparameters (``settings.replace(...)``)."""
@@ -111,8 +131,27 @@ def load_setup(out: Path, robot: RobotParams, ctrl: ControllerSettings, plugins:
             wanted[name] = models.resolve(name, "lifted", plugins.models, models_key).under_train_seed(train_seed,
                                                                                                       models_key)
     lifted = {name: spec.load_from(out, robot) for name, spec in wanted.items()}
-    return ControlSetup(robot, ctrl, specs, jac.load_from(out, robot), lifted, {ctrl.jacobian: jac, **wanted},
-                        plugins.settings)
+    tuned = {m: load_tuned(out, m) for m in specs} if ctrl.gains == "tuned" else {}
+    setup = ControlSetup(robot, ctrl, specs, jac.load_from(out, robot), lifted, {ctrl.jacobian: jac, **wanted},
+                         plugins.settings, tuned)
+    for m, changes in tuned.items():
+        try:
+            setup.settings_of(m, ctrl, changes)
+        except (ConfigError, TypeError) as e:
+            raise InputDataError(f"{artifacts.tuned_gains_path(out, m)}: not gains of {m} under this config ({e}; "
+                                 f"rerun python -m pipelines.tune controller={m})") from None
+    return setup
+
+
+def load_tuned(out: Path, method: str) -> tuple[tuple[str, object], ...]:
+    """Controller ``method``'s tuned gains (``artifacts.tuned_gains_path``) as (key, value) settings, in order."""
+    import yaml
+
+    path = require_file(artifacts.tuned_gains_path(out, method), f"tune controller={method}")
+    gains = (yaml.safe_load(path.read_text()) or {}).get("gains")
+    if not isinstance(gains, dict) or not gains:
+        raise InputDataError(f"{path}: no 'gains' mapping (rerun python -m pipelines.tune controller={method})")
+    return tuple(gains.items())
 
 
 @dataclass

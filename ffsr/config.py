@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import Field
 
 from ffsr.inertia import inertia_problem
-from ffsr.schema import Array, Bool, ConfigError, Int, Real, Settings, array, ints, load, param
+from ffsr.schema import Array, Bool, ConfigError, Int, Real, Settings, array, ints, load, param, search
 
 __all__ = ["ConfigError", "Settings", "load"]
 
@@ -435,7 +435,7 @@ class ControllerGroup(Settings):
 class JointReferenceSettings(ControllerGroup):
     """The reference layer of eqs. 22-23, shared by the four controllers."""
 
-    kp: Real = param("1/s", gt=0, doc="k_p of eq. 22")
+    kp: Real = param("1/s", gt=0, doc="k_p of eq. 22", tune=search(0.25, 4.0, log=True))
 
 
 class MPCSettings(ControllerGroup):
@@ -444,8 +444,8 @@ class MPCSettings(ControllerGroup):
 
     horizon: Int = param(ge=1, doc="N_p, prediction steps")
     Qz: Array = array(shape=(12,), ge=0, doc="diagonal of the stage weight Q_z (eq. 26)")
-    terminal_scale: Real = param(ge=0, doc="Q_N = terminal_scale Q_z (eq. 27)")
-    R: Array = array(shape=(6,), gt=0, doc="diagonal of the input weight R")
+    terminal_scale: Real = param(ge=0, doc="Q_N = terminal_scale Q_z (eq. 27)", tune=search(1.0, 100.0, log=True))
+    R: Array = array(shape=(6,), gt=0, doc="diagonal of the input weight R", tune=search(0.01, 100.0, log=True))
     qp_solver: Literal["osqp", "daqp"] = param(doc="QP backend")
     osqp_eps: Real = param(gt=0, le=1e-3, doc="OSQP absolute and relative tolerance")
     qp_max_iter: Int = param(ge=1, doc="iteration limit of the QP backend")
@@ -455,16 +455,16 @@ class FractionalSettings(ControllerGroup):
     """The TFO variable's fractional term xi D^(alpha-1)[e]^lambda (eqs. 25, 31, 32), shared by TFO-MPC and
     the two sliding-mode laws ("all other hyperparameters identical")."""
 
-    alpha: Real = param(gt=0, doc="order alpha of D^(alpha-1) in eq. 25")
-    lam: Real = param(gt=0, lt=1, doc="lambda of [e]^lambda in eq. 25")
-    xi: Array = array(shape=(12,), ge=0, doc="diagonal of xi (eq. 25)")
+    alpha: Real = param(gt=0, doc="order alpha of D^(alpha-1) in eq. 25", tune=search(0.1, 0.9))
+    lam: Real = param(gt=0, lt=1, doc="lambda of [e]^lambda in eq. 25", tune=search(0.2, 0.95))
+    xi: Array = array(shape=(12,), ge=0, doc="diagonal of xi (eq. 25)", tune=search(0.1, 10.0, log=True))
     gl_memory: Int = param("steps", ge=1, doc="L of eq. 9, samples of the fractional memory")
 
 
 class SlidingSettings(ControllerGroup):
     """The reaching law s(k+1) = (I - K) s(k) of DK-FOSMC (eq. 31), shared by Exp-CTFOSMC (eq. 32)."""
 
-    K: Array = array(shape=(12,), ge=0, doc="diagonal of K")
+    K: Array = array(shape=(12,), ge=0, doc="diagonal of K", tune=search(0.1, 10.0, log=True))
 
 
 ADAPT = ("none", "rls", "rls_model", "rls_input", "rls_jacobian")
@@ -507,6 +507,9 @@ class ControllerSettings(Settings):
     backend: Literal["numpy", "numba", "auto"] = param(
         doc="the controllers' step: numpy (the reference), numba (compiled, the same torques; ffsr/control/compiled.py), "
             "or auto (numba where it runs here and passes its self-check, else numpy; ffsr/backend.py)")
+    gains: Literal["paper", "tuned"] = param(
+        doc="paper: the gains of this node (the paper's); tuned: each controller's tuned gains on top "
+            "(out_dir/tuning/<controller>/best.yaml, stage tune; docs/tuning.md), its outputs under out_dir/tuned/")
     reference: JointReferenceSettings = param(flat=True)
     mpc: MPCSettings = param(flat=True)
     fractional: FractionalSettings = param(flat=True)
@@ -677,6 +680,26 @@ class MCSettings(StudyRunSettings):
 DISTANCES = ("inside", "edge", "beyond")
 MAP_AXES = ("spread", "heavier", "disturbance", "distance")
 Distance = Literal[DISTANCES]
+
+
+class TuneSettings(Settings):
+    """The tuning stage (stage tune, docs/tuning.md): a seeded Optuna study over one controller's declared gains, each
+    trial the mean cost over the same tuning draws (the Monte Carlo's distributions, a stream of their own)."""
+
+    KEY: ClassVar[str] = "tune"
+    trials: Int = param(ge=1, doc="the budget: trials per controller, the paper's gains the first (finished and failed "
+                                  "ones count)")
+    draws: Int = param(ge=1, doc="tuning draws per trial (plant, disturbance, start, reference; fixed points and "
+                                 "circles as mc.targets.fixed_fraction)")
+    sampler: Literal["tpe", "random"] = param(doc="Optuna's sampler: tpe (tree-structured Parzen estimator) or random")
+    sampler_seed: Int = param(ge=0, doc="the sampler's seed (each trial's sampler seeded by it and the trial's number)")
+    startup_trials: Int = param(ge=0, doc="TPE's random trials before it models the objective (the paper's counts)")
+    workers: Int = param(ge=1, doc="processes running trials on one storage; 1 = one after another, the same study on "
+                                   "every run")
+    storage: str = param(doc="'' = Optuna's journal file under out_dir/.cache/tuning/ (copied to the outputs); or an "
+                             "RDB URL shared by many workers (postgresql://..., sqlite:///...)")
+    ranges: dict[str, tuple[float, float]] = param(doc="gain name -> [low, high] in place of its declared search range "
+                                                       "(an array gain's: of its scale factor)")
 
 
 class MapCellSettings(Settings):

@@ -443,3 +443,33 @@ def adaptation_summary(path: Path, table, labels: dict) -> None:
         a.legend(fontsize=7)
     fig.suptitle("Online self-learning: fixed (plain) against adaptive (hatched), the same draws", fontsize=10)
     _save(fig, path)
+
+
+def tuning_curve(path: Path, table, label: str) -> None:
+    """A tuning study's objective per trial (failed trials marked at the bottom) and its running best, the paper's gains
+    (trial 0) as a line. ``table``: ``ffsr.tuning.study.trials_table``."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    ok = table.state == "complete"
+    ax.semilogy(table.trial[ok] + 1, table.objective[ok], "o", ms=3.5, color="C0", alpha=0.6, label="trial")
+    ax.semilogy(table.trial + 1, table.best_so_far, "-", color="C1", lw=1.6, label="best so far")
+    if (~ok).any():
+        ax.plot(table.trial[~ok] + 1, np.full((~ok).sum(), 0.03), "x", color="C3", transform=ax.get_xaxis_transform(),
+                label="failed")
+    if ok.iloc[0] if len(table) else False:
+        ax.axhline(table.objective.iloc[0], color="grey", ls=":", lw=1, label="the paper's gains (trial 1)")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("mean cost over the tuning draws")
+    ax.legend(fontsize=7)
+    ax.set_title(f"Tuning {label}", fontsize=10)
+    _save(fig, path)
+
+
+def tuning_importance(path: Path, importance: dict, label: str) -> None:
+    """Optuna's PED-ANOVA importance per parameter, as horizontal bars."""
+    fig, ax = plt.subplots(figsize=(5.2, 0.45 * max(2, len(importance)) + 1.0))
+    names = list(importance)[::-1]
+    ax.barh(names, [importance[n] for n in names], color="C0")
+    ax.set_xlim(0, 1)
+    ax.set_xlabel("importance (PED-ANOVA, normalised)")
+    ax.set_title(f"What decides {label}'s objective", fontsize=10)
+    _save(fig, path)

@@ -80,19 +80,29 @@ Array = Annotated[np.ndarray, BeforeValidator(_as_array), PlainSerializer(lambda
 """A float array; its shape and range are checked against its field's :func:`array` declaration."""
 
 
+def search(low: float, high: float, log: bool = False) -> dict:
+    """A gain's search range for the tuning stage (``ffsr.tuning.space``): a scalar field's value in [low, high]
+    (an integer field's integers), an array field's scale factor on its configured value; ``log``: sampled
+    uniformly in log."""
+    return {"low": low, "high": high, "log": log}
+
+
 def param(unit: str = "-", *, gt: float | None = None, ge: float | None = None, lt: float | None = None,
-          le: float | None = None, doc: str = "", flat: bool = False) -> Any:
+          le: float | None = None, doc: str = "", flat: bool = False, tune: dict | None = None) -> Any:
     """A scalar, string, list or sub-group field: its unit, range and one-line meaning. No default: defaults
-    live in conf/. ``flat=True`` on a sub-group: its keys sit in the parent's node."""
-    extra = {"unit": unit} | ({"flat": True} if flat else {})
+    live in conf/. ``flat=True`` on a sub-group: its keys sit in the parent's node. ``tune``: its search range
+    (:func:`search`) where it is a gain the tuning stage may change."""
+    extra = {"unit": unit} | ({"flat": True} if flat else {}) | ({"search": tune} if tune else {})
     return Field(gt=gt, ge=ge, lt=lt, le=le, description=doc or None, json_schema_extra=extra)
 
 
 def array(unit: str = "-", *, shape: tuple[int, ...] | None = None, gt: float | None = None, ge: float | None = None,
-          lt: float | None = None, le: float | None = None, doc: str = "") -> Any:
-    """An :data:`Array` field: its unit, shape (None: any length) and element range."""
+          lt: float | None = None, le: float | None = None, doc: str = "", tune: dict | None = None) -> Any:
+    """An :data:`Array` field: its unit, shape (None: any length) and element range; ``tune``: the search range of
+    its scale factor (:func:`search`)."""
     bounds = {k: v for k, v in (("gt", gt), ("ge", ge), ("lt", lt), ("le", le)) if v is not None}
-    extra = {"unit": unit, "bounds": bounds} | ({"shape": list(shape)} if shape is not None else {})
+    extra = ({"unit": unit, "bounds": bounds} | ({"shape": list(shape)} if shape is not None else {})
+             | ({"search": tune} if tune else {}))
     return Field(description=doc or None, json_schema_extra=extra)
 
 

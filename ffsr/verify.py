@@ -6,7 +6,7 @@ where another training run's would, :func:`within_training_noise`), or differs (
 DVC says which outputs changed (``dvc status``); what DVC cannot say is whether a change matters, so every
 output's numbers are read the same way for the reference and for the check (:func:`numbers`): a JSON's numeric
 leaves, a CSV's numeric cells (rows named by their text columns), a parquet's and an export's per-column mean,
-std, min and max. Wall clocks, figures, recordings (they carry their own ids), checkpoints and logs are no numbers
+std, min and max, a YAML's numeric leaves. Wall clocks, figures, recordings (they carry their own ids), checkpoints and logs are no numbers
 of a run. ``python -m pipelines.verify refresh=true`` writes the reference of the workspace (docs/reproducibility.md).
 """
 from __future__ import annotations
@@ -71,6 +71,11 @@ def file_numbers(path: Path) -> dict[str, float]:
             out: dict = {}
             _flat("", json.loads(path.read_text()), out)
             return {k: v for k, v in out.items() if not CLOCK.search(k)}
+        if path.suffix == ".yaml":   # the tuned gains (out_dir/tuning/<controller>/best.yaml)
+            import yaml
+            out = {}
+            _flat("", yaml.safe_load(path.read_text()), out)
+            return out
         if path.suffix == ".csv":
             return _frame_numbers(pd.read_csv(path), per_row=True)
         if path.suffix == ".parquet":

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from ffsr.config import ConfigError, Settings, StageSettings, load
 from ffsr.io import InputDataError, MissingInputError
@@ -105,7 +105,7 @@ def positional_to_override(key: str) -> None:
 
 # the keys that tell a matrix stage's runs apart in out_dir/timings/ (a DKN variant by its tag as well)
 TIMING_SUFFIX = {"train_den": ("den.hidden_layers",), "train_dkn": ("dkn.d", "dkn.tag"),
-                 "monte_carlo": ("mc.shard",), "robustness": ("robustness.shard",)}
+                 "monte_carlo": ("mc.shard",), "robustness": ("robustness.shard",), "tune": ("controller.methods",)}
 
 
 def timing_name(stage: str, cfg: DictConfig) -> str:
@@ -115,7 +115,10 @@ def timing_name(stage: str, cfg: DictConfig) -> str:
     values = [v for k, v in zip(TIMING_SUFFIX.get(stage, ()), values)
               if v not in (None, "") and not (k.endswith(".shard") and v == -1)]
     seed = OmegaConf.select(cfg, "train.seed", default=0) or 0
+    values = ["_".join(str(x) for x in v) if isinstance(v, ListConfig) else v for v in values]
     name = f"{stage}@{'_'.join(str(v) for v in values)}" if values else stage
+    if OmegaConf.select(cfg, "controller.gains", default="paper") == "tuned":
+        name += "_tuned"
     return f"{name}_seed{seed}" if seed else name
 
 

@@ -69,7 +69,8 @@ def stage_commands(root: Path, names: list[str]) -> dict[str, str]:
 
 
 ONE_PROCESS = {"simulate": "sim.excitation.workers=1", "monte_carlo": "mc.workers=1", "model_swap": "mc.workers=1",
-               "robustness": "robustness.workers=1", "capture": "capture.workers=1", "adaptation": "adaptation.workers=1"}
+               "robustness": "robustness.workers=1", "capture": "capture.workers=1", "adaptation": "adaptation.workers=1",
+               "tune": "tune.workers=1"}
 
 
 def behind(prefix: str, stage: str, cmd: str) -> str:

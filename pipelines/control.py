@@ -42,6 +42,7 @@ from ffsr.record import PALETTE, Recorder, comparison_blueprint, episode_bluepri
 from ffsr.robot import urdf_text
 from pipelines._app import plain, settings
 from pipelines._plugins import run_plugins
+from pipelines._study import tuned_gains
 
 log = logging.getLogger(__name__)
 ERROR_CURVE_PERIOD = 0.05   # [s] between the rows of error.csv
@@ -115,7 +116,7 @@ def run(cfg: DictConfig) -> pd.DataFrame:
                                                                CaseSettings, ControllerSettings, ReadingSettings,
                                                                RecordSettings, TrainSeedSettings)
     out = Path(stage.out_dir)
-    root = artifacts.seed_root(out, tr.seed)
+    root = artifacts.seed_root(out, tr.seed, ctrl.gains)
     check_reachable(robot, case)
     plugins = run_plugins(cfg)
     setup, backend = resolve_backend(load_setup(out, robot, ctrl, plugins, extra_models=reads.models,
@@ -140,7 +141,7 @@ def run(cfg: DictConfig) -> pd.DataFrame:
     timing = pd.DataFrame(rows).reindex(columns=TIMING_COLUMNS)
     under_readings = pd.DataFrame(reading_rows).reindex(columns=["variant", *METRIC_COLUMNS])
     provenance = {"case": plain(cfg, "case"), "sim": plain(cfg, "sim"), "controller": plain(cfg, "controller"),
-                  "readings": plain(cfg, "readings"),
+                  "readings": plain(cfg, "readings"), **tuned_gains(setup),
                   **({"train_seed": tr.seed} if tr.seed else {}),
                   **({"controller_backend_choice": backend.describe()} if backend.asked != "numpy" else {}),
                   **setup.describe()}

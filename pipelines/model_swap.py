@@ -83,7 +83,7 @@ def run(cfg: DictConfig) -> dict:
     frame = pd.concat(frames, ignore_index=True)
     summary = group_summary(frame, ["den_seed", "dkn_seed", "method"], "success", MEANS, (), mc.confidence,
                             mc.bootstrap_resamples, stage.seed)
-    with atomic_dir(artifacts.model_swap_dir(stage.out_dir)) as d:
+    with atomic_dir(artifacts.model_swap_dir(artifacts.seed_root(stage.out_dir, 0, ctrl.gains))) as d:
         frame.to_parquet(d / "episodes.parquet", index=False, compression="zstd")
         summary.to_csv(d / "summary.csv", index=False, float_format="%.6g")
         pd.DataFrame(models).to_csv(d / "models.csv", index=False, float_format="%.6g")

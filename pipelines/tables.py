@@ -15,18 +15,21 @@ from __future__ import annotations
 import json
 import logging
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
+import yaml
 from omegaconf import DictConfig
 
 from ffsr import artifacts, plots
 from ffsr.config import StageSettings, TablesSettings, TrainSeedSettings
-from ffsr.io import atomic_dir, atomic_write_text
+from ffsr.io import atomic_dir, atomic_write_text, require_file
 from ffsr.plots import ablation
 from ffsr.report import adaptation, bad_episodes, capture, document, learning, model_swap, robustness, seeds, threshold
 from ffsr.report import readings as report_readings
 from ffsr.report import scale as report_scale
 from ffsr.report import tables as report_tables
+from ffsr.report import tuning as report_tuning
 from ffsr.report.claims import Section, claims_json
 from ffsr.report.inputs import case_producer, read_csv, read_json, read_parquet
 from pipelines._app import entry, launch, settings
@@ -115,6 +118,8 @@ def run(cfg: DictConfig) -> dict:
     over.tables["success_vs_threshold"] = success_curve
     over.plots.append(success_figure)
     sections += [*over.sections, Section("readings", "The paper's closed-loop claims under every reading", reading_lines),
+                 Section("tuning", "Every controller tuned with the same budget",
+                         tuning_lines(out, tr, mc_prov, mc_seeds, by_reading)),
                  Section("threshold", "Success against its threshold", success_lines),
                  Section("bad_episodes", "Bad episodes, explained", bad_lines(out, tr, mc_prov)),
                  model_swap.section(artifacts.model_swap_dir(out), s.significance),
@@ -159,11 +164,15 @@ def run(cfg: DictConfig) -> dict:
             **{artifacts.case_name(c, v): t.to_dict("records") for (c, v), t in case_tables.items()}}
 
 
-def case_outputs(root: Path, s: TablesSettings, seed: int = 0) -> list[report_readings.CaseOutputs]:
-    """Every case (and case variant) of ``root`` (a seed's outputs) with its runs under the other readings."""
+def case_outputs(root: Path, s: TablesSettings, seed: int = 0,
+                 ran_only: bool = False) -> list[report_readings.CaseOutputs]:
+    """Every case (and case variant) of ``root`` (a seed's outputs) with its runs under the other readings;
+    ``ran_only``: those that ran (else a case missing is an error: its stage is in the chain)."""
     out = []
     for c, v in case_runs(root, s):
         d = artifacts.control_dir(root, c, v)
+        if ran_only and not (d / "metrics.csv").is_file():
+            continue
         producer = case_producer(c, v, seed)
         out.append(report_readings.CaseOutputs(c, read_csv(d / "metrics.csv", producer),
                                                read_csv(d / "readings.csv", producer),
@@ -175,9 +184,49 @@ def case_outputs(root: Path, s: TablesSettings, seed: int = 0) -> list[report_re
 def reading_verdicts(out: Path, s: TablesSettings, tr: TrainSeedSettings,
                      mc: dict[int, report_readings.MonteCarloOutputs]):
     """The closed-loop claims on every seed under every reading (``ffsr.report.readings``); ``mc``: every seed's Monte
-    Carlo outputs."""
-    cases = {k: case_outputs(artifacts.seed_root(out, k), s, k) for k in tr.all}
+    Carlo outputs. The runs with the tuned gains (out_dir/tuned/), where they ran, are a reading of their own."""
+    cases = {k: case_outputs(artifacts.seed_root(out, k), s, k) + tuned_outputs(out, s, k) for k in tr.all}
     return report_readings.over_readings(mc, cases, s.model_readings, s.significance, s.success_readings)
+
+
+def tuned_mc(out: Path, seed: int) -> report_readings.MonteCarloOutputs | None:
+    """Seed ``seed``'s Monte Carlo study with the tuned gains, None where it did not run."""
+    root = artifacts.seed_root(out, seed, "tuned")
+    if not (artifacts.monte_carlo_dir(root) / "episodes.parquet").is_file():
+        return None
+    _, prov, episodes = mc_outputs(root, seed)
+    return report_readings.MonteCarloOutputs(episodes, prov, "tuned")
+
+
+def tuned_outputs(out: Path, s: TablesSettings, seed: int) -> list:
+    """Seed ``seed``'s cases and Monte Carlo study with the tuned gains, as far as they ran."""
+    root = artifacts.seed_root(out, seed, "tuned")
+    cases = [replace(c, gains="tuned") for c in case_outputs(root, s, seed, ran_only=True) if not c.variant]
+    mc = tuned_mc(out, seed)
+    return cases + ([mc] if mc is not None else [])
+
+
+def tuning_lines(out: Path, tr: TrainSeedSettings, provenance: dict, mc: dict, by_reading) -> list:
+    """The tuning section (``ffsr.report.tuning``) from every main controller's study and the Monte Carlo studies at
+    the paper's and the tuned gains."""
+    studies, paper_gains, budget = {}, {}, {}
+    for c in sorted(provenance["controllers"], key=lambda c: (provenance["controllers"][c]["paper_column"] is None,
+                                                             provenance["controllers"][c]["paper_column"] or 0, c)):
+        d = artifacts.tuning_dir(out, c)
+        if not (d / "trials.csv").is_file():
+            continue
+        producer = f"tune controller={c}"
+        prov = read_json(d / "provenance.json", producer)
+        studies[c] = report_tuning.Study(read_csv(d / "trials.csv", producer),
+                                         yaml.safe_load(require_file(d / "best.yaml", producer).read_text()),
+                                         read_csv(d / "importance.csv", producer))
+        paper_gains[c] = {g["name"]: g["base"] for g in prov["gains"]}
+        budget = {"trials": prov["tune"]["trials"], "draws": prov["tune"]["draws"], "sampler": prov["tune"]["sampler"],
+                  "seed": prov["tune"]["sampler_seed"]}
+    labels = {c: spec["label"] for c, spec in provenance["controllers"].items()}
+    tuned = {k: o.episodes for k, o in ((k, tuned_mc(out, k)) for k in tr.all) if o is not None}
+    return report_tuning.section(studies, labels, paper_gains, {k: o.episodes for k, o in mc.items()}, tuned,
+                                 by_reading, budget)
 
 
 def success_against_threshold(mc: dict[int, report_readings.MonteCarloOutputs], by_reading, s: TablesSettings):

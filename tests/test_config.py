@@ -21,7 +21,7 @@ GROUP_FILES = {
     "record/default.yaml": config.RecordSettings, "den/default.yaml": config.DENSettings,
     **{f"dkn/{n}.yaml": config.DKNSettings for n in ("default", "multistep", "input_network", "dmdc_multistep", "identity")},
     "prediction/default.yaml": config.PredictionSettings,
-    "readings/default.yaml": config.ReadingSettings,
+    "readings/default.yaml": config.ReadingSettings, "tune/default.yaml": config.TuneSettings,
     "tables/default.yaml": config.TablesSettings, "mc/default.yaml": config.MCSettings, "case/case1.yaml": config.CaseSettings,
     "case/case2.yaml": config.CaseSettings, "case/case1_paper_scale.yaml": config.CaseSettings,
     "case/case2_paper_scale.yaml": config.CaseSettings, "scale/default.yaml": config.ScaleSettings,

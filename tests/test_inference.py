@@ -86,7 +86,7 @@ def test_holm_matches_the_step_down_by_hand_and_leaves_nan_out_of_the_family():
     assert inference.holm([0.6, 0.9]) == pytest.approx([1.0, 1.0])
 
 
-def test_holm_matches_statsmodels_where_installed():
+def test_holm_matches_statsmodels():
     multitest = pytest.importorskip("statsmodels.stats.multitest")
     p = np.random.default_rng(2).uniform(0, 0.1, 12)
     assert inference.holm(p) == pytest.approx(multitest.multipletests(p, method="holm")[1])

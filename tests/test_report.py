@@ -306,6 +306,9 @@ def test_every_run_of_the_chain_has_its_own_timing_record():
     assert timing_name("train_den", cfg(train={"seed": 1})) == "train_den@3_seed1"
     assert timing_name("monte_carlo", cfg(train={"seed": 2})) == "monte_carlo_seed2"
     assert timing_name("monte_carlo", cfg()) == "monte_carlo"
+    assert timing_name("tune", cfg(controller={"methods": ["dk_mpc"], "gains": "paper"})) == "tune@dk_mpc"
+    assert timing_name("monte_carlo", cfg(train={"seed": 3}, controller={"gains": "tuned"})) == \
+        "monte_carlo_tuned_seed3"
 
 
 def test_the_reports_figures_are_copied_under_tables_and_relinked():
@@ -488,6 +491,39 @@ def test_a_case_claim_under_a_reading_uses_the_variant_in_place_of_its_controlle
     assert table.set_index("claim").loc["monte_carlo/tfo_mpc_succeeds_most_often", "paper_scale"] == "-"
     table, _ = readings.over_readings({0: mc, 1: mc}, {0: [case({}), scaled()], 1: [case({})]}, (), SIG)
     assert "paper_scale" not in table.columns     # one seed of two ran it: not a reading
+
+
+def test_the_tuned_gains_are_a_reading_of_the_runs_with_them_only():
+    """Case 1 and the Monte Carlo ran again with the tuned gains (gains="tuned" sources): under the reading `tuned`
+    their rows stand in for the paper-gains runs, on the cases and the Monte Carlo; the default reading never reads
+    them; a seed without tuned runs makes it no reading."""
+    from dataclasses import replace
+
+    from ffsr.config import PaperCaseTable
+    from ffsr.report import readings
+
+    paper = PaperCaseTable(rmse=np.ones(4), itse=np.ones(4), isci=np.ones(4))
+    controllers = {v: {**c, "uses_model": v != "exp_ctfosmc"} for v, c in CONTROLLERS.items()}
+    main = {"tfo_mpc": 1.0, "dk_mpc": 4.0, "dk_fosmc": 2.0, "exp_ctfosmc": 3.0}
+    case = readings.CaseOutputs(1, _case_rows(main), _case_rows({}, True), {"controllers": controllers}, paper)
+    tuned_case = replace(case, metrics=_case_rows({**main, "dk_fosmc": 0.5}), gains="tuned")
+    prov = {"mc": {"ablation": {"episodes": 50}, "confidence": 0.95, "bootstrap_resamples": 200,
+                   "reference": "tfo_mpc"}, "controllers": controllers, "seed": 0}
+    mc = readings.MonteCarloOutputs(episodes(**GOOD), prov)
+    better = episodes(**{**GOOD, "itse": (GOOD["itse"][0], GOOD["itse"][1], 1, GOOD["itse"][3])})   # DK-FOSMC's
+    tuned_mc = readings.MonteCarloOutputs(better, prov, "tuned")
+    assert readings.applies(readings.Reading("tuned", "", gains="tuned"), tuned_mc)
+    assert not readings.applies(readings.Reading("default", ""), tuned_mc)
+    table, _ = readings.over_readings({0: mc, 1: mc}, {0: [case, tuned_case, tuned_mc], 1: [case, tuned_case, tuned_mc]},
+                                      (), SIG)
+    by = table.set_index("claim")
+    lowest = by.loc["case1/tfo_mpc_has_the_lowest_itse"]
+    assert (lowest["default"], lowest["tuned"]) == ("2 of 2", "0 of 2")
+    assert lowest.verdict == "depends on the reading (holds: default; fails: tuned)"
+    itse = by.loc["monte_carlo/tfo_mpc_has_the_lowest_mean_itse_significantly_below_each_baseline"]
+    assert (itse["default"], itse["tuned"]) == ("2 of 2", "0 of 2")
+    table, _ = readings.over_readings({0: mc, 1: mc}, {0: [case, tuned_case], 1: [case]}, (), SIG)
+    assert "tuned" not in table.columns
 
 
 def test_success_is_read_against_its_threshold_and_a_claim_it_moves_is_named():

@@ -111,8 +111,11 @@ def rows(cls, node, path: str):
         extra = info.json_schema_extra or {}
         unit = extra.get("unit", "-")
         default = node.get(name) if node is not None else None
+        search = extra.get("search")
+        tuned = (f"; tuned over {'its scale' if 'bounds' in extra else 'values'} in [{search['low']:g}, "
+                 f"{search['high']:g}]{', log-uniform' if search['log'] else ''} (docs/tuning.md)") if search else ""
         yield (schema.join(path, name), type_text(info.annotation, extra), range_text(info, info.annotation),
-               "" if unit == "-" else unit, fmt(default), info.description or "")
+               "" if unit == "-" else unit, fmt(default), (info.description or "") + tuned)
 
 
 def document() -> str:

@@ -6,6 +6,7 @@ methods: [tfo_mpc, dk_mpc, dk_fosmc, exp_ctfosmc]   # registry names (ffsr/contr
 model: dkn_d30           # lifted model (ffsr/learn/registry.py): dkn_d<d>, linear, or a plug-in [-]
 jacobian: den_l3         # Jacobian model of eq. 22 (ffsr/learn/registry.py): den_l<l> [-]
 backend: numpy           # numpy (the reference step) | numba (compiled, the same torques bit for bit; docs/control.md) | auto (numba where it checks out here, else numpy)
+gains: paper             # paper (these keys' values) | tuned (outputs/tuning/<controller>/best.yaml on top: docs/tuning.md)
 # reference layer (eqs. 22-23): every controller
 kp: 1.0                  # k_p of eq. 22 [1/s]
 # MPC (eqs. 26-28, 30): TFO-MPC, DK-MPC

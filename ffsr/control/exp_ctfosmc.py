@@ -26,7 +26,7 @@ from ffsr.control.joint_reference import ExplicitJacobianReference, LearnedJacob
 from ffsr.interfaces import Measurement, ReferenceSample
 from ffsr.lie import quat_rotate_array
 from ffsr.robot import build_model, mass_matrix
-from ffsr.schema import Array, array, param
+from ffsr.schema import Array, array, param, search
 
 N = 6
 TO_BASE = np.array([-1.0, -1.0, -1.0, 1.0])     # a base-to-world quaternion (xyzw) times this: world to base
@@ -35,7 +35,7 @@ TO_BASE = np.array([-1.0, -1.0, -1.0, 1.0])     # a base-to-world quaternion (xy
 class ExpCTFOSMCSettings(ControllerGroup):
     """Exp-CTFOSMC's own (eqs. 32-33)."""
 
-    Kv: Array = array(shape=(12,), ge=0, doc="diagonal of K_v (eq. 32)")
+    Kv: Array = array(shape=(12,), ge=0, doc="diagonal of K_v (eq. 32)", tune=search(0.1, 10.0, log=True))
     exp_form: Literal["discrete", "literal"] = param(doc="eq. 32 with gains in continuous-time meaning, or read "
                                                          "literally")
     exp_reference: Literal["jacobian", "den"] = param(doc="its eq. 22: the explicit nominal J_g, or the learned "

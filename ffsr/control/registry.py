@@ -62,7 +62,9 @@ class ControllerSpec:
     does not have (its paper columns print "-" and its claims are skipped); ``uses_model`` says whether it
     runs on ``controller.model`` (the model ablation swaps that model only); ``settings`` its own settings group
     (a ``ffsr.schema.Settings`` class; a built-in's keys sit flat in ``controller``, a plug-in's in
-    ``plugins.<name>``), handed to ``build`` as ``context.own``."""
+    ``plugins.<name>``), handed to ``build`` as ``context.own``; ``tunes`` the keys of the shared groups
+    (``controller.<key>``) that are its gains: the tuning stage searches them and every field of its own settings
+    that declares a search range (``ffsr.tuning.space``)."""
 
     name: str
     label: str
@@ -70,6 +72,7 @@ class ControllerSpec:
     paper_column: int | None = None
     uses_model: bool = True
     settings: type[Settings] | None = None
+    tunes: tuple[str, ...] = ()
 
     def describe(self) -> dict:
         """What the outputs keep of it, so that a report needs no registry (and no plug-in) to label a row."""
@@ -99,12 +102,17 @@ def _exp_ctfosmc(c: ControlContext) -> Controller:
     return ExpCTFOSMC(ref, c.nominal, s.fractional, s.sliding, c.own, c.dt, s.backend)
 
 
+# the gains each reads (docs/tuning.md): the MPCs' Q_z is not searched, as only R and Q_N relative to it change a plan
+MPC_GAINS = ("kp", "R", "terminal_scale")
+FRACTIONAL_GAINS = ("kp", "alpha", "lam", "xi")
 BUILTIN: tuple[ControllerSpec, ...] = (
-    ControllerSpec("tfo_mpc", "TFO-MPC", _tfo_mpc, paper_column=0, settings=TFOMPCSettings),
-    ControllerSpec("dk_mpc", "DK-MPC", _dk_mpc, paper_column=1),
-    ControllerSpec("dk_fosmc", "DK-FOSMC", _dk_fosmc, paper_column=2, settings=DKFOSMCSettings),
+    ControllerSpec("tfo_mpc", "TFO-MPC", _tfo_mpc, paper_column=0, settings=TFOMPCSettings,
+                   tunes=(*MPC_GAINS, "alpha", "lam", "xi")),
+    ControllerSpec("dk_mpc", "DK-MPC", _dk_mpc, paper_column=1, tunes=MPC_GAINS),
+    ControllerSpec("dk_fosmc", "DK-FOSMC", _dk_fosmc, paper_column=2, settings=DKFOSMCSettings,
+                   tunes=(*FRACTIONAL_GAINS, "K")),
     ControllerSpec("exp_ctfosmc", "Exp-CTFOSMC", _exp_ctfosmc, paper_column=3, uses_model=False,
-                   settings=ExpCTFOSMCSettings),
+                   settings=ExpCTFOSMCSettings, tunes=(*FRACTIONAL_GAINS, "K")),
 )
 
 # the controller node: the shared groups (ffsr.config) and every built-in's own group, all flat

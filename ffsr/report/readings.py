@@ -6,7 +6,8 @@ form of its gains), a lifted model that is another reading of the paper's DKN (`
 ``readings.models``: the identity start, docs/learning.md) run by every controller that uses a model, or the other
 reading of one controller's gains (``readings.gains``, docs/control.md), or a success threshold drawn elsewhere
 (``tables.success_readings``, the Monte Carlo's claims only: ffsr/report/threshold.py), or a declared variant of
-each case (``tables.case_variants``: the cases at the paper's scale, the cases' claims only). Under a reading its
+each case (``tables.case_variants``: the cases at the paper's scale, the cases' claims only), or every controller's
+tuned gains (``controller.gains=tuned``: the cases and the Monte Carlo run again with them). Under a reading its
 variants stand in for the main ones (in a case, in its ``readings.csv``; in the Monte Carlo, on the draws they ran),
 and the claims are tested again, on every training seed; a source that did not run a reading is not tested under it.
 
@@ -42,6 +43,7 @@ class Reading:
     swaps: dict[str, str] = field(default_factory=dict)
     tolerance: float | None = None   # [m] a success threshold read otherwise (the Monte Carlo's claims only)
     case_variant: str = ""           # the cases' claims on this declared variant of each case (paper_scale)
+    gains: str = "paper"             # the stages' runs with these gains (controller.gains: tuned)
 
 
 def tolerance_name(tolerance: float) -> str:
@@ -118,6 +120,7 @@ class CaseOutputs:
     provenance: dict
     paper: object
     variant: str = ""   # a declared variant of the case (tables.case_variants: paper_scale): a reading of its own
+    gains: str = "paper"   # the run's controller.gains (tuned: a reading of its own)
 
     @property
     def variants(self) -> set[str]:
@@ -130,6 +133,7 @@ class MonteCarloOutputs:
 
     episodes: pd.DataFrame
     provenance: dict
+    gains: str = "paper"   # the run's controller.gains (tuned: a reading of its own)
 
     @property
     def variants(self) -> set[str]:
@@ -156,6 +160,8 @@ def case_claims_under(c: CaseOutputs, reading: Reading) -> dict:
 def applies(reading: Reading, source) -> bool:
     """Whether ``source`` ran ``reading``: its variants; a success threshold only on the Monte Carlo; a case variant
     only on that variant of a case, and every other reading only on the cases themselves."""
+    if source.gains != reading.gains:
+        return False
     if reading.tolerance is not None and not isinstance(source, MonteCarloOutputs):
         return False
     if isinstance(source, CaseOutputs) and source.variant != reading.case_variant:
@@ -176,8 +182,10 @@ def over_readings(mc: dict[int, MonteCarloOutputs], cases: dict[int, list[CaseOu
     variants = set.intersection(*(set.union(*(src.variants for src in sources[k])) for k in seeds))
     case_variants = sorted(set.intersection(*({src.variant for src in sources[k]
                                               if isinstance(src, CaseOutputs) and src.variant} for k in seeds)))
+    gains = sorted(set.intersection(*({src.gains for src in sources[k]} for k in seeds)) - {"paper"})
     reads = readings_of(variants, controllers, model_readings, tolerances) + [
-        Reading(v, f"the cases at {v.replace('_', ' ')}", case_variant=v) for v in case_variants]
+        Reading(v, f"the cases at {v.replace('_', ' ')}", case_variant=v) for v in case_variants] + [
+        Reading(g, f"every controller's {g} gains (docs/tuning.md)", gains=g) for g in gains]
     verdicts: dict[str, dict[str, dict[int, bool]]] = {}
     texts: dict[str, str] = {}
     for r in reads:
