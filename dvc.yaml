@@ -1158,8 +1158,6 @@ stages:
       - ${out_dir}/adaptation/units.parquet
       - ${out_dir}/adaptation/paired.csv
       - ${out_dir}/adaptation/provenance.json
-      - ${out_dir}/tuning         # every controller's study (trials.csv, best.yaml, importance.csv)
-      - ${out_dir}/tuned          # the closed-loop stages with the tuned gains, every seed
       - ${out_dir}/adaptation/adaptation.png
       - ${out_dir}/recordings/adaptation
     metrics:
@@ -2603,6 +2601,8 @@ stages:
       - ${out_dir}/adaptation/paired.csv
       - ${out_dir}/adaptation/units.parquet
       - ${out_dir}/adaptation/provenance.json
+      - ${out_dir}/tuning         # every controller's study (trials.csv, best.yaml, importance.csv)
+      - ${out_dir}/tuned          # the closed-loop stages with the tuned gains, every seed
       - docs/split_study.csv
       - docs/choices.md
     outs:

@@ -467,6 +467,8 @@ def tuning_curve(path: Path, table, label: str) -> None:
 def tuning_importance(path: Path, importance: dict, label: str) -> None:
     """Optuna's PED-ANOVA importance per parameter, as horizontal bars."""
     fig, ax = plt.subplots(figsize=(5.2, 0.45 * max(2, len(importance)) + 1.0))
+    if not importance:
+        ax.text(0.5, 0.5, "too few finished trials for importances", ha="center", va="center", transform=ax.transAxes)
     names = list(importance)[::-1]
     ax.barh(names, [importance[n] for n in names], color="C0")
     ax.set_xlim(0, 1)

@@ -6,7 +6,7 @@ import inspect
 from dataclasses import dataclass
 from pathlib import Path
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from ffsr import artifacts
 from ffsr.backend import BackendChoice
@@ -53,15 +53,17 @@ class StudyStage:
                    backend, seed)
 
     def inputs(self, entry: Path, nodes: dict) -> dict:
-        """Everything that decides a closed-loop study's numbers, hashed into its store's key: the seed, robot, sim
-        and controller nodes (with the tuned gains), ``nodes``, and what ``made_from`` names (the model files, the
-        code from ``entry``)."""
+        """Everything that decides a closed-loop study's numbers, hashed into its store's key: the seed, robot, sim,
+        controller and plug-in nodes (with the tuned gains), ``nodes``, and what ``made_from`` names (the model files,
+        the code from ``entry``)."""
         controller = plain(self.cfg, "controller")
         controller.pop("backend")   # decides no number once the compiled step passed its self-check (ffsr/backend.py)
         if self.backend.key is not None:
             controller["backend"] = self.backend.key
+        node = OmegaConf.select(self.cfg, "plugins")
+        plugins = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else {}
         return {"seed": self.stage.seed, **{k: plain(self.cfg, k) for k in ("robot", "sim")}, "controller": controller,
-                **tuned_gains(self.loop.setup), **nodes,
+                **({"plugins": plugins} if plugins else {}), **tuned_gains(self.loop.setup), **nodes,
                 **made_from(self.loop.setup, self.out, entry, self.plugins.sources)}
 
     def run(self, study: Study, own: str, run: StudyRunSettings, also: dict | None = None) -> tuple[StudyRun, dict]:

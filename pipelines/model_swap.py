@@ -26,7 +26,7 @@ from ffsr.io import atomic_dir, write_json
 from ffsr.studies.model_swap import SWAP_COLUMNS, SwapMonteCarlo, lifted_properties
 from ffsr.study.stats import group_summary
 from pipelines._app import entry, launch, plain, settings
-from pipelines._study import StudyStage
+from pipelines._study import StudyStage, tuned_gains
 
 log = logging.getLogger(__name__)
 MEANS = ("rmse", "isci", "final_error", *SWAP_COLUMNS)
@@ -91,6 +91,7 @@ def run(cfg: DictConfig) -> dict:
                                         for (a, b), g in summary.groupby(["den_seed", "dkn_seed"], sort=False)})
         write_json(d / "provenance.json", {"seeds": seeds, "model_swap": plain(cfg, "model_swap"),
                                            "mc": plain(cfg, "mc"), "controller": plain(cfg, "controller"),
+                                           **tuned_gains(st.loop.setup),
                                            "pairings": provenance, "controllers": prov.get("controllers", {})})
     print(summary[["den_seed", "dkn_seed", "method", "runs", "n_failed", "success_rate", "rmse_mean",
                    "torque_limit_share_mean", "psi_error_mean"]].to_string(index=False, float_format=lambda v: f"{v:.3g}"))

@@ -63,6 +63,9 @@ def run(cfg: DictConfig) -> dict:
                                                           DataGenSettings, ControllerSettings, ScaleSettings,
                                                           TablesSettings)
     out = Path(stage.out_dir)
+    if ctrl.gains != "paper":
+        raise ConfigError("controller.gains: the paper's scale is found from the paper's numbers at its gains "
+                          "(controller.gains=paper)")
     setup = load_setup(out, robot, ctrl, run_plugins(cfg), methods=[scale.controller], methods_key="scale.controller")
     column = setup.specs[scale.controller].paper_column
     if column is None:

@@ -12,6 +12,7 @@ study.journal (open it with optuna-dashboard), provenance.json, curve.png, impor
 from __future__ import annotations
 
 import logging
+import re
 import shutil
 from functools import partial
 from pathlib import Path
@@ -66,11 +67,19 @@ def key_inputs(cfg: DictConfig, st: StudyStage) -> dict:
                                              "mc": {k: mc[k] for k in MC_KEYS}})
 
 
-def _worker(cfg: dict, storage: str, name: str) -> None:
-    """One worker process of a parallel study (tune.workers > 1): the problem built again, then its trials."""
+def _worker(cfg: dict, storage: str, name: str, ready) -> None:
+    """One worker process of a parallel study (tune.workers > 1): the problem built again, the other workers waited
+    for (``ready``, a barrier), then its trials (with the stage's progress lines)."""
+    logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
     c = OmegaConf.create(cfg)
     _, problem, tune = problem_of(c)
+    ready.wait()
     tuning.run_trials(problem, storage, name, tune)
+
+
+def without_password(url: str) -> str:
+    """An RDB URL with its password masked (provenance and logs are outputs)."""
+    return re.sub(r"(://[^:/@]+:)[^@]*@", r"\1***@", url)
 
 
 def best_yaml(method: str, best: pd.Series, paper: float, space, tune: TuneSettings) -> str:
@@ -88,11 +97,12 @@ def run(cfg: DictConfig) -> dict:
     method = problem.method
     key = config_hash(key_inputs(cfg, st))
     store = tune.storage or str(artifacts.store_dir(st.out, "tuning", key) / "study.journal")
+    name = f"{method}-{key}"   # a shared RDB holds every study: the key tells them apart
     log.info("tune %s: %d gains (%s), %d trials of %d draws, %s sampler seed %d; study %s in %s", method,
              len(problem.space), ", ".join(g.name for g in problem.space), tune.trials, tune.draws, tune.sampler,
-             tune.sampler_seed, method, store)
-    worker = partial(_worker, plain(cfg), store, method)
-    study = tuning.optimize(problem, store, method, tune, worker)
+             tune.sampler_seed, name, without_password(store))
+    worker = partial(_worker, plain(cfg), store, name)
+    study = tuning.optimize(problem, store, name, tune, worker, alone=not tune.storage)
     table = tuning.trials_table(study, problem, tune.trials)
     best = tuning.best_trial(table)
     paper = float(table.objective.iloc[0])
@@ -105,14 +115,15 @@ def run(cfg: DictConfig) -> dict:
             d / "importance.csv", index=False, float_format="%.6g")
         if "://" not in store:
             shutil.copyfile(store, d / "study.journal")
-        write_json(d / "provenance.json", {"store_key": key, "storage": store, "controller": method,
-                                           "tune": plain(cfg, "tune"), "mc": {k: plain(cfg, "mc")[k] for k in MC_KEYS},
+        write_json(d / "provenance.json", {"store_key": key, "study": name, "storage": without_password(store),
+                                           "controller": method,
+                                           "tune": plain(cfg, "tune") | {"storage": without_password(tune.storage)},
+                                           "mc": {k: plain(cfg, "mc")[k] for k in MC_KEYS},
                                            "gains": [g.__dict__ for g in problem.space],
                                            "tuning_draws": [d_.episode for d_ in problem.draws],
                                            **st.loop.setup.describe()})
         plots.tuning_curve(d / "curve.png", table, label)
-        if importance:
-            plots.tuning_importance(d / "importance.png", importance, label)
+        plots.tuning_importance(d / "importance.png", importance, label)
     print(f"{label}: objective {paper:.4f} at the paper's gains, {best.objective:.4f} at trial {int(best.trial) + 1} "
           f"of {len(table)} ({(table.state == 'fail').sum()} failed)")
     return {"table": table, "best": best, "importance": importance}

@@ -68,12 +68,31 @@ def test_control_bench_times_every_controller_and_re_solves_tfo_mpcs_qps(setup, 
     assert exact["naive CVXPY -> OSQP, same tolerance"]["max_err_Nm"] < 1e-4
 
 
+@pytest.fixture(scope="module")
+def setup_with_bz(data_out, den_out, dkn_out, robot):
+    """The tiny setup with a tiny state-dependent input matrix beside (dkn_d16_bz): the benchmark runs the MPCs on it."""
+    from ffsr.cases import load_setup
+    from ffsr.control.registry import ControllerSettings
+    from ffsr.plugins import Plugins
+    from pipelines import train_dkn
+    from tests.stage_utils import compose_stage
+
+    train_dkn.run(compose_stage("train_dkn", data_out, ["dkn=input_network", *TINY_DKN, "dkn.max_epochs=2"]))
+    ctrl = group(ControllerSettings, "control_case1").replace(model="dkn_d16", jacobian="den_l3")
+    return load_setup(data_out, robot, ctrl, Plugins(), extra_models=("dkn_d16_bz",))
+
+
 @pytest.mark.slow
-def test_loop_bench_splits_each_step_for_both_backends(tiny_setup, uncertain_plant, case1):
-    r = bench_loop(tiny_setup, uncertain_plant, case1, steps=30, repeats=2)
+def test_loop_bench_splits_each_step_for_both_backends(setup_with_bz, uncertain_plant, case1):
+    r = bench_loop(setup_with_bz, uncertain_plant, case1, steps=30, repeats=2)
     assert [(row["variant"], row["backend"]) for row in r.rows] == [
-        (f"{m} @ dkn_d16", b) for m in ("tfo_mpc", "dk_mpc", "dk_fosmc") for b in ("numpy", "numba")]
+        (f"{m} @ dkn_d16", b) for m in ("tfo_mpc", "dk_mpc", "dk_fosmc") for b in ("numpy", "numba")] + [
+        (f"{m} @ dkn_d16_bz", b) for m in ("tfo_mpc", "dk_mpc") for b in ("numpy", "numba")]
     for row in r.rows:
+        if row["variant"].endswith("_bz"):   # its parts overlap: no between printed, and a note says why
+            assert "between_us" not in row and "between_p99" not in row
+            assert any(n.startswith("between: not printed for a state-dependent input matrix") for n in r.notes)
+            continue
         assert row["step_us"] > 0 and row["plant_us"] > 0 and row["sim_s_per_wall_s"] > 0 and row["spread"] >= 0
         mpc = row["variant"].startswith(("dk_mpc", "tfo_mpc"))
         if row["backend"] == "numpy":

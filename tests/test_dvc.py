@@ -274,3 +274,11 @@ def _ignored(paths: list[str]) -> list[str]:
         (Path(d) / ".gitignore").write_text((ROOT / ".gitignore").read_text())
         res = subprocess.run(["git", "-C", d, "check-ignore", "--no-index", *paths], capture_output=True, text=True)
     return res.stdout.split()
+
+
+def test_no_two_stages_write_the_same_path_or_one_inside_the_other():
+    """DVC refuses a pipeline whose outputs overlap (and reproducing the outer one would delete the inner's)."""
+    outs = [(f"{name}@{item}", o) for name, st in STAGES.items() for item in matrix_items(st) for o in _outs(st, item)]
+    clashes = [(a, pa, b, pb) for i, (a, pa) in enumerate(outs) for b, pb in outs[i + 1:]
+               if a != b and (covers(pa, pb) or covers(pb, pa))]
+    assert not clashes, clashes[:3]

@@ -8,7 +8,7 @@ import pytest
 from scipy import stats
 
 from ffsr.study import inference
-from ffsr.study.stats import Grids, compare, summarize, with_draws
+from ffsr.study.stats import Grids, compare, seeds_floor, seeds_needed, summarize, with_draws
 
 
 def _study(seed_effects, draws: int = 100, noise: float = 0.3, rng_seed: int = 1) -> pd.DataFrame:
@@ -29,7 +29,8 @@ def _study(seed_effects, draws: int = 100, noise: float = 0.3, rng_seed: int = 1
 
 def test_pooled_rows_find_a_difference_that_training_runs_do_not_have():
     """Three training runs whose effects average near zero: the 300 pooled pairs reject (p < 0.01), the
-    two-stage bootstrap over runs and draws does not; with effects that agree in sign it does."""
+    two-stage bootstrap over runs and draws does not; with effects that agree in sign its interval excludes zero,
+    and the exact test over the three seeds gives its floor, 2 / 2^3, not less (the seed is the unit)."""
     frame = _study([1.0, 0.8, -1.2])
     pairs = frame.pivot_table(index=["train_seed", "draw"], columns="variant", values="rmse")
     d = (pairs.b - pairs.a).to_numpy()
@@ -40,7 +41,8 @@ def test_pooled_rows_find_a_difference_that_training_runs_do_not_have():
     assert c.difference.low < 0 < c.difference.high and c.p > 0.2
     assert c.difference.per_seed == pytest.approx((1.0, 0.8, -1.2), abs=0.1)
     real = compare(Grids(with_draws(_study([1.0, 0.8, 1.2]))), "b", "a", "rmse", 0.95, 4000, 0)
-    assert real.difference.low > 0.5 and real.p < 0.01
+    assert real.difference.low > 0.5 and real.p == pytest.approx(seeds_floor(3)) == 0.25
+    assert seeds_needed(1, 0.05) == 6 and seeds_needed(3, 0.05) == 7 and seeds_floor(5) == 1 / 16
 
 
 def test_two_stage_with_one_seed_is_the_bootstrap_over_draws():

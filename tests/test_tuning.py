@@ -143,7 +143,9 @@ def test_the_study_starts_at_the_paper_and_its_best_is_no_worse(tuned):
     for f in ("study.journal", "curve.png", "importance.csv", "provenance.json"):
         assert (d / f).stat().st_size > 0, f
     import optuna
-    study = optuna.load_study(study_name="dk_fosmc", storage=tuning.storage_of(d / "study.journal"))
+    name = json.loads((d / "provenance.json").read_text())["study"]
+    assert name.startswith("dk_fosmc-")
+    study = optuna.load_study(study_name=name, storage=tuning.storage_of(d / "study.journal"))
     assert len(study.trials) == 4   # the copy opens in Optuna (and optuna-dashboard) as the study
 
 
@@ -176,17 +178,24 @@ def test_an_interrupted_trial_is_run_again_and_a_faulting_one_is_recorded_failed
 
     faulty = tmp_path / "faulty"
     inputs_only(tuned, faulty)
+    calls["n"] = 0
 
     def faults(self, params):
-        if params["kp"] != 1.0:
+        calls["n"] += 1
+        if calls["n"] == 2:
             raise tuning.TrialFault("1 of 2 draws faulted")
+        if calls["n"] == 3:
+            raise KeyError("a controller that raises something else")
         return real(self, params)
     monkeypatch.setattr(tuning.TuningProblem, "evaluate", faults)
     code, err = run_stage("pipelines.tune", f"out_dir={faulty}", "controller=dk_fosmc", "tune.trials=3", *TINY_TUNE)
     assert code == 0, err
     t = pd.read_csv(artifacts.tuning_dir(faulty, "dk_fosmc") / "trials.csv")
     assert list(t.state) == ["complete", "fail", "fail"] and t.reason[1].startswith("TrialFault: 1 of 2 draws")
+    assert t.reason[2].startswith("KeyError")
     assert yaml.safe_load((artifacts.tuning_dir(faulty, "dk_fosmc") / "best.yaml").read_text())["trial"] == 0
+    code, err = run_stage("pipelines.tune", f"out_dir={faulty}", "controller=dk_fosmc", "tune.trials=3", *TINY_TUNE)
+    assert code == 0 and calls["n"] == 3   # a rerun finds the budget spent: no failed trial is retried
 
 
 def test_a_budget_of_one_trial_is_the_papers_gains(tuned, tmp_path):
@@ -199,13 +208,19 @@ def test_a_budget_of_one_trial_is_the_papers_gains(tuned, tmp_path):
 
 def test_two_workers_share_one_journal_and_keep_the_budget(tuned, tmp_path):
     work = inputs_only(tuned, tmp_path / "out")
-    code, err = run_stage("pipelines.tune", f"out_dir={work}", "controller=dk_fosmc", "tune.trials=4",
+    code, err = run_stage("pipelines.tune", f"out_dir={work}", "controller=dk_fosmc", "tune.trials=6",
                           "tune.workers=2", *TINY_TUNE)
     assert code == 0, err
-    t = pd.read_csv(artifacts.tuning_dir(work, "dk_fosmc") / "trials.csv")
-    assert list(t.trial) == [0, 1, 2, 3]
+    d = artifacts.tuning_dir(work, "dk_fosmc")
+    t = pd.read_csv(d / "trials.csv")
+    assert list(t.trial) == [0, 1, 2, 3, 4, 5]
     assert t.objective[0] == pytest.approx(pd.read_csv(artifacts.tuning_dir(tuned, "dk_fosmc") / "trials.csv")
                                            .objective[0], rel=1e-12)
+    import optuna
+    study = optuna.load_study(study_name=json.loads((d / "provenance.json").read_text())["study"],
+                              storage=tuning.storage_of(d / "study.journal"))
+    ran = [t for t in study.trials if not t.user_attrs.get(tuning.BEYOND)]
+    assert len(ran) == 6 and len({t.user_attrs["worker"] for t in study.trials}) == 2   # both workers ran trials
 
 
 @pytest.mark.parametrize("args, message", [
@@ -213,6 +228,7 @@ def test_two_workers_share_one_journal_and_keep_the_budget(tuned, tmp_path):
     (["controller=dk_fosmc", "+tune.ranges.kp=[2.0,4.0]"], "tune.ranges.kp: [2, 4] leaves out"),
     (["controller=dk_fosmc", "+tune.ranges.lam=[0.2,1.0]"], "its end 1 is not a valid setting"),
     (["controller=dk_fosmc", "controller.gains=tuned"], "missing input"),
+    (["controller=dk_fosmc", "tune.trials=0"], "tune.trials: must lie in [1, inf)"),
 ])
 def test_bad_input_is_one_line_and_writes_nothing(data_out, den_out, dkn_out, tmp_path, args, message):
     work = inputs_only(data_out, tmp_path / "out")
@@ -313,3 +329,38 @@ def test_the_report_says_how_much_of_the_tuning_gain_survives_held_out():
     assert not claim.holds and "lower on 1 of 2 seeds" in claim.numbers
     assert any("scale 0.5" in line for line in lines if isinstance(line, str))
     assert report.costs(frame(0.3, success=False), "dk_fosmc").tolist() == [10.001] * 4
+
+
+def test_a_study_starts_from_the_paper_and_the_paper_scale_from_its_gains(tuned, tmp_path):
+    """With tuned gains present, the tuning stage still refuses controller.gains=tuned (a study starts at the
+    configured gains), and so does the paper-scale reconstruction (the paper's numbers are at its gains)."""
+    work = inputs_only(tuned, tmp_path / "out", ("dataset", "models", "tuning"))
+    code, err = run_stage("pipelines.tune", f"out_dir={work}", "controller=dk_fosmc", "controller.gains=tuned",
+                          *TINY_TUNE)
+    assert code == 2 and "controller.gains: a study starts from the configured gains" in err, err
+    code, err = run_stage("pipelines.paper_scale", f"out_dir={work}", "controller.model=dkn_d16",
+                          "controller.gains=tuned")
+    assert code == 2 and "controller.gains: the paper's scale is found" in err, err
+    assert not (work / "paper_scale").exists()
+
+
+def test_an_integer_range_is_made_of_integers_and_a_gain_is_declared_once():
+    from ffsr.plugins import load
+
+    plugins = load({"lqr": {"_target_": "examples.lqr.spec", "horizon": 50, "q_theta": 20.0, "q_rate": 0.2,
+                            "r": 0.01}})
+    spec, own = plugins.controllers["lqr"], plugins.settings["lqr"]
+    (h,) = [g for g in space.gains(spec, settings_of(), own, {"horizon": [4.5, 60.7]}) if g.name == "horizon"]
+    assert (h.low, h.high) == (5, 60)
+    with pytest.raises(ConfigError, match="an integer range needs two integers"):
+        space.gains(spec, settings_of(), own, {"horizon": [0.2, 0.9]})
+    from typing import ClassVar
+
+    from ffsr.schema import Real, Settings, param, search
+
+    class Own(Settings):
+        KEY: ClassVar[str] = "plugins.twice"
+        kp: Real = param(gt=0, doc="a gain named as the shared one", tune=search(0.5, 2.0))
+    twice = registry.ControllerSpec("twice", "twice", lambda c: None, settings=Own, tunes=("kp",))
+    with pytest.raises(ConfigError, match="declares the gain 'kp' twice"):
+        space.gains(twice, settings_of(), Own(kp=1.0))

@@ -12,7 +12,9 @@ Each (controller, model, backend) runs case 1 from the same start with the garba
   input matrix, the condensed maps and the QP's new H), ``qp.solve``, and on the numba backend ``kernel``: the
   compiled kernels' calls (for a constant B the lift, Psi and the set-up in one call, with daqp the solve too).
   ``between`` is the profiled step less those parts, the Python between them: never negative, since every part
-  is timed inside the step's own clock. The timers cost about 0.2 us a call; they are not in the clean run.
+  is timed inside the step's own clock. With a state-dependent input matrix B(z) the parts overlap (the input
+  network runs inside the set-up's and the kernel's timers), so ``between`` is not printed for those rows. The
+  timers cost about 0.2 us a call; they are not in the clean run.
 - **inside the kernel** (numba): what a kernel call is made of, each measured on its own: ``kernel: Psi`` and
   ``kernel: lift`` by the Psi and lift kernels called again, hot, right after each step on the same state (they
   are idempotent), ``kernel: QP solve`` by daqp's own clock of ``daqp_solve`` (its result's solve_time) where
@@ -203,8 +205,9 @@ def bench_loop(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, st
             steps_of = {p: np.asarray(prof.clock.steps[p]) for p in ("step", *PARTS, *INSIDE_KERNEL)}
             for p in PARTS + (INSIDE_KERNEL if backend == "numba" else ()):
                 row[f"{p}_us"], row[f"{p}_p99"] = _us(steps_of[p])
-            between = steps_of["step"] - sum(steps_of[p] for p in PARTS)
-            row["between_us"], row["between_p99"] = _us(between)
+            if not nested(s, model):
+                between = steps_of["step"] - sum(steps_of[p] for p in PARTS)
+                row["between_us"], row["between_p99"] = _us(between)
             row["profiled step_us"] = _us(steps_of["step"])[0]
             rows.append(row | clean)
     by = {(r["variant"], r["backend"]): r for r in rows}
@@ -214,7 +217,16 @@ def bench_loop(setup: ControlSetup, plant: PlantSettings, case: CaseSettings, st
              f"mean and p99, medians of {repeats} clean run{'s' * (repeats > 1)} per backend, interleaved"
              f"{'; spread = (max - min) / median of their means' if repeats > 1 else ''}; speedup = numpy's step / "
              "this step]")
-    return BenchResult(title, rows, "variant", [bench_between(setup, plant, case), compile_times()])
+    notes = (["between: not printed for a state-dependent input matrix B(z): its input network and lift run inside the "
+              "QP set-up's and the kernel's timers, so the parts overlap and the step less the parts is no time of its "
+              "own"] if any(nested(setup, m) for _, m in variants(setup)) else [])
+    return BenchResult(title, rows, "variant", [bench_between(setup, plant, case), compile_times()], notes)
+
+
+def nested(setup: ControlSetup, model: str | None) -> bool:
+    """Whether the profiled parts of a variant on ``model`` overlap (a state-dependent input matrix), so that the step
+    less its parts measures nothing."""
+    return bool(setup.lifted[model or setup.settings.model].state_dependent_input)
 
 
 BETWEEN = ("back to back", "after the plant's step", "after as long a spin", "after a 64 MiB rewrite")

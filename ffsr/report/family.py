@@ -15,14 +15,14 @@ import numpy as np
 
 from ffsr.report.numbers import signed
 from ffsr.study.inference import Estimate, holm
-from ffsr.study.stats import Comparison, Grids, compare
+from ffsr.study.stats import Comparison, Grids, compare, seeds_floor, seeds_needed
 
 Test = tuple[str, str, str]   # (a, b, metric): a against b
 
 
 def resamples_for(tests: int, significance: float) -> int:
-    """Bootstrap and sign-flip replicates enough that the smallest p they can give (2 / (R + 1) for the two-stage
-    bootstrap) is a tenth of the smallest Holm threshold, significance / tests."""
+    """Bootstrap and sign-flip replicates enough that the smallest p a random sign flip can give (2 / (R + 1)) is a
+    tenth of the smallest Holm threshold, significance / tests."""
     return max(2000, math.ceil(20 * tests / significance))
 
 
@@ -92,11 +92,32 @@ class Family:
                 f"Holm p = {adj:.2g}, "
                 f"{n} {what}")
 
+    @property
+    def tests(self) -> int:
+        return len(self.results) + len(self.extra)
+
+    @property
+    def seeds(self) -> int:
+        """Training seeds the family's tests run over (1 within one run)."""
+        c = next(iter(self.results.values()), None)
+        return 1 if self.one_run or c is None else len(c.difference.per_seed)
+
+    def resolves(self) -> bool:
+        """Whether the family's tests can reach its strictest Holm threshold at all: within one run always (the draws
+        are many), over S seeds only where the exact floor 2 / 2^S lies below significance / tests."""
+        return self.one_run or seeds_floor(self.seeds) < self.significance / max(self.tests, 1)
+
     def describe(self) -> str:
         test = ("the sign-flip permutation test of the mean difference, McNemar's of the success difference" if
-                self.one_run else "the two-stage bootstrap over training seeds, then draws")
-        return (f"{len(self.results) + len(self.extra)} paired tests ({test}), Holm-adjusted together as the family '{self.name}'; "
+                self.one_run else "the exact sign-flip test over the training seeds' mean differences")
+        text = (f"{self.tests} paired tests ({test}), Holm-adjusted together as the family '{self.name}'; "
                 f"'significantly' means a Holm p below {self.significance:g}")
+        if not self.one_run:
+            text += (f". Over {self.seeds} seeds no p goes below {seeds_floor(self.seeds):.3g}, so "
+                     + ("every comparison can be decided" if self.resolves() else
+                        f"none can be significant: {seeds_needed(self.tests, self.significance)} seeds would "
+                        "decide them"))
+        return text
 
 
 def _key(t: Test) -> Test:

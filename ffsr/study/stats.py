@@ -99,7 +99,8 @@ class Comparison:
     the pairs both finished and ``improvement`` the probability that ``a`` is lower (a failed run ranked worst); for
     ``success``, ``difference`` is rate(a) - rate(b) over the pairs both ran and ``improvement`` the probability that
     ``a`` succeeds where ``b`` does not, ties half. ``p`` is two-sided, of a zero difference: within one training run
-    the sign-flip test (a metric) or McNemar's (success), over several the two-stage bootstrap."""
+    the sign-flip test over the draws (a metric) or McNemar's (success), over several the exact sign-flip test over
+    the seeds' mean differences (the seed the unit; the interval is the two-stage bootstrap's)."""
 
     a: str
     b: str
@@ -120,13 +121,30 @@ def compare(grids: Grids, a: str, b: str, metric: str, confidence: float, resamp
     finished = int((both & np.isfinite(fa) & np.isfinite(fb)).sum())
     diff = two_stage((xa, xb), mean_difference, confidence, resamples, seed)   # over the pairs both have a value
     if metric == "success":
-        p = mcnemar_p(xa[both] > 0, xb[both] > 0) if one_run else diff.p_zero()
+        p = mcnemar_p(xa[both] > 0, xb[both] > 0) if one_run else seeds_p(diff)
         scores = np.where(both, 0.5 + 0.5 * (xa - xb), np.nan)
     else:
-        p = sign_flip_p((xa - xb).ravel(), resamples, seed) if one_run else diff.p_zero()
+        p = sign_flip_p((xa - xb).ravel(), resamples, seed) if one_run else seeds_p(diff)
         scores = np.where(both, win_scores(xa, xb), np.nan)   # a failed run ranked worst
     return Comparison(a, b, metric, diff, p, int(both.sum()), finished,
                       two_stage(scores, mean_of, confidence, resamples, seed))
+
+
+def seeds_p(difference: Estimate) -> float:
+    """Over several training seeds the unit is the seed: the exact two-sided sign-flip test of the seeds' own mean
+    differences (``Estimate.per_seed``), which over S seeds cannot give a p below 2 / 2^S (:func:`seeds_floor`)."""
+    return sign_flip_p(np.asarray(difference.per_seed, float))
+
+
+def seeds_floor(seeds: int) -> float:
+    """The smallest two-sided p of the exact sign-flip test over ``seeds`` seeds: every seed agreeing."""
+    return 2.0 / 2 ** seeds if seeds >= 1 else float("nan")
+
+
+def seeds_needed(tests: int, significance: float) -> int:
+    """The fewest seeds whose exact sign-flip floor lies below a Holm threshold of ``significance / tests`` (the family's
+    strictest): 2 / 2^S < significance / tests."""
+    return int(np.floor(np.log2(2 * tests / significance))) + 1
 
 
 def relative(grids: Grids, a: str, b: str, metric: str, confidence: float, resamples: int, seed: int) -> Estimate:

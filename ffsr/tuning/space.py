@@ -98,6 +98,15 @@ def gains(spec, settings: Settings, own: Settings | None, ranges: Mapping[str, A
         low, high, log = _range(name, where, declared, ranges.pop(name, None))
         kind = "scale" if isinstance(base, list) else "integer" if isinstance(base, int) else "value"
         g = Gain(name, key, low, high, log, kind, base)
+        if name in names:
+            raise ConfigError(f"{key}: {spec.name} declares the gain {name!r} twice (a shared key and a field of its "
+                              "own settings): rename one")
+        if kind == "integer":
+            low, high = float(math.ceil(low)), float(math.floor(high))
+            if low >= high or (log and low < 1):
+                raise ConfigError(f"{where}: an integer range needs two integers low < high (and low >= 1 on a log "
+                                  f"scale), got [{low:g}, {high:g}]")
+            g = Gain(name, key, low, high, log, kind, base)
         if not low <= g.start <= high:
             raise ConfigError(f"{where}: [{low:g}, {high:g}] leaves out the configured "
                               f"{'scale 1' if kind == 'scale' else f'value {base:g}'} (the first trial is the "

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing as mp
+import os
 import time
 import warnings
 from dataclasses import dataclass
@@ -22,7 +23,6 @@ import numpy as np
 import pandas as pd
 
 from ffsr.config import MCSettings, TuneSettings
-from ffsr.episode import FAULTS
 from ffsr.io import InputDataError
 from ffsr.metrics import reached
 from ffsr.studies.draws import EpisodeDraw, TargetSampler, draw_episode
@@ -33,6 +33,8 @@ from ffsr.tuning.space import Gain, changes
 log = logging.getLogger(__name__)
 TUNE_STREAM = 0x5455   # "TU": apart from the Monte Carlo's evaluation draws [seed, MC_STREAM, episode]
 ATTRS = ("success_rate", "rmse_mean", "itse_mean", "isci_mean")
+WORKER = f"{os.uname().nodename}:{os.getpid()}"   # which process ran a trial (user attribute "worker")
+BEYOND = "beyond_budget"   # a trial a parallel worker started after the budget was taken: no trial of the study
 
 
 class TrialFault(RuntimeError):
@@ -103,11 +105,14 @@ def sampler_for(tune: TuneSettings, number: int):
 
 
 def counted(study, budget: int) -> list:
-    """The finished trials of the budget (numbers below it: parallel workers may start one more each)."""
+    """The finished trials of the budget: the first ``budget`` by number, a parallel worker's trial started beyond the
+    budget (``BEYOND``) left out."""
     import optuna
 
     done = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL)
-    return [t for t in study.get_trials(deepcopy=False, states=done) if t.number < budget]
+    mine = sorted((t for t in study.get_trials(deepcopy=False) if not t.user_attrs.get(BEYOND)
+                   and t.state != optuna.trial.TrialState.WAITING), key=lambda t: t.number)[:budget]
+    return [t for t in mine if t.state in done]
 
 
 def _tell(study, problem: TuningProblem, trial, budget: int, t0: float) -> None:
@@ -116,9 +121,10 @@ def _tell(study, problem: TuningProblem, trial, budget: int, t0: float) -> None:
 
     params = {g.name: trial.params[g.name] for g in problem.space}
     wall = time.perf_counter()
+    trial.set_user_attr("worker", WORKER)
     try:
         value, attrs = problem.evaluate(params)
-    except (TrialFault, *FAULTS) as e:
+    except Exception as e:   # a numerical fault, or a controller that raises at these gains: failed, not retried
         trial.set_user_attr("reason", f"{type(e).__name__}: {e}")
         study.tell(trial, state=optuna.trial.TrialState.FAIL)
         log.warning("tune %s: trial %d/%d failed: %s", problem.method, trial.number + 1, budget, e)
@@ -160,36 +166,43 @@ def run_trials(problem: TuningProblem, storage, name: str, tune: TuneSettings) -
     study = open_study(storage_of(storage), name)
     t0 = time.perf_counter()
     while True:
-        started = [t for t in study.get_trials(deepcopy=False) if t.number < tune.trials
+        started = [t for t in study.get_trials(deepcopy=False) if not t.user_attrs.get(BEYOND)
                    and t.state != optuna.trial.TrialState.WAITING]   # the enqueued paper's trial is still to run
         if len(started) >= tune.trials:
             return
         study.sampler = sampler_for(tune, len(study.trials))
         trial = study.ask(problem.distributions())
-        if trial.number >= tune.trials:   # another worker took the last one
+        if len([t for t in study.get_trials(deepcopy=False) if not t.user_attrs.get(BEYOND)
+                and t.state != optuna.trial.TrialState.WAITING and t.number < trial.number]) >= tune.trials:
+            trial.set_user_attr(BEYOND, True)   # another worker took the last one
             study.tell(trial, state=optuna.trial.TrialState.FAIL)
             return
         _tell(study, problem, trial, tune.trials, t0)
 
 
-def optimize(problem: TuningProblem, storage: str | Path, name: str, tune: TuneSettings, worker=None):
+def optimize(problem: TuningProblem, storage: str | Path, name: str, tune: TuneSettings, worker=None,
+             alone: bool = True):
     """Run the study ``name`` on ``storage`` to its budget: trial 0 the configured gains (enqueued on a new study), a
-    trial left running by an interrupted run run again, then ``tune.workers`` processes (``worker``: a picklable
-    callable that builds the problem in a fresh process and calls :func:`run_trials`). Returns the study."""
+    trial left running by an interrupted run run again where this process is the study's only one (``alone``: the
+    local journal; on a shared RDB another worker may be running it), then ``tune.workers`` processes (``worker``: a
+    picklable callable of a barrier that builds the problem in a fresh process, waits at the barrier and calls
+    :func:`run_trials`). Returns the study."""
     import optuna
 
     study = open_study(storage_of(storage), name)
     if not study.trials:
-        study.enqueue_trial(problem.start())
+        study.enqueue_trial(problem.start(), skip_if_exists=True)
     t0 = time.perf_counter()
-    for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-        log.info("tune %s: trial %d was left running; running it again", problem.method, t.number + 1)
-        _tell(study, problem, optuna.trial.Trial(study, t._trial_id), tune.trials, t0)
+    if alone:   # nothing else runs this study: a trial left running is a killed run's
+        for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+            log.info("tune %s: trial %d was left running; running it again", problem.method, t.number + 1)
+            _tell(study, problem, optuna.trial.Trial(study, t._trial_id), tune.trials, t0)
     if tune.workers <= 1 or worker is None:
         run_trials(problem, storage, name, tune)
     else:
         ctx = mp.get_context("spawn")
-        procs = [ctx.Process(target=worker) for _ in range(tune.workers)]
+        ready = ctx.Barrier(tune.workers)   # every worker has built its problem: they start their trials together
+        procs = [ctx.Process(target=worker, args=(ready,)) for _ in range(tune.workers)]
         for p in procs:
             p.start()
         for p in procs:
@@ -230,6 +243,8 @@ def importances(study, budget: int) -> dict[str, float]:
     complete = [t for t in counted(study, budget) if t.state == optuna.trial.TrialState.COMPLETE]
     if len(complete) < 2:
         return {}
+    study = optuna.create_study(direction="minimize")   # the budget's trials alone, in memory
+    study.add_trials(complete)
     evaluator = optuna.importance.PedAnovaImportanceEvaluator()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
