@@ -109,7 +109,6 @@ stages:
       - ${out_dir}/models/den_l${item.l}/prediction.png
       - ${out_dir}/models/den_l${item.l}/logs
       - ${out_dir}/recordings/train/den_l${item.l}
-    metrics:
       - ${out_dir}/models/den_l${item.l}/metrics.json:
           cache: false
 
@@ -158,7 +157,6 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}/rollout.png
       - ${out_dir}/models/dkn_d${item.d}/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}
-    metrics:
       - ${out_dir}/models/dkn_d${item.d}/metrics.json:
           cache: false
 
@@ -209,7 +207,6 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}_multistep/rollout.png
       - ${out_dir}/models/dkn_d${item.d}_multistep/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}_multistep
-    metrics:
       - ${out_dir}/models/dkn_d${item.d}_multistep/metrics.json:
           cache: false
 
@@ -258,7 +255,6 @@ stages:
       - ${out_dir}/models/dkn_d40_bz/rollout.png
       - ${out_dir}/models/dkn_d40_bz/logs
       - ${out_dir}/recordings/train/dkn_d40_bz
-    metrics:
       - ${out_dir}/models/dkn_d40_bz/metrics.json:
           cache: false
 
@@ -304,7 +300,6 @@ stages:
       - ${out_dir}/models/dkn_d12_multistep/rollout.png
       - ${out_dir}/models/dkn_d12_multistep/logs
       - ${out_dir}/recordings/train/dkn_d12_multistep
-    metrics:
       - ${out_dir}/models/dkn_d12_multistep/metrics.json:
           cache: false
 
@@ -355,7 +350,6 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}_identity/rollout.png
       - ${out_dir}/models/dkn_d${item.d}_identity/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}_identity
-    metrics:
       - ${out_dir}/models/dkn_d${item.d}_identity/metrics.json:
           cache: false
 
@@ -422,7 +416,6 @@ stages:
       - ${out_dir}/prediction/dmdc.json
       - ${out_dir}/prediction/provenance.json
       - ${out_dir}/prediction/horizon.png
-    metrics:
       - ${out_dir}/prediction/metrics.json:
           cache: false
 
@@ -511,7 +504,6 @@ stages:
       - ${out_dir}/control/case1/solve_time.png
       - ${out_dir}/control/case1/tfo_vs_dk_mpc.png
       - ${out_dir}/recordings/control/case1
-    metrics:
       - ${out_dir}/control/case1/metrics.json:
           cache: false
 
@@ -600,7 +592,6 @@ stages:
       - ${out_dir}/control/case2/solve_time.png
       - ${out_dir}/control/case2/tfo_vs_dk_mpc.png
       - ${out_dir}/recordings/control/case2
-    metrics:
       - ${out_dir}/control/case2/metrics.json:
           cache: false
 
@@ -902,7 +893,6 @@ stages:
       - ${out_dir}/monte_carlo/success_vs_draw.png
       - ${out_dir}/monte_carlo/ablation.png
       - ${out_dir}/recordings/monte_carlo
-    metrics:
       - ${out_dir}/monte_carlo/metrics.json:
           cache: false
 
@@ -988,7 +978,6 @@ stages:
       - ${out_dir}/robustness/sweep.png
       - ${out_dir}/robustness/heatmap.png
       - ${out_dir}/robustness/psi_error.png
-    metrics:
       - ${out_dir}/robustness/metrics.json:
           cache: false
 
@@ -1070,7 +1059,6 @@ stages:
       - ${out_dir}/capture/recovery.png
       - ${out_dir}/capture/error.png
       - ${out_dir}/recordings/capture
-    metrics:
       - ${out_dir}/capture/metrics.json:
           cache: false
 
@@ -1160,7 +1148,6 @@ stages:
       - ${out_dir}/adaptation/provenance.json
       - ${out_dir}/adaptation/adaptation.png
       - ${out_dir}/recordings/adaptation
-    metrics:
       - ${out_dir}/adaptation/metrics.json:
           cache: false
 
@@ -1212,7 +1199,6 @@ stages:
       - ${out_dir}/models/den_l${item.l}_seed${item.seed}/prediction.png
       - ${out_dir}/models/den_l${item.l}_seed${item.seed}/logs
       - ${out_dir}/recordings/train/den_l${item.l}_seed${item.seed}
-    metrics:
       - ${out_dir}/models/den_l${item.l}_seed${item.seed}/metrics.json:
           cache: false
 
@@ -1262,7 +1248,6 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/rollout.png
       - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}_seed${item.seed}
-    metrics:
       - ${out_dir}/models/dkn_d${item.d}_seed${item.seed}/metrics.json:
           cache: false
 
@@ -1314,7 +1299,6 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/rollout.png
       - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}_multistep_seed${item.seed}
-    metrics:
       - ${out_dir}/models/dkn_d${item.d}_multistep_seed${item.seed}/metrics.json:
           cache: false
 
@@ -1365,7 +1349,6 @@ stages:
       - ${out_dir}/models/dkn_d${item.d}_identity_seed${item.seed}/rollout.png
       - ${out_dir}/models/dkn_d${item.d}_identity_seed${item.seed}/logs
       - ${out_dir}/recordings/train/dkn_d${item.d}_identity_seed${item.seed}
-    metrics:
       - ${out_dir}/models/dkn_d${item.d}_identity_seed${item.seed}/metrics.json:
           cache: false
 
@@ -2526,7 +2509,6 @@ stages:
           cache: false
       - ${out_dir}/model_swap/models.csv:
           cache: false
-    metrics:
       - ${out_dir}/model_swap/metrics.json:
           cache: false
 
@@ -2610,8 +2592,10 @@ stages:
           cache: false
       - ${out_dir}/report.md:
           cache: false
-    metrics:
-      - ${out_dir}/claims.json:
+      - ${out_dir}/claims.json:   # every claim with its text, numbers, readings and verdict
+          cache: false
+    metrics:                      # the only metrics: a file per claim and per controller (ffsr/report/metrics.py)
+      - ${out_dir}/metrics:
           cache: false
 
 plots:

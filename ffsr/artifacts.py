@@ -105,6 +105,11 @@ def claims_path(out: PathLike) -> Path:
     return Path(out) / "claims.json"
 
 
+def metrics_dir(out: PathLike) -> Path:
+    """What `dvc metrics show` prints: a file per claim and per controller (stage `tables`, ffsr/report/metrics.py)."""
+    return Path(out) / "metrics"
+
+
 def case_name(case: int, variant: str = "") -> str:
     """case<n>, or case<n>_<variant> for a declared variant of it (``case.variant``, e.g. paper_scale)."""
     return f"case{case}" + (f"_{variant}" if variant else "")

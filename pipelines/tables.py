@@ -26,6 +26,7 @@ from ffsr.config import StageSettings, TablesSettings, TrainSeedSettings
 from ffsr.io import atomic_dir, atomic_write_text, require_file
 from ffsr.plots import ablation
 from ffsr.report import adaptation, bad_episodes, capture, document, learning, model_swap, robustness, seeds, threshold
+from ffsr.report import metrics as report_metrics
 from ffsr.report import readings as report_readings
 from ffsr.report import scale as report_scale
 from ffsr.report import tables as report_tables
@@ -150,6 +151,7 @@ def run(cfg: DictConfig) -> dict:
                 shutil.copyfile(out / src, d / dst)
         (d / "report.md").write_text(document.relinked(tables_page, copies, "tables/"))
         atomic_write_text(artifacts.claims_path(out), json.dumps(claims, indent=2, sort_keys=False) + "\n")
+        write_metrics(out, claims, over.tables.get("claims_over_seeds"), case_tables, summary)
         # last: a failure leaves both as they were
         atomic_write_text(artifacts.report_path(out), document.relinked(full, copies, ""))
         ablation(d / "table3_den.png", list(s.den_layers), list(t3.rmse_ours_m), list(t3.rmse_paper_m),
@@ -162,6 +164,18 @@ def run(cfg: DictConfig) -> dict:
     return {"table3": t3.to_dict("records"), "table4": t4.to_dict("records"), "claims": claims,
             "seeds": {k: t.to_dict("records") for k, t in over.tables.items()},
             **{artifacts.case_name(c, v): t.to_dict("records") for (c, v), t in case_tables.items()}}
+
+
+def write_metrics(out: Path, claims: dict, over_seeds, case_tables: dict, summary) -> None:
+    """out_dir/metrics/: what `dvc metrics show` prints (``ffsr.report.metrics``), replaced whole."""
+    cases = {c: read_csv(artifacts.control_dir(out, c) / "metrics.csv", case_producer(c, "", 0))
+             for c in sorted({c for c, v in case_tables if not v})}
+    with atomic_dir(artifacts.metrics_dir(out)) as d:
+        for folder, files in (("claims", report_metrics.claim_files(claims, over_seeds)),
+                              ("controllers", report_metrics.controller_files(cases, summary))):
+            (d / folder).mkdir()
+            for name, keys in files.items():
+                (d / folder / f"{name}.json").write_text(json.dumps(keys, sort_keys=True) + "\n")
 
 
 def case_outputs(root: Path, s: TablesSettings, seed: int = 0,

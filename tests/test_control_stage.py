@@ -109,6 +109,16 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     mc = pd.read_csv(artifacts.tables_dir(out) / "table_mc.csv")
     assert list(mc.paper_table) == [5] * 4 + [6] * 4 and list(mc.rmse_paper[:4]) == [0.124, 0.168, 0.122, 0.127]
     assert np.allclose(mc.rmse_ratio, mc.rmse_mc_mean / mc.rmse_paper)
+    # what `dvc metrics show` prints: a file per claim and per controller, a few keys shared by all
+    m = artifacts.metrics_dir(out)
+    claims = json.loads(artifacts.claims_path(out).read_text())
+    assert {f.stem for f in (m / "claims").glob("*.json")} == {k.replace("/", "__") for k, v in claims.items()
+                                                              if v.get("holds") is not None
+                                                              or v.get("verdict", "not tested") != "not tested"}
+    tfo = json.loads((m / "controllers" / "tfo_mpc.json").read_text())
+    assert tfo["case1_rmse"] == pytest.approx(t5.rmse_ours.iloc[0], rel=1e-5) and 0 <= tfo["mc_success"] <= 1
+    keys = {k for f in m.rglob("*.json") for k in json.loads(f.read_text())}
+    assert len(keys) <= 16, keys
     full = artifacts.report_path(out).read_text()
     for section in ("## Set-up", "## Choices the paper left open", "## Tables 3-4", "## Table 5: case 1",
                     "## Monte Carlo study", "## Closed-loop model ablation", "## The split study", "## Stage wall times"):

@@ -1,5 +1,6 @@
 """The README and docs/ say what is: no word of them names a commit, no sentence narrates the project's history,
-and the README's stage-time table is the one tools/stage_times.py makes from the committed run's timings."""
+and the stage-time table of docs/running.md is the one tools/stage_times.py makes from the committed run's
+timings; the README stays short."""
 from __future__ import annotations
 
 import re
@@ -38,7 +39,7 @@ def test_the_docs_narrate_no_history(doc):
     assert not hits, hits
 
 
-def test_the_readmes_stage_times_are_generated_from_the_committed_timings(in_git):
+def test_the_stage_times_are_generated_from_the_committed_timings(in_git):
     res = subprocess.run([sys.executable, "tools/stage_times.py", "--check"], cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
 
@@ -76,3 +77,15 @@ def test_the_monte_carlo_doc_states_the_studys_defaults():
     assert [m for m in abl["models"] if f"`{m}`" in models] == abl["models"]
     assert f"The episodes last {mc['duration']:g} s" in doc and f"<= {mc['success_tolerance'] * 100:g} cm" in doc
     assert f"({mc['bootstrap_resamples']} resamples, seeded)" in doc
+
+
+def test_the_readme_is_short_and_every_relative_link_of_the_docs_resolves():
+    assert len((ROOT / "README.md").read_text().splitlines()) <= 150
+    broken = []
+    for doc in DOCS:
+        for target in re.findall(r"\]\(([^)#\s]+)\)", doc.read_text()):
+            if "://" in target or target.startswith("outputs/") or "/outputs/" in target:
+                continue   # a web page, or an output of a run (not in every checkout)
+            if not (doc.parent / target).exists():
+                broken.append(f"{doc.name}: {target}")
+    assert not broken, broken

@@ -144,7 +144,8 @@ def test_matrix_matches_tables_config_and_artifact_paths():
     assert {str(artifacts.den_dir(OUT, l) / "metrics.json") for l in tables["den_layers"]} <= deps
     assert {str(artifacts.dkn_dir(OUT, d) / "metrics.json") for d in tables["dkn_dims"]} <= deps
     assert str(artifacts.dataset_dir(OUT)) not in deps and str(artifacts.prediction_dir(OUT) / "dmdc.json") in deps   # no fit in the report
-    assert STAGES["tables"]["metrics"] == [str(artifacts.claims_path(OUT))]
+    assert STAGES["tables"]["metrics"] == [str(artifacts.metrics_dir(OUT))]   # the only metrics (ffsr/report/metrics.py)
+    assert str(artifacts.claims_path(OUT)) in STAGES["tables"]["outs"]
     assert {str(artifacts.control_dir(OUT, c) / f) for c in tables["cases"] for f in ("metrics.csv", "provenance.json")} <= deps
     for c in (1, 2):
         st = STAGES[f"control_case{c}"]
@@ -153,7 +154,7 @@ def test_matrix_matches_tables_config_and_artifact_paths():
                   for f in models.resolve(name, kind).inputs(OUT)}
         assert wanted <= set(st["deps"]) | {d + "/train.parquet" for d in st["deps"]}
         assert str(artifacts.recordings_dir(OUT, "control", f"case{c}")) in st["outs"]
-        assert st["metrics"] == [str(artifacts.control_dir(OUT, c) / "metrics.json")]   # JSON: dvc metrics reads it
+        assert str(artifacts.control_dir(OUT, c) / "metrics.json") in st["outs"] and "metrics" not in st
     mc_deps = set(STAGES["monte_carlo"]["deps"])
     mc = group(MCSettings, "monte_carlo")
     ctrl = group(ControllerSettings, "monte_carlo")
@@ -176,13 +177,13 @@ def test_file_outputs_list_everything_the_stage_writes(mc_out):
     out, _ = mc_out
     st = STAGES["monte_carlo"]
     declared = set()
-    for p in st["outs"] + st["metrics"]:
+    for p in st["outs"] + st.get("metrics", []):
         if p.startswith(str(artifacts.monte_carlo_dir(OUT)) + "/"):
             declared.add(Path(p).name)
     assert declared == written_files(artifacts.monte_carlo_dir(out))
     for name, folder, item in (("train_den", artifacts.den_dir(out, 3), "${item.l}"), ("train_dkn", artifacts.dkn_dir(out, 16), "${item.d}")):
         st = STAGES[name]
-        declared = {p.rsplit("/", 1)[1] for p in st["outs"] + st["metrics"] if "/models/" in p}
+        declared = {p.rsplit("/", 1)[1] for p in st["outs"] + st.get("metrics", []) if "/models/" in p}
         assert declared == written_files(folder), name
 
 
@@ -191,7 +192,7 @@ def test_map_capture_and_adaptation_outputs_list_every_file(request, stage):
     out = request.getfixturevalue({"robustness": "map_out", "capture": "capture_out", "adaptation": "adaptation_out"}[stage])[0]
     st = STAGES[stage]
     folder = {"robustness": artifacts.robustness_dir, "capture": artifacts.capture_dir, "adaptation": artifacts.adaptation_dir}[stage](out)
-    declared = {Path(p).name for p in st["outs"] + st["metrics"] if f"/{stage}/" in p}
+    declared = {Path(p).name for p in st["outs"] + st.get("metrics", []) if f"/{stage}/" in p}
     assert declared == written_files(folder)
     if stage != "robustness":
         assert str(artifacts.recordings_dir(OUT, stage)) in st["outs"]
@@ -200,7 +201,7 @@ def test_map_capture_and_adaptation_outputs_list_every_file(request, stage):
 def test_case_stage_outputs_list_every_file(cases_out):
     out = cases_out[0]
     st = STAGES["control_case1"]
-    declared = {Path(p).name for p in st["outs"] + st["metrics"] if "/control/case1/" in p}
+    declared = {Path(p).name for p in st["outs"] + st.get("metrics", []) if "/control/case1/" in p}
     assert declared == written_files(artifacts.control_dir(out, 1))
 
 
@@ -248,11 +249,12 @@ def test_every_param_a_stage_declares_reaches_its_command(name):
 
 
 def test_the_small_results_are_in_git_and_the_rest_in_dvc():
-    """Every stage's metrics, the tables (with the report's figures), the claims and the report are cache: false
-    outputs that git tracks (`dvc metrics show` on a fresh clone prints them); a parquet, a checkpoint, an export or a
-    recording never is."""
+    """Every stage's metrics.json, the tables (with the report's figures), the claims, the metrics folder and the
+    report are cache: false outputs that git tracks (`dvc metrics show` on a fresh clone prints the folder: the only
+    metrics); a parquet, a checkpoint, an export or a recording never is."""
     metrics = {m for st in STAGES.values() for m in st.get("metrics", [])}
-    assert metrics <= UNCACHED and len(metrics) >= 15
+    assert metrics == {f"{OUT}/metrics"} <= UNCACHED
+    assert len([p for p in UNCACHED if p.endswith("metrics.json")]) >= 15
     assert {f"{OUT}/tables", f"{OUT}/report.md", f"{OUT}/claims.json"} <= UNCACHED
     assert not [p for p in UNCACHED if p.endswith((".parquet", ".ckpt", ".npz", ".rrd")) or "recordings" in p]
     concrete = [p.replace("${out_dir}", PARAMS["out_dir"]).replace("${item.l}", "3").replace("${item.d}", "30")
