@@ -2592,6 +2592,8 @@ stages:
           cache: false
       - ${out_dir}/report.md:
           cache: false
+      - ${out_dir}/report:        # the report's sections, a page each
+          cache: false
       - ${out_dir}/claims.json:   # every claim with its text, numbers, readings and verdict
           cache: false
     metrics:                      # the only metrics: a file per claim and per controller (ffsr/report/metrics.py)

@@ -100,6 +100,11 @@ def report_path(out: PathLike) -> Path:
     return Path(out) / "report.md"
 
 
+def report_pages_dir(out: PathLike) -> Path:
+    """The report's sections, a page each (stage `tables`), linked from ``report_path``."""
+    return Path(out) / "report"
+
+
 def claims_path(out: PathLike) -> Path:
     """Every claim of the report as data: text, holds, numbers (stage `tables`)."""
     return Path(out) / "claims.json"

@@ -29,6 +29,7 @@ from ffsr.report import adaptation, bad_episodes, capture, document, learning, m
 from ffsr.report import metrics as report_metrics
 from ffsr.report import readings as report_readings
 from ffsr.report import scale as report_scale
+from ffsr.report import summary as summary_page
 from ffsr.report import tables as report_tables
 from ffsr.report import tuning as report_tuning
 from ffsr.report.claims import Section, claims_json
@@ -143,8 +144,13 @@ def run(cfg: DictConfig) -> dict:
         t_abl.to_csv(d / "table_mc_ablation.csv", index=False, float_format="%.6g")
         for name, table in over.tables.items():
             table.to_csv(d / f"{name}.csv", index=False, float_format="%.6g")
-        full, tables_page = document.full_report(sections), document.tables_report(learned[0], cases, over.sections)
-        copies = document.figure_copies(full + tables_page)
+        readings = [c for c in by_reading.columns if c not in ("claim", "where", "text", "verdict")][1:]
+        front = document.front_page(summary_page.first_screen(claims, over.tables.get("claims_over_seeds"),
+                                                              len(tr.all), readings),
+                                    document.paper_tables(t3, t4, case_tables), sections)
+        pages = {sec.key: document.section_page(sec) for sec in sections}
+        tables_page = document.tables_report(learned[0], cases, over.sections)
+        copies = document.figure_copies(front + tables_page + "".join(pages.values()))
         (d / "figures").mkdir()
         for src, dst in copies.items():
             if (out / src).is_file():
@@ -152,8 +158,11 @@ def run(cfg: DictConfig) -> dict:
         (d / "report.md").write_text(document.relinked(tables_page, copies, "tables/"))
         atomic_write_text(artifacts.claims_path(out), json.dumps(claims, indent=2, sort_keys=False) + "\n")
         write_metrics(out, claims, over.tables.get("claims_over_seeds"), case_tables, summary)
-        # last: a failure leaves both as they were
-        atomic_write_text(artifacts.report_path(out), document.relinked(full, copies, ""))
+        with atomic_dir(artifacts.report_pages_dir(out)) as pages_dir:
+            for key, text in pages.items():
+                (pages_dir / f"{key}.md").write_text(document.relinked(text, copies, "report/"))
+        # last: a failure leaves it as it was
+        atomic_write_text(artifacts.report_path(out), document.relinked(front, copies, ""))
         ablation(d / "table3_den.png", list(s.den_layers), list(t3.rmse_ours_m), list(t3.rmse_paper_m),
                  "hidden layers l", "one-step RMSE of $p_e$ [m]", "Table 3: DEN")
         ablation(d / "table4_dkn.png", list(s.dkn_dims), list(t4.rmse_ours), list(t4.rmse_paper),

@@ -88,3 +88,11 @@ def inputs_only(out, target, parts=("models", "dataset")) -> Path:
     for part in parts:
         shutil.copytree(Path(out) / part, Path(target) / part)
     return Path(target)
+
+
+def whole_report(out) -> str:
+    """The report's front page and every section's page, as one text."""
+    from ffsr import artifacts
+
+    pages = sorted(artifacts.report_pages_dir(out).glob("*.md"))
+    return "\n".join([artifacts.report_path(out).read_text(), *(p.read_text() for p in pages)])

@@ -1,5 +1,6 @@
 """The case stages end to end on tiny trained models: outputs, one-controller runs, Tables 5-6, bad input."""
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -9,7 +10,7 @@ from ffsr import artifacts
 from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import control_case1, tables
 from tests.conftest import TINY_CASE, TINY_TABLES
-from tests.stage_utils import compose_stage, run_cli, run_stage, tree_digest
+from tests.stage_utils import compose_stage, run_cli, run_stage, tree_digest, whole_report
 
 
 def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
@@ -119,11 +120,22 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     assert tfo["case1_rmse"] == pytest.approx(t5.rmse_ours.iloc[0], rel=1e-5) and 0 <= tfo["mc_success"] <= 1
     keys = {k for f in m.rglob("*.json") for k in json.loads(f.read_text())}
     assert len(keys) <= 16, keys
-    full = artifacts.report_path(out).read_text()
-    for section in ("## Set-up", "## Choices the paper left open", "## Tables 3-4", "## Table 5: case 1",
-                    "## Monte Carlo study", "## Closed-loop model ablation", "## The split study", "## Stage wall times"):
-        assert section in full, section
-    assert "tfo_mpc@linear" in full and "![distributions](tables/figures/monte_carlo_distributions.png)" in full
+    full = whole_report(out)
+    for section in ("# Set-up", "# Choices the paper left open", "# Tables 3-4", "# Table 5: case 1",
+                    "# Monte Carlo study", "# Closed-loop model ablation", "# The split study", "# Stage wall times"):
+        assert f"\n{section}" in full, section
+    # the front page: the claims and their verdicts first, the paper's tables, then a page per section
+    front = artifacts.report_path(out).read_text().splitlines()
+    assert front[0] == "# ffsr: the paper's claims, tested" and "## The claims" in front[:8]
+    first = front.index("## The claims")
+    assert any(line.startswith("**The paper's claims** (") for line in front[first:first + 6])
+    assert front[front.index("## The claims"):].index("## Tables 3-6 beside the paper") > 0
+    links = [line.split("](")[1].rstrip(")") for line in front if line.startswith("- [") and "](report/" in line]
+    assert links and all((out / link).is_file() for link in links)
+    for page in artifacts.report_pages_dir(out).glob("*.md"):   # every figure a page shows is where it links
+        for target in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", page.read_text()):
+            assert (page.parent / target).is_file(), (page.name, target)
+    assert "tfo_mpc@linear" in full and "![distributions](../tables/figures/monte_carlo_distributions.png)" in full
     assert (artifacts.tables_dir(out) / "figures" / "monte_carlo_distributions.png").is_file()   # in git with it
     assert "- Case 1: fixed reference, 1 s, 10 RK4 substeps; plant: masses x 1.2, inertias x 1.2" in full
     # the robustness map and the capture scenario, from their stages' numbers and sentences
@@ -132,12 +144,12 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     r = sweep[(sweep.axis == "heavier") & (sweep.value == "2.0") & (sweep.method == "dk_mpc")].iloc[0]
     assert "| 2.0 | " in full and f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}], {r.rmse_mean:.3g} m" in full
     assert full.count("- TFO-MPC: spread:") == 1 and "The DEN's Psi error grows with distance" in full
-    assert "![success against each axis](tables/figures/robustness_sweep.png)" in full and "robustness_heatmap.png" in full
-    assert "## Satellite capture" in full and "- 20 kg:" in full
-    assert [l for l in full.splitlines() if l.startswith("Not run")] == [
-        "Not run: `python -m pipelines.paper_scale` reconstructs the start and length (docs/control.md).",
-        "Not run: `python -m pipelines.model_swap` writes it (docs/seeds.md)."]   # one seed here: nothing to cross
-    assert "## Online self-learning" in full and "With the 20 kg payload adaptive TFO-MPC recovers" in full
+    assert "![success against each axis](../tables/figures/robustness_sweep.png)" in full and "robustness_heatmap.png" in full
+    assert "# Satellite capture" in full and "- 20 kg:" in full
+    assert sorted(l for l in full.splitlines() if l.startswith("Not run")) == [
+        "Not run: `python -m pipelines.model_swap` writes it (docs/seeds.md).",   # one seed here: nothing to cross
+        "Not run: `python -m pipelines.paper_scale` reconstructs the start and length (docs/control.md)."]
+    assert "# Online self-learning" in full and "With the 20 kg payload adaptive TFO-MPC recovers" in full
     # every claim is also data: its verdict in claims.json is the one the page prints
     claims = json.loads(artifacts.claims_path(out).read_text())
     assert {k.split("/")[0] for k in claims} >= {"prediction", "case1", "monte_carlo", "robustness", "adaptation"}
@@ -152,11 +164,11 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     mc = [c for k, c in claims.items() if k.startswith("monte_carlo/") and "readings" in c]
     assert mc and all(set(c["readings"]) == {"default", "dk_fosmc[dk_form=discrete]", "success<=0.5cm", "success<=2cm"}
                       for c in mc)
-    assert "## Success against its threshold" in full and (artifacts.tables_dir(out) / "success_vs_threshold.png").is_file()
+    assert "# Success against its threshold" in full and (artifacts.tables_dir(out) / "success_vs_threshold.png").is_file()
     bad = pd.read_csv(artifacts.monte_carlo_dir(out) / "bad_episodes.csv")
     told = bad[bad.outcome.isin(["lost", "saturated", "far", "faulted"])]
-    assert "## Bad episodes, explained" in full and all(
-        f"seed 0, draw {r.episode} ({r.kind})" in full for r in told.itertuples())
+    assert "# Bad episodes, explained" in full and all(   # a row each: seed, draw, kind, outcome
+        f" | 0 | {r.episode} | {r.kind} | {r.outcome} |" in full for r in told.itertuples())
 
 
 
@@ -231,8 +243,8 @@ def test_the_paper_scale_stage_and_the_case_variant_reach_the_report(cases_out, 
         *extra]))
     run(["case.duration=1.0"])
     tables.run(compose_stage("tables", work, [*TINY_TABLES, "tables.cases=[1]"]))
-    full = artifacts.report_path(work).read_text()
-    assert "## The cases at the paper's scale" in full and "## Table 5: case 1 (paper scale)" in full
+    full = whole_report(work)
+    assert "# The cases at the paper's scale" in full and "# Table 5: case 1 (paper scale)" in full
     assert "Case 1 at both scales" in full
     # the tiny models saturate from every start: no reconstruction, said so (the rule's own test: tests/control/)
     assert not entry["found"] and f"- Case 1: no start ({entry['why']})." in full

@@ -16,7 +16,7 @@ from ffsr.learn.export import ExportedDEN, ExportedDKN
 from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import tables, train_den, train_dkn
 from tests.conftest import TINY_DEN, TINY_DKN
-from tests.stage_utils import compose_stage, run_cli
+from tests.stage_utils import compose_stage, run_cli, whole_report
 
 
 def test_window_starts_stay_in_one_trajectory():
@@ -153,11 +153,11 @@ def test_tables_put_paper_values_beside_ours(data_out, den_out, dkn_out, mc_out,
     # every Monte Carlo claim under the default and DK-FOSMC's other reading (the tiny study ran it), with its verdict
     readings = pd.read_csv(work / "tables" / "claims_over_readings.csv")
     names = {"default", "dk_fosmc[dk_form=discrete]", "success<=0.5cm", "success<=2cm"}
-    assert names | {"verdict"} <= set(readings.columns) and len(readings) == 7
+    assert names | {"verdict"} <= set(readings.columns) and len(readings) == 9
     claims = json.loads((work / "claims.json").read_text())
     mc = {k: v for k, v in claims.items() if k.startswith("monte_carlo/")}
     assert mc and all(set(v["readings"]) == names and v["verdict"] for v in mc.values())
-    assert "under every reading" in (work / "report.md").read_text()
+    assert "under every reading" in whole_report(work)
     with pytest.raises(ConfigError, match=r"^tables\.paper_table4: no paper value for \[16\]"):
         tables.run(compose_stage("tables", work, ["tables.den_layers=[1,3]", "tables.dkn_dims=[16]",
                                                       "tables.cases=[]", "train.seeds=[]"]))

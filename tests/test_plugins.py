@@ -9,7 +9,7 @@ import pytest
 from ffsr import artifacts
 from ffsr.plugins import load
 from tests.conftest import TINY_CASE, TINY_MC, TINY_TABLES
-from tests.stage_utils import ROOT, inputs_only, run_stage
+from tests.stage_utils import ROOT, inputs_only, run_stage, whole_report
 
 PLUGINS = ["hydra.searchpath=[file://examples/conf]", "plugins=examples"]   # the README's command
 WITH_LQR = "controller.methods=[tfo_mpc,dk_mpc,dk_fosmc,exp_ctfosmc,lqr]"
@@ -41,7 +41,7 @@ def test_the_plugin_controller_runs_in_the_case_and_its_row_has_no_paper_value(p
     assert list(m.method)[-1] == "lqr" and not m.failed.any()
     t5 = pd.read_csv(artifacts.tables_dir(plugin_run) / "table5_case1.csv").set_index("method")
     assert pd.isna(t5.loc["lqr", "rmse_paper"]) and t5.loc["lqr", "rmse_ours"] == pytest.approx(m.rmse.iloc[-1])
-    report = artifacts.report_path(plugin_run).read_text()
+    report = whole_report(plugin_run)
     assert "| lqr | False |" in report and "LQR on the lifted model (plug-in) (not in the paper)" in report
     prov = json.loads((artifacts.control_dir(plugin_run, 1) / "provenance.json").read_text())
     assert prov["controllers"]["lqr"]["label"] == "LQR on the lifted model (plug-in)"
@@ -54,5 +54,5 @@ def test_the_plugin_controller_and_model_run_in_the_monte_carlo_study(plugin_run
     assert mc[mc.method == "lqr"].rmse_paper.isna().all() and len(mc[mc.method == "lqr"]) == 2
     abl = pd.read_csv(artifacts.tables_dir(plugin_run) / "table_mc_ablation.csv")
     assert "tfo_mpc@rate_model" in set(abl.variant)
-    report = artifacts.report_path(plugin_run).read_text()
+    report = whole_report(plugin_run)
     assert "rate integrators, fitted gain (plug-in) (rate_model)" in report

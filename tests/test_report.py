@@ -1,6 +1,7 @@
 """The generated sentences follow the numbers: each verdict flips when the numbers do; controllers the
 paper does not have get "-" and no claim."""
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -26,7 +27,7 @@ def summary(rmse, itse, isci, p=0.001, targets="all", success=(0.9, 0.5, 0.7, 0.
     for i, v in enumerate(VARIANTS + tuple(extra)):
         r = {"targets": targets, "variant": v, "method": v.split("@")[0], "model": "m", "episodes": 30,
              "n_failed": 0, "qp_failures": 0, "success_rate": success[i], "success_ci_low": 0.0, "success_ci_high": 1.0}
-        for m, vals in (("rmse", rmse), ("itse", itse), ("isci", isci), ("attitude_disturbance", (3, 1, 4, 2, 3, 3)),
+        for m, vals in (("rmse", rmse), ("itse", itse), ("isci", isci), ("attitude_disturbance", (2, 1, 4, 3, 3, 3)),
                         ("final_error", (1, 2, 3, 4, 1, 1))):
             r |= {f"{m}_mean": vals[i], f"{m}_ci_low": vals[i] * 0.9, f"{m}_ci_high": vals[i] * 1.1,
                   f"p_{m}_vs_tfo_mpc": np.nan if v == "tfo_mpc" else p, f"p_{m}_vs_base": p if "@" in v else np.nan}
@@ -54,7 +55,7 @@ def episodes(rmse, itse, isci, success=(0.9, 0.5, 0.7, 0.6), extra=(), draws=100
     rows = []
     for i, v in enumerate(VARIANTS + tuple(extra)):
         n = ablation if "@" in v else draws
-        means = dict(zip(METRICS, (rmse[i], itse[i], isci[i], (3, 1, 4, 2, 3, 3)[i], (1, 2, 3, 4, 1, 1)[i])))
+        means = dict(zip(METRICS, (rmse[i], itse[i], isci[i], (2, 1, 4, 3, 3, 3)[i], (1, 2, 3, 4, 1, 1)[i])))
         z = centred(rng.standard_normal((draws, len(METRICS))))
         k = round(success[i] * n)
         for d in range(n):
@@ -79,12 +80,14 @@ GOOD = dict(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20
 
 
 def test_mc_claims_follow_means_and_significance():
-    assert verdicts(mc(episodes(**GOOD))) == [True] * 7
+    assert verdicts(mc(episodes(**GOOD))) == [True] * 9
     # the same means, each run scattered by 300 % over 10 draws: nothing is significant
-    assert verdicts(mc(episodes(**GOOD, noise=3.0, draws=10, ablation=10))) == [False] * 7
+    assert verdicts(mc(episodes(**GOOD, noise=3.0, draws=10, ablation=10))) == [False] * 9
     worse = episodes(rmse=(0.04, 0.03, 0.02, 0.025), itse=(100, 90, 30, 40), isci=(500, 20, 300, 200),
                      success=(0.1, 0.5, 0.7, 0.6))
-    assert verdicts(mc(worse)) == [False, False, True, False, True, True, False]
+    # itse, TFO on DK-MPC, DK-MPC's ISCI, energy against DK-FOSMC and Exp-CTFOSMC, the attitude claims, DK-FOSMC on
+    # Exp-CTFOSMC, success
+    assert verdicts(mc(worse)) == [False, False, True, False, False, True, True, True, False]
 
 
 def test_a_tie_is_a_tie():
@@ -123,7 +126,7 @@ def test_mc_claims_list_a_plugin_beside_the_paper_and_skip_when_the_reference_is
                      success=(0.9, 0.5, 0.7, 0.6, 0.4), extra=("lqr",), ablation=100)
     frame.loc[frame.variant == "lqr", "method"] = "lqr"
     lines = render(mc(frame, controllers=CONTROLLERS | PLUGIN))
-    assert verdicts(lines) == [True] * 7   # the rankings are the paper's four
+    assert verdicts(lines) == [True] * 9   # the rankings are the paper's four
     assert any(l.startswith("- LQR (not in the paper): RMSE 0.05") and "no claim" in l for l in lines)
     assert "not tested" in mc(frame, controllers=CONTROLLERS | PLUGIN, reference="lqr")[0]
 
@@ -172,7 +175,7 @@ def test_case_claims_skip_without_the_four_and_note_the_others():
                                             ("lqr", 5.0))]
     t = case_table(pd.DataFrame(rows), paper, CONTROLLERS | PLUGIN)
     claims, notes = closed_loop.case_claims(1, t, CONTROLLERS | PLUGIN)
-    assert len(claims) == 8 and claims[0].holds and any(n.startswith("- LQR (not in the paper)") for n in notes)
+    assert len(claims) == 11 and claims[0].holds and any(n.startswith("- LQR (not in the paper)") for n in notes)
     skipped, _ = closed_loop.case_claims(1, t[t.method != "dk_mpc"], CONTROLLERS | PLUGIN)
     assert len(skipped) == 1 and "not all four" in skipped[0].line()
 
@@ -190,7 +193,13 @@ def _case(failed=(), itse=None):
 def test_a_faulted_controller_fails_the_claims_that_need_it_and_skips_none():
     ok, _ = _case()
     claims, notes = _case(failed=("dk_fosmc",))
-    assert len(claims) == 8 and all(hasattr(c, "holds") for c in claims.values())
+    assert len(claims) == 11 and all(hasattr(c, "holds") for c in claims.values())
+    # the merged energy claim is two, each against its baseline with the paper's saving beside ours
+    fo, ex = ok["TFO-MPC needs less energy than DK-FOSMC"], ok["TFO-MPC needs less energy than Exp-CTFOSMC"]
+    assert fo.numbers == "ISCI 1 vs 0.5: -100 % saved; paper: 18.58 % saved" and not fo.holds
+    assert ex.numbers.endswith("paper: 18.13 % saved")
+    assert ok["TFO-MPC disturbs the base attitude less than both FOSMC baselines"].holds   # 1 against 2 and 3
+    assert not ok["DK-FOSMC has the lowest RMSE"].holds and ok["DK-FOSMC has the lowest RMSE"].why == "TFO_MPC lowest"
     beats = "DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE and ITSE under the mismatch"
     assert ok[beats].holds and not claims[beats].holds and "DK_FOSMC failed" in claims[beats].line()
     effort = "the FOSMC baselines spend the most effort in the first second"
@@ -566,3 +575,47 @@ def test_a_case_run_that_went_bad_is_named_beside_the_claims():
                                              ("exp_ctfosmc", "saturated"))]
     _, notes = closed_loop.case_claims(1, case_table(pd.DataFrame(rows), paper, CONTROLLERS), CONTROLLERS)
     assert any(n.startswith("- Runs that went bad") and n.endswith("TFO_MPC lost, EXP_CTFOSMC saturated.") for n in notes)
+
+
+def test_case_2_tests_the_papers_fastest_response_and_its_reductions():
+    from ffsr.config import PaperCaseTable
+
+    paper = PaperCaseTable(rmse=np.ones(4), itse=np.ones(4), isci=np.ones(4))
+    rows = [{"method": m, "failed": False, "rmse": r, "itse": r * r, "isci": 1.0 / r, "initial_error": 0.1,
+             "final_error": 0.0, "settling_time": 1.0, "reach_time": t, "attitude_disturbance": r,
+             "isci_first_second": 1.0 / r, "qp_failures": 0}
+            for m, r, t in (("tfo_mpc", 1.0, 2.0), ("dk_mpc", 4.0, np.inf), ("dk_fosmc", 2.0, 1.0),
+                            ("exp_ctfosmc", 3.0, 1.5))]
+    claims, _ = closed_loop.case_claims(2, case_table(pd.DataFrame(rows), paper, CONTROLLERS), CONTROLLERS)
+    c = {x.text: x for x in claims}
+    assert c["DK-FOSMC responds fastest (first into the 1 cm band)"].holds
+    fo = c["TFO-MPC reduces RMSE and ITSE against DK-FOSMC"]
+    assert fo.holds and fo.numbers == "RMSE +50 %, ITSE +75 % reduced; paper: RMSE 4.05 %, ITSE 81.77 %"
+    assert c["TFO-MPC reduces RMSE and ITSE against Exp-CTFOSMC"].numbers.startswith("RMSE +67 %, ITSE +89 %")
+    assert "DK-FOSMC has the lowest RMSE" not in c   # a case-1 statement
+
+
+def sentences(text: str) -> list[str]:
+    """The prose sentences of a markdown page (tables, figures, headings and code left out)."""
+    out = []
+    for line in text.splitlines():
+        if line.strip() and not line.lstrip().startswith(("|", "!", "#", "```")):
+            out += re.split(r"(?<=[.;:?])\s+(?=[A-Z*\"`])", line.lstrip("- "))
+    return out
+
+
+def test_the_front_page_reads_in_short_sentences():
+    """The report's first screen: no sentence over 45 words (a claim's note is cut at 18)."""
+    from ffsr.report.summary import first_screen
+
+    claims = {"case1/a": {"text": "TFO-MPC has the lowest ITSE", "holds": False, "numbers": " ".join(["x"] * 60),
+                          "why": "", "readings": {"default": "0 of 5"}, "verdict": "not reproduced"},
+              "case1/b": {"text": "DK-MPC has the lowest ISCI", "holds": True, "numbers": "1 vs 2", "why": "",
+                          "readings": {"default": "5 of 5"},
+                          "verdict": "depends on the reading (holds: default; fails: tuned)"},
+              "capture/c": {"text": "TFO-MPC recovers", "holds": True, "numbers": "", "why": ""}}
+    lines = first_screen(claims, None, 5, ["tuned"])
+    text = "\n".join(lines)
+    assert "| case 1 | DK-MPC has the lowest ISCI | depends on the reading | 5 of 5 | holds: default; fails: tuned |" in text
+    assert "| capture | TFO-MPC recovers | holds on seed 0 | 1 of 1 |" in text
+    assert "x x x ..." in text and max(len(s.split()) for s in sentences(text)) <= 45

@@ -19,7 +19,7 @@ from ffsr.report.tables import case_table
 from ffsr.studies import seeds as seed_study
 from ffsr.study.stats import base_of
 from tests.conftest import TINY_CASE, TINY_DEN, TINY_DKN, TINY_DKN_MULTISTEP, TINY_MC, TINY_TABLES
-from tests.stage_utils import compose_stage, group, inputs_only, run_cli, run_stage
+from tests.stage_utils import compose_stage, group, inputs_only, run_cli, run_stage, whole_report
 
 SEED1 = ["train.seed=1"]
 
@@ -146,9 +146,9 @@ def test_tables_over_seeds(seed1_outputs, robot):
     assert counts.loc[c, "evaluated"] == 2 and bool(counts.loc[c, "seed0"]) == claims[c]["holds"]
     pooled = pd.read_csv(d / "monte_carlo_summary_over_seeds.csv")
     assert pooled[(pooled.targets == "all") & (pooled.variant == "tfo_mpc")].episodes.item() == 2 * 4
-    report = artifacts.report_path(out).read_text()
-    assert "## Training seeds" in report and "## Monte Carlo study over training seeds" in report
-    assert "## Why DK-FOSMC settles on one seed and not another" not in report
+    report = whole_report(out)
+    assert "# Training seeds" in report and "# Monte Carlo study over training seeds" in report
+    assert "# Why DK-FOSMC settles on one seed and not another" not in report
     assert {"table3_over_seeds", "claims_over_seeds", "ablation_over_seeds"} <= set(res["seeds"])
 
 

@@ -23,27 +23,24 @@ def _finite(v) -> bool:
     return v is not None and isinstance(v, (int, float, np.floating)) and bool(np.isfinite(v))
 
 
-def sentence(r, label: str) -> str:
-    """One bad episode in words, from its row (a measure the diagnosis has no value for is left out)."""
-    head = f"- {label}, seed {r.train_seed}, draw {r.episode} ({r.kind}): {WHAT[r.outcome]}"
+def row(r, label: str) -> dict:
+    """One bad episode as a table row, from its diagnosis (a measure the diagnosis has no value for is "-")."""
+    pct = lambda v: "-" if not _finite(v) else f"{100 * v:.0f} %"   # noqa: E731
+    out = {"controller": label, "seed": int(r.train_seed), "draw": int(r.episode), "kind": r.kind,
+           "outcome": r.outcome}
     if r.outcome == "faulted":
-        return head + "."
-    reach = (f"it reached the {SETTLE_BAND * 100:g} cm band at {r.reach_time:.1f} s" if _finite(r.reach_time)
-             else f"it never reached the {SETTLE_BAND * 100:g} cm band")
-    when = f" at {r.onset_time:.1f} s ({reach})" if _finite(r.onset_time) else f" ({reach})"
-    box = (f"the joints {_num(r.box_excursion_onset)} data half-ranges from the box's centre then (1 = the data's "
-           f"edge), {_num(r.box_excursion_max)} at most" if _finite(r.box_excursion_onset)
-           else f"the joints up to {_num(r.box_excursion_max)} data half-ranges from the box's centre (1 = the "
-                "data's edge)")
-    den = (f"the DEN's error against J_g {100 * r.den_error_onset:.0f} % there, {100 * r.den_error_max:.0f} % at most"
-           if _finite(r.den_error_onset) else f"the DEN's error against J_g up to {100 * r.den_error_max:.0f} %")
-    lifted = (f"the lifted model's one-step error {_num(r.lifted_error_before_onset)} in the second before, "
-              f"{_num(r.lifted_error_max)} at most" if _finite(r.lifted_error_before_onset)
-              else f"the lifted model's one-step error up to {_num(r.lifted_error_max)}")
-    return (f"{head}{when}; {box} (its target was placed at {_num(r.target_box_excursion)}); {den}; {lifted}; joint "
-            f"{r.rate_joint} reaches {_num(r.rate_max)} rad/s; torques at the limit {r.saturation_share:.0%} of the "
-            f"run; {int(r.qp_failures)} QP failures. On the nominal Jacobian it is {r.nominal_jacobian_outcome}, on "
-            f"the nominal input matrix {r.nominal_input_outcome}: **{r.cause}**.")
+        return out
+    return out | {
+        "went bad at [s]": _num(r.onset_time, ".1f"),
+        f"reached {SETTLE_BAND * 100:g} cm at [s]": _num(r.reach_time, ".1f") if _finite(r.reach_time) else "never",
+        "box: onset / max / target": f"{_num(r.box_excursion_onset)} / {_num(r.box_excursion_max)} / "
+                                     f"{_num(r.target_box_excursion)}",
+        "DEN error: onset / max": f"{pct(r.den_error_onset)} / {pct(r.den_error_max)}",
+        "lifted error: before / max": f"{_num(r.lifted_error_before_onset)} / {_num(r.lifted_error_max)}",
+        "fastest joint [rad/s]": f"{r.rate_joint}: {_num(r.rate_max)}",
+        "at the limit": f"{r.saturation_share:.0%}", "QP failures": int(r.qp_failures),
+        "nominal J / nominal B": f"{r.nominal_jacobian_outcome} / {r.nominal_input_outcome}",
+        "carried by": f"**{r.cause}**"}
 
 
 def section(frames: dict[int, pd.DataFrame | None], controllers: dict, reference: str) -> list[str]:
@@ -61,14 +58,19 @@ def section(frames: dict[int, pd.DataFrame | None], controllers: dict, reference
         rows.append({"controller": label[c], **{f"seed {k}": int((g.train_seed == k).sum()) for k in seeds},
                      **{o: int((g.outcome == o).sum()) for o in BAD},
                      "carried by": ", ".join(f"{v} {n}" for v, n in g.cause.value_counts().items()) or "-"})
-    lines = ["Every main controller's episodes that went bad on each training seed (`ffsr.metrics.outcome`: lost "
-             "the target after reaching it, ended with a torque at its limit, ended beyond five tolerances, or "
-             "faulted), each rerun with its diagnostics and on the nominal robot's Jacobian and input matrix in place "
-             "of the learned ones (docs/monte_carlo.md, \"Bad episodes\"; monte_carlo/bad_episodes.csv per seed). "
-             "A failure is carried by the model whose nominal stand-in repairs it.", "",
+    lines = ["Every main controller's episodes that went bad on each training seed, by outcome "
+             "(`ffsr.metrics.outcome`: lost after reaching the target, a torque at its limit at the end, ended beyond "
+             "five tolerances, or faulted). Each was rerun with its diagnostics, then with the nominal robot's "
+             "Jacobian and input matrix in place of the learned ones (docs/monte_carlo.md). A failure is carried by "
+             "the model whose nominal stand-in repairs it; monte_carlo/bad_episodes.csv has every number.", "",
              markdown(pd.DataFrame(rows)), ""]
-    lines += [sentence(r, label.get(r.variant, r.variant)) for r in bad.sort_values(["variant", "train_seed",
-                                                                                      "episode"]).itertuples()]
+    if not bad.empty:
+        lines += ["Each bad episode: when it went bad, the joints' distance from the data's box in data half-ranges "
+                  "(1 = the data's edge; at the onset, at most, and where its target was placed), the DEN's error "
+                  "against J_g and the lifted model's one-step error, the fastest joint, the share of torques at the "
+                  "limit, and its outcome on the nominal Jacobian and on the nominal input matrix.", "",
+                  markdown(pd.DataFrame([row(r, label.get(r.variant, r.variant)) for r in
+                                         bad.sort_values(["variant", "train_seed", "episode"]).itertuples()])), ""]
     worst = df[df.worst & ~df.outcome.isin(BAD)]
     if not worst.empty:
         lines += ["", "Worst episodes (by RMSE) that did not go bad: " + "; ".join(

@@ -15,11 +15,15 @@ import pandas as pd
 from ffsr.metrics import COUNTED_OUTCOMES, LOST_FACTOR, SETTLE_BAND
 from ffsr.report.claims import Block, Claim, Skipped
 from ffsr.report.family import Family, resamples_for, strict_best
+from ffsr.report.numbers import signed_percent
 from ffsr.study.inference import Estimate, ratio_margin_p
 from ffsr.study.stats import COMPARED, Grids, p_column, relative, subsets
 
 PROPOSED, DK_MPC, DK_FOSMC, EXP = range(4)   # the paper's columns
-PAPER_SAVINGS = {1: "18.6 % and 18.1 %", 2: "10.8 % and 12.8 %"}   # ISCI saved vs DK-FOSMC, Exp-CTFOSMC
+# the paper's relative numbers (sections 6.3-6.4): ISCI saved by TFO-MPC against DK-FOSMC and Exp-CTFOSMC per case,
+# and case 2's reductions of RMSE and ITSE against each
+PAPER_SAVINGS = {1: {"dk_fosmc": "18.58 %", "exp": "18.13 %"}, 2: {"dk_fosmc": "10.83 %", "exp": "12.82 %"}}
+PAPER_REDUCTIONS = {"dk_fosmc": "RMSE 4.05 %, ITSE 81.77 %", "exp": "RMSE 7.19 %, ITSE 82.95 %"}
 NEGLIGIBLE = 0.05   # a relative change below this is no effect (the ablation, the split study)
 
 
@@ -76,8 +80,21 @@ def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Cla
     attitude = ranked("attitude_disturbance", dk)
     late = min(col("isci_first_second")[fo], col("isci_first_second")[ex])
     early = max(col("isci_first_second")[tfo], col("isci_first_second")[dk])
-    saved = (f"{100 * (1 - r_tfo.isci_ours / r_fo.isci_ours):+.1f} % and {100 * (1 - r_tfo.isci_ours / r_ex.isci_ours):+.1f} "
-             "% saved" if not failed else "a failed run has no saving")
+    def saved(other: str, row) -> str:
+        ours = "a failed run has no saving" if failed & {tfo, other} else \
+            f"{signed_percent(1 - r_tfo.isci_ours / row.isci_ours, space=True)} saved"
+        return (f"ISCI {_fmt(col('isci_ours'), tfo)} vs {_fmt(col('isci_ours'), other)}: {ours}; paper: "
+                f"{PAPER_SAVINGS.get(case, {}).get('dk_fosmc' if other == fo else 'exp', '?')} saved")
+
+    def reduced(other: str, row) -> str:
+        if failed & {tfo, other}:
+            return "a failed run has no reduction"
+        return (f"RMSE {signed_percent(1 - r_tfo.rmse_ours / row.rmse_ours)}, ITSE "
+                f"{signed_percent(1 - r_tfo.itse_ours / row.itse_ours)} reduced; paper: "
+                f"{PAPER_REDUCTIONS['dk_fosmc' if other == fo else 'exp']}")
+
+    reach = col("reach_time") if "reach_time" in s else {}
+    calmer = below(tfo, fo, "attitude_disturbance") and below(tfo, ex, "attitude_disturbance")
     claims = [
         Claim("TFO-MPC has the lowest ITSE", itse[0], _ranking(col("itse_ours"), controllers), itse[1]),
         Claim("DK-MPC has the lowest ISCI (least energy)", energy[0], _ranking(col("isci_ours"), controllers), energy[1]),
@@ -87,10 +104,10 @@ def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Cla
               below(tfo, dk, "rmse_ours") and below(tfo, dk, "itse_ours"),
               f"RMSE {_fmt(col('rmse_ours'), tfo)} vs {_fmt(col('rmse_ours'), dk)} m, ITSE {_fmt(col('itse_ours'), tfo)} "
               f"vs {_fmt(col('itse_ours'), dk)}", failed_why(tfo, dk)),
-        Claim("TFO-MPC needs less energy than DK-FOSMC and Exp-CTFOSMC",
-              below(tfo, fo, "isci_ours") and below(tfo, ex, "isci_ours"),
-              f"ISCI {_fmt(col('isci_ours'), tfo)} vs {_fmt(col('isci_ours'), fo)} and {_fmt(col('isci_ours'), ex)} "
-              f"({saved}; paper: {PAPER_SAVINGS.get(case, '?')})", failed_why(tfo, fo, ex)),
+        Claim("TFO-MPC needs less energy than DK-FOSMC", below(tfo, fo, "isci_ours"), saved(fo, r_fo),
+              failed_why(tfo, fo)),
+        Claim("TFO-MPC needs less energy than Exp-CTFOSMC", below(tfo, ex, "isci_ours"), saved(ex, r_ex),
+              failed_why(tfo, ex)),
         Claim("the FOSMC baselines spend the most effort in the first second", bool(late > early) and not failed & {fo, ex},
               f"ISCI over 0-1 s: {_ranking(col('isci_first_second'), controllers)}" + (
                   "; torques at the limit in 0-1 s: " + ", ".join(
@@ -99,11 +116,25 @@ def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Cla
               "a FOSMC run failed: its effort is not measured" if failed & {fo, ex} else ""),
         Claim("DK-MPC disturbs the base attitude least", attitude[0],
               f"sum ||omega_0||^2: {_ranking(col('attitude_disturbance'), controllers)}", attitude[1]),
+        Claim("TFO-MPC disturbs the base attitude less than both FOSMC baselines", calmer,
+              f"sum ||omega_0||^2: {_ranking(col('attitude_disturbance'), controllers)}", failed_why(tfo, fo, ex)),
         Claim("DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE and ITSE under the mismatch",
               below(fo, ex, "rmse_ours") and below(fo, ex, "itse_ours"),
               f"RMSE {_fmt(col('rmse_ours'), fo)} vs {_fmt(col('rmse_ours'), ex)} m, ITSE {_fmt(col('itse_ours'), fo)} "
               f"vs {_fmt(col('itse_ours'), ex)}", failed_why(fo, ex)),
     ]
+    if case == 1:   # "Since the proposed method is slower than DK-FOSMC in the initial stage, its RMSE is slightly higher"
+        lowest = ranked("rmse_ours", fo)
+        claims.append(Claim("DK-FOSMC has the lowest RMSE", lowest[0], f"RMSE: {_ranking(col('rmse_ours'), controllers)}",
+                            lowest[1]))
+    if case == 2:   # "During the initial phase of tracking control, DK-FOSMC exhibits the fastest response"
+        first = ranked("reach_time", fo) if reach else (False, "no reach time")
+        claims.append(Claim("DK-FOSMC responds fastest (first into the 1 cm band)", first[0],
+                            "time to 1 cm [s]: " + (_ranking(reach, controllers) if reach else "not measured"),
+                            first[1] if first[1] != "" else ""))
+        claims += [Claim(f"TFO-MPC reduces RMSE and ITSE against {paper_name}",
+                         below(tfo, o, "rmse_ours") and below(tfo, o, "itse_ours"), reduced(o, r), failed_why(tfo, o))
+                   for o, r, paper_name in ((fo, r_fo, "DK-FOSMC"), (ex, r_ex, "Exp-CTFOSMC"))]
     if failed:
         notes_failed = [f"- Failed runs (ranked worst on every metric): {', '.join(_label(controllers, m) for m in four if m in failed)} "
                         "(see metrics.csv)."]
@@ -155,6 +186,7 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
     grids = Grids(part[part.variant.isin(four)])
     tests = ([(tfo, v, "itse") for v in four[1:]] + [(tfo, dk, "rmse")] + [(dk, v, "isci") for v in (tfo, fo, ex)]
              + [(tfo, fo, "isci"), (tfo, ex, "isci")] + [(dk, v, "attitude_disturbance") for v in (tfo, fo, ex)]
+             + [(tfo, fo, "attitude_disturbance"), (tfo, ex, "attitude_disturbance")]
              + [(fo, ex, "rmse")] + [(tfo, v, "success") for v in four[1:]])
     fam = Family.of("the Monte Carlo ranking claims", grids, tests, confidence, significance, seed)
     column = lambda m: "success_rate" if m == "success" else f"{m}_mean"   # noqa: E731
@@ -194,17 +226,21 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
         best_claim("TFO-MPC has the lowest mean ITSE, significantly below each baseline", tfo, "itse"),
         pair_claim("TFO-MPC improves on DK-MPC in RMSE and ITSE", tfo, [dk], ["rmse", "itse"]),
         best_claim("DK-MPC has the lowest mean ISCI", dk, "isci"),
-        pair_claim("TFO-MPC needs less energy than DK-FOSMC and Exp-CTFOSMC", tfo, [fo, ex], ["isci"]),
+        pair_claim("TFO-MPC needs less energy than DK-FOSMC", tfo, [fo], ["isci"]),
+        pair_claim("TFO-MPC needs less energy than Exp-CTFOSMC", tfo, [ex], ["isci"]),
         best_claim("DK-MPC disturbs the base attitude least", dk, "attitude_disturbance"),
+        pair_claim("TFO-MPC disturbs the base attitude less than both FOSMC baselines", tfo, [fo, ex],
+                   ["attitude_disturbance"]),
         pair_claim("DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE", fo, [ex], ["rmse"]),
         best_claim("TFO-MPC succeeds most often", tfo, "success"),
     ]
     over = (f"{len(grids.draws)} draws on each of {len(grids.seeds)} training seeds ((draw, seed) pairs)"
             if len(grids.seeds) > 1 else f"{len(grids.draws)} paired episodes")
     lines: list[Block] = [
-        f"Over {over}: means over the finished runs with {confidence:.0%} intervals; a difference is paired, over the "
-        f"pairs both controllers finished (a failed run counts against the success rate); {fam.describe()}. A ranking "
-        "holds only for a strictly best controller that is significantly better than each other one.", ""]
+        f"Over {over}, means over the finished runs with {confidence:.0%} intervals. A difference is paired, over the "
+        "pairs both controllers finished, and a failed run counts against the success rate.",
+        f"The tests: {fam.describe()}.",
+        "A ranking holds only for a strictly best controller that is significantly better than each other one.", ""]
     lines += claims
     pair = "(draw, seed) pair" if len(grids.seeds) > 1 else "draw"
     lines.append(f"- Probability that TFO-MPC has the lower RMSE on a random {pair} (a failed run ranked worst): " +

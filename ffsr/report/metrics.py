@@ -33,7 +33,8 @@ def verdict_code(verdict: str) -> int | None:
 
 def claim_files(claims: dict, over_seeds: pd.DataFrame | None) -> dict[str, dict]:
     """File name (without .json) -> its keys, one per claim of ``claims`` (``claims_json``'s, with ``verdict`` where the
-    readings gave one); ``over_seeds``: tables/claims_over_seeds.csv's rows (claim, seeds_holding, evaluated)."""
+    readings gave one); ``over_seeds``: tables/claims_over_seeds.csv's rows (claim, holds: the seeds holding it,
+    evaluated: the seeds testing it)."""
     seeds = {} if over_seeds is None else {r.claim: r for r in over_seeds.itertuples()}
     out = {}
     for name, c in claims.items():
@@ -41,8 +42,8 @@ def claim_files(claims: dict, over_seeds: pd.DataFrame | None) -> dict[str, dict
         if c.get("holds") is not None:
             row["seed0"] = int(bool(c["holds"]))
         s = seeds.get(name)
-        if s is not None and int(s.evaluated) > 1 and not _missing(s.seeds_holding):
-            row["seeds_holding"], row["seeds"] = int(s.seeds_holding), int(s.evaluated)
+        if s is not None and int(s.evaluated) > 1 and not _missing(s.holds):
+            row["seeds_holding"], row["seeds"] = int(s.holds), int(s.evaluated)
         code = verdict_code(c.get("verdict", ""))
         if code is not None:
             row["verdict"] = code

@@ -72,8 +72,8 @@ def case_table(metrics: pd.DataFrame, paper, controllers: dict) -> pd.DataFrame:
         for k in ("rmse", "itse", "isci"):
             ref = paper_value(paper, k, column)
             row.update({f"{k}_ours": m[k], f"{k}_paper": ref, f"{k}_ratio": m[k] / ref})
-        for k in ("initial_error", "final_error", "settling_time", "attitude_disturbance", "isci_first_second",
-                  "saturation_first_second", "qp_failures"):
+        for k in ("initial_error", "final_error", "settling_time", "reach_time", "attitude_disturbance",
+                  "isci_first_second", "saturation_first_second", "qp_failures"):
             row[k] = m.get(k, np.nan)
         row["outcome"] = m.get("outcome", "")   # ffsr.metrics.outcome against the settle band
         rows.append(row)
