@@ -86,7 +86,8 @@ def best_yaml(method: str, best: pd.Series, paper: float, space, tune: TuneSetti
     gains = dict(search.changes(space, {g.name: best[g.name] for g in space}))
     doc = {"controller": method, "trial": int(best.trial), "objective": float(best.objective),
            "paper_objective": float(paper), "trials": tune.trials, "draws": tune.draws,
-           "params": {g.name: float(best[g.name]) for g in space}, "gains": gains}
+           "params": {g.name: (int(best[g.name]) if g.kind == "integer" else float(best[g.name])) for g in space},
+           "gains": gains}
     return (f"# {method}'s tuned gains: what controller.gains=tuned sets (docs/tuning.md). Written by\n"
             f"# python -m pipelines.tune controller={method}; `params` are the study's (an array gain's: its scale).\n"
             + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120))
@@ -124,7 +125,8 @@ def run(cfg: DictConfig) -> dict:
                                            **st.loop.setup.describe()})
         plots.tuning_curve(d / "curve.png", table, label)
         plots.tuning_importance(d / "importance.png", importance, label)
-    print(f"{label}: objective {paper:.4f} at the paper's gains, {best.objective:.4f} at trial {int(best.trial) + 1} "
+    start = "the paper's gains" if st.loop.setup.specs[method].paper_column is not None else "its configured gains"
+    print(f"{label}: objective {paper:.4f} at {start}, {best.objective:.4f} at trial {int(best.trial) + 1} "
           f"of {len(table)} ({(table.state == 'fail').sum()} failed)")
     return {"table": table, "best": best, "importance": importance}
 
