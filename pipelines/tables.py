@@ -212,6 +212,12 @@ def reading_verdicts(out: Path, s: TablesSettings, tr: TrainSeedSettings,
     return report_readings.over_readings(mc, cases, s.model_readings, s.significance, s.success_readings)
 
 
+def paper_order(controllers: dict) -> dict:
+    """``controllers`` (a provenance's) with the paper's columns first, in the paper's order, then the plug-ins."""
+    return dict(sorted(controllers.items(), key=lambda kv: (kv[1]["paper_column"] is None, kv[1]["paper_column"] or 0,
+                                                            kv[0])))
+
+
 def tuned_mc(out: Path, seed: int) -> report_readings.MonteCarloOutputs | None:
     """Seed ``seed``'s Monte Carlo study with the tuned gains, None where it did not run."""
     root = artifacts.seed_root(out, seed, "tuned")
@@ -233,8 +239,7 @@ def tuning_lines(out: Path, tr: TrainSeedSettings, provenance: dict, mc: dict, b
     """The tuning section (``ffsr.report.tuning``) from every main controller's study and the Monte Carlo studies at
     the paper's and the tuned gains."""
     studies, paper_gains, budget = {}, {}, {}
-    for c in sorted(provenance["controllers"], key=lambda c: (provenance["controllers"][c]["paper_column"] is None,
-                                                             provenance["controllers"][c]["paper_column"] or 0, c)):
+    for c in paper_order(provenance["controllers"]):
         d = artifacts.tuning_dir(out, c)
         if not (d / "trials.csv").is_file():
             continue
@@ -257,8 +262,7 @@ def success_against_threshold(mc: dict[int, report_readings.MonteCarloOutputs], 
     curve, the section's lines, and the figure's drawing (into the tables folder)."""
     first = mc[min(mc)].provenance
     tolerance = float(first["mc"]["success_tolerance"])
-    controllers = dict(sorted(first["controllers"].items(),   # the paper's columns first, in order, then plug-ins
-                              key=lambda kv: (kv[1]["paper_column"] is None, kv[1]["paper_column"] or 0, kv[0])))
+    controllers = paper_order(first["controllers"])
     labels = {c: spec["label"] for c, spec in controllers.items()}
     curve = threshold.curve({k: o.episodes for k, o in mc.items()}, list(controllers))
     names = [report_readings.tolerance_name(t) for t in s.success_readings]

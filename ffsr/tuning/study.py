@@ -110,9 +110,16 @@ def counted(study, budget: int) -> list:
     import optuna
 
     done = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL)
-    mine = sorted((t for t in study.get_trials(deepcopy=False) if not t.user_attrs.get(BEYOND)
-                   and t.state != optuna.trial.TrialState.WAITING), key=lambda t: t.number)[:budget]
-    return [t for t in mine if t.state in done]
+    return [t for t in started(study)[:budget] if t.state in done]
+
+
+def started(study) -> list:
+    """The study's trials that started (the enqueued paper's trial still waiting is not), by number, a trial started
+    beyond the budget (``BEYOND``) left out."""
+    import optuna
+
+    return sorted((t for t in study.get_trials(deepcopy=False) if not t.user_attrs.get(BEYOND)
+                   and t.state != optuna.trial.TrialState.WAITING), key=lambda t: t.number)
 
 
 def _tell(study, problem: TuningProblem, trial, budget: int, t0: float) -> None:
@@ -166,14 +173,11 @@ def run_trials(problem: TuningProblem, storage, name: str, tune: TuneSettings) -
     study = open_study(storage_of(storage), name)
     t0 = time.perf_counter()
     while True:
-        started = [t for t in study.get_trials(deepcopy=False) if not t.user_attrs.get(BEYOND)
-                   and t.state != optuna.trial.TrialState.WAITING]   # the enqueued paper's trial is still to run
-        if len(started) >= tune.trials:
+        if len(started(study)) >= tune.trials:
             return
         study.sampler = sampler_for(tune, len(study.trials))
         trial = study.ask(problem.distributions())
-        if len([t for t in study.get_trials(deepcopy=False) if not t.user_attrs.get(BEYOND)
-                and t.state != optuna.trial.TrialState.WAITING and t.number < trial.number]) >= tune.trials:
+        if len([t for t in started(study) if t.number < trial.number]) >= tune.trials:
             trial.set_user_attr(BEYOND, True)   # another worker took the last one
             study.tell(trial, state=optuna.trial.TrialState.FAIL)
             return
