@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -88,6 +89,20 @@ def inputs_only(out, target, parts=("models", "dataset")) -> Path:
     for part in parts:
         shutil.copytree(Path(out) / part, Path(target) / part)
     return Path(target)
+
+
+def sentences(text: str) -> list[str]:
+    """The prose sentences of a markdown page (tables, figures, headings and code left out)."""
+    out = []
+    for line in text.splitlines():
+        if line.strip() and not line.lstrip().startswith(("|", "!", "#", "```")):
+            out += re.split(r"(?<=[.;:?])\s+(?=[A-Z*\"`])", line.lstrip("- "))
+    return out
+
+
+def long_sentences(text: str, words: int = 45) -> list[str]:
+    """The sentences of ``text`` over ``words`` words (the report's limit)."""
+    return [s for s in sentences(text) if len(s.split()) > words]
 
 
 def whole_report(out) -> str:

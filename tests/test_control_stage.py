@@ -10,7 +10,7 @@ from ffsr import artifacts
 from ffsr.record import blueprint_views, entity_paths, verify
 from pipelines import control_case1, tables
 from tests.conftest import TINY_CASE, TINY_TABLES
-from tests.stage_utils import compose_stage, run_cli, run_stage, tree_digest, whole_report
+from tests.stage_utils import compose_stage, long_sentences, run_cli, run_stage, tree_digest, whole_report
 
 
 def test_case1_writes_metrics_series_figures_and_recordings(cases_out):
@@ -121,6 +121,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     keys = {k for f in m.rglob("*.json") for k in json.loads(f.read_text())}
     assert len(keys) <= 16, keys
     full = whole_report(out)
+    assert not long_sentences(full)   # every page reads in sentences of at most 45 words
     for section in ("# Set-up", "# Choices the paper left open", "# Tables 3-4", "# Table 5: case 1",
                     "# Monte Carlo study", "# Closed-loop model ablation", "# The split study", "# Stage wall times"):
         assert f"\n{section}" in full, section
@@ -143,7 +144,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     sweep = pd.read_csv(artifacts.robustness_dir(out) / "sweep.csv")
     r = sweep[(sweep.axis == "heavier") & (sweep.value == "2.0") & (sweep.method == "dk_mpc")].iloc[0]
     assert "| 2.0 | " in full and f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}], {r.rmse_mean:.3g} m" in full
-    assert full.count("- TFO-MPC: spread:") == 1 and "The DEN's Psi error grows with distance" in full
+    assert full.count("- TFO-MPC. Spread:") == 1 and "The DEN's Psi error grows with distance" in full
     assert "![success against each axis](../tables/figures/robustness_sweep.png)" in full and "robustness_heatmap.png" in full
     assert "# Satellite capture" in full and "- 20 kg:" in full
     assert sorted(l for l in full.splitlines() if l.startswith("Not run")) == [
@@ -155,7 +156,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     assert {k.split("/")[0] for k in claims} >= {"prediction", "case1", "monte_carlo", "robustness", "adaptation"}
     for c in claims.values():
         if c["holds"] is not None:
-            assert f"- {c['text']}: {'**holds**' if c['holds'] else '**fails**'}" in full, c
+            assert f"- {c['text']}: **{c['state']}**" in full, c
     # case 1's claims under every reading its stage ran; the Monte Carlo's under the thresholds, not on linear (it did
     # not run DK-FOSMC there)
     case1 = {k: c for k, c in claims.items() if k.startswith("case1/") and c["holds"] is not None}
@@ -247,4 +248,5 @@ def test_the_paper_scale_stage_and_the_case_variant_reach_the_report(cases_out, 
     assert "# The cases at the paper's scale" in full and "# Table 5: case 1 (paper scale)" in full
     assert "Case 1 at both scales" in full
     # the tiny models saturate from every start: no reconstruction, said so (the rule's own test: tests/control/)
-    assert not entry["found"] and f"- Case 1: no start ({entry['why']})." in full
+    why = entry["why"][0].upper() + entry["why"][1:]
+    assert not entry["found"] and f"- Case 1: no start. {why}." in full

@@ -1,7 +1,6 @@
 """The generated sentences follow the numbers: each verdict flips when the numbers do; controllers the
 paper does not have get "-" and no claim."""
 import json
-import re
 
 import numpy as np
 import pandas as pd
@@ -9,9 +8,10 @@ import pytest
 
 from ffsr.config import PaperCaseTable
 from ffsr.report import closed_loop, study
-from ffsr.report.claims import render
+from ffsr.report.claims import STATES, render
 from ffsr.report.tables import case_table, markdown, table_mc
 from ffsr.study.stats import summarize
+from tests.stage_utils import sentences
 
 SIG = 0.05   # the level these constructed summaries are tested at
 
@@ -72,8 +72,15 @@ def mc(frame, significance=SIG, controllers=CONTROLLERS, reference="tfo_mpc"):
     return closed_loop.mc_claims(s, frame, 0.95, controllers, reference, significance)
 
 
+def states(blocks):
+    """Each claim line's state (holds, contradicted, tied, not shown), in order."""
+    marks = {f"**{s}**": s for s in STATES}
+    return [next(s for m, s in marks.items() if m in l) for l in render(blocks)
+            if l.startswith("- ") and any(m in l for m in marks)]
+
+
 def verdicts(blocks):
-    return [("**holds**" in l) for l in render(blocks) if l.startswith("- ") and ("**holds**" in l or "**fails**" in l)]
+    return [s == "holds" for s in states(blocks)]
 
 
 GOOD = dict(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20, 300, 200))
@@ -81,20 +88,36 @@ GOOD = dict(rmse=(0.01, 0.03, 0.02, 0.025), itse=(10, 90, 30, 40), isci=(100, 20
 
 def test_mc_claims_follow_means_and_significance():
     assert verdicts(mc(episodes(**GOOD))) == [True] * 9
-    # the same means, each run scattered by 300 % over 10 draws: nothing is significant
-    assert verdicts(mc(episodes(**GOOD, noise=3.0, draws=10, ablation=10))) == [False] * 9
+    # the same means, each run scattered by 300 % over 10 draws: nothing is significant, nothing shown either way
+    assert states(mc(episodes(**GOOD, noise=3.0, draws=10, ablation=10))) == ["not shown"] * 9
     worse = episodes(rmse=(0.04, 0.03, 0.02, 0.025), itse=(100, 90, 30, 40), isci=(500, 20, 300, 200),
                      success=(0.1, 0.5, 0.7, 0.6))
     # itse, TFO on DK-MPC, DK-MPC's ISCI, energy against DK-FOSMC and Exp-CTFOSMC, the attitude claims, DK-FOSMC on
     # Exp-CTFOSMC, success
     assert verdicts(mc(worse)) == [False, False, True, False, False, True, True, True, False]
+    # every claim that does not hold here goes significantly the other way
+    assert set(states(mc(worse))) == {"holds", "contradicted"}
 
 
 def test_a_tie_is_a_tie():
-    """TFO-MPC and Exp-CTFOSMC both succeed in every draw: "succeeds most often" fails, and says tied."""
+    """TFO-MPC and Exp-CTFOSMC both succeed in every draw: "succeeds most often" is tied, and says with whom."""
     lines = render(mc(episodes(**GOOD, success=(1.0, 0.5, 0.7, 1.0))))
     (claim,) = [l for l in lines if "succeeds most often" in l]
-    assert "**fails**: tied with EXP_CTFOSMC" in claim
+    assert "**tied**: tied with EXP_CTFOSMC in SUCCESS (within 1 point)" in claim
+
+
+def test_a_difference_inside_the_margin_is_a_tie_and_one_outside_it_is_not_shown():
+    """Exp-CTFOSMC's ITSE 0.5 % above TFO-MPC's, measured to +-0.1 %: tied (within the 1 % margin); 3 % above it with
+    a spread that hides the sign: not shown."""
+    def itse_state(ratio, noise):
+        frame = episodes(**GOOD, noise=0.0, draws=100)
+        tfo, ex = (frame.variant == "tfo_mpc"), (frame.variant == "exp_ctfosmc")
+        z = np.random.default_rng(2).standard_normal(100)
+        frame.loc[ex, "itse"] = frame.loc[tfo, "itse"].to_numpy() * (ratio + noise * z)
+        (claim,) = [l for l in render(mc(frame)) if "lowest mean ITSE" in l]
+        return claim
+    assert "**tied**" in itse_state(1.005, 0.001) and "tied with EXP_CTFOSMC in ITSE (within 1%)" in itse_state(1.005, 0.001)
+    assert "**not shown**" in itse_state(1.03, 0.5) and "not shown better than EXP_CTFOSMC in ITSE" in itse_state(1.03, 0.5)
 
 
 def test_holm_turns_a_claim_that_one_test_alone_would_pass():
@@ -106,9 +129,11 @@ def test_holm_turns_a_claim_that_one_test_alone_would_pass():
     z = np.random.default_rng(1).standard_normal(100)
     z = (z - z.mean()) / z.std()
     frame.loc[ex, "rmse"] = frame.loc[fo, "rmse"].to_numpy() + 2.6e-4 + 1e-3 * z   # t = 2.6
-    (claim,) = [l for l in render(mc(frame)) if "DK-FOSMC (learned) beats" in l]
-    p, holm_p = (float(claim.split(x)[1].split(",")[0]) for x in ("p = ", "Holm p = "))
-    assert p < SIG <= holm_p and "**fails**" in claim
+    lines = render(mc(frame))
+    (claim,) = [l for l in lines if "DK-FOSMC (learned) beats" in l]
+    (row,) = [l for l in lines if l.startswith("| DK_FOSMC | EXP_CTFOSMC | RMSE |")]
+    p, holm_p = (float(x) for x in row.split("|")[5:7])
+    assert p < SIG <= holm_p and "**not shown**" in claim and row.endswith("| not shown |")
 
 
 def test_a_failed_run_counts_against_success_and_is_out_of_the_means():
@@ -118,7 +143,7 @@ def test_a_failed_run_counts_against_success_and_is_out_of_the_means():
     (claim,) = [l for l in lines if "succeeds most often" in l]
     assert "TFO_MPC 0.7" in claim
     (itse,) = [l for l in lines if "lowest mean ITSE" in l]
-    assert "70 pairs both finished" in itse
+    assert any(l.startswith("| TFO_MPC | DK_FOSMC | ITSE |") and "| 70 |" in l for l in lines)
 
 
 def test_mc_claims_list_a_plugin_beside_the_paper_and_skip_when_the_reference_is_not_the_proposed():
@@ -147,11 +172,11 @@ def test_ablation_verdict_needs_a_gain_beyond_the_margin():
     assert list(table.variant) == ["tfo_mpc@dkn_d30", "tfo_mpc@linear"]
     claim = [l for l in lines if "Koopman lifting" in l]
     assert len(claim) == 1 and "**holds**" in claim[0]
-    assert "**fails**" in " ".join(l for l in run(0.02, noise=5.0)[1] if "Koopman" in l)   # noise: not shown
-    assert "**fails**" in " ".join(l for l in run(0.009)[1] if "Koopman" in l)              # no lifting is better
+    assert "**not shown**" in " ".join(l for l in run(0.02, noise=5.0)[1] if "Koopman" in l)   # noise
+    assert "**contradicted**" in " ".join(l for l in run(0.009)[1] if "Koopman" in l)          # no lifting is better
     # 5.3 % better, precisely measured, but not beyond the 5 % margin by the one-sided test
     tiny = " ".join(l for l in run(0.01056, noise=0.2)[1] if "Koopman" in l)
-    assert "**fails**: +5.3% in RMSE" in tiny and "not shown to exceed the 5%" in tiny
+    assert "**not shown**: +5.3% in RMSE" in tiny and "not shown to exceed the 5%" in tiny
 
 
 def test_case_and_mc_tables_take_paper_columns_from_the_controllers():
@@ -301,7 +326,7 @@ def test_the_prediction_claim_pairs_the_best_predictor_with_the_main_model():
     # prediction ranks (dkn_d30, bz, linear) = (3, 1, 2), closed-loop RMSE ranks (2, 1, 3): Spearman 0.5
     assert "over 3 models +0.50" in claim
     # the better predictor no longer tracks better
-    assert "**fails**" in next(l for l in lines(0.0105) if "Better prediction" in l)
+    assert "**contradicted**" in next(l for l in lines(0.0105) if "Better prediction" in l)
 
 
 def test_every_run_of_the_chain_has_its_own_timing_record():
@@ -362,7 +387,7 @@ def test_the_model_swap_says_which_network_carries_a_seeds_result():
     assert any("(the DEN's left out" in l and ": dkn_cb_condition." in l for l in follows_dkn)
     follows_den = render(sentences(_swap_frame(lambda a, b: 0.9 if a == 0 else 0.1), _swap_models(), labels, 0.01))
     (claim,) = [l for l in follows_den if l.startswith("- DK-FOSMC's success follows")]
-    assert "**fails**: it follows the DEN" in claim
+    assert "**contradicted**: it follows the DEN" in claim
     steady = render(sentences(_swap_frame(lambda a, b: 0.5), _swap_models(), labels, 0.01))
     assert steady[-1] == "- No controller's success differs between the seeds' own models: nothing to attribute."
 
@@ -447,7 +472,7 @@ def test_a_claim_is_reproduced_only_where_every_reading_and_seed_holds_it():
     assert set(by["default"]) == {"2 of 2"}
     lowest = [t for t in by.index if "lowest mean RMSE" in t or "lowest mean ITSE" in t]
     assert lowest and all(by.loc[t, reading] == "0 of 2" for t in lowest)
-    assert all(by.loc[t, "verdict"] == f"depends on the reading (holds: default; fails: {reading})" for t in lowest)
+    assert all(by.loc[t, "verdict"] == f"depends on the reading (holds: default; on no seed: {reading})" for t in lowest)
     assert "reproduced" in set(by.verdict)
     assert readings.verdict({"a": {0: True, 1: False}, "b": {0: True, 1: True}}) == \
         "depends on the reading (holds: b; by seed: a)"
@@ -489,7 +514,7 @@ def test_a_case_claim_under_a_reading_uses_the_variant_in_place_of_its_controlle
     by = table.set_index("claim")
     lowest = by.loc["case1/tfo_mpc_has_the_lowest_itse"]
     assert (lowest["default"], lowest[reading], lowest["m2"]) == ("2 of 2", "0 of 2", "2 of 2")
-    assert lowest.verdict == f"depends on the reading (holds: default, m2; fails: {reading})"
+    assert lowest.verdict == f"depends on the reading (holds: default, m2; on no seed: {reading})"
     assert by.loc["monte_carlo/tfo_mpc_has_the_lowest_mean_itse_significantly_below_each_baseline", "m2"] == "-"
     # the case at another scale is a reading of its own, tested on that variant only, where every seed ran it
     scaled = lambda: readings.CaseOutputs(1, _case_rows({**main, "tfo_mpc": 5.0}), _case_rows({}, True),   # noqa: E731
@@ -528,7 +553,7 @@ def test_the_tuned_gains_are_a_reading_of_the_runs_with_them_only():
     by = table.set_index("claim")
     lowest = by.loc["case1/tfo_mpc_has_the_lowest_itse"]
     assert (lowest["default"], lowest["tuned"]) == ("2 of 2", "0 of 2")
-    assert lowest.verdict == "depends on the reading (holds: default; fails: tuned)"
+    assert lowest.verdict == "depends on the reading (holds: default; on no seed: tuned)"
     itse = by.loc["monte_carlo/tfo_mpc_has_the_lowest_mean_itse_significantly_below_each_baseline"]
     assert (itse["default"], itse["tuned"]) == ("2 of 2", "0 of 2")
     table, _ = readings.over_readings({0: mc, 1: mc}, {0: [case, tuned_case], 1: [case]}, (), SIG)
@@ -595,13 +620,6 @@ def test_case_2_tests_the_papers_fastest_response_and_its_reductions():
     assert "DK-FOSMC has the lowest RMSE" not in c   # a case-1 statement
 
 
-def sentences(text: str) -> list[str]:
-    """The prose sentences of a markdown page (tables, figures, headings and code left out)."""
-    out = []
-    for line in text.splitlines():
-        if line.strip() and not line.lstrip().startswith(("|", "!", "#", "```")):
-            out += re.split(r"(?<=[.;:?])\s+(?=[A-Z*\"`])", line.lstrip("- "))
-    return out
 
 
 def test_the_front_page_reads_in_short_sentences():
@@ -612,10 +630,38 @@ def test_the_front_page_reads_in_short_sentences():
                           "why": "", "readings": {"default": "0 of 5"}, "verdict": "not reproduced"},
               "case1/b": {"text": "DK-MPC has the lowest ISCI", "holds": True, "numbers": "1 vs 2", "why": "",
                           "readings": {"default": "5 of 5"},
-                          "verdict": "depends on the reading (holds: default; fails: tuned)"},
-              "capture/c": {"text": "TFO-MPC recovers", "holds": True, "numbers": "", "why": ""}}
-    lines = first_screen(claims, None, 5, ["tuned"])
+                          "verdict": "depends on the reading (holds: default; on no seed: tuned)"},
+              "capture/c": {"text": "TFO-MPC recovers", "holds": True, "numbers": "", "why": ""},
+              "monte_carlo_seeds/d": {"text": "TFO-MPC succeeds most often", "holds": False, "state": "not shown",
+                                      "numbers": "", "why": "not shown better in SUCCESS than DK-FOSMC", "pooled": 5}}
+    over = pd.DataFrame([{"claim": "case1/a", "holds": 0, "evaluated": 5, "seed0": False,
+                          "states": "contradicted 3, not shown 2"}])
+    lines = first_screen(claims, over, 5, ["tuned"])
     text = "\n".join(lines)
-    assert "| case 1 | DK-MPC has the lowest ISCI | depends on the reading | 5 of 5 | holds: default; fails: tuned |" in text
-    assert "| capture | TFO-MPC recovers | holds on seed 0 | 1 of 1 |" in text
+    assert "| case 1 | DK-MPC has the lowest ISCI | depends on the reading | 5 of 5 | holds: default; on no seed: tuned |" in text
+    assert "| case 1 | TFO-MPC has the lowest ITSE | not reproduced: contradicted 3, not shown 2 | 0 of 5 |" in text
+    assert "| capture | TFO-MPC recovers | seed 0 only: holds | 1 of 1 |" in text
+    assert ("| Monte Carlo, seeds pooled | TFO-MPC succeeds most often | not reproduced: not shown | 5 pooled | "
+            "not shown better in SUCCESS than DK-FOSMC |") in text
     assert "x x x ..." in text and max(len(s.split()) for s in sentences(text)) <= 45
+
+
+def test_robust_summaries_name_the_tail_that_decides_a_mean():
+    """TFO-MPC's ISCI is 100 on 95 draws and 10,000 on 5: the mean (595) is its tail's, the median and IQM (100) are
+    not; DK-MPC's even ISCI is not marked."""
+    from ffsr.report import robust
+
+    frame = episodes(**GOOD, noise=0.0, draws=100)
+    tfo = frame.variant == "tfo_mpc"
+    isci = np.full(100, 100.0)
+    isci[[3, 17, 40, 41, 99]] = 10_000.0
+    frame.loc[tfo, "isci"] = isci
+    t = robust.robust_table(frame, CONTROLLERS).set_index(["variant", "metric"])
+    r = t.loc[("tfo_mpc", "isci")]
+    assert (r["mean"], r["median"], r["iqm"]) == pytest.approx((595.0, 100.0, 100.0))
+    assert r.worst_runs == 5 and r.worst_share == pytest.approx(50_000 / 59_500)
+    assert robust.decided_by_tail(r) and not robust.decided_by_tail(t.loc[("dk_mpc", "isci")])
+    text = "\n".join(robust.lines(frame, CONTROLLERS))
+    assert "TFO_MPC's mean ISCI is decided by its tail: the worst 5 of 100 runs carry 84% of it (draw 3" in text
+    assert "| TFO_MPC |" in text and "595; 100; 100 *" in text
+    assert "DK_MPC's mean ISCI" not in text

@@ -19,7 +19,7 @@ from ffsr.report.tables import case_table
 from ffsr.studies import seeds as seed_study
 from ffsr.study.stats import base_of
 from tests.conftest import TINY_CASE, TINY_DEN, TINY_DKN, TINY_DKN_MULTISTEP, TINY_MC, TINY_TABLES
-from tests.stage_utils import compose_stage, group, inputs_only, run_cli, run_stage, whole_report
+from tests.stage_utils import compose_stage, group, inputs_only, long_sentences, run_cli, run_stage, whole_report
 
 SEED1 = ["train.seed=1"]
 
@@ -148,6 +148,14 @@ def test_tables_over_seeds(seed1_outputs, robot):
     assert pooled[(pooled.targets == "all") & (pooled.variant == "tfo_mpc")].episodes.item() == 2 * 4
     report = whole_report(out)
     assert "# Training seeds" in report and "# Monte Carlo study over training seeds" in report
+    assert not long_sentences(report)
+    # over 2 seeds no p goes below the exact sign-flip test's floor, 2 / 2^2; every test is in its family's table once
+    from ffsr.report.claims import STATES
+    from ffsr.study.stats import seeds_floor
+    page = (artifacts.report_pages_dir(out) / "monte_carlo_seeds.md").read_text()
+    rows = [r.split("|") for r in page.splitlines() if r.startswith("| ") and r.count("|") == 9]
+    ps = [float(r[5]) for r in rows if r[8].strip() in STATES]
+    assert len(ps) >= 9 and min(ps) >= seeds_floor(2) == 0.5
     assert "# Why DK-FOSMC settles on one seed and not another" not in report
     assert {"table3_over_seeds", "claims_over_seeds", "ablation_over_seeds"} <= set(res["seeds"])
 
@@ -234,3 +242,24 @@ def test_the_map_and_capture_over_seeds_keep_the_points_every_seed_ran():
                                     {"mass": 100.0, "method": "tfo_mpc", "seed0": 0.9, "seed1": 0.8}]
     assert _per_seed({0: s0, 2: s2}, ["mass", "method"], "recovered_rate").to_dict("records") == [
         {"mass": 50.0, "method": "tfo_mpc", "seed0": 1.0, "seed2": 0.75}]
+
+
+def test_a_rate_over_seeds_has_a_wilson_interval_that_does_not_collapse_and_counts_the_seeds_spread():
+    from statsmodels.stats.proportion import proportion_confint
+
+    from ffsr.studies.seeds import rate_interval
+
+    # every run of 5 seeds x 100 succeeds: the bootstrap's interval would be [1, 1]; the seeds agree, so every run counts
+    p, low, high = rate_interval(np.full(5, 100), np.full(5, 100), 0.95)
+    assert p == high == 1.0 and low == pytest.approx(proportion_confint(500, 500, 0.05, "wilson")[0], abs=1e-12)
+    assert low < 0.995
+    # seeds that agree exactly: the pooled Wilson interval of every run
+    p, low, high = rate_interval(np.array([90, 90, 90]), np.array([100, 100, 100]), 0.95)
+    assert (low, high) == pytest.approx(proportion_confint(270, 300, 0.05, "wilson"), abs=1e-12)
+    # seeds that split 0 / 100 %: the spread's variance over the binomial one is the design effect, the interval the
+    # Wilson one at the effective runs (here p (1 - p) / N = 0.25 / 400, the spread 1 / 3 / 4: 1 / 12 over 1 / 1600)
+    succ, runs = np.array([0, 100, 0, 100]), np.full(4, 100)
+    p, low, high = rate_interval(succ, runs, 0.95)
+    n_eff = 400 / ((np.var([0, 1, 0, 1], ddof=1) / 4) / (0.25 / 400))
+    assert p == 0.5 and (low, high) == pytest.approx(proportion_confint(0.5 * n_eff, n_eff, 0.05, "wilson"), abs=1e-12)
+    assert 3.0 < n_eff < 4.0 and high - low > 0.4

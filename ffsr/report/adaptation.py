@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 
-from ffsr.report.claims import Block, Claim, Section
+from ffsr.report.claims import CONTRADICTED, HOLDS, NOT_SHOWN, Block, Claim, Section
 from ffsr.report.inputs import not_run, stage_outputs
 from ffsr.report.numbers import signed_percent
 from ffsr.study.inference import holm
@@ -120,8 +120,8 @@ def claims(table: pd.DataFrame, frame: pd.DataFrame, labels: dict, s, band: floa
             what = (f"adaptation removed {cut:.2f} s ({cut / rest:.0%})" if cut >= 0 else
                     f"adaptation added {-cut:.2f} s") if rest > 0 else ""
             why = (f"{floor:.2f} s of the fixed {r.fixed_mean:.2f} s is the reference layer's own convergence "
-                   f"(ln(peak / band) / k_p at k_p = {kp:g} 1/s, the joints assumed to track perfectly), which no "
-                   f"model can shorten; of the remaining {rest:.2f} s {what}" if rest > 0 else
+                   f"(ln(peak / band) / k_p at k_p = {kp:g} 1/s, the joints assumed to track perfectly). No model can "
+                   f"shorten it. Of the remaining {rest:.2f} s {what}" if rest > 0 else
                    f"the fixed recovery {r.fixed_mean:.2f} s is already at the reference layer's floor {floor:.2f} s")
         out.append(Claim(f"With the {heaviest:g} kg payload adaptive {name} recovers to {band * 100:g} cm at least "
                          f"{s.speedup_target:.0%} faster than the fixed one (one-sided test against "
@@ -129,15 +129,19 @@ def claims(table: pd.DataFrame, frame: pd.DataFrame, labels: dict, s, band: floa
                          f"speed-up {signed_percent(speedup, False)} [{signed_percent(-r.change_ci_high, False)}, "
                          f"{signed_percent(-r.change_ci_low, False)}], p = "
                          f"{r.p_speedup:.2g} against the target (Holm {p_adj:.2g}), p = {r.p:.2g} against no change, "
-                         f"{r.pairs} pairs", why))
+                         f"{r.pairs} pairs", why,
+                         # contradicted: the speed-up's whole interval lies below the target
+                         HOLDS if holds else CONTRADICTED if -r.change_ci_low < s.speedup_target else NOT_SHOWN))
     for m, n in nominal:
         p_adj = adjusted.pop(0)
         within = bool(p_adj < significance)
+        outside = n.change_ci_low > s.nominal_tolerance or n.change_ci_high < -s.nominal_tolerance
         out.append(Claim(f"On the nominal plant adaptive {labels.get(m, m)}'s RMSE is within "
                          f"{s.nominal_tolerance:.0%} of the fixed one's (two one-sided tests)", within,
                          f"{_pct(n.change)} {_ci(n)}, TOST p = {n.p_within:.2g} (Holm {p_adj:.2g}), {n.pairs} pairs",
                          "" if within else f"the interval is not inside +-{s.nominal_tolerance:.0%}"
-                         if abs(n.change) <= s.nominal_tolerance else "the change itself is outside the tolerance"))
+                         if abs(n.change) <= s.nominal_tolerance else "the change itself is outside the tolerance",
+                         HOLDS if within else CONTRADICTED if outside else NOT_SHOWN))
     for m in s.methods:
         c = _get(table, "capture", heaviest, m, "step_ms_mean") if heaviest is not None else None
         if c is not None:

@@ -65,8 +65,8 @@ def section(frames: dict[int, pd.DataFrame | None], controllers: dict, reference
              "the model whose nominal stand-in repairs it; monte_carlo/bad_episodes.csv has every number.", "",
              markdown(pd.DataFrame(rows)), ""]
     if not bad.empty:
-        lines += ["Each bad episode: when it went bad, the joints' distance from the data's box in data half-ranges "
-                  "(1 = the data's edge; at the onset, at most, and where its target was placed), the DEN's error "
+        lines += ["Each bad episode: when it went bad, and the joints' distance from the data's box in data half-ranges "
+                  "(1 = the data's edge) at the onset, at most, and where its target was placed. Then the DEN's error "
                   "against J_g and the lifted model's one-step error, the fastest joint, the share of torques at the "
                   "limit, and its outcome on the nominal Jacobian and on the nominal input matrix.", "",
                   markdown(pd.DataFrame([row(r, label.get(r.variant, r.variant)) for r in

@@ -1,16 +1,32 @@
-"""A claim of the paper (or of ours), tested against the numbers: its text, whether it holds, the numbers.
+"""A claim of the paper (or of ours), tested against the numbers: its text, its state, the numbers.
 
 Every verdict in the report is a :class:`Claim`, so a sentence and its evidence never drift apart, and a
 claim the numbers cannot test (a controller missing, a failed run) is a :class:`Skipped` with its reason. A
 :class:`Section` keeps its claims as objects among its lines until the page is written; the ``tables`` stage
 also writes them as data (``tables/claims.json``: :func:`claims_json`), so whether a claim holds is collected,
 not only printed.
+
+A claim is in one of four states (docs/statistics.md, "Four states"): it **holds**; it is **contradicted** (the
+numbers go the other way: significantly, where a test decides it, or in the one run's numbers, where the claim
+compares one deterministic run); it is **tied** (the difference lies inside the stated margin: an equivalence the
+numbers show, or an exact tie); or it is **not shown** (a test that decides neither way). ``holds`` is the first
+state as a bool, for the counts.
 """
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
 from typing import Iterable, Union
+
+HOLDS, CONTRADICTED, TIED, NOT_SHOWN = "holds", "contradicted", "tied", "not shown"
+STATES = (HOLDS, CONTRADICTED, TIED, NOT_SHOWN)
+
+
+def combined(states: Iterable[str]) -> str:
+    """The state of a claim that needs every one of ``states`` to hold: contradicted where any part is, else not shown
+    where any part is, else tied where any part is, else holds."""
+    states = set(states)
+    return next((s for s in (CONTRADICTED, NOT_SHOWN, TIED) if s in states), HOLDS)
 
 
 @dataclass(frozen=True)
@@ -19,13 +35,21 @@ class Claim:
     holds: bool
     numbers: str
     why: str = ""      # what the numbers mean for the verdict, when a sentence is owed
+    state: str = ""    # one of STATES; empty: holds, or contradicted (a claim on one deterministic run)
+
+    def __post_init__(self):
+        state = self.state or (HOLDS if self.holds else CONTRADICTED)
+        if state not in STATES or (state == HOLDS) != bool(self.holds):
+            raise ValueError(f"claim {self.text!r}: state {state!r} with holds={self.holds}")
+        object.__setattr__(self, "state", state)
 
     def line(self) -> str:
         tail = f": {self.why}" if self.why else ""
-        return f"- {self.text}: {verdict(self.holds)}{tail} ({self.numbers})."
+        return f"- {self.text}: **{self.state}**{tail} ({self.numbers})."
 
     def data(self) -> dict:
-        return {"text": self.text, "holds": bool(self.holds), "numbers": self.numbers, "why": self.why}
+        return {"text": self.text, "holds": bool(self.holds), "state": self.state, "numbers": self.numbers,
+                "why": self.why}
 
 
 @dataclass(frozen=True)
@@ -43,8 +67,10 @@ class Skipped:
 Block = Union[str, Claim, Skipped]
 
 
-def verdict(ok: bool) -> str:
-    return "**holds**" if ok else "**fails**"
+def state_of(data: dict) -> str:
+    """The state of a claim written as data (:meth:`Claim.data`, claims.json; an entry without one: holds or
+    contradicted, as :class:`Claim` reads its bool)."""
+    return data.get("state") or (HOLDS if data["holds"] else CONTRADICTED)
 
 
 def render(blocks: Iterable[Block]) -> list[str]:
@@ -59,6 +85,7 @@ class Section:
     key: str
     title: str
     blocks: list[Block] = field(default_factory=list)
+    pooled: int = 0    # S > 1: each claim is one test over S training seeds together, not one seed's
 
     def lines(self) -> list[str]:
         return render(self.blocks)
@@ -73,8 +100,8 @@ def slug(text: str) -> str:
 
 
 def claims_json(sections: Iterable[Section]) -> dict:
-    """``{"<section>/<claim>": {"text", "holds", "numbers", "why"}}`` of every claim, in order (a claim's name repeats
-    only if its text does, then it is numbered)."""
+    """``{"<section>/<claim>": {"text", "holds", "state", "numbers", "why"}}`` of every claim, in order (a claim's name
+    repeats only if its text does, then it is numbered); ``"pooled": S`` on a claim tested over S seeds together."""
     out: dict = {}
     for s in sections:
         for c in s.claims():
@@ -82,5 +109,5 @@ def claims_json(sections: Iterable[Section]) -> dict:
             n, base = 2, name
             while name in out:
                 name, n = f"{base}_{n}", n + 1
-            out[name] = c.data()
+            out[name] = c.data() | ({"pooled": s.pooled} if s.pooled > 1 else {})
     return out

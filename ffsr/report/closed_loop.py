@@ -13,11 +13,11 @@ import numpy as np
 import pandas as pd
 
 from ffsr.metrics import COUNTED_OUTCOMES, LOST_FACTOR, SETTLE_BAND
-from ffsr.report.claims import Block, Claim, Skipped
+from ffsr.report.claims import CONTRADICTED, HOLDS, NOT_SHOWN, TIED, Block, Claim, Skipped, combined
 from ffsr.report.family import Family, resamples_for, strict_best
 from ffsr.report.numbers import signed_percent
 from ffsr.study.inference import Estimate, ratio_margin_p
-from ffsr.study.stats import COMPARED, Grids, p_column, relative, subsets
+from ffsr.study.stats import COMPARED, Grids, p_column, relative, seeds_needed, subsets
 
 PROPOSED, DK_MPC, DK_FOSMC, EXP = range(4)   # the paper's columns
 # the paper's relative numbers (sections 6.3-6.4): ISCI saved by TFO-MPC against DK-FOSMC and Exp-CTFOSMC per case,
@@ -194,33 +194,40 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
     rank = lambda m: ", ".join(f"{name(v)} {x:.3g}" for v, x in  # noqa: E731
                                sorted(values(m).items(), key=lambda vx: -vx[1] if m == "success" else vx[1]))
 
-    def shortfall(who: str, v: str, m: str) -> str:
-        """Why ``who`` is not better than ``v`` on ``m``: worse (the difference the other way), or not significantly."""
-        d = fam.difference(who, v, m)
-        worse = d < 0 if m == "success" else d > 0
-        return f"{'worse' if worse else 'not significantly better'} in {m.upper()} than {name(v)}"
+    def shortfall(states: dict[tuple[str, str], str]) -> str:
+        """Why a claim does not hold: its comparisons that do not, grouped by state and metric, in words."""
+        groups: dict[tuple[str, str], list[str]] = {}
+        for (v, m), st in states.items():
+            if st != HOLDS:
+                groups.setdefault((st, m), []).append(name(v))
+        words = {TIED: "tied with", CONTRADICTED: "worse than", NOT_SHOWN: "not shown better than"}
+        return "; ".join(f"{words[st]} {', '.join(vs)} in {m.upper()}" + (f" (within {fam.margin(m)})" if st == TIED
+                                                                         else "") for (st, m), vs in groups.items())
+
+    def undecided() -> str:
+        """Where no test of the family can reach its Holm threshold (too few seeds), the reason first."""
+        return "" if fam.resolves() else (f"{fam.seeds} seeds cannot decide it, {seeds_needed(fam.tests, significance)} "
+                                          "would. ")
 
     def best_claim(text: str, who: str, m: str) -> Claim:
         best, tied = strict_best(values(m), lowest=m != "success")
         others = [v for v in four if v != who]
-        beats = {v: fam.better(who, v, m) for v in others}
-        holds = best == who and all(beats.values())
-        if holds:
-            why = ""
-        elif best is None and who in tied:
-            why = "tied with " + ", ".join(name(v) for v in tied if v != who)
-        elif best != who:
+        states = {(v, m): fam.state(who, v, m) for v in others}
+        state = combined(states.values())
+        if state == HOLDS and best != who:   # every test decided, the means over every finished run rank otherwise
+            state = NOT_SHOWN
+        why = "" if state == HOLDS else undecided() + shortfall(states)
+        if state != HOLDS and best != who and not why:
             why = f"{', '.join(name(v) for v in tied)} {'highest' if m == 'success' else 'lowest'}"
-        else:
-            why = "; ".join(shortfall(who, v, m) for v, ok in beats.items() if not ok)
-        return Claim(text, holds, f"{rank(m)}; against " + "; ".join(f"{name(v)} {fam.evidence(who, v, m)}"
-                                                                      for v in others), why)
+        return Claim(text, state == HOLDS, f"{rank(m)}; against " + "; ".join(f"{name(v)} {fam.evidence(who, v, m)}"
+                                                                             for v in others), why, state)
 
     def pair_claim(text: str, who: str, against: list[str], metrics: list[str]) -> Claim:
-        beats = {(v, m): fam.better(who, v, m) for v in against for m in metrics}
-        why = "; ".join(shortfall(who, v, m) for (v, m), ok in beats.items() if not ok)
-        return Claim(text, all(beats.values()), "; ".join(f"{m.upper()} against {name(v)} {fam.evidence(who, v, m)}"
-                                                           for v in against for m in metrics), why)
+        states = {(v, m): fam.state(who, v, m) for v in against for m in metrics}
+        state = combined(states.values())
+        why = "" if state == HOLDS else undecided() + shortfall(states)
+        return Claim(text, state == HOLDS, "; ".join(f"{m.upper()} against {name(v)} {fam.evidence(who, v, m)}"
+                                                     for v in against for m in metrics), why, state)
 
     claims = [
         best_claim("TFO-MPC has the lowest mean ITSE, significantly below each baseline", tfo, "itse"),
@@ -239,8 +246,9 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
     lines: list[Block] = [
         f"Over {over}, means over the finished runs with {confidence:.0%} intervals. A difference is paired, over the "
         "pairs both controllers finished, and a failed run counts against the success rate.",
-        f"The tests: {fam.describe()}.",
-        "A ranking holds only for a strictly best controller that is significantly better than each other one.", ""]
+        "A ranking holds only for a strictly best controller that is significantly better than each other one. "
+        "Each claim quotes its differences with their intervals; the table after the claims has each test's p, Holm p "
+        "and pairs.", ""]
     lines += claims
     pair = "(draw, seed) pair" if len(grids.seeds) > 1 else "draw"
     lines.append(f"- Probability that TFO-MPC has the lower RMSE on a random {pair} (a failed run ranked worst): " +
@@ -252,7 +260,7 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
         lines.append(f"- {name(m)} (not in the paper): RMSE {_ci(r, 'rmse')} m (p = {_p(r, 'rmse', reference):.2g} "
                      f"against {name(reference)}, unadjusted), ISCI {_ci(r, 'isci')}, success {r.success_rate:.0%}; "
                      "no claim.")
-    return lines
+    return lines + ["", *fam.table(name)]
 
 
 def went_bad(s: pd.DataFrame, shown: list[str], name) -> str:
@@ -267,11 +275,11 @@ def went_bad(s: pd.DataFrame, shown: list[str], name) -> str:
     bad = {name(v): ", ".join(f"{int(s.loc[v, f'n_{o}'])} {o}" for o in kinds if s.loc[v, f"n_{o}"])
            for v in shown}
     bad = {k: v for k, v in bad.items() if v}
-    return (text + " Runs that went bad (counted in the means and as no success where they end off the target; "
-            f"lost: reached the {SETTLE_BAND * 100:g} cm band, then strayed beyond {LOST_FACTOR:g} tolerances; saturated: "
-            f"a torque at its limit in the final window; far: ended beyond {LOST_FACTOR:g} tolerances; "
-            "monte_carlo/bad_episodes.csv says why): "
-            + ("; ".join(f"{k} {v}" for k, v in bad.items()) if bad else "none") + ".")
+    return (text + " Runs that went bad: " + ("; ".join(f"{k} {v}" for k, v in bad.items()) if bad else "none") +
+            ". They count in the means, and as no success where they end off the target (monte_carlo/bad_episodes.csv "
+            f"says why). Lost: reached the {SETTLE_BAND * 100:g} cm band, then strayed beyond {LOST_FACTOR:g} "
+            f"tolerances; saturated: a torque at its limit in the final window; far: ended beyond {LOST_FACTOR:g} "
+            "tolerances.")
 
 
 def _interval(e: Estimate) -> str:
@@ -318,8 +326,8 @@ def ablation_report(summary: pd.DataFrame, episodes: pd.DataFrame, controllers: 
                                   else lifting.p_below(-NEGLIGIBLE))
         fam = Family.of(f"{name}'s model ablation", grids, [(v, base, m) for v in variants for m in COMPARED],
                         confidence, significance, seed, margins)
-        lines += [f"{name} on the same {len(grids.draws)} draws with each model (the Jacobian model unchanged; "
-                  f"against {name} on {model}: {fam.describe()}):", ""]
+        lines += [f"{name} on the same {len(grids.draws)} draws with each model, the Jacobian model unchanged, "
+                  f"against {name} on {model} (the tests after the list):", ""]
         for v in variants:
             r, m = s.loc[v], v.split("@")[1]
             predicted = f"; 10-step prediction {pred[m]:.3g}" if m in pred.index else ""
@@ -332,15 +340,18 @@ def ablation_report(summary: pd.DataFrame, episodes: pd.DataFrame, controllers: 
         if "lifting" in margins:
             gain, p_adj = -lifting.value, fam.adjusted_extra("lifting")
             matters = bool(gain > NEGLIGIBLE and p_adj < significance)
+            # contradicted: the gain's whole interval lies below the margin that would matter
+            state = HOLDS if matters else CONTRADICTED if -lifting.low < NEGLIGIBLE else NOT_SHOWN
             why = ("the lifted model tracks markedly better, beyond the margin" if matters else
-                   f"{gain:+.1%} in RMSE [{-lifting.high:+.1%}, {-lifting.low:+.1%}]: not shown to exceed the "
-                   f"{NEGLIGIBLE:.0%} that would matter; the controller re-lifts the measured state every step, and the "
-                   "paper's lifted and the no-lifting models predict about equally well (Table 4)")
+                   f"{gain:+.1%} in RMSE [{-lifting.high:+.1%}, {-lifting.low:+.1%}]: "
+                   + ("below" if state == CONTRADICTED else "not shown to exceed") +
+                   f" the {NEGLIGIBLE:.0%} that would matter. The controller re-lifts the measured state every step, "
+                   "and the lifted and the no-lifting models predict about equally well (Table 4)")
             lines.append(Claim(f"The paper's Koopman lifting ({model}) matters for {name} (the paper implies so)",
                                matters, f"RMSE gain over no lifting {gain:+.1%} [{-lifting.high:+.1%}, "
                                f"{-lifting.low:+.1%}]; one-sided test of a gain above {NEGLIGIBLE:.0%}: p = "
-                               f"{margins['lifting']:.2g}, Holm p = {p_adj:.2g}", why))
-        lines.append("")
+                               f"{margins['lifting']:.2g}, Holm p = {p_adj:.2g}", why, state))
+        lines += ["", *fam.table()]
     return table, lines
 
 
@@ -356,9 +367,10 @@ def prediction_claim(base: str, name: str, model: str, ref, s: pd.DataFrame, var
     xs = [pred[model]] + [pred[v.split("@")[1]] for v in known]
     ys = [ref.rmse_mean] + [s.loc[v, "rmse_mean"] for v in known]
     rho = float(pd.Series(xs).rank().corr(pd.Series(ys).rank())) if len(xs) > 2 else float("nan")
-    return [Claim(f"Better prediction buys {name} closed-loop accuracy", fam.better(best, base, "rmse"),
+    state = fam.state(best, base, "rmse")
+    return [Claim(f"Better prediction buys {name} closed-loop accuracy", state == HOLDS,
                   f"{m} predicts {pred[model] / pred[m]:.2f}x better than {model} at 10 steps; RMSE "
                   f"{r.rmse_mean / ref.rmse_mean - 1:+.1%} ({fam.evidence(best, base, 'rmse')}), ISCI "
                   f"{r.isci_mean / ref.isci_mean - 1:+.1%} (Holm p = {fam.adjusted_p(best, base, 'isci'):.2g}), "
                   f"success {r.success_rate:.0%} vs {ref.success_rate:.0%}; rank correlation of prediction and "
-                  f"closed-loop RMSE over {len(xs)} models {rho:+.2f}")]
+                  f"closed-loop RMSE over {len(xs)} models {rho:+.2f}", state=state)]

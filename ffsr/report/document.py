@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 
 from ffsr import artifacts
-from ffsr.report import study
+from ffsr.report import robust, study
 from ffsr.report.claims import Section
 from ffsr.report.closed_loop import ablation_report, case_claims, mc_claims
 from ffsr.report.tables import CASE_TABLE, markdown, mc_markdown
@@ -44,13 +44,13 @@ def setup_section(cases: list[tuple[int, dict]], mc: dict) -> Section:
         f"- Data: {sim['num_trajectories']} random-rate trajectories x {sim['steps']} steps.",
         f"- Controllers: k_p = {ctrl['kp']}, N_p = {ctrl['horizon']}, alpha = {ctrl['alpha']}, lambda = "
         f"{ctrl['lam']}, QP {ctrl['qp_solver']}; Jacobian model {ctrl['jacobian']}, lifted model {ctrl['model']}.",
-        f"- Monte Carlo: {m['episodes']} episodes of {m['duration']} s, RK4 with {sim['substeps']} substeps; "
-        f"each body's mass and inertia x U(1 -+ {d['mass_spread']}); Delta_m amplitude ~ U{tuple(d['disturbance_amplitude'])} "
+        f"- Monte Carlo: {m['episodes']} episodes of {m['duration']} s, RK4 with {sim['substeps']} substeps. "
+        f"Each body's mass and inertia x U(1 -+ {d['mass_spread']}); Delta_m amplitude ~ U{tuple(d['disturbance_amplitude'])} "
         f"N m, time shift ~ U{tuple(round(x, 3) for x in d['disturbance_phase'])} s; start sim.theta0 + U(-+"
-        f"{d['theta0_spread'][0]}) rad; {tg['fixed_fraction']:.0%} fixed points, the rest circles of radius "
-        f"U{tuple(tg['radius'])} m at {tg['omega']:.4g} rad/s; targets with sigma_min(J_g) >= {tg['sigma_min']} "
-        f"m/rad, starting {tuple(tg['distance'])} m away; success: mean error over the last "
-        f"{m['success_window']} s <= {m['success_tolerance']} m; paired tests against {m['reference']}."]
+        f"{d['theta0_spread'][0]}) rad. Targets: {tg['fixed_fraction']:.0%} fixed points, the rest circles of radius "
+        f"U{tuple(tg['radius'])} m at {tg['omega']:.4g} rad/s, with sigma_min(J_g) >= {tg['sigma_min']} "
+        f"m/rad, starting {tuple(tg['distance'])} m away. Success: mean error over the last "
+        f"{m['success_window']} s <= {m['success_tolerance']} m. Paired tests against {m['reference']}."]
     return Section("setup", "Set-up", lines)
 
 
@@ -74,6 +74,7 @@ def monte_carlo_sections(summary: pd.DataFrame, episodes: pd.DataFrame, table: p
         mc_markdown(table, controllers), "",
         "Full intervals: tables/table_mc.csv and monte_carlo/summary.csv. ITSE grows with the run length: the MC "
         "episodes are shorter than case 2's 40 s.", "",
+        *robust.lines(episodes[episodes.variant.isin(list(controllers))], controllers),
         *mc_claims(summary, episodes, float(p["mc"]["confidence"]), controllers, p["mc"]["reference"], significance,
                    int(p["seed"])),
         "", "![distributions](monte_carlo/distributions.png)", "", "![success](monte_carlo/success_vs_draw.png)"])

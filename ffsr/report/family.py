@@ -2,8 +2,16 @@
 
 A section names its tests up front (:meth:`Family.of`); each test is a :class:`ffsr.study.stats.Comparison` of two
 variants on one metric over the section's episodes, computed once however many claims use it, and the family's
-p-values are Holm-adjusted together. A claim then asks :meth:`Family.better` ("a's mean below b's", or "a succeeds
-more often", with the adjusted p below the level) and quotes :meth:`Family.evidence`.
+p-values are Holm-adjusted together. A claim then asks :meth:`Family.state` of "a better than b" (holds,
+contradicted, tied, not shown: ``ffsr.report.claims``) or :meth:`Family.better` (the first of them as a bool) and
+quotes :meth:`Family.evidence`.
+
+The margin of a tie (docs/statistics.md, "Four states"): a difference of means within ``TIE_MARGIN`` of the two
+variants' mean, a difference of success rates within ``RATE_MARGIN``, shown by the difference's whole interval
+lying inside it (a tie outranks significance: a significant difference inside the margin is still too small to
+matter). ``TIE_MARGIN`` is 1 %, below the smallest difference the paper ranks two methods by (case 1's
+RMSE, DK-FOSMC 0.122 m against TFO-MPC 0.124 m: 1.6 %), so a tie never hides a difference of the size the paper
+reads as one. ``RATE_MARGIN`` is one point, one draw in a hundred: the resolution of one seed's success rate.
 """
 from __future__ import annotations
 
@@ -13,11 +21,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ffsr.report.claims import CONTRADICTED, HOLDS, NOT_SHOWN, TIED
 from ffsr.report.numbers import signed
 from ffsr.study.inference import Estimate, holm
 from ffsr.study.stats import Comparison, Grids, compare, seeds_floor, seeds_needed
 
 Test = tuple[str, str, str]   # (a, b, metric): a against b
+TIE_MARGIN = 0.01    # a difference of means within 1 % of their mean is a tie (the module's docstring says why)
+RATE_MARGIN = 0.01   # a difference of success rates within one point is a tie
 
 
 def resamples_for(tests: int, significance: float) -> int:
@@ -36,6 +47,8 @@ class Family:
     extra: dict[str, float]            # a margin test's Holm p, by its name
     computed_alike: Callable[[Test], Comparison] | None = field(default=None, repr=False)   # on the same episodes
     described: dict[Test, Comparison] = field(default_factory=dict)   # comparisons quoted, not tested
+    scale: dict[Test, float] = field(default_factory=dict)   # a test's mean of both variants over its finished pairs
+    asked: dict[Test, Test] = field(default_factory=dict)     # a test as a section first named it (a against b)
 
     @classmethod
     def of(cls, name: str, grids: Grids, tests: list[Test], confidence: float, significance: float, seed: int,
@@ -48,7 +61,9 @@ class Family:
         results = {t: compare(grids, *t, confidence, r, seed) for t in unique}
         adjusted = holm([results[t].p for t in unique] + list(extra.values()))
         return cls(name, significance, results, dict(zip(unique, adjusted)), len(grids.seeds) == 1,
-                   dict(zip(extra, adjusted[len(unique):])), lambda t: compare(grids, *t, confidence, r, seed))
+                   dict(zip(extra, adjusted[len(unique):])), lambda t: compare(grids, *t, confidence, r, seed),
+                   scale={t: _scale(grids, t) for t in unique},
+                   asked={_key(t): t for t in reversed(tests)})
 
     def improvement(self, a: str, b: str, metric: str) -> Estimate:
         """The probability that ``a`` is better than ``b`` on a random pair (:class:`Comparison`'s ``improvement``):
@@ -78,19 +93,45 @@ class Family:
     def better(self, a: str, b: str, metric: str) -> bool:
         """``a`` better than ``b`` (lower mean of a metric over the pairs both finished; higher success rate) and the
         Holm-adjusted p below the level."""
-        d = self.difference(a, b, metric)
-        good = d > 0 if metric == "success" else d < 0
-        return bool(good and self._get(a, b, metric)[1] < self.significance)
+        return self.state(a, b, metric) == HOLDS
+
+    def state(self, a: str, b: str, metric: str) -> str:
+        """The state of "``a`` better than ``b`` on ``metric``": tied where the difference's whole interval lies inside
+        the tie's margin (an equivalence, significant or not: a difference too small to matter), else holds or
+        contradicted where the Holm-adjusted p is below the level (by the difference's sign), else not shown."""
+        c, adj, sign = self._get(a, b, metric)
+        half = RATE_MARGIN if metric == "success" else TIE_MARGIN * abs(self.scale.get(_key((a, b, metric)), np.nan))
+        if -half <= min(c.difference.low, c.difference.high) and max(c.difference.low, c.difference.high) <= half:
+            return TIED
+        d = sign * c.difference.value
+        if d != 0 and adj < self.significance:
+            return HOLDS if (d > 0 if metric == "success" else d < 0) else CONTRADICTED
+        return NOT_SHOWN
+
+    @staticmethod
+    def margin(metric: str) -> str:
+        """The tie's margin of a metric, as a sentence says it."""
+        return f"{RATE_MARGIN * 100:g} point" if metric == "success" else f"{TIE_MARGIN:.0%}"
 
     def evidence(self, a: str, b: str, metric: str, fmt: str = ".3g") -> str:
-        """"diff D [lo, hi], p = .., Holm p = .., n pairs" of a against b."""
-        c, adj, sign = self._get(a, b, metric)
+        """"D [lo, hi]": the difference of ``a`` against ``b`` with its interval (its p, Holm p and pairs are in
+        :meth:`table`, once per family)."""
+        c, _, sign = self._get(a, b, metric)
         lo, hi = sorted((sign * c.difference.low, sign * c.difference.high))
-        n = c.pairs if metric == "success" else c.finished
-        what = "pairs" if metric == "success" else "pairs both finished"
-        return (f"{signed(sign * c.difference.value, fmt)} [{signed(lo, fmt)}, {signed(hi, fmt)}], p = {c.p:.2g}, "
-                f"Holm p = {adj:.2g}, "
-                f"{n} {what}")
+        return f"{signed(sign * c.difference.value, fmt)} [{signed(lo, fmt)}, {signed(hi, fmt)}]"
+
+    def table(self, label: Callable[[str], str] = str) -> list[str]:
+        """The family's tests once, as a markdown table: each test's difference [interval], p, Holm p, the pairs it
+        ran on (a success test: the pairs both ran; a metric: the pairs both finished) and its state."""
+        rows = [f"**The tests of {self.name}** ({self.describe()}):", "",
+                "| a | against | metric | a - b [interval] | p | Holm p | pairs | state |", "|---|---|---|---|---|---|---|---|"]
+        for key, c in self.results.items():
+            a, b, m = self.asked.get(key, key)
+            rows.append(f"| {label(a)} | {label(b)} | {m.upper()} | {self.evidence(a, b, m)} | {c.p:.2g} | "
+                        f"{self.adjusted[key]:.2g} | {c.pairs if m == 'success' else c.finished} | "
+                        f"{self.state(a, b, m)} |")
+        rows += [f"| {name} | - | margin test | - | - | {p:.2g} | - | - |" for name, p in self.extra.items()]
+        return rows + [""]
 
     @property
     def tests(self) -> int:
@@ -118,6 +159,14 @@ class Family:
                         f"none can be significant: {seeds_needed(self.tests, self.significance)} seeds would "
                         "decide them"))
         return text
+
+
+def _scale(grids: Grids, t: Test) -> float:
+    """The mean of both variants of ``t`` over the pairs both finished (a success test: their mean rate)."""
+    a, b, metric = t
+    xa, xb = grids(a, metric), grids(b, metric)
+    both = np.isfinite(xa) & np.isfinite(xb)
+    return float((xa[both].mean() + xb[both].mean()) / 2) if both.any() else float("nan")
 
 
 def _key(t: Test) -> Test:

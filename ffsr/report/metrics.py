@@ -3,7 +3,7 @@
 DVC prints one row per metrics file and one column per key, the union over the files; so the tables stage writes
 a folder of small files that share a few keys (out_dir/metrics/, the pipeline's only metrics):
 
-- ``claims/<claim>.json``, one per claim: ``seed0`` (1 holds on seed 0's models, 0 fails, absent where it was not
+- ``claims/<claim>.json``, one per claim: ``seed0`` (1 holds on seed 0's models, 0 does not hold, absent where not
   tested), ``seeds_holding`` and ``seeds`` (over the training seeds, where the claim was tested on more than seed 0)
   and ``verdict`` for the paper's closed-loop claims (1 reproduced, 0 depends on the seed or the reading, -1 not
   reproduced: ``ffsr.report.readings``);

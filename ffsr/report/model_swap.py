@@ -133,7 +133,8 @@ def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significa
         carriers.add("dkn" if by_dkn else "den" if by_den else "both")
         lines.append(Claim(f"{name}'s success follows the training seed of its lifted model (DKN), not of its DEN",
                            by_dkn, evidence, "" if by_dkn else "it follows the DEN" if by_den else
-                           "neither swap alone carries the difference"))
+                           "neither swap alone carries the difference",
+                           "holds" if by_dkn else "contradicted" if by_den else "not shown"))
         t = split(frame, method, worst, best)
         lines += ["", f"{name}: the draws that fail only on seed {worst}'s models against seed {best}'s (the "
                   "worst seed's runs: mean share of steps at the torque limit, its DEN's mean ||Psi - J_g|| / ||J_g||):",

@@ -13,7 +13,8 @@ and the claims are tested again, on every training seed; a source that did not r
 
 The verdict: **reproduced** where a claim holds on every seed under every reading, **not reproduced** where it holds
 on none under any, **depends on the seed** where under every reading some seeds hold it and some do not, and
-**depends on the reading** otherwise, naming the readings that hold it on every seed, on none, and on some.
+**depends on the reading** otherwise, naming the readings that hold it on every seed ("holds"), on none ("on no
+seed"), and on some ("by seed").
 """
 from __future__ import annotations
 
@@ -98,15 +99,15 @@ def verdict(per_reading: dict[str, dict[int, bool]]) -> str:
     held = {r: (sum(v.values()), len(v)) for r, v in per_reading.items() if v}
     if not held:
         return "not tested"
-    state = {r: "holds" if k == n else "fails" if k == 0 else "by seed" for r, (k, n) in held.items()}
+    state = {r: "holds" if k == n else "on no seed" if k == 0 else "by seed" for r, (k, n) in held.items()}
     if set(state.values()) == {"holds"}:
         return "reproduced"
-    if set(state.values()) == {"fails"}:
+    if set(state.values()) == {"on no seed"}:
         return "not reproduced"
     if set(state.values()) == {"by seed"}:
         return "depends on the seed"
     parts = [f"{word}: {', '.join(r for r, st in state.items() if st == word)}"
-             for word in ("holds", "fails", "by seed") if word in state.values()]
+             for word in ("holds", "on no seed", "by seed") if word in state.values()]
     return f"depends on the reading ({'; '.join(parts)})"
 
 

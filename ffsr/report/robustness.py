@@ -62,13 +62,13 @@ def breakdown_lines(sweep: pd.DataFrame, labels: dict, level: float) -> list[str
             below = g[g.success_rate < level]
             if below.empty:
                 worst = g.loc[g.success_rate.idxmin()]
-                parts.append(f"{axis}: at or above {level:.0%} over the whole axis (lowest {_rate(worst)} at "
-                             f"{worst.value})")
+                parts.append(f"{axis.capitalize()}: at or above {level:.0%} over the whole axis (lowest "
+                             f"{_rate(worst)} at {worst.value})")
             else:
                 r = below.iloc[0]
                 fail = f"; {int(r.n_failed)} runs failed: {r.failure_reasons}" if r.n_failed else ""
-                parts.append(f"{axis}: below {level:.0%} from {r.value} on ({_rate(r)}{fail})")
-        lines.append(f"- {labels.get(method, method)}: " + "; ".join(parts) + ".")
+                parts.append(f"{axis.capitalize()}: below {level:.0%} from {r.value} on ({_rate(r)}{fail})")
+        lines.append(f"- {labels.get(method, method)}. " + ". ".join(parts) + ".")
     return lines
 
 
@@ -91,12 +91,13 @@ def den_claim(frame: pd.DataFrame, cells: dict[str, str], table: pd.DataFrame, s
     p = sign_flip_p(per_episode.to_numpy())
     t = table[table.which == "plant J_g"].set_index("distance")
     grows = bool(t.loc[far, "mean"] > t.loc[near, "mean"] and p < significance)
+    state = "holds" if grows else "contradicted" if p < significance else "not shown"
     ratio = t.loc[far, "mean"] / t.loc[near, "mean"]
-    steps = ", ".join(f"{d} {t.loc[d, 'mean']:.3g} [{t.loc[d, 'ci_low']:.3g}, {t.loc[d, 'ci_high']:.3g}] "
-                      f"(offset {t.loc[d, 'target_offset_mean']:.2f} of the half-range)" for d in placed)
+    steps = ", ".join(f"{d} {t.loc[d, 'mean']:.3g} [{t.loc[d, 'ci_low']:.3g}, {t.loc[d, 'ci_high']:.3g}]"
+                      for d in placed)
     lines = [Claim("The DEN's Psi error grows with distance from the training data (the paper's stated limit)",
                    grows, f"||Psi - J_g|| / ||J_g|| along the runs: {steps}; {far} / {near} = {ratio:.2f}x, paired "
-                   f"sign-flip p = {p:.2g} over {len(per_episode)} episodes ({len(both)} runs)")]
+                   f"sign-flip p = {p:.2g} over {len(per_episode)} episodes ({len(both)} runs)", state=state)]
     dist = sweep[sweep.axis == "distance"]
     for method in dict.fromkeys(dist.method):
         g = dist[dist.method == method].set_index("value")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ffsr.report.claims import Claim, Skipped
+from ffsr.report.claims import Claim, Skipped, state_of
 from ffsr.report.tables import markdown
 
 VARIANT = "paper_scale"
@@ -37,15 +37,15 @@ def check(entry: dict, provenance: dict | None) -> str:
 def _row_text(c: int, e: dict) -> str:
     if e.get("found"):
         return (f"- Case {c}: s = {e['s']:.4f}, a start {e['distance_m']:.3f} m from the reference at rest, "
-                f"{e['duration_s']:g} s ({e['steps']} periods); our TFO-MPC's RMSE {e['rmse']:.4g} m and ITSE "
-                f"{e['itse']:.4g} there (the paper's {e['paper_rmse']:g} and {e['paper_itse']:g}); the start lies "
+                f"{e['duration_s']:g} s ({e['steps']} periods). Our TFO-MPC's RMSE is {e['rmse']:.4g} m and its ITSE "
+                f"{e['itse']:.4g} there (the paper's {e['paper_rmse']:g} and {e['paper_itse']:g}). The start lies "
                 f"{e['box_excursion']:.2f} data half-ranges from the box's centre (1 = the edge of the data the DEN "
-                f"and the DKN learned); torques at the limit in its first second: {e['saturation_first_second']:.0%}.")
+                f"and the DKN learned). Torques at the limit in its first second: {e['saturation_first_second']:.0%}.")
     fb = e.get("fallback")
-    return (f"- Case {c}: no start ({e['why']})." + (
+    return (f"- Case {c}: no start. {_sentences(e['why'])}." + (
         f" The variant takes the factor of the case that has one (s = {fb['s']:.4f}), {fb['distance_m']:.3f} m from "
-        f"p_ref(0), over the case's own {fb['duration_s']:g} s; it lies {fb['box_excursion']:.2f} data half-ranges "
-        f"from the box's centre; our TFO-MPC's outcome there: {fb['outcome']}." if fb else ""))
+        f"p_ref(0), over the case's own {fb['duration_s']:g} s. It lies {fb['box_excursion']:.2f} data half-ranges "
+        f"from the box's centre. Our TFO-MPC's outcome there: {fb['outcome']}." if fb else ""))
 
 
 def both_scales(tables: dict, case: int) -> pd.DataFrame:
@@ -74,8 +74,7 @@ def one_scale_only(claims: dict, case: int) -> list[str]:
             continue
         other = claims.get(f"case{case}_{VARIANT}/" + name.split("/", 1)[1])
         if other and c["holds"] is not None and other["holds"] is not None and c["holds"] != other["holds"]:
-            out.append(f"- Case {case}: \"{c['text']}\" {'holds' if c['holds'] else 'fails'} at our start, "
-                       f"{'holds' if other['holds'] else 'fails'} at the paper's.")
+            out.append(f"- Case {case}: \"{c['text']}\" is {_state(c)} at our start, {_state(other)} at the paper's.")
     return out
 
 
@@ -86,10 +85,10 @@ def section(reconstruction: dict | None, provenance: dict, tables: dict, claims:
         return ["Not run: `python -m pipelines.paper_scale` reconstructs the start and length (docs/control.md)."]
     lines: list = [
         "The paper gives neither the start of its cases nor their length. Its proposed method's RMSE and ITSE fix "
-        "both once the shape of the error curve is assumed: the rule (docs/control.md, ffsr/scale.py) takes our "
+        "both once the shape of the error curve is assumed (docs/control.md, ffsr/scale.py). The rule takes our "
         f"{reconstruction['controller']}'s curve on our plant from starts along one ray in joint space, theta(s) = "
-        "theta_f + s (theta0 - theta_f) (s = 1 our case), and solves ITSE = the paper's over the steps that give the "
-        "paper's RMSE.", ""]
+        "theta_f + s (theta0 - theta_f), s = 1 being our case. It solves ITSE = the paper's over the steps that give "
+        "the paper's RMSE.", ""]
     cases = sorted(int(k[4:]) for k in reconstruction["cases"])
     for c in cases:
         entry = reconstruction["cases"][f"case{c}"]
@@ -108,3 +107,15 @@ def section(reconstruction: dict | None, provenance: dict, tables: dict, claims:
                      f"`{VARIANT}` column):", "", *moved] if moved else ["No claim of seed 0 changes with the scale."]),
               "", "![the ray](paper_scale/ray.png)"]
     return lines
+
+
+def _state(claim: dict) -> str:
+    """"holding" or the claim's other state (claims.json)."""
+    state = state_of(claim)
+    return "holding" if state == "holds" else state
+
+
+def _sentences(text: str) -> str:
+    """A reason written as clauses ("a; b") as sentences ("A. B"), so each reads alone."""
+    parts = [t.strip() for t in text.split("; ") if t.strip()]
+    return ". ".join(t[0].upper() + t[1:] for t in parts)

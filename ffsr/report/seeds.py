@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from ffsr import artifacts, plots
+from ffsr.report import robust
 from ffsr.report.claims import Block, Section
 from ffsr.report.closed_loop import mc_claims
 from ffsr.report.inputs import case_producer, read_csv, read_json, read_parquet
@@ -126,9 +127,9 @@ def _cases(out: Path, s, seeds, res: OverSeeds) -> list[Block]:
                   "how many seeds' runs settle (the error stays in the band before the end).", "", markdown(view), ""]
         unsettled = [r.method for r in t.itertuples() if 0 < r.settled < r.seeds or (r.settled == 0 and r.seeds > 1)]
         if unsettled:
-            lines.append(f"- {where.capitalize()}: " + "; ".join(
-                f"{r.method} settles in {r.settled} of {r.seeds} seeds ({r.settled_seeds or 'none'}), RMSE "
-                f"{_fmt(r.rmse_min)} to {_fmt(r.rmse_max)} m" for r in t.itertuples() if r.method in unsettled) + ".")
+            lines += [f"- {where.capitalize()}, {r.method}: settles in {r.settled} of {r.seeds} seeds "
+                      f"({r.settled_seeds or 'none'}), RMSE {_fmt(r.rmse_min)} to {_fmt(r.rmse_max)} m."
+                      for r in t.itertuples() if r.method in unsettled]
             lines.append("")
         panels[f"{where}: RMSE [m]"] = {m: {k: float(tables[k].set_index("method").loc[m, "rmse"])
                                             for k in seeds if m in set(tables[k].method)} for m in t.method}
@@ -143,21 +144,21 @@ def _claims(counts: pd.DataFrame, n_seeds: int) -> list[Block]:
     lines: list[Block] = [
         f"**Every claim over seeds**: of {len(counts)} claims, {len(tested)} are tested on more than one seed: "
         f"{by.get('finding', 0)} hold in every seed (findings), {by.get('depends on the seed', 0)} depend on the "
-        f"seed, {by.get('fails in every seed', 0)} fail in every seed. The rest are seed 0's alone (they read an "
+        f"seed, {by.get('holds in no seed', 0)} hold in no seed. The rest are seed 0's alone (they read an "
         "output only seed 0 has: the prediction horizons, the map, the capture, the adaptation study).", ""]
     changed = tested[tested.changes]
     if len(changed):
         lines += ["Claims that change status once the seeds are counted:", ""]
-        lines += [f"- {r.text} ({r.claim.split('/')[0]}): seed 0 says {'holds' if r.seed0 else 'fails'}; holds in "
+        lines += [f"- {r.text} ({r.claim.split('/')[0]}): {'holds' if r.seed0 else 'does not hold'} on seed 0, holds in "
                   f"{r.holds} of {r.evaluated} (seeds {r.seeds_holding or 'none'})." for r in changed.itertuples()]
     else:
         lines.append("- No claim changes status once the seeds are counted.")
-    t = tested.assign(seed0=tested.seed0.map({True: "holds", False: "fails"}),
+    t = tested.assign(seed0=tested.seed0.map({True: "holds", False: "does not hold"}),
                       k_of_S=[f"{r.holds} of {r.evaluated}" for r in tested.itertuples()],
                       share=[f"[{r.share_low:.2f}, {r.share_high:.2f}]" for r in tested.itertuples()])
     return lines + ["", "share: the share of training runs where the claim holds, 95 % Clopper-Pearson interval from k "
                     f"of S (S of S bounds it below by {clopper_pearson(n_seeds, n_seeds)[0]:.2f} at S = {n_seeds}).", "",
-                    markdown(t[["claim", "seed0", "k_of_S", "share", "status"]]), ""]
+                    markdown(t[["claim", "seed0", "k_of_S", "share", "states", "status"]]), ""]
 
 
 def _monte_carlo(out: Path, s, seeds, res: OverSeeds) -> Section:
@@ -169,8 +170,9 @@ def _monte_carlo(out: Path, s, seeds, res: OverSeeds) -> Section:
     pooled, draws = seed_study.pooled_episodes(frames)
     mc = provs[0]["mc"]
     abl = min(int(p["mc"]["ablation"]["episodes"]) for p in provs.values())
-    summary = summarize(pooled, mc["confidence"], mc["bootstrap_resamples"], int(provs[0]["seed"]), mc["reference"],
-                        min(abl, draws))
+    summary = seed_study.with_rate_intervals(
+        summarize(pooled, mc["confidence"], mc["bootstrap_resamples"], int(provs[0]["seed"]), mc["reference"],
+                  min(abl, draws)), pooled, float(mc["confidence"]), min(abl, draws))
     from ffsr.report.tables import table_mc
     controllers = provs[0]["controllers"]
     table = table_mc(summary, {"fixed": s.paper_table5, "circle": s.paper_table6}, controllers)
@@ -179,13 +181,15 @@ def _monte_carlo(out: Path, s, seeds, res: OverSeeds) -> Section:
         f"The Monte Carlo study over (plant draw, training seed) pairs: draws 0-{draws - 1} on each of the "
         f"{len(seeds)} seeds' models, the same plants, starts and targets on every seed (common random numbers), "
         f"{draws * len(seeds)} pairs per controller. Every interval and test is the two-stage bootstrap, over seeds and "
-        "then draws (docs/statistics.md): it answers for a new training run, not for these models; the per-seed "
-        "values are the summary's *_seeds columns (tables/monte_carlo_summary_over_seeds.csv).", "",
+        "then draws (docs/statistics.md): it answers for a new training run, not for these models. A success rate's "
+        "interval is the Wilson one at the runs the seeds' spread leaves effective (it does not collapse at 100 %). "
+        "The per-seed values are the *_seeds columns of tables/monte_carlo_summary_over_seeds.csv.", "",
         mc_markdown(table, controllers), "", markdown(_per_seed_view(summary, controllers, seeds)), "",
+        *robust.lines(pooled[pooled.variant.isin(list(controllers))], controllers, draw="draw"),
         *mc_claims(summary, pooled, float(mc["confidence"]), controllers, mc["reference"], s.significance,
                    int(provs[0]["seed"])), ""]
     lines += _ablation(pooled, provs, seeds, res)
-    return Section("monte_carlo_seeds", "Monte Carlo study over training seeds", lines)
+    return Section("monte_carlo_seeds", "Monte Carlo study over training seeds", lines, pooled=len(seeds))
 
 
 def _per_seed_view(summary: pd.DataFrame, controllers: dict, seeds) -> pd.DataFrame:
@@ -195,7 +199,7 @@ def _per_seed_view(summary: pd.DataFrame, controllers: dict, seeds) -> pd.DataFr
     for r in s.itertuples():
         rates, rmse = r.success_seeds.split(), r.rmse_seeds.split()
         rows.append({"controller": controllers[r.variant]["label"],
-                     "success over seeds": f"{r.success_rate:.0%} [{r.success_ci_low:.0%}, {r.success_ci_high:.0%}]",
+                     "success over seeds": f"{r.success_rate:.1%} [{r.success_ci_low:.1%}, {r.success_ci_high:.1%}]",
                      **{f"seed {k}": f"{float(a):.0%}, {float(b):.3g} m" for k, a, b in zip(seeds, rates, rmse)}})
     return pd.DataFrame(rows)
 

@@ -1,11 +1,13 @@
 """The report's first screen: every claim the paper makes with its verdict, then the reproduction's own claims.
 
 A paper claim is one of the sections ``PAPER`` (Tables 3-4, the two cases, the Monte Carlo re-test of the cases'
-rankings). Its verdict is the readings' rule (``ffsr.report.readings``) where the claim was tested under readings,
-else the seeds': **reproduced** where it holds on every seed that tested it, **not reproduced** on none, **depends
-on the seed** otherwise, and **seed 0 only** where only seed 0's outputs can test it (Table 4's open-loop column).
-The note says what decides a verdict that is not "reproduced": the readings that hold and fail it, or the claim's
-own reason on seed 0.
+rankings, on seed 0's models and over every seed's pooled). Its verdict is the readings' rule
+(``ffsr.report.readings``) where the claim was tested under readings, else the seeds': **reproduced** where it holds
+on every seed that tested it, **not reproduced** on none (with the seeds' states: contradicted, tied, not shown),
+**depends on the seed** otherwise, and **seed 0 only** where only seed 0's outputs can test it (Table 4's open-loop
+column). A claim tested once over every seed together (``Section.pooled``) is reproduced where that test holds.
+The note says what decides a verdict that is not "reproduced": the readings that hold it and those that do not, or
+the claim's own reason on seed 0.
 """
 from __future__ import annotations
 
@@ -13,10 +15,11 @@ import re
 
 import pandas as pd
 
+from ffsr.report.claims import state_of
 from ffsr.report.tables import markdown
 
 PAPER = {"learning": "Tables 3-4", "prediction": "Table 4", "case1": "case 1", "case2": "case 2",
-         "monte_carlo": "Monte Carlo"}
+         "monte_carlo": "Monte Carlo, seed 0", "monte_carlo_seeds": "Monte Carlo, seeds pooled"}
 NOTE_WORDS = 18   # a note longer than this is cut, its claim's full numbers are in claims.json
 
 
@@ -36,12 +39,22 @@ def seeds_verdict(row) -> tuple[str, str]:
         return "", ""
     k, n = int(row.holds), int(row.evaluated)
     if n <= 1:
-        return ("seed 0 only: holds" if bool(row.seed0) else "seed 0 only: fails"), f"{k} of {n}"
-    return ("reproduced" if k == n else "not reproduced" if k == 0 else "depends on the seed"), f"{k} of {n}"
+        return f"seed 0 only: {row.states}", f"{k} of {n}"
+    return ("reproduced" if k == n else f"not reproduced: {row.states}" if k == 0 else "depends on the seed"), \
+        f"{k} of {n}"
+
+
+def one_test_verdict(claim: dict) -> tuple[str, str]:
+    """(verdict, seeds) of a claim tested once over several seeds together, or on seed 0 alone."""
+    state = state_of(claim)
+    pooled = claim.get("pooled", 0)
+    if not pooled:
+        return f"seed 0 only: {state}", "1 of 1"
+    return ("reproduced" if state == "holds" else f"not reproduced: {state}"), f"{pooled} pooled"
 
 
 def split_verdict(verdict: str) -> tuple[str, str]:
-    """("depends on the reading", "holds: a; fails: b") from the readings' verdict string."""
+    """("depends on the reading", "holds: a; on no seed: b") from the readings' verdict string."""
     m = re.fullmatch(r"depends on the reading \((.*)\)", verdict)
     return ("depends on the reading", m.group(1)) if m else (verdict, "")
 
@@ -60,14 +73,17 @@ def claim_rows(claims: dict, over_seeds: pd.DataFrame | None, paper: bool) -> pd
             rows.append({"where": where, "claim": c["text"], "verdict": "not tested", "seeds": "-",
                          "note": _cell(_short(c["skipped"]))})
             continue
-        verdict, count = seeds_verdict(seeds.get(name))
+        row = seeds.get(name)
+        verdict, count = ("", "") if c.get("pooled") else seeds_verdict(row)
         note = ""
         if c.get("verdict") and c["verdict"] != "not tested":
             verdict, note = split_verdict(c["verdict"])
             count = c.get("readings", {}).get("default", count)
+            if verdict == "not reproduced":
+                verdict += f": {row.states if row is not None and int(row.evaluated) > 1 else state_of(c)}"
         if not verdict:
-            verdict, count = ("holds on seed 0" if c["holds"] else "fails on seed 0"), "1 of 1"
-        if not note and verdict not in ("reproduced", "seed 0 only: holds", "holds on seed 0"):
+            verdict, count = one_test_verdict(c)
+        if not note and verdict not in ("reproduced", "seed 0 only: holds"):
             note = _short(c.get("why") or c.get("numbers", ""))
         rows.append({"where": where, "claim": _cell(c["text"]), "verdict": verdict, "seeds": count,
                      "note": _cell(note)})

@@ -89,9 +89,8 @@ def lines(c: pd.DataFrame, labels: dict[str, str], tolerance: float, seeds: int,
                      for v, (lo, hi) in decided.items())
             if decided else f"No controller's success moves by more than {TURNS:.0%} between 0.5 and 2 cm.")
     return [f"Success (the mean EE error over the final window at or below the threshold) of every controller against "
-            f"the threshold, over {seeds} training seed{'s' if seeds != 1 else ''}: the mean over seeds, and the seeds' "
-            "range in brackets; "
-            f"the study's own threshold is {tolerance * 100:g} cm. tables/success_vs_threshold.csv has every seed "
+            f"the threshold, over {seeds} training seed{'s' if seeds != 1 else ''}. Each cell is the mean over seeds, "
+            f"the seeds' range in brackets. The study's own threshold is {tolerance * 100:g} cm. tables/success_vs_threshold.csv has every seed "
             "and threshold.", "", markdown(table(c, labels)), "", said, "",
             *(["The claims held on another number of seeds where the line is drawn elsewhere:", "", *moved] if moved
               else ["No claim's count of seeds moves with the threshold"

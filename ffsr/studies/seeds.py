@@ -6,13 +6,17 @@ every other seed k trained the same rows again (``models/<name>_seed<k>``) and r
 - :func:`claim_counts`: every claim of the report evaluated per seed, "holds in k of n";
 - :func:`pooled_episodes`: the Monte Carlo episodes over (plant draw, training seed) pairs, draw for draw the same
   plants on every seed (common random numbers), numbered so that a pair's variants stay paired;
+- :func:`rate_interval` and :func:`with_rate_intervals`: a success rate's interval over seeds that does not
+  collapse at 0 or 1.
 """
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from ffsr.study.inference import clopper_pearson
+from ffsr.report.claims import state_of
+from ffsr.study.inference import clopper_pearson, wilson
+from ffsr.study.stats import subsets
 
 SETTLED = "settling_time"     # a case run settles where its error stays in the band before the end (finite)
 
@@ -53,7 +57,8 @@ def claim_counts(per_seed: dict[int, dict[str, dict]]) -> pd.DataFrame:
     """Every claim (``per_seed[seed]``: that seed's claims.json, name -> {text, holds, ...}) with seed 0's verdict,
     in how many of the seeds that evaluated it it holds, and its status: a finding only where it holds in every
     seed that evaluated it (the rule, chosen before the seeds were run: all of them); and the share of training runs
-    where it holds, k of n's two-sided 95 % Clopper-Pearson interval."""
+    where it holds, k of n's two-sided 95 % Clopper-Pearson interval; ``states`` counts the seeds in each state
+    (holds, contradicted, tied, not shown: ``ffsr.report.claims``)."""
     names = list(dict.fromkeys(n for claims in per_seed.values() for n in claims))
     rows = []
     for n in names:
@@ -61,15 +66,57 @@ def claim_counts(per_seed: dict[int, dict[str, dict]]) -> pd.DataFrame:
         text = next(c[n]["text"] for c in per_seed.values() if n in c)
         k, total = sum(bool(v) for v in verdicts.values()), len(verdicts)
         seed0 = verdicts.get(0)
+        states = [state_of(c[n]) for k_, c in per_seed.items() if k_ in verdicts]
         status = ("not tested" if not total else "seed 0 only" if total == 1 else
-                  "finding" if k == total else "fails in every seed" if k == 0 else "depends on the seed")
+                  "finding" if k == total else "holds in no seed" if k == 0 else "depends on the seed")
         low, high = clopper_pearson(k, total)
         rows.append({"claim": n, "text": text, "seed0": seed0, "holds": k, "evaluated": total, "status": status,
-                     "share_low": low, "share_high": high,
+                     "share_low": low, "share_high": high, "states": state_counts(states),
                      "changes": bool(total > 1 and seed0 is not None and (seed0 and k < total or not seed0 and k > 0)),
                      "seeds_holding": " ".join(str(s) for s, v in verdicts.items() if v)})
     return pd.DataFrame(rows, columns=["claim", "text", "seed0", "holds", "evaluated", "status", "share_low",
-                                       "share_high", "changes", "seeds_holding"])
+                                       "share_high", "states", "changes", "seeds_holding"])
+
+
+def state_counts(states: list[str]) -> str:
+    """"contradicted 3, not shown 2": how many of ``states`` are in each state, most first (one state: its name)."""
+    counts = pd.Series(states, dtype=object).value_counts(sort=True)
+    return str(counts.index[0]) if len(counts) == 1 else ", ".join(f"{s} {n}" for s, n in counts.items())
+
+
+def rate_interval(successes: np.ndarray, runs: np.ndarray, confidence: float) -> tuple[float, float, float]:
+    """The pooled success rate over seeds (``successes[i]`` of ``runs[i]`` on seed i) and its Wilson interval at the
+    effective number of runs: the runs divided by the design effect, the variance of the pooled rate the seeds'
+    spread shows (their rates' sample variance / S) over the binomial one (p (1 - p) / N), never below 1. Seeds
+    that agree count every run; seeds that differ count fewer, down to one per seed. The two-stage bootstrap's
+    interval collapses to a point where every run succeeds (or none does); this one does not."""
+    successes, runs = np.asarray(successes, float), np.asarray(runs, float)
+    keep = runs > 0
+    successes, runs = successes[keep], runs[keep]
+    n = runs.sum()
+    if n == 0:
+        return (np.nan, np.nan, np.nan)
+    p = successes.sum() / n
+    rates = successes / runs
+    binomial = p * (1 - p) / n
+    spread = rates.var(ddof=1) / len(rates) if len(rates) > 1 else 0.0
+    effect = max(1.0, spread / binomial) if binomial > 0 else 1.0
+    low, high = wilson(p * n / effect, n / effect, confidence)
+    return float(p), low, high
+
+
+def with_rate_intervals(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float,
+                        ablation_draws: int) -> pd.DataFrame:
+    """``summary`` (``ffsr.study.stats.summarize`` of the pooled ``episodes``) with each row's success interval the
+    design-effect Wilson one of :func:`rate_interval` over the seeds of the row's subset (``ffsr.study.stats.subsets``)."""
+    parts = subsets(episodes, ablation_draws)
+    out = summary.copy()
+    for i, r in out.iterrows():
+        g = parts[r.targets]
+        by = g[g.variant == r.variant].groupby("train_seed").success
+        _, out.at[i, "success_ci_low"], out.at[i, "success_ci_high"] = rate_interval(
+            by.sum().to_numpy(), by.count().to_numpy(), confidence)
+    return out
 
 
 def pooled_episodes(frames: dict[int, pd.DataFrame]) -> tuple[pd.DataFrame, int]:
