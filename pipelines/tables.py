@@ -121,7 +121,7 @@ def run(cfg: DictConfig) -> dict:
     over.plots.append(success_figure)
     sections += [*over.sections, Section("readings", "The paper's closed-loop claims under every reading", reading_lines),
                  Section("tuning", "Every controller tuned with the same budget",
-                         tuning_lines(out, tr, mc_prov, mc_seeds, by_reading), pooled=len(tr.all)),
+                         tuning_lines(out, tr, mc_prov, mc_seeds, by_reading)),
                  Section("threshold", "Success against its threshold", success_lines),
                  Section("bad_episodes", "Bad episodes, explained", bad_lines(out, tr, mc_prov)),
                  model_swap.section(artifacts.model_swap_dir(out), s.significance),

@@ -238,7 +238,8 @@ def test_a_faulted_controller_fails_the_claims_that_need_it_and_skips_none():
 def test_a_tie_in_a_case_is_a_tie():
     claims, _ = _case(itse={"tfo_mpc": 1.0, "dk_fosmc": 1.0})
     c = claims["TFO-MPC has the lowest ITSE"]
-    assert not c.holds and c.why == "tied with DK_FOSMC"
+    assert not c.holds and c.state == "tied" and c.why == "with DK_FOSMC"
+    assert c.line().startswith("- TFO-MPC has the lowest ITSE: **tied**: with DK_FOSMC (")
 
 
 def test_split_conclusion_names_the_bigger_effect():
@@ -665,3 +666,15 @@ def test_robust_summaries_name_the_tail_that_decides_a_mean():
     assert "TFO_MPC's mean ISCI is decided by its tail: the worst 5 of 100 runs carry 84% of it (draw 3" in text
     assert "| TFO_MPC |" in text and "595; 100; 100 *" in text
     assert "DK_MPC's mean ISCI" not in text
+
+
+def test_a_claim_state_must_agree_with_holds():
+    from ffsr.report.claims import Claim, combined
+
+    assert Claim("x", False, "n").state == "contradicted" and Claim("x", True, "n").state == "holds"
+    with pytest.raises(ValueError, match="state 'tied' with holds=True"):
+        Claim("x", True, "n", state="tied")
+    with pytest.raises(ValueError, match="state 'maybe'"):
+        Claim("x", False, "n", state="maybe")
+    assert combined(["holds", "tied", "not shown"]) == "not shown" and combined(["tied", "holds"]) == "tied"
+    assert combined(["not shown", "contradicted"]) == "contradicted" and combined([]) == "holds"

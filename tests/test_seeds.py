@@ -85,7 +85,14 @@ def test_k_of_s_is_counted_from_the_per_seed_rows():
     counts = seed_study.claim_counts(per_seed).set_index("claim")
     row = counts.loc["case1/tfo_mpc_has_the_lowest_itse"]
     assert (row.holds, row.evaluated, row.status, row.seeds_holding) == (2, 3, "depends on the seed", "0 2")
-    assert row.seed0 and row.changes
+    assert row.seed0 and row.changes and row.states == "holds 2, contradicted 1"
+    # seed 3: TFO-MPC's ITSE equal to DK-FOSMC's, the lowest: a tie, counted as its own state
+    tied = {**itse[1], "tfo_mpc": 20.0}
+    per_seed[3] = claims_json([document.case_section(1, case_table(_case_rows(tied), paper, controllers), controllers)])
+    assert per_seed[3]["case1/tfo_mpc_has_the_lowest_itse"]["state"] == "tied"
+    assert seed_study.claim_counts(per_seed).set_index("claim").loc["case1/tfo_mpc_has_the_lowest_itse"].states == \
+        "holds 2, contradicted 1, tied 1"
+    del per_seed[3]
     worst = counts.loc["case1/dk_mpc_has_the_worst_rmse_and_itse_slowest_least_precise"]
     assert (worst.holds, worst.evaluated) == (3, 3) and worst.status == "finding" and not worst.changes
     assert seed_study.claim_counts({0: per_seed[0]}).status.eq("seed 0 only").all()
@@ -245,7 +252,8 @@ def test_the_map_and_capture_over_seeds_keep_the_points_every_seed_ran():
 
 
 def test_a_rate_over_seeds_has_a_wilson_interval_that_does_not_collapse_and_counts_the_seeds_spread():
-    from statsmodels.stats.proportion import proportion_confint
+    proportion = pytest.importorskip("statsmodels.stats.proportion")
+    proportion_confint = proportion.proportion_confint
 
     from ffsr.studies.seeds import rate_interval
 
@@ -256,10 +264,41 @@ def test_a_rate_over_seeds_has_a_wilson_interval_that_does_not_collapse_and_coun
     # seeds that agree exactly: the pooled Wilson interval of every run
     p, low, high = rate_interval(np.array([90, 90, 90]), np.array([100, 100, 100]), 0.95)
     assert (low, high) == pytest.approx(proportion_confint(270, 300, 0.05, "wilson"), abs=1e-12)
-    # seeds that split 0 / 100 %: the spread's variance over the binomial one is the design effect, the interval the
-    # Wilson one at the effective runs (here p (1 - p) / N = 0.25 / 400, the spread 1 / 3 / 4: 1 / 12 over 1 / 1600)
-    succ, runs = np.array([0, 100, 0, 100]), np.full(4, 100)
+    # seeds that split 60 / 90 %: the cluster-robust variance S / (S - 1) sum n_i^2 (p_i - p)^2 / N^2 over the
+    # binomial p (1 - p) / N is the design effect, the interval Wilson's at N over it
+    succ, runs = np.array([60, 90, 60, 90]), np.full(4, 100)
     p, low, high = rate_interval(succ, runs, 0.95)
-    n_eff = 400 / ((np.var([0, 1, 0, 1], ddof=1) / 4) / (0.25 / 400))
-    assert p == 0.5 and (low, high) == pytest.approx(proportion_confint(0.5 * n_eff, n_eff, 0.05, "wilson"), abs=1e-12)
-    assert 3.0 < n_eff < 4.0 and high - low > 0.4
+    robust = 4 / 3 * (4 * 100 ** 2 * 0.15 ** 2) / 400 ** 2
+    n_eff = 400 / (robust / (0.75 * 0.25 / 400))
+    assert p == 0.75 and (low, high) == pytest.approx(proportion_confint(0.75 * n_eff, n_eff, 0.05, "wilson"), abs=1e-12)
+    assert 4 < n_eff < 400
+    # seeds that split 0 / 100 %: never fewer effective runs than seeds; a seed of one run does not dominate
+    assert rate_interval(np.array([0, 100, 0, 100]), np.full(4, 100), 0.95)[1:] == pytest.approx(
+        proportion_confint(2, 4, 0.05, "wilson"), abs=1e-12)
+    p, low, high = rate_interval(np.array([100, 100, 0]), np.array([100, 100, 1]), 0.95)
+    assert p == pytest.approx(200 / 201) and low > 0.3
+
+
+def test_the_success_interval_over_seeds_reads_each_rows_subset_and_is_wilsons_on_one_seed():
+    from ffsr.study.inference import wilson
+    from ffsr.study.stats import summarize
+
+    rng = np.random.default_rng(1)
+    rows = [{"episode": d, "train_seed": k, "draw": d, "variant": v, "method": v, "model": "m",
+             "kind": "fixed" if d % 2 else "circle", "failed": False, "qp_failures": 0,
+             "success": bool(v == "a" or rng.random() < 0.5 + 0.4 * k), **{m: 1.0 for m in
+             ("rmse", "itse", "isci", "attitude_disturbance", "final_error")}}
+            for k in (0, 1) for d in range(40) for v in ("a", "b")]
+    frame = pd.DataFrame(rows)
+    one = frame[frame.train_seed == 0]
+    s1 = summarize(one, 0.95, 200, 0, "a", 10)
+    assert seed_study.with_rate_intervals(s1, one, 0.95, 10)[["success_ci_low", "success_ci_high"]].equals(
+        s1[["success_ci_low", "success_ci_high"]])   # one seed: Wilson's, as summarize gives
+    both = summarize(frame, 0.95, 200, 0, "a", 10)
+    out = seed_study.with_rate_intervals(both, frame, 0.95, 10).set_index(["targets", "variant"])
+    for targets, part in (("all", frame), ("fixed", frame[frame.kind == "fixed"]), ("ablation", frame[frame.draw < 10])):
+        g = part[part.variant == "b"].groupby("train_seed").success
+        assert tuple(out.loc[(targets, "b"), ["success_ci_low", "success_ci_high"]]) == pytest.approx(
+            seed_study.rate_interval(g.sum().to_numpy(), g.count().to_numpy(), 0.95)[1:])
+    a = out.loc[("all", "a")]
+    assert a.success_rate == 1.0 and a.success_ci_low == pytest.approx(wilson(80, 80, 0.95)[0]) and a.success_ci_low < 1

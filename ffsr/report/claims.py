@@ -36,6 +36,7 @@ class Claim:
     numbers: str
     why: str = ""      # what the numbers mean for the verdict, when a sentence is owed
     state: str = ""    # one of STATES; empty: holds, or contradicted (a claim on one deterministic run)
+    counted: tuple[int, int] = ()   # (k, n): a claim that counts n training seeds itself, k of them holding it
 
     def __post_init__(self):
         state = self.state or (HOLDS if self.holds else CONTRADICTED)
@@ -49,7 +50,7 @@ class Claim:
 
     def data(self) -> dict:
         return {"text": self.text, "holds": bool(self.holds), "state": self.state, "numbers": self.numbers,
-                "why": self.why}
+                "why": self.why} | ({"counted": list(self.counted)} if self.counted else {})
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,11 @@ def state_of(data: dict) -> str:
     """The state of a claim written as data (:meth:`Claim.data`, claims.json; an entry without one: holds or
     contradicted, as :class:`Claim` reads its bool)."""
     return data.get("state") or (HOLDS if data["holds"] else CONTRADICTED)
+
+
+def seeds_word(k: int, n: int, states: str) -> str:
+    """The verdict over n seeds of which k hold a claim (``states``: the others' states, for "not reproduced")."""
+    return "reproduced" if k == n else f"not reproduced: {states}" if k == 0 else "depends on the seed"
 
 
 def render(blocks: Iterable[Block]) -> list[str]:

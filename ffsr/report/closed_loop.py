@@ -14,7 +14,7 @@ import pandas as pd
 
 from ffsr.metrics import COUNTED_OUTCOMES, LOST_FACTOR, SETTLE_BAND
 from ffsr.report.claims import CONTRADICTED, HOLDS, NOT_SHOWN, TIED, Block, Claim, Skipped, combined
-from ffsr.report.family import Family, resamples_for, strict_best
+from ffsr.report.family import RATE_MARGIN, TIE_MARGIN, Family, resamples_for, strict_best
 from ffsr.report.numbers import signed_percent
 from ffsr.study.inference import Estimate, ratio_margin_p
 from ffsr.study.stats import COMPARED, Grids, p_column, relative, seeds_needed, subsets
@@ -54,20 +54,26 @@ def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Cla
     s = t.set_index("method")
     failed = {m for m in four if s.loc[m, "failed"]}
     # a failed run ranks worst on every metric: its error and effort are unbounded, so a claim that needs it to do
-    # well fails and a tie of two failed runs is a tie
+    # well is contradicted and a tie of two failed runs is a tie
     col = lambda c: {m: (np.inf if m in failed else float(s.loc[m, c])) for m in four}   # noqa: E731
 
-    def ranked(c: str, who: str, lowest: bool = True) -> tuple[bool, str]:
+    def ranked(c: str, who: str, lowest: bool = True) -> tuple[str, str]:
+        """(state, why) of "``who`` has the lowest (highest) ``c``": holds, tied (equal to the best), contradicted."""
         best, tied = strict_best(col(c), lowest)
         if best == who:
-            return True, ""
+            return HOLDS, ""
         word = "lowest" if lowest else "highest"
         if who in tied:
-            return False, f"tied with {', '.join(_label(controllers, m) for m in tied if m != who)}"
-        return False, f"{', '.join(_label(controllers, m) for m in tied)} {word}"
+            return TIED, f"with {', '.join(_label(controllers, m) for m in tied if m != who)}"
+        return CONTRADICTED, f"{', '.join(_label(controllers, m) for m in tied)} {word}"
 
-    def below(a: str, b: str, c: str) -> bool:
-        return bool(col(c)[a] < col(c)[b])
+    def below(*pairs: tuple[str, str, str]) -> str:
+        """The state of "a's c below b's" for every (a, b, c) of ``pairs``: holds, tied (equal), contradicted."""
+        return combined(HOLDS if col(c)[a] < col(c)[b] else TIED if col(c)[a] == col(c)[b] else CONTRADICTED
+                        for a, b, c in pairs)
+
+    def claim(text: str, state: str, numbers: str, why: str = "") -> Claim:
+        return Claim(text, state == HOLDS, numbers, why, state)
 
     def failed_why(*names: str) -> str:
         return ", ".join(f"{_label(controllers, m)} failed" for m in names if m in failed)
@@ -94,46 +100,46 @@ def case_claims(case: int, t: pd.DataFrame, controllers: dict) -> tuple[list[Cla
                 f"{PAPER_REDUCTIONS['dk_fosmc' if other == fo else 'exp']}")
 
     reach = col("reach_time") if "reach_time" in s else {}
-    calmer = below(tfo, fo, "attitude_disturbance") and below(tfo, ex, "attitude_disturbance")
+    calmer = below((tfo, fo, "attitude_disturbance"), (tfo, ex, "attitude_disturbance"))
+    effort = (NOT_SHOWN if failed & {fo, ex} else HOLDS if late > early else TIED if late == early else CONTRADICTED)
     claims = [
-        Claim("TFO-MPC has the lowest ITSE", itse[0], _ranking(col("itse_ours"), controllers), itse[1]),
-        Claim("DK-MPC has the lowest ISCI (least energy)", energy[0], _ranking(col("isci_ours"), controllers), energy[1]),
-        Claim("DK-MPC has the worst RMSE and ITSE (slowest, least precise)", worst_rmse[0] and worst_itse[0],
+        claim("TFO-MPC has the lowest ITSE", itse[0], _ranking(col("itse_ours"), controllers), itse[1]),
+        claim("DK-MPC has the lowest ISCI (least energy)", energy[0], _ranking(col("isci_ours"), controllers), energy[1]),
+        claim("DK-MPC has the worst RMSE and ITSE (slowest, least precise)", combined([worst_rmse[0], worst_itse[0]]),
               f"RMSE: {_ranking(col('rmse_ours'), controllers)}", worst_rmse[1] or worst_itse[1]),
-        Claim("the TFO variable improves on DK-MPC in RMSE and ITSE",
-              below(tfo, dk, "rmse_ours") and below(tfo, dk, "itse_ours"),
+        claim("the TFO variable improves on DK-MPC in RMSE and ITSE", below((tfo, dk, "rmse_ours"), (tfo, dk, "itse_ours")),
               f"RMSE {_fmt(col('rmse_ours'), tfo)} vs {_fmt(col('rmse_ours'), dk)} m, ITSE {_fmt(col('itse_ours'), tfo)} "
               f"vs {_fmt(col('itse_ours'), dk)}", failed_why(tfo, dk)),
-        Claim("TFO-MPC needs less energy than DK-FOSMC", below(tfo, fo, "isci_ours"), saved(fo, r_fo),
+        claim("TFO-MPC needs less energy than DK-FOSMC", below((tfo, fo, "isci_ours")), saved(fo, r_fo),
               failed_why(tfo, fo)),
-        Claim("TFO-MPC needs less energy than Exp-CTFOSMC", below(tfo, ex, "isci_ours"), saved(ex, r_ex),
+        claim("TFO-MPC needs less energy than Exp-CTFOSMC", below((tfo, ex, "isci_ours")), saved(ex, r_ex),
               failed_why(tfo, ex)),
-        Claim("the FOSMC baselines spend the most effort in the first second", bool(late > early) and not failed & {fo, ex},
+        claim("the FOSMC baselines spend the most effort in the first second", effort,
               f"ISCI over 0-1 s: {_ranking(col('isci_first_second'), controllers)}" + (
                   "; torques at the limit in 0-1 s: " + ", ".join(
                       f"{_label(controllers, m)} {v:.0%}" for m, v in col("saturation_first_second").items())
                   if "saturation_first_second" in s and s.saturation_first_second.notna().all() else ""),
               "a FOSMC run failed: its effort is not measured" if failed & {fo, ex} else ""),
-        Claim("DK-MPC disturbs the base attitude least", attitude[0],
+        claim("DK-MPC disturbs the base attitude least", attitude[0],
               f"sum ||omega_0||^2: {_ranking(col('attitude_disturbance'), controllers)}", attitude[1]),
-        Claim("TFO-MPC disturbs the base attitude less than both FOSMC baselines", calmer,
+        claim("TFO-MPC disturbs the base attitude less than both FOSMC baselines", calmer,
               f"sum ||omega_0||^2: {_ranking(col('attitude_disturbance'), controllers)}", failed_why(tfo, fo, ex)),
-        Claim("DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE and ITSE under the mismatch",
-              below(fo, ex, "rmse_ours") and below(fo, ex, "itse_ours"),
+        claim("DK-FOSMC (learned) beats Exp-CTFOSMC (explicit) in RMSE and ITSE under the mismatch",
+              below((fo, ex, "rmse_ours"), (fo, ex, "itse_ours")),
               f"RMSE {_fmt(col('rmse_ours'), fo)} vs {_fmt(col('rmse_ours'), ex)} m, ITSE {_fmt(col('itse_ours'), fo)} "
               f"vs {_fmt(col('itse_ours'), ex)}", failed_why(fo, ex)),
     ]
     if case == 1:   # "Since the proposed method is slower than DK-FOSMC in the initial stage, its RMSE is slightly higher"
         lowest = ranked("rmse_ours", fo)
-        claims.append(Claim("DK-FOSMC has the lowest RMSE", lowest[0], f"RMSE: {_ranking(col('rmse_ours'), controllers)}",
+        claims.append(claim("DK-FOSMC has the lowest RMSE", lowest[0], f"RMSE: {_ranking(col('rmse_ours'), controllers)}",
                             lowest[1]))
     if case == 2:   # "During the initial phase of tracking control, DK-FOSMC exhibits the fastest response"
-        first = ranked("reach_time", fo) if reach else (False, "no reach time")
-        claims.append(Claim("DK-FOSMC responds fastest (first into the 1 cm band)", first[0],
+        first = ranked("reach_time", fo) if reach else (NOT_SHOWN, "no reach time")
+        claims.append(claim("DK-FOSMC responds fastest (first into the 1 cm band)", first[0],
                             "time to 1 cm [s]: " + (_ranking(reach, controllers) if reach else "not measured"),
                             first[1] if first[1] != "" else ""))
-        claims += [Claim(f"TFO-MPC reduces RMSE and ITSE against {paper_name}",
-                         below(tfo, o, "rmse_ours") and below(tfo, o, "itse_ours"), reduced(o, r), failed_why(tfo, o))
+        claims += [claim(f"TFO-MPC reduces RMSE and ITSE against {paper_name}",
+                         below((tfo, o, "rmse_ours"), (tfo, o, "itse_ours")), reduced(o, r), failed_why(tfo, o))
                    for o, r, paper_name in ((fo, r_fo, "DK-FOSMC"), (ex, r_ex, "Exp-CTFOSMC"))]
     if failed:
         notes_failed = [f"- Failed runs (ranked worst on every metric): {', '.join(_label(controllers, m) for m in four if m in failed)} "
@@ -204,10 +210,11 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
         return "; ".join(f"{words[st]} {', '.join(vs)} in {m.upper()}" + (f" (within {fam.margin(m)})" if st == TIED
                                                                          else "") for (st, m), vs in groups.items())
 
-    def undecided() -> str:
-        """Where no test of the family can reach its Holm threshold (too few seeds), the reason first."""
-        return "" if fam.resolves() else (f"{fam.seeds} seeds cannot decide it, {seeds_needed(fam.tests, significance)} "
-                                          "would. ")
+    def undecided(state: str) -> str:
+        """Where a claim is not shown because no test of the family can reach its Holm threshold (too few seeds),
+        the reason first."""
+        return "" if fam.resolves() or state != NOT_SHOWN else (
+            f"{fam.seeds} seeds cannot decide it, {seeds_needed(fam.tests, significance)} would. It is ")
 
     def best_claim(text: str, who: str, m: str) -> Claim:
         best, tied = strict_best(values(m), lowest=m != "success")
@@ -216,7 +223,7 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
         state = combined(states.values())
         if state == HOLDS and best != who:   # every test decided, the means over every finished run rank otherwise
             state = NOT_SHOWN
-        why = "" if state == HOLDS else undecided() + shortfall(states)
+        why = "" if state == HOLDS else undecided(state) + shortfall(states)
         if state != HOLDS and best != who and not why:
             why = f"{', '.join(name(v) for v in tied)} {'highest' if m == 'success' else 'lowest'}"
         return Claim(text, state == HOLDS, f"{rank(m)}; against " + "; ".join(f"{name(v)} {fam.evidence(who, v, m)}"
@@ -225,7 +232,7 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
     def pair_claim(text: str, who: str, against: list[str], metrics: list[str]) -> Claim:
         states = {(v, m): fam.state(who, v, m) for v in against for m in metrics}
         state = combined(states.values())
-        why = "" if state == HOLDS else undecided() + shortfall(states)
+        why = "" if state == HOLDS else undecided(state) + shortfall(states)
         return Claim(text, state == HOLDS, "; ".join(f"{m.upper()} against {name(v)} {fam.evidence(who, v, m)}"
                                                      for v in against for m in metrics), why, state)
 
@@ -248,7 +255,10 @@ def mc_claims(summary: pd.DataFrame, episodes: pd.DataFrame, confidence: float, 
         "pairs both controllers finished, and a failed run counts against the success rate.",
         "A ranking holds only for a strictly best controller that is significantly better than each other one. "
         "Each claim quotes its differences with their intervals; the table after the claims has each test's p, Holm p "
-        "and pairs.", ""]
+        "and pairs.",
+        f"A difference is a tie where its whole {confidence:.0%} interval lies within {TIE_MARGIN:.0%} of the two "
+        f"means ({RATE_MARGIN * 100:g} point for success): {TIE_MARGIN:.0%} is below the smallest gap the paper ranks "
+        "two methods by (1.6 %, case 1's RMSE). Over seeds the interval is the seeds' own (Student's t).", ""]
     lines += claims
     pair = "(draw, seed) pair" if len(grids.seeds) > 1 else "draw"
     lines.append(f"- Probability that TFO-MPC has the lower RMSE on a random {pair} (a failed run ranked worst): " +
@@ -333,8 +343,7 @@ def ablation_report(summary: pd.DataFrame, episodes: pd.DataFrame, controllers: 
             predicted = f"; 10-step prediction {pred[m]:.3g}" if m in pred.index else ""
             lines.append(f"- {models.get(m, {}).get('label', m)} ({m}{predicted}): RMSE {_ci(r, 'rmse')} m against "
                          f"{_ci(ref, 'rmse')} m ({r.rmse_mean / ref.rmse_mean - 1:+.1%}; {fam.evidence(v, base, 'rmse')}); "
-                         f"ITSE {r.itse_mean:.3g} vs {ref.itse_mean:.3g} (Holm p = {fam.adjusted_p(v, base, 'itse'):.2g}); "
-                         f"ISCI {_ci(r, 'isci')} vs {_ci(ref, 'isci')} (Holm p = {fam.adjusted_p(v, base, 'isci'):.2g}); "
+                         f"ITSE {r.itse_mean:.3g} vs {ref.itse_mean:.3g}; ISCI {_ci(r, 'isci')} vs {_ci(ref, 'isci')}; "
                          f"success {r.success_rate:.0%} vs {ref.success_rate:.0%}.")
         lines += prediction_claim(base, name, model, ref, s, variants, pred, fam)
         if "lifting" in margins:
@@ -349,9 +358,9 @@ def ablation_report(summary: pd.DataFrame, episodes: pd.DataFrame, controllers: 
                    "and the lifted and the no-lifting models predict about equally well (Table 4)")
             lines.append(Claim(f"The paper's Koopman lifting ({model}) matters for {name} (the paper implies so)",
                                matters, f"RMSE gain over no lifting {gain:+.1%} [{-lifting.high:+.1%}, "
-                               f"{-lifting.low:+.1%}]; one-sided test of a gain above {NEGLIGIBLE:.0%}: p = "
-                               f"{margins['lifting']:.2g}, Holm p = {p_adj:.2g}", why, state))
-        lines += ["", *fam.table()]
+                               f"{-lifting.low:+.1%}]; the one-sided test of a gain above {NEGLIGIBLE:.0%} is "
+                               "the table's margin test 'lifting'", why, state))
+        lines += ["", *fam.table(lambda v: v)]
     return table, lines
 
 
@@ -371,6 +380,6 @@ def prediction_claim(base: str, name: str, model: str, ref, s: pd.DataFrame, var
     return [Claim(f"Better prediction buys {name} closed-loop accuracy", state == HOLDS,
                   f"{m} predicts {pred[model] / pred[m]:.2f}x better than {model} at 10 steps; RMSE "
                   f"{r.rmse_mean / ref.rmse_mean - 1:+.1%} ({fam.evidence(best, base, 'rmse')}), ISCI "
-                  f"{r.isci_mean / ref.isci_mean - 1:+.1%} (Holm p = {fam.adjusted_p(best, base, 'isci'):.2g}), "
+                  f"{r.isci_mean / ref.isci_mean - 1:+.1%}, "
                   f"success {r.success_rate:.0%} vs {ref.success_rate:.0%}; rank correlation of prediction and "
                   f"closed-loop RMSE over {len(xs)} models {rho:+.2f}", state=state)]

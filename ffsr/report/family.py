@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import stats
 
 from ffsr.report.claims import CONTRADICTED, HOLDS, NOT_SHOWN, TIED
 from ffsr.report.numbers import signed
@@ -49,6 +50,7 @@ class Family:
     described: dict[Test, Comparison] = field(default_factory=dict)   # comparisons quoted, not tested
     scale: dict[Test, float] = field(default_factory=dict)   # a test's mean of both variants over its finished pairs
     asked: dict[Test, Test] = field(default_factory=dict)     # a test as a section first named it (a against b)
+    confidence: float = 0.95                                  # the level of the intervals a tie is read from
 
     @classmethod
     def of(cls, name: str, grids: Grids, tests: list[Test], confidence: float, significance: float, seed: int,
@@ -63,7 +65,7 @@ class Family:
         return cls(name, significance, results, dict(zip(unique, adjusted)), len(grids.seeds) == 1,
                    dict(zip(extra, adjusted[len(unique):])), lambda t: compare(grids, *t, confidence, r, seed),
                    scale={t: _scale(grids, t) for t in unique},
-                   asked={_key(t): t for t in reversed(tests)})
+                   asked={_key(t): t for t in reversed(tests)}, confidence=confidence)
 
     def improvement(self, a: str, b: str, metric: str) -> Estimate:
         """The probability that ``a`` is better than ``b`` on a random pair (:class:`Comparison`'s ``improvement``):
@@ -74,9 +76,6 @@ class Family:
             self.described[key] = self.computed_alike(key)
         c = self.results.get(key) or self.described[key]
         return c.improvement if key[0] == a else c.improvement.complement()
-
-    def adjusted_p(self, a: str, b: str, metric: str) -> float:
-        return self._get(a, b, metric)[1]
 
     def adjusted_extra(self, name: str) -> float:
         return self.extra[name]
@@ -91,8 +90,8 @@ class Family:
         return sign * c.difference.value
 
     def better(self, a: str, b: str, metric: str) -> bool:
-        """``a`` better than ``b`` (lower mean of a metric over the pairs both finished; higher success rate) and the
-        Holm-adjusted p below the level."""
+        """``a`` better than ``b`` (lower mean of a metric over the pairs both finished; higher success rate), the
+        Holm-adjusted p below the level, and not a tie (:meth:`state` holds)."""
         return self.state(a, b, metric) == HOLDS
 
     def state(self, a: str, b: str, metric: str) -> str:
@@ -101,12 +100,26 @@ class Family:
         contradicted where the Holm-adjusted p is below the level (by the difference's sign), else not shown."""
         c, adj, sign = self._get(a, b, metric)
         half = RATE_MARGIN if metric == "success" else TIE_MARGIN * abs(self.scale.get(_key((a, b, metric)), np.nan))
-        if -half <= min(c.difference.low, c.difference.high) and max(c.difference.low, c.difference.high) <= half:
+        low, high = self._tie_interval(c)
+        if -half <= low and high <= half:
             return TIED
         d = sign * c.difference.value
         if d != 0 and adj < self.significance:
             return HOLDS if (d > 0 if metric == "success" else d < 0) else CONTRADICTED
         return NOT_SHOWN
+
+    def _tie_interval(self, c: Comparison) -> tuple[float, float]:
+        """The interval a tie is read from: within one run the difference's bootstrap interval; over several seeds,
+        with the seed the unit, Student's t interval of the seeds' own mean differences at S - 1 degrees of freedom
+        (the two-stage bootstrap's is too narrow over a handful of seeds: docs/statistics.md)."""
+        d = c.difference
+        if self.one_run:
+            return min(d.low, d.high), max(d.low, d.high)
+        x = np.asarray([v for v in d.per_seed if np.isfinite(v)], float)
+        if len(x) < 2:
+            return -np.inf, np.inf
+        half = stats.t.ppf(0.5 + self.confidence / 2, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
+        return float(x.mean() - half), float(x.mean() + half)
 
     @staticmethod
     def margin(metric: str) -> str:

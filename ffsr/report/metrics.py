@@ -5,6 +5,7 @@ a folder of small files that share a few keys (out_dir/metrics/, the pipeline's 
 
 - ``claims/<claim>.json``, one per claim: ``seed0`` (1 holds on seed 0's models, 0 does not hold, absent where not
   tested), ``seeds_holding`` and ``seeds`` (over the training seeds, where the claim was tested on more than seed 0)
+  (a claim tested once over the pooled seeds has neither; one that counts the seeds itself gives its own count)
   and ``verdict`` for the paper's closed-loop claims (1 reproduced, 0 depends on the seed or the reading, -1 not
   reproduced: ``ffsr.report.readings``);
 - ``controllers/<controller>.json``, one per controller: its case metrics (seed 0, the paper's gains) and its Monte
@@ -39,7 +40,9 @@ def claim_files(claims: dict, over_seeds: pd.DataFrame | None) -> dict[str, dict
     out = {}
     for name, c in claims.items():
         row: dict = {}
-        if c.get("holds") is not None:
+        if c.get("counted"):   # the claim counts the seeds itself
+            row["seeds_holding"], row["seeds"] = (int(x) for x in c["counted"])
+        elif c.get("holds") is not None and not c.get("pooled"):
             row["seed0"] = int(bool(c["holds"]))
         s = seeds.get(name)
         if s is not None and int(s.evaluated) > 1 and not _missing(s.holds):

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ffsr.report.claims import Block, Claim, Section
+from ffsr.report.claims import CONTRADICTED, HOLDS, NOT_SHOWN, Block, Claim, Section
 from ffsr.report.inputs import not_run, stage_outputs
 from ffsr.report.numbers import signed
 from ffsr.report.tables import markdown
@@ -134,7 +134,7 @@ def sentences(frame: pd.DataFrame, models: pd.DataFrame, labels: dict, significa
         lines.append(Claim(f"{name}'s success follows the training seed of its lifted model (DKN), not of its DEN",
                            by_dkn, evidence, "" if by_dkn else "it follows the DEN" if by_den else
                            "neither swap alone carries the difference",
-                           "holds" if by_dkn else "contradicted" if by_den else "not shown"))
+                           HOLDS if by_dkn else CONTRADICTED if by_den else NOT_SHOWN))
         t = split(frame, method, worst, best)
         lines += ["", f"{name}: the draws that fail only on seed {worst}'s models against seed {best}'s (the "
                   "worst seed's runs: mean share of steps at the torque limit, its DEN's mean ||Psi - J_g|| / ||J_g||):",

@@ -3,7 +3,8 @@
 decides the mean.
 
 A tail decides a mean where the mean lies more than ``TAIL_RATIO`` times the median away from it, or where the worst
-``TAIL_SHARE`` of the runs (at least one) carry more than half of the metric's sum: the mean then reads the few worst
+``TAIL_SHARE`` of the runs carry more than half of the metric's sum (read only from 1 / ``TAIL_SHARE`` runs on, so that
+the worst share is more than one run): the mean then reads the few worst
 runs, and the median and IQM read the rest. The worst runs are named by their draw, so a reader can open them.
 """
 from __future__ import annotations
@@ -31,6 +32,7 @@ def robust_table(episodes: pd.DataFrame, controllers: dict, metrics=METRICS) -> 
         g = episodes[(episodes.variant == v) & ~episodes.failed.astype(bool)]
         for m in metrics:
             x = np.sort(g[m].to_numpy(float))[::-1]
+            x = x[np.isfinite(x)]
             if not len(x):
                 continue
             worst = max(1, math.ceil(TAIL_SHARE * len(x)))
@@ -45,7 +47,7 @@ def robust_table(episodes: pd.DataFrame, controllers: dict, metrics=METRICS) -> 
 def decided_by_tail(r) -> bool:
     """Whether a :func:`robust_table` row's mean is decided by its tail."""
     mean, median, share = float(r["mean"]), float(r["median"]), float(r["worst_share"])
-    return bool(median > 0 and mean / median > TAIL_RATIO or share > TAIL_WEIGHT)
+    return bool(median > 0 and mean / median > TAIL_RATIO or r["runs"] * TAIL_SHARE >= 1 and share > TAIL_WEIGHT)
 
 
 def lines(episodes: pd.DataFrame, controllers: dict, draw: str = "episode") -> list[Block]:
@@ -55,9 +57,8 @@ def lines(episodes: pd.DataFrame, controllers: dict, draw: str = "episode") -> l
     if t.empty:
         return []
     label = lambda v: controllers[v]["label"]   # noqa: E731
-    view = pd.DataFrame([{"controller": label(v), **{
-        m.upper() if m != "attitude_disturbance" else "attitude": _cell(g.set_index("metric").loc[m])
-        for m in g.metric}} for v, g in t.groupby("variant", sort=False)])
+    view = pd.DataFrame([{"controller": label(v), **{m.upper(): _cell(g.set_index("metric").loc[m]) for m in g.metric}}
+                         for v, g in t.groupby("variant", sort=False)])
     out: list[Block] = [f"Robust summaries over the finished runs: mean; median; IQM (the mean of the middle half). "
                         f"A mark (*) where the tail decides the mean: mean over {TAIL_RATIO:g}x the median, or the worst "
                         f"{TAIL_SHARE:.0%} of the runs carrying over {TAIL_WEIGHT:.0%} of the sum.", "", markdown(view), ""]

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from ffsr.config import DISTANCES
-from ffsr.report.claims import Block, Claim, Section
+from ffsr.report.claims import CONTRADICTED, HOLDS, NOT_SHOWN, Block, Claim, Section
 from ffsr.report.inputs import not_run, stage_outputs
 from ffsr.report.tables import markdown
 from ffsr.study.inference import sign_flip_p
@@ -90,8 +90,9 @@ def den_claim(frame: pd.DataFrame, cells: dict[str, str], table: pd.DataFrame, s
     per_episode = (b.loc[both] - a.loc[both]).groupby(level="episode").mean()
     p = sign_flip_p(per_episode.to_numpy())
     t = table[table.which == "plant J_g"].set_index("distance")
-    grows = bool(t.loc[far, "mean"] > t.loc[near, "mean"] and p < significance)
-    state = "holds" if grows else "contradicted" if p < significance else "not shown"
+    farther = float(per_episode.mean()) > 0   # the tested direction: far minus near, paired per episode
+    grows = bool(farther and p < significance)
+    state = HOLDS if grows else CONTRADICTED if p < significance else NOT_SHOWN
     ratio = t.loc[far, "mean"] / t.loc[near, "mean"]
     steps = ", ".join(f"{d} {t.loc[d, 'mean']:.3g} [{t.loc[d, 'ci_low']:.3g}, {t.loc[d, 'ci_high']:.3g}]"
                       for d in placed)

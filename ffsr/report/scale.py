@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ffsr.report.claims import Claim, Skipped, state_of
+from ffsr.report.claims import HOLDS, Claim, Skipped, state_of
 from ffsr.report.tables import markdown
 
 VARIANT = "paper_scale"
@@ -112,7 +112,7 @@ def section(reconstruction: dict | None, provenance: dict, tables: dict, claims:
 def _state(claim: dict) -> str:
     """"holding" or the claim's other state (claims.json)."""
     state = state_of(claim)
-    return "holding" if state == "holds" else state
+    return "holding" if state == HOLDS else state
 
 
 def _sentences(text: str) -> str:

@@ -180,9 +180,10 @@ def _monte_carlo(out: Path, s, seeds, res: OverSeeds) -> Section:
     lines: list[Block] = [
         f"The Monte Carlo study over (plant draw, training seed) pairs: draws 0-{draws - 1} on each of the "
         f"{len(seeds)} seeds' models, the same plants, starts and targets on every seed (common random numbers), "
-        f"{draws * len(seeds)} pairs per controller. Every interval and test is the two-stage bootstrap, over seeds and "
-        "then draws (docs/statistics.md): it answers for a new training run, not for these models. A success rate's "
-        "interval is the Wilson one at the runs the seeds' spread leaves effective (it does not collapse at 100 %). "
+        f"{draws * len(seeds)} pairs per controller. Every interval of a mean is the two-stage bootstrap, over seeds "
+        "and then draws (docs/statistics.md): it answers for a new training run, not for these models. A success "
+        "rate's interval is Wilson's, widened by the seeds' spread (a design effect); where every run succeeds it "
+        "answers for these runs, and the per-seed rates show the rest. "
         "The per-seed values are the *_seeds columns of tables/monte_carlo_summary_over_seeds.csv.", "",
         mc_markdown(table, controllers), "", markdown(_per_seed_view(summary, controllers, seeds)), "",
         *robust.lines(pooled[pooled.variant.isin(list(controllers))], controllers, draw="draw"),
@@ -193,7 +194,8 @@ def _monte_carlo(out: Path, s, seeds, res: OverSeeds) -> Section:
 
 
 def _per_seed_view(summary: pd.DataFrame, controllers: dict, seeds) -> pd.DataFrame:
-    """Per controller, its success rate and mean RMSE on each seed's models beside the two-stage interval."""
+    """Per controller, its success rate over seeds with its interval (``ffsr.studies.seeds.rate_interval``), and its
+    success rate and mean RMSE on each seed's models."""
     s = summary[(summary.targets == "all") & summary.variant.isin(list(controllers))]
     rows = []
     for r in s.itertuples():

@@ -15,11 +15,11 @@ import re
 
 import pandas as pd
 
-from ffsr.report.claims import state_of
+from ffsr.report.claims import seeds_word, state_of
 from ffsr.report.tables import markdown
 
 PAPER = {"learning": "Tables 3-4", "prediction": "Table 4", "case1": "case 1", "case2": "case 2",
-         "monte_carlo": "Monte Carlo, seed 0", "monte_carlo_seeds": "Monte Carlo, seeds pooled"}
+         "monte_carlo": "Monte Carlo, per seed", "monte_carlo_seeds": "Monte Carlo, seeds pooled"}
 NOTE_WORDS = 18   # a note longer than this is cut, its claim's full numbers are in claims.json
 
 
@@ -40,13 +40,15 @@ def seeds_verdict(row) -> tuple[str, str]:
     k, n = int(row.holds), int(row.evaluated)
     if n <= 1:
         return f"seed 0 only: {row.states}", f"{k} of {n}"
-    return ("reproduced" if k == n else f"not reproduced: {row.states}" if k == 0 else "depends on the seed"), \
-        f"{k} of {n}"
+    return seeds_word(k, n, row.states), f"{k} of {n}"
 
 
 def one_test_verdict(claim: dict) -> tuple[str, str]:
     """(verdict, seeds) of a claim tested once over several seeds together, or on seed 0 alone."""
     state = state_of(claim)
+    if claim.get("counted"):
+        k, n = claim["counted"]
+        return seeds_word(k, n, state), f"{k} of {n}"
     pooled = claim.get("pooled", 0)
     if not pooled:
         return f"seed 0 only: {state}", "1 of 1"
@@ -74,7 +76,7 @@ def claim_rows(claims: dict, over_seeds: pd.DataFrame | None, paper: bool) -> pd
                          "note": _cell(_short(c["skipped"]))})
             continue
         row = seeds.get(name)
-        verdict, count = ("", "") if c.get("pooled") else seeds_verdict(row)
+        verdict, count = ("", "") if c.get("pooled") or c.get("counted") else seeds_verdict(row)
         note = ""
         if c.get("verdict") and c["verdict"] != "not tested":
             verdict, note = split_verdict(c["verdict"])
@@ -91,8 +93,9 @@ def claim_rows(claims: dict, over_seeds: pd.DataFrame | None, paper: bool) -> pd
 
 
 def counts(table: pd.DataFrame) -> str:
-    """'N claims: a reproduced, b not reproduced, ...' in the verdicts' order of first appearance."""
-    by = table.verdict.value_counts(sort=False)
+    """'N claims: a reproduced, b not reproduced, ...' in the verdicts' order of first appearance (the states after
+    "not reproduced:" are the table's, not the count's)."""
+    by = table.verdict.map(lambda v: "not reproduced" if v.startswith("not reproduced") else v).value_counts(sort=False)
     return f"{len(table)} claims: " + ", ".join(f"{n} {v}" for v, n in by.items())
 
 
@@ -103,7 +106,9 @@ def first_screen(claims: dict, over_seeds: pd.DataFrame | None, seeds: int, read
              "the stages ran "
              f"({', '.join(f'`{r}`' for r in readings) or 'the default only'}). A claim is **reproduced** where it "
              "holds on every seed under every reading. \"Seeds\" counts the seeds that hold it under the default "
-             "reading. The sections below hold the numbers.", "",
+             "reading. The sections below hold the numbers.",
+             "On one seed a claim **holds**, is **contradicted** (the numbers go the other way, significantly where "
+             "tested), is **tied** (equal, or inside a 1 % margin) or is **not shown** (docs/statistics.md).", "",
              f"**The paper's claims** ({counts(paper)}):", "", markdown(paper), ""]
     if len(ours):
         lines += [f"**The reproduction's own claims**, beyond the paper ({counts(ours)}):", "",

@@ -104,7 +104,8 @@ def section(studies: dict[str, Study], labels: dict[str, str], paper_gains: dict
             better = ps.objective_tuned < ps.objective_paper
             claims.append(Claim(text, bool(better.all()), f"lower on {int(better.sum())} of {len(ps)} seeds; "
                                 f"paper {', '.join(f'{v:.3g}' for v in ps.objective_paper)} against tuned "
-                                f"{', '.join(f'{v:.3g}' for v in ps.objective_tuned)}"))
+                                f"{', '.join(f'{v:.3g}' for v in ps.objective_tuned)}",
+                                counted=(int(better.sum()), len(ps))))
         else:
             claims.append(Skipped(text, "no Monte Carlo study ran with controller.gains=tuned"))
     lines += ["The objective at the paper's and at the tuned gains, on the tuning draws and held out. \"Survives\" is "

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ffsr.report.claims import state_of
+from ffsr.report.claims import STATES, state_of
 from ffsr.study.inference import clopper_pearson, wilson
 from ffsr.study.stats import subsets
 
@@ -80,16 +80,19 @@ def claim_counts(per_seed: dict[int, dict[str, dict]]) -> pd.DataFrame:
 
 def state_counts(states: list[str]) -> str:
     """"contradicted 3, not shown 2": how many of ``states`` are in each state, most first (one state: its name)."""
-    counts = pd.Series(states, dtype=object).value_counts(sort=True)
-    return str(counts.index[0]) if len(counts) == 1 else ", ".join(f"{s} {n}" for s, n in counts.items())
+    order = {s: i for i, s in enumerate(STATES)}
+    counts = sorted(pd.Series(states, dtype=object).value_counts().items(), key=lambda sn: (-sn[1], order.get(sn[0], 9)))
+    return str(counts[0][0]) if len(counts) == 1 else ", ".join(f"{s} {n}" for s, n in counts)
 
 
 def rate_interval(successes: np.ndarray, runs: np.ndarray, confidence: float) -> tuple[float, float, float]:
     """The pooled success rate over seeds (``successes[i]`` of ``runs[i]`` on seed i) and its Wilson interval at the
-    effective number of runs: the runs divided by the design effect, the variance of the pooled rate the seeds'
-    spread shows (their rates' sample variance / S) over the binomial one (p (1 - p) / N), never below 1. Seeds
-    that agree count every run; seeds that differ count fewer, down to one per seed. The two-stage bootstrap's
-    interval collapses to a point where every run succeeds (or none does); this one does not."""
+    effective number of runs: the N runs divided by the design effect, the cluster-robust variance of the pooled rate
+    (S / (S - 1) sum n_i^2 (p_i - p)^2 / N^2, the seed the cluster) over the binomial one (p (1 - p) / N), between 1
+    and N / S. Seeds that agree count every run; seeds that differ count fewer, down to one per seed. Where every
+    run succeeds (or none does) the spread cannot be estimated and every run counts: the interval then answers for
+    these runs, and the seeds' per-seed rates beside it show whether another training run would differ. The
+    two-stage bootstrap's interval collapses to a point there; this one does not."""
     successes, runs = np.asarray(successes, float), np.asarray(runs, float)
     keep = runs > 0
     successes, runs = successes[keep], runs[keep]
@@ -97,10 +100,10 @@ def rate_interval(successes: np.ndarray, runs: np.ndarray, confidence: float) ->
     if n == 0:
         return (np.nan, np.nan, np.nan)
     p = successes.sum() / n
-    rates = successes / runs
+    s = len(runs)
     binomial = p * (1 - p) / n
-    spread = rates.var(ddof=1) / len(rates) if len(rates) > 1 else 0.0
-    effect = max(1.0, spread / binomial) if binomial > 0 else 1.0
+    robust = s / (s - 1) * float(np.sum(runs ** 2 * (successes / runs - p) ** 2)) / n ** 2 if s > 1 else 0.0
+    effect = min(max(1.0, robust / binomial), n / s) if binomial > 0 else 1.0
     low, high = wilson(p * n / effect, n / effect, confidence)
     return float(p), low, high
 
