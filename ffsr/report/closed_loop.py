@@ -342,7 +342,7 @@ def ablation_report(summary: pd.DataFrame, episodes: pd.DataFrame, controllers: 
             r, m = s.loc[v], v.split("@")[1]
             predicted = f"; 10-step prediction {pred[m]:.3g}" if m in pred.index else ""
             lines.append(f"- {models.get(m, {}).get('label', m)} ({m}{predicted}): RMSE {_ci(r, 'rmse')} m against "
-                         f"{_ci(ref, 'rmse')} m ({r.rmse_mean / ref.rmse_mean - 1:+.1%}; {fam.evidence(v, base, 'rmse')}); "
+                         f"{_ci(ref, 'rmse')} m ({r.rmse_mean / ref.rmse_mean - 1:+.1%} against {model}, a - b {fam.evidence(v, base, 'rmse')}); "
                          f"ITSE {r.itse_mean:.3g} vs {ref.itse_mean:.3g}; ISCI {_ci(r, 'isci')} vs {_ci(ref, 'isci')}; "
                          f"success {r.success_rate:.0%} vs {ref.success_rate:.0%}.")
         lines += prediction_claim(base, name, model, ref, s, variants, pred, fam)

@@ -229,14 +229,17 @@ def _ablation(pooled: pd.DataFrame, provs: dict, seeds, res: OverSeeds) -> list[
             lower = sum(x < 0 for x in per.values())
             over = (f"over the {len(per)} seeds (two-stage)" if len(per) > 1 else
                     f"on seed {next(iter(per))} alone (the model trained for it only)")
-            lines.append(f"- {c} on {m}: {pct(est.value)} % [{pct(est.low)}, {pct(est.high)}] {over}; per seed " +
-                         ", ".join(f"{k}: {pct(x)} %" for k, x in per.items()) +
+            # the gain over no lifting, as the ablation's claim reads it (positive: a lower RMSE than no lifting)
+            lines.append(f"- {c} on {m}: RMSE gain {pct(-est.value)} % [{pct(-est.high)}, {pct(-est.low)}] {over}. "
+                         "Per seed " + ", ".join(f"{k}: {pct(-x)} %" for k, x in per.items()) +
                          f"; lower than no lifting in {lower} of {len(per)}.")
     if not rows:
         return ["No model ablation with the no-lifting model on every seed: nothing to compare."]
     res.tables["ablation_over_seeds"] = pd.DataFrame(rows)
-    return ["**The closed-loop model ablation over seeds**: each model's mean RMSE against no lifting, same controller, "
-            f"the first {n} draws, over the pairs both finished (tables/ablation_over_seeds.csv):", "", *lines, ""]
+    return ["**The closed-loop model ablation over seeds**: each model's RMSE gain over no lifting (1 - its mean RMSE / no "
+            "lifting's, as the ablation's claim reads it; positive: lower), same controller, "
+            f"the first {n} draws, over the pairs both finished. tables/ablation_over_seeds.csv has the changes "
+            "(model / no lifting - 1).", "", *lines, ""]
 
 
 def _per_seed(frames: dict[int, pd.DataFrame], key: list[str], value: str) -> pd.DataFrame:
