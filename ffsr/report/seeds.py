@@ -236,10 +236,10 @@ def _ablation(pooled: pd.DataFrame, provs: dict, seeds, res: OverSeeds) -> list[
     if not rows:
         return ["No model ablation with the no-lifting model on every seed: nothing to compare."]
     res.tables["ablation_over_seeds"] = pd.DataFrame(rows)
-    return ["**The closed-loop model ablation over seeds**: each model's RMSE gain over no lifting (1 - its mean RMSE / no "
-            "lifting's, as the ablation's claim reads it; positive: lower), same controller, "
-            f"the first {n} draws, over the pairs both finished. tables/ablation_over_seeds.csv has the changes "
-            "(model / no lifting - 1).", "", *lines, ""]
+    return ["**The closed-loop model ablation over seeds**: each model's RMSE gain over no lifting, same controller, "
+            f"the first {n} draws, over the pairs both finished. The gain is 1 - its mean RMSE / no lifting's, as the "
+            "ablation's claim reads it (positive: lower). tables/ablation_over_seeds.csv has the changes (model / no "
+            "lifting - 1).", "", *lines, ""]
 
 
 def _per_seed(frames: dict[int, pd.DataFrame], key: list[str], value: str) -> pd.DataFrame:
