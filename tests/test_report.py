@@ -442,10 +442,10 @@ def test_a_model_trained_for_seed_0_alone_is_stated_on_that_seed_alone():
     res = OverSeeds([])
     lines = [l for l in _ablation(pd.DataFrame(rows), {k: prov for k in range(3)}, [0, 1, 2], res) if l.startswith("- ")]
     main, bz = lines
-    assert main.startswith("- tfo_mpc on dkn_d30: -1.0 % [") and "over the 3 seeds (two-stage)" in main
+    assert main.startswith("- tfo_mpc on dkn_d30: RMSE gain +1.0 % [") and "over the 3 seeds (two-stage)" in main
     assert "lower than no lifting in 3 of 3." in main
-    assert bz.startswith("- tfo_mpc on dkn_d40_bz: -2.0 % [") and "on seed 0 alone" in bz and "nan" not in bz
-    assert bz.endswith("per seed 0: -2.0 %; lower than no lifting in 1 of 1.")
+    assert bz.startswith("- tfo_mpc on dkn_d40_bz: RMSE gain +2.0 % [") and "on seed 0 alone" in bz and "nan" not in bz
+    assert bz.endswith("Per seed 0: +2.0 %; lower than no lifting in 1 of 1.")
     assert sorted(res.tables["ablation_over_seeds"].groupby("model").size().items()) == [("dkn_d30", 3), ("dkn_d40_bz", 1)]
 
 

@@ -106,7 +106,7 @@ def first_screen(claims: dict, over_seeds: pd.DataFrame | None, seeds: int, read
              "the stages ran "
              f"({', '.join(f'`{r}`' for r in readings) or 'the default only'}). A claim is **reproduced** where it "
              "holds on every seed under every reading. \"Seeds\" counts the seeds that hold it under the default "
-             "reading. The sections below hold the numbers.",
+             "reading. The sections below hold the numbers.", "",
              "On one seed a claim **holds**, is **contradicted** (the numbers go the other way, significantly where "
              "tested), is **tied** (equal, or inside a 1 % margin) or is **not shown** (docs/statistics.md).", "",
              f"**The paper's claims** ({counts(paper)}):", "", markdown(paper), ""]
