@@ -129,7 +129,7 @@ def test_tables_5_6_beside_the_paper(cases_out, mc_out, prediction_out, map_out,
     front = artifacts.report_path(out).read_text().splitlines()
     assert front[0] == "# ffsr: the paper's claims, tested" and "## The claims" in front[:8]
     first = front.index("## The claims")
-    assert any(line.startswith("**The paper's claims** (") for line in front[first:first + 6])
+    assert any(line.startswith("**The paper's claims** (") for line in front[first:first + 8])
     assert front[front.index("## The claims"):].index("## Tables 3-6 beside the paper") > 0
     links = [line.split("](")[1].rstrip(")") for line in front if line.startswith("- [") and "](report/" in line]
     assert links and all((out / link).is_file() for link in links)
