@@ -39,7 +39,7 @@ class Claim:
     counted: tuple[int, int] = ()   # (k, n): a claim that counts n training seeds itself, k of them holding it
 
     def __post_init__(self):
-        state = self.state or (HOLDS if self.holds else CONTRADICTED)
+        state = state_of({"state": self.state, "holds": self.holds})
         if state not in STATES or (state == HOLDS) != bool(self.holds):
             raise ValueError(f"claim {self.text!r}: state {state!r} with holds={self.holds}")
         object.__setattr__(self, "state", state)

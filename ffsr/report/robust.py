@@ -4,8 +4,7 @@ decides the mean.
 
 A tail decides a mean where the mean lies more than ``TAIL_RATIO`` times the median away from it, or where the worst
 ``TAIL_SHARE`` of the runs carry more than half of the metric's sum (read only from 1 / ``TAIL_SHARE`` runs on, so that
-the worst share is more than one run): the mean then reads the few worst
-runs, and the median and IQM read the rest. The worst runs are named by their draw, so a reader can open them.
+the worst share is more than one run): the mean then reads the few worst runs, and the median and IQM read the rest. The worst runs are named by their draw, so a reader can open them.
 """
 from __future__ import annotations
 
